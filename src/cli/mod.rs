@@ -1,0 +1,67 @@
+//! Subcommands. Each lives in its own file and only parses, calls the
+//! library, and prints.
+
+use clap::{Parser, Subcommand};
+use cloudref::{Error, Result};
+
+/// cloudref: a CPU reference renderer for clouds (collector-area method of
+/// Bouthors et al. 2007/2008).
+#[derive(Parser, Debug)]
+#[command(name = "cloudref", version, about, long_about = None)]
+pub struct Cli {
+    /// Worker threads (default: all cores). Results are identical for any value.
+    #[arg(long, global = true)]
+    pub threads: Option<usize>,
+
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Print version, build and thread information.
+    Info(InfoArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct InfoArgs {
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs a parsed command line inside a thread pool of the requested size and
+/// returns the process exit code.
+pub fn run(cli: Cli) -> Result<i32> {
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = cli.threads {
+        if n == 0 {
+            return Err(Error::arg(
+                "--threads",
+                "must be at least 1",
+                "omit it to use all cores",
+            ));
+        }
+        builder = builder.num_threads(n);
+    }
+    let pool = builder
+        .build()
+        .map_err(|e| Error::arg("--threads", e.to_string(), ""))?;
+    pool.install(|| match cli.command {
+        Command::Info(a) => info(a),
+    })
+}
+
+fn info(a: InfoArgs) -> Result<i32> {
+    let version = env!("CARGO_PKG_VERSION");
+    let threads = rayon::current_num_threads();
+    if a.json {
+        println!(
+            "{}",
+            serde_json::json!({ "name": "cloudref", "version": version, "threads": threads })
+        );
+    } else {
+        println!("cloudref {version} ({threads} threads)");
+    }
+    Ok(0)
+}

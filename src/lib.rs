@@ -1,0 +1,22 @@
+//! cloudref — a pure-CPU reference renderer for realistic clouds, built on the
+//! collector-area method of Bouthors, Neyret, Max, Bruneton and Crassin
+//! (AFIG 2007 / I3D 2008).
+//!
+//! Data flows one way (see `docs/` and `../shared/GUIDE.md`):
+//!
+//! ```text
+//! optics ─┐
+//! transport ─┼─► render ─► film
+//! scene ─► geometry ─► lightmaps ─┘      reference / validate
+//! ```
+//!
+//! The library is the product; the `cloudref` binary is a thin front over it.
+
+pub mod atomic;
+pub mod error;
+pub mod optics;
+pub mod plot;
+pub mod progress;
+pub mod rng;
+
+pub use error::{Error, Result};
