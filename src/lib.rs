@@ -17,6 +17,7 @@ pub mod error;
 pub mod optics;
 pub mod plot;
 pub mod progress;
+pub mod render;
 pub mod rng;
 
 pub use error::{Error, Result};
