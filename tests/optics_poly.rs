@@ -305,3 +305,62 @@ fn bad_inputs_are_errors_not_panics() {
     assert!(polydisperse(&Dsd::default(), 550.0, Complex::new(1.33, 0.0), 120.0, &s).is_err());
     assert!(water_cloud(&Dsd::default(), 300.0, 0.0, &s).is_err());
 }
+
+#[test]
+fn f32_rgb_lookup_matches_the_f64_tables() {
+    use cloudref::optics::lut::{texel_theta, RgbPhaseLut, LUT_SIZE};
+    let o = rgb();
+    let lut = RgbPhaseLut::new(
+        [&o[0].phase_full, &o[1].phase_full, &o[2].phase_full],
+        [650.0, 550.0, 450.0],
+        LUT_SIZE,
+    )
+    .unwrap();
+    assert_eq!(lut.len(), 2048);
+    // texel spacing: ≤ 0.015° at 1°, ≤ 0.2° at 180°
+    let spacing = |i: usize| (texel_theta(i + 1, LUT_SIZE) - texel_theta(i, LUT_SIZE)).to_degrees();
+    let i1 = (0..LUT_SIZE)
+        .find(|&i| texel_theta(i, LUT_SIZE).to_degrees() > 1.0)
+        .unwrap();
+    assert!(spacing(i1) < 0.015 && spacing(LUT_SIZE - 2) < 0.2);
+    // between 0.05° and 180° the f32 lookup is within 2 % of the f64 table, everywhere
+    let mut worst: f64 = 0.0;
+    for i in 0..20000 {
+        let deg = 0.05 + (180.0 - 0.05) * i as f64 / 19999.0;
+        let th = deg.to_radians();
+        let v = lut.eval_theta(th as f32);
+        for c in 0..3 {
+            let w = o[c].phase_full.eval_theta(th);
+            worst = worst.max(((v[c] as f64) - w).abs() / w);
+        }
+    }
+    assert!(worst < 0.02, "worst relative error {worst}");
+    // and ∫ p dΩ of the lookup is 1 to 1e-3
+    let n = 200_000;
+    let mut s = [0.0f64; 3];
+    for i in 0..n {
+        let th = PI * (i as f64 + 0.5) / n as f64;
+        let v = lut.eval_theta(th as f32);
+        for c in 0..3 {
+            s[c] += v[c] as f64 * th.sin() * PI / n as f64 * 2.0 * PI;
+        }
+    }
+    for c in s {
+        assert!((c - 1.0).abs() < 1e-3, "{c}");
+    }
+}
+
+#[test]
+fn table_file_round_trip_of_the_rgb_cloud() {
+    use cloudref::optics::table_file::PhaseTableFile;
+    let t = PhaseTableFile::from_optics(rgb()).unwrap();
+    let b = t.to_bytes();
+    let back = PhaseTableFile::from_bytes(&b, std::path::Path::new("mem")).unwrap();
+    assert_eq!(back, t);
+    let tab = back.tabulated(1).unwrap();
+    for deg in [0.0, 0.37, 5.0, 140.0, 180.0] {
+        let th = f64::to_radians(deg);
+        let want = rgb()[1].phase.eval_theta(th);
+        assert!((tab.eval_theta(th) - want).abs() <= 1e-12 * want, "{deg}°");
+    }
+}

@@ -4,6 +4,8 @@
 use clap::{Parser, Subcommand};
 use cloudref::{Error, Result};
 
+mod optics;
+
 /// cloudref: a CPU reference renderer for clouds (collector-area method of
 /// Bouthors et al. 2007/2008).
 #[derive(Parser, Debug)]
@@ -21,6 +23,8 @@ pub struct Cli {
 pub enum Command {
     /// Print version, build and thread information.
     Info(InfoArgs),
+    /// Mie scattering: one sphere (`mie`) or a droplet size distribution (`dsd`).
+    Optics(optics::Args),
 }
 
 #[derive(clap::Args, Debug)]
@@ -49,6 +53,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         .map_err(|e| Error::arg("--threads", e.to_string(), ""))?;
     pool.install(|| match cli.command {
         Command::Info(a) => info(a),
+        Command::Optics(a) => optics::run(a),
     })
 }
 

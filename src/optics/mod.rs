@@ -9,9 +9,12 @@
 
 pub mod complex;
 pub mod dsd;
+pub mod figure;
+pub mod lut;
 pub mod mie;
 pub mod phase_fn;
 pub mod poly;
+pub mod table_file;
 pub mod tabulated;
 pub mod water;
 

@@ -451,3 +451,32 @@ pub fn cloud_c1_phase_0p7um() -> Result<TabulatedPhase> {
     )?
     .phase)
 }
+
+/// The default RGB wavelengths (R, G, B) in nm.
+pub const DEFAULT_RGB_NM: [f64; 3] = [650.0, 550.0, 450.0];
+
+/// [`water_cloud`] at several wavelengths (e.g. [`DEFAULT_RGB_NM`]), in order,
+/// all on the same angular grid. `progress` is advanced once per wavelength.
+pub fn water_cloud_spectrum(
+    dsd: &Dsd,
+    wavelengths_nm: &[f64],
+    truncate_deg: f64,
+    settings: &Settings,
+    progress: &crate::progress::Progress,
+) -> Result<Vec<PolyOptics>> {
+    if wavelengths_nm.is_empty() || wavelengths_nm.len() > 64 {
+        return Err(Error::arg(
+            "--wavelengths-nm",
+            format!("needs 1 to 64 wavelengths, got {}", wavelengths_nm.len()),
+            "e.g. 650,550,450",
+        ));
+    }
+    wavelengths_nm
+        .iter()
+        .map(|&wl| {
+            let o = water_cloud(dsd, wl, truncate_deg, settings);
+            progress.inc(1);
+            o
+        })
+        .collect()
+}

@@ -1,0 +1,142 @@
+//! The f32 RGB phase-function lookup of the renderer's single scattering —
+//! the exact rule a GPU shader implements with a 1D texture.
+//!
+//! Texture: `N` texels (default [`LUT_SIZE`] = 2048) of RGB f32, texel `i`
+//! holding p(θ_i) (sr⁻¹) for the three wavelengths at its centre
+//!
+//! θ_i = π · ((i + 0.5)/N)²,
+//!
+//! i.e. the texture coordinate is **u = sqrt(θ/π)**. The square-root map puts
+//! texels densely near the forward peak (spacing ≈ 0.013° at θ = 1°) and keeps
+//! 0.18° spacing at the glory (θ = 180°), in 24 KiB.
+//!
+//! Lookup (GPU rules: texel centres at (i + 0.5)/N, linear filtering,
+//! clamp-to-edge), all in f32, in this order:
+//!
+//! ```text
+//! u  = sqrt(theta / PI)            // theta in radians, [0, π]
+//! s  = u * N - 0.5
+//! i0 = floor(s);  f = s - i0
+//! a  = T[clamp(i0, 0, N-1)];  b = T[clamp(i0 + 1, 0, N-1)]
+//! p  = a + f * (b - a)
+//! ```
+//!
+//! A shader port should filter in the shader (as above) rather than rely on
+//! the hardware linear filter, whose weights have only 8 fractional bits on
+//! most GPUs. From cos θ (as the renderer has it), θ = acos(clamp(c, −1, 1))
+//! in f32: f32 cannot represent cos θ closer to 1 than 6·10⁻⁸, so angles below
+//! ~0.02° all read texel 0 — the same on CPU and GPU.
+
+use super::phase_fn::PhaseFunction;
+use super::tabulated::TabulatedPhase;
+use crate::{Error, Result};
+
+/// Default number of texels.
+pub const LUT_SIZE: usize = 2048;
+
+/// RGB phase-function texture in f32 (see the module docs for the lookup rule).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RgbPhaseLut {
+    /// Texels, RGB, sr⁻¹.
+    pub texels: Vec<[f32; 3]>,
+    /// Wavelengths of the three channels in nm (R, G, B order as given).
+    pub wavelengths_nm: [f64; 3],
+}
+
+impl RgbPhaseLut {
+    /// Samples three phase functions (R, G, B) at the texel centres.
+    pub fn new(phases: [&TabulatedPhase; 3], wavelengths_nm: [f64; 3], n: usize) -> Result<Self> {
+        if !(2..=1 << 20).contains(&n) {
+            return Err(Error::arg(
+                "phase LUT size",
+                format!("must be in 2..=1048576, got {n}"),
+                "use 2048",
+            ));
+        }
+        let texels = (0..n)
+            .map(|i| {
+                let th = texel_theta(i, n);
+                let mut t = [0f32; 3];
+                for (c, p) in t.iter_mut().zip(phases) {
+                    *c = p.eval(th.cos()) as f32;
+                }
+                t
+            })
+            .collect();
+        Ok(RgbPhaseLut {
+            texels,
+            wavelengths_nm,
+        })
+    }
+
+    /// Number of texels N.
+    pub fn len(&self) -> usize {
+        self.texels.len()
+    }
+
+    /// Always false: a LUT has at least 2 texels.
+    pub fn is_empty(&self) -> bool {
+        self.texels.is_empty()
+    }
+
+    /// p(θ) for θ in radians, RGB, sr⁻¹ — the f32 lookup of the module docs.
+    pub fn eval_theta(&self, theta: f32) -> [f32; 3] {
+        let n = self.texels.len();
+        let u = (theta.clamp(0.0, std::f32::consts::PI) / std::f32::consts::PI).sqrt();
+        let s = u * n as f32 - 0.5;
+        let i0f = s.floor();
+        let f = s - i0f;
+        let i0 = i0f as i64;
+        let last = n as i64 - 1;
+        let a = self.texels[i0.clamp(0, last) as usize];
+        let b = self.texels[(i0 + 1).clamp(0, last) as usize];
+        [
+            a[0] + f * (b[0] - a[0]),
+            a[1] + f * (b[1] - a[1]),
+            a[2] + f * (b[2] - a[2]),
+        ]
+    }
+
+    /// p from cos θ (cos θ = 1 forward): θ = acos(clamp(cos θ)) in f32, then [`eval_theta`](Self::eval_theta).
+    pub fn eval_cos(&self, cos_theta: f32) -> [f32; 3] {
+        self.eval_theta(cos_theta.clamp(-1.0, 1.0).acos())
+    }
+}
+
+/// Centre angle θ_i = π((i + 0.5)/N)² of texel `i` of `n`, radians.
+pub fn texel_theta(i: usize, n: usize) -> f64 {
+    let u = (i as f64 + 0.5) / n as f64;
+    std::f64::consts::PI * u * u
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::optics::HenyeyGreenstein;
+
+    #[test]
+    fn lookup_reproduces_texels_and_interpolates() {
+        let hg = HenyeyGreenstein::new(0.9).unwrap();
+        let th: Vec<f64> = (0..=20000)
+            .map(|i| std::f64::consts::PI * (i as f64 / 20000.0).powi(2))
+            .collect();
+        let p: Vec<f64> = th.iter().map(|&t| hg.eval(t.cos())).collect();
+        let t = TabulatedPhase::from_theta(&th, &p).unwrap();
+        let lut = RgbPhaseLut::new([&t, &t, &t], [650.0, 550.0, 450.0], 256).unwrap();
+        // at a texel centre the lookup returns that texel exactly
+        for i in [0usize, 1, 100, 255] {
+            let v = lut.eval_theta(texel_theta(i, 256) as f32);
+            assert!((v[1] - lut.texels[i][1]).abs() <= 1e-5 * lut.texels[i][1]);
+        }
+        // clamp to edge below the first centre and above the last
+        assert_eq!(lut.eval_theta(0.0), lut.texels[0]);
+        assert_eq!(lut.eval_theta(std::f32::consts::PI), lut.texels[255]);
+        // between centres: close to the f64 function (smooth HG)
+        for deg in [3.0f64, 20.0, 90.0, 170.0] {
+            let v = lut.eval_theta(deg.to_radians() as f32)[0] as f64;
+            let w = hg.eval(deg.to_radians().cos());
+            assert!((v - w).abs() < 2e-3 * w, "{deg}: {v} vs {w}");
+        }
+        assert!(RgbPhaseLut::new([&t, &t, &t], [0.0; 3], 1).is_err());
+    }
+}
