@@ -75,6 +75,10 @@ fn garcia_siewert_cloud_c1_legendre_moments() {
     let m = c1().legendre_moments(20);
     for (l, want) in published.iter().enumerate().map(|(i, w)| (i + 1, w)) {
         let got = (2 * l + 1) as f64 * m[l];
+        println!(
+            "l = {l:2}: (2l+1)χ_l = {got:.4}, published {want:.3}, difference {:+.4}",
+            got - want
+        );
         assert!(
             (got - want).abs() <= 0.002,
             "l = {l}: (2l+1)χ_l = {got:.4}, published {want}"
@@ -149,6 +153,10 @@ fn r_integration_converges_monotonically() {
             .sum::<f64>()
             / v.len() as f64)
             .sqrt();
+        println!(
+            "dx = {dx}: {} radii, rms relative difference to dx = 0.025: {rms:.3e}",
+            o.n_radii
+        );
         assert!(
             rms < last,
             "dx = {dx}: rms {rms} did not decrease (previous {last})"

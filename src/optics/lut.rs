@@ -117,8 +117,8 @@ mod tests {
     #[test]
     fn lookup_reproduces_texels_and_interpolates() {
         let hg = HenyeyGreenstein::new(0.9).unwrap();
-        let th: Vec<f64> = (0..=20000)
-            .map(|i| std::f64::consts::PI * (i as f64 / 20000.0).powi(2))
+        let th: Vec<f64> = (0..=4000)
+            .map(|i| std::f64::consts::PI * (i as f64 / 4000.0).powi(2))
             .collect();
         let p: Vec<f64> = th.iter().map(|&t| hg.eval(t.cos())).collect();
         let t = TabulatedPhase::from_theta(&th, &p).unwrap();

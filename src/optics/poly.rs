@@ -15,7 +15,8 @@
 //! convergence in dx is tested (`tests/optics_poly.rs`).
 //!
 //! The angular grid is fine near 0° (0.01° steps to 1°) for the forward
-//! diffraction peak, and near 180° (0.02° from 177°) for the glory.
+//! diffraction peak and, mirrored, near 180° for the glory; each mirrored
+//! pair of angles costs one Mie sum.
 //!
 //! Determinism: radii are processed in fixed chunks in parallel (rayon) and
 //! the partial sums are combined in chunk order, so the result is the same
@@ -38,8 +39,11 @@ pub struct Settings {
     pub dx: f64,
     /// Fraction of the DSD weight left out at each end of the radius range.
     pub tail: f64,
-    /// Angular grid as (end angle in degrees, step in degrees) segments from 0°;
-    /// the last must end at 180.
+    /// Angular grid of the forward half as (end angle in degrees, step in
+    /// degrees) segments from 0°; the last must end at 90. The full grid is
+    /// this half and its mirror 180° − θ, so the glory is resolved as finely
+    /// as the forward peak, and each pair (θ, 180° − θ) costs one Mie sum
+    /// (π_n and τ_n are even or odd in cos θ).
     pub grid_deg: Vec<(f64, f64)>,
 }
 
@@ -53,29 +57,27 @@ impl Default for Settings {
     }
 }
 
-/// The default angular grid: 0.01° to 1°, 0.02° to 3°, 0.05° to 10°, 0.1° to
-/// 30°, 0.25° to 170°, 0.1° to 177°, 0.02° to 180° (1 321 nodes).
+/// The default half grid: 0.01° steps to 1°, 0.02° to 3°, 0.05° to 10°, 0.1°
+/// to 30°, 0.25° to 90°, mirrored about 90° (1 561 nodes in all).
 pub fn default_grid_deg() -> Vec<(f64, f64)> {
     vec![
         (1.0, 0.01),
         (3.0, 0.02),
         (10.0, 0.05),
         (30.0, 0.1),
-        (170.0, 0.25),
-        (177.0, 0.1),
-        (180.0, 0.02),
+        (90.0, 0.25),
     ]
 }
 
 impl Settings {
-    /// Node angles in degrees, ascending from 0 to 180, with `extra` angles
-    /// (e.g. the truncation cone) inserted.
+    /// Node angles in degrees, ascending from 0 to 180: the half grid, its
+    /// mirror, and `extra` angles (e.g. the truncation cone) with their mirrors.
     pub fn angles_deg(&self, extra: &[f64]) -> Result<Vec<f64>> {
         let bad = |m: String| Error::arg("optics angular grid", m, "use Settings::default()");
-        let mut out = vec![0.0];
+        let mut half = vec![0.0];
         let mut start = 0.0;
         for &(end, step) in &self.grid_deg {
-            if !(end > start && end <= 180.0 && step > 0.0 && step.is_finite()) {
+            if !(end > start && end <= 90.0 && step > 0.0 && step.is_finite()) {
                 return Err(bad(format!("bad segment ({end}, {step}) after {start}°")));
             }
             let n = ((end - start) / step).round().max(1.0) as usize;
@@ -83,16 +85,23 @@ impl Settings {
                 return Err(bad("more than 10⁶ angles in one segment".into()));
             }
             for i in 1..=n {
-                out.push(start + (end - start) * i as f64 / n as f64);
+                half.push(start + (end - start) * i as f64 / n as f64);
             }
             start = end;
         }
-        if start != 180.0 {
-            return Err(bad(format!("grid ends at {start}°, must end at 180°")));
+        if start != 90.0 {
+            return Err(bad(format!("half grid ends at {start}°, must end at 90°")));
         }
-        out.extend(extra.iter().copied().filter(|a| *a > 0.0 && *a < 180.0));
-        out.sort_by(f64::total_cmp);
-        out.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+        half.extend(
+            extra
+                .iter()
+                .map(|a| a.min(180.0 - a))
+                .filter(|a| *a > 0.0 && *a <= 90.0),
+        );
+        half.sort_by(f64::total_cmp);
+        half.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+        let mut out = half.clone();
+        out.extend(half.iter().rev().filter(|a| **a < 90.0).map(|a| 180.0 - a));
         Ok(out)
     }
 
@@ -183,18 +192,32 @@ pub fn radius_nodes(dsd: &Dsd, k_per_um: f64, settings: &Settings) -> Vec<(f64, 
         .collect()
 }
 
-/// Σ over n of |S1|² + |S2|² at one angle, with the coefficients pre-scaled by
-/// (2n+1)/(n(n+1)); four independent lanes so the loop vectorises, summed in a
-/// fixed order.
+/// |S1|² + |S2|² at μ and at −μ from one pass over n. The coefficients are
+/// pre-scaled by (2n+1)/(n(n+1)); π_n(−μ) = (−1)^(n−1) π_n(μ) and
+/// τ_n(−μ) = (−1)^n τ_n(μ), so the sums split by the parity of n give both
+/// angles. Four independent lanes (n = 4c + l + 1, so lane l has the parity of
+/// l + 1) let the loop vectorise; lanes are combined in a fixed order.
 #[inline]
-fn intensity(ar: &[f64], ai: &[f64], br: &[f64], bi: &[f64], pi: &[f64], tau: &[f64]) -> f64 {
+fn intensity_pair(
+    ar: &[f64],
+    ai: &[f64],
+    br: &[f64],
+    bi: &[f64],
+    pi: &[f64],
+    tau: &[f64],
+) -> (f64, f64) {
     const L: usize = 4;
     let n = ar.len();
     let (pi, tau, ai, br, bi) = (&pi[..n], &tau[..n], &ai[..n], &br[..n], &bi[..n]);
-    let mut s1r = [0.0; L];
-    let mut s1i = [0.0; L];
-    let mut s2r = [0.0; L];
-    let mut s2i = [0.0; L];
+    // Σ A π, Σ B τ, Σ A τ, Σ B π (real and imaginary parts), per lane
+    let mut apr = [0.0; L];
+    let mut api = [0.0; L];
+    let mut btr = [0.0; L];
+    let mut bti = [0.0; L];
+    let mut atr = [0.0; L];
+    let mut ati = [0.0; L];
+    let mut bpr = [0.0; L];
+    let mut bpi = [0.0; L];
     let body = n / L * L;
     for (((((a_r, a_i), b_r), b_i), p), t) in ar[..body]
         .chunks_exact(L)
@@ -205,26 +228,56 @@ fn intensity(ar: &[f64], ai: &[f64], br: &[f64], bi: &[f64], pi: &[f64], tau: &[
         .zip(tau[..body].chunks_exact(L))
     {
         for l in 0..L {
-            s1r[l] += a_r[l] * p[l] + b_r[l] * t[l];
-            s1i[l] += a_i[l] * p[l] + b_i[l] * t[l];
-            s2r[l] += a_r[l] * t[l] + b_r[l] * p[l];
-            s2i[l] += a_i[l] * t[l] + b_i[l] * p[l];
+            apr[l] += a_r[l] * p[l];
+            api[l] += a_i[l] * p[l];
+            btr[l] += b_r[l] * t[l];
+            bti[l] += b_i[l] * t[l];
+            atr[l] += a_r[l] * t[l];
+            ati[l] += a_i[l] * t[l];
+            bpr[l] += b_r[l] * p[l];
+            bpi[l] += b_i[l] * p[l];
         }
     }
-    let (mut r1, mut i1, mut r2, mut i2) = (0.0, 0.0, 0.0, 0.0);
+    // (S1 re, S1 im, S2 re, S2 im) forward (μ) and mirrored (−μ)
+    let mut f = [0.0; 4];
+    let mut m = [0.0; 4];
+    let mut add = |odd: bool, v: [f64; 8]| {
+        let [apr, api, btr, bti, atr, ati, bpr, bpi] = v;
+        f[0] += apr + btr;
+        f[1] += api + bti;
+        f[2] += atr + bpr;
+        f[3] += ati + bpi;
+        let s = if odd { 1.0 } else { -1.0 };
+        m[0] += s * (apr - btr);
+        m[1] += s * (api - bti);
+        m[2] += s * (bpr - atr);
+        m[3] += s * (bpi - ati);
+    };
     for l in 0..L {
-        r1 += s1r[l];
-        i1 += s1i[l];
-        r2 += s2r[l];
-        i2 += s2i[l];
+        add(
+            l % 2 == 0,
+            [
+                apr[l], api[l], btr[l], bti[l], atr[l], ati[l], bpr[l], bpi[l],
+            ],
+        );
     }
     for j in body..n {
-        r1 += ar[j] * pi[j] + br[j] * tau[j];
-        i1 += ai[j] * pi[j] + bi[j] * tau[j];
-        r2 += ar[j] * tau[j] + br[j] * pi[j];
-        i2 += ai[j] * tau[j] + bi[j] * pi[j];
+        add(
+            j % 2 == 0,
+            [
+                ar[j] * pi[j],
+                ai[j] * pi[j],
+                br[j] * tau[j],
+                bi[j] * tau[j],
+                ar[j] * tau[j],
+                ai[j] * tau[j],
+                br[j] * pi[j],
+                bi[j] * pi[j],
+            ],
+        );
     }
-    r1 * r1 + i1 * i1 + r2 * r2 + i2 * i2
+    let norm = |v: [f64; 4]| v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3];
+    (norm(f), norm(m))
 }
 
 /// The raw DSD integrals for one wavelength.
@@ -246,14 +299,31 @@ fn integrate(
     let r_max = nodes.last().map(|n| n.0).unwrap_or(0.0);
     let n_max = series_length(k * r_max);
     let na = angles_rad.len();
-    // π_n(μ_j), τ_n(μ_j) for n = 1..=n_max, row j contiguous.
-    let mut pi_t = vec![0.0; na * n_max];
-    let mut tau_t = vec![0.0; na * n_max];
+    // Pairs (θ_j, θ_k = π − θ_j) share one Mie sum; unpaired angles stand alone.
+    let mut primaries: Vec<(usize, Option<usize>)> = Vec::new();
+    let mut used = vec![false; na];
+    for j in 0..na {
+        if used[j] {
+            continue;
+        }
+        used[j] = true;
+        let k = na - 1 - j;
+        if k > j && !used[k] && (angles_rad[j] + angles_rad[k] - PI).abs() < 1e-12 {
+            used[k] = true;
+            primaries.push((j, Some(k)));
+        } else {
+            primaries.push((j, None));
+        }
+    }
+    let np = primaries.len();
+    // π_n(μ_j), τ_n(μ_j) for n = 1..=n_max at each primary angle, row contiguous.
+    let mut pi_t = vec![0.0; np * n_max];
+    let mut tau_t = vec![0.0; np * n_max];
     pi_t.par_chunks_mut(n_max)
         .zip(tau_t.par_chunks_mut(n_max))
-        .zip(angles_rad.par_iter())
-        .for_each(|((pr, tr), &th)| {
-            let mu = theta_to_mu(th);
+        .zip(primaries.par_iter())
+        .for_each(|((pr, tr), &(j, _))| {
+            let mu = theta_to_mu(angles_rad[j]);
             let (mut prev, mut cur) = (0.0f64, 1.0f64);
             for i in 0..n_max {
                 let n = (i + 1) as f64;
@@ -300,17 +370,20 @@ fn integrate(
                     bi.push(c.b[i].im * f);
                 }
                 let wk = w / (k * k);
-                for (j, acc) in s.intensity.iter_mut().enumerate() {
-                    let row = j * n_max;
-                    *acc += wk
-                        * intensity(
-                            &ar,
-                            &ai,
-                            &br,
-                            &bi,
-                            &pi_t[row..row + nn],
-                            &tau_t[row..row + nn],
-                        );
+                for (q, &(j, mirror)) in primaries.iter().enumerate() {
+                    let row = q * n_max;
+                    let (fw, bw) = intensity_pair(
+                        &ar,
+                        &ai,
+                        &br,
+                        &bi,
+                        &pi_t[row..row + nn],
+                        &tau_t[row..row + nn],
+                    );
+                    s.intensity[j] += wk * fw;
+                    if let Some(k) = mirror {
+                        s.intensity[k] += wk * bw;
+                    }
                 }
             }
             Ok(s)
@@ -479,4 +552,65 @@ pub fn water_cloud_spectrum(
             o
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paired_sum_matches_direct_amplitudes_at_both_angles() {
+        for x in [3.7, 50.0, 123.4] {
+            let c = mie_coefficients(x, Complex::new(1.33, -1e-3)).unwrap();
+            let nn = c.a.len();
+            let f = |i: usize| {
+                let n = (i + 1) as f64;
+                (2.0 * n + 1.0) / (n * (n + 1.0))
+            };
+            let ar: Vec<f64> = (0..nn).map(|i| c.a[i].re * f(i)).collect();
+            let ai: Vec<f64> = (0..nn).map(|i| c.a[i].im * f(i)).collect();
+            let br: Vec<f64> = (0..nn).map(|i| c.b[i].re * f(i)).collect();
+            let bi: Vec<f64> = (0..nn).map(|i| c.b[i].im * f(i)).collect();
+            for mu in [1.0, 0.93, 0.3, 0.0, -0.2] {
+                let (mut pi, mut tau) = (vec![0.0; nn], vec![0.0; nn]);
+                let (mut prev, mut cur) = (0.0f64, 1.0f64);
+                for i in 0..nn {
+                    let n = (i + 1) as f64;
+                    pi[i] = cur;
+                    tau[i] = n * mu * cur - (n + 1.0) * prev;
+                    let next = ((2.0 * n + 1.0) * mu * cur - (n + 1.0) * prev) / n;
+                    prev = cur;
+                    cur = next;
+                }
+                let (fw, bw) = intensity_pair(&ar, &ai, &br, &bi, &pi, &tau);
+                let direct = |m: f64| {
+                    let (s1, s2) = c.amplitudes(m);
+                    s1.norm_sqr() + s2.norm_sqr()
+                };
+                assert!(
+                    (fw - direct(mu)).abs() <= 1e-10 * direct(mu),
+                    "x={x} μ={mu}"
+                );
+                assert!(
+                    (bw - direct(-mu)).abs() <= 1e-9 * direct(-mu),
+                    "x={x} −μ={mu}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn grid_is_mirrored_and_resolves_both_peaks() {
+        let a = Settings::default().angles_deg(&[5.0]).unwrap();
+        assert_eq!(a.len(), 1561);
+        assert_eq!((a[0], a[a.len() - 1]), (0.0, 180.0));
+        for (x, y) in a.iter().zip(a.iter().rev()) {
+            assert!((x + y - 180.0).abs() < 1e-12);
+        }
+        assert!(a.windows(2).all(|w| w[1] > w[0]));
+        assert!(a[1] <= 0.01 + 1e-12 && 180.0 - a[a.len() - 2] <= 0.01 + 1e-12);
+        assert!(a.contains(&5.0) && a.contains(&175.0));
+        let b = Settings::default().angles_deg(&[7.31]).unwrap();
+        assert_eq!(b.len(), 1563);
+    }
 }
