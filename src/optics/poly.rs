@@ -32,6 +32,10 @@ use crate::{Error, Result};
 use rayon::prelude::*;
 use std::f64::consts::PI;
 
+/// Largest number of (Mie term × angle pair × radius) products one
+/// wavelength may cost (about a minute of CPU; the default cloud needs 3–6·10⁸, r_e = 20 µm 6·10⁹).
+pub const MAX_WORK: f64 = 2e10;
+
 /// Numerical settings of the polydisperse integration.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Settings {
@@ -106,11 +110,11 @@ impl Settings {
     }
 
     fn validate(&self) -> Result<()> {
-        if !(self.dx > 0.0 && self.dx <= 10.0) {
+        if !(self.dx >= 1e-3 && self.dx <= 10.0) {
             return Err(Error::arg(
                 "Settings.dx",
-                format!("must be in (0, 10], got {}", self.dx),
-                "use 0.1",
+                format!("must be in [0.001, 10], got {}", self.dx),
+                "use 0.05",
             ));
         }
         if !(self.tail > 0.0 && self.tail < 0.01) {
@@ -316,6 +320,24 @@ fn integrate(
         }
     }
     let np = primaries.len();
+    // Refuse jobs that would run for many minutes (e.g. r_e of hundreds of µm)
+    // instead of appearing to hang: the cost is Σ_radii N(x) per angle pair.
+    let work: f64 = nodes
+        .iter()
+        .map(|n| series_length(k * n.0) as f64)
+        .sum::<f64>()
+        * np as f64;
+    if work > MAX_WORK {
+        return Err(Error::arg(
+            "droplet size distribution",
+            format!(
+                "{} radii up to {:.0} µm × {np} angles need {work:.1e} Mie terms (limit {MAX_WORK:.0e})",
+                nodes.len(),
+                r_max
+            ),
+            "use cloud-droplet sizes (--re-um ≤ 30), or from Rust a coarser Settings.dx",
+        ));
+    }
     // π_n(μ_j), τ_n(μ_j) for n = 1..=n_max at each primary angle, row contiguous.
     let mut pi_t = vec![0.0; np * n_max];
     let mut tau_t = vec![0.0; np * n_max];
