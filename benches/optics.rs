@@ -50,13 +50,19 @@ fn per_call(c: &mut Criterion) {
     let mut u = 0.0f64;
     g.bench_function("tabulated_sample_cos", |b| {
         b.iter(|| {
-            u = (u + 0.618_033_988_749_895) % 1.0;
+            u += 0.618_033_988_749_895;
+            if u >= 1.0 {
+                u -= 1.0;
+            }
             t.sample_cos(black_box(u))
         })
     });
     g.bench_function("tabulated_eval", |b| {
         b.iter(|| {
-            u = (u + 0.618_033_988_749_895) % 1.0;
+            u += 0.618_033_988_749_895;
+            if u >= 1.0 {
+                u -= 1.0;
+            }
             t.eval(black_box(2.0 * u - 1.0))
         })
     });
@@ -64,7 +70,10 @@ fn per_call(c: &mut Criterion) {
     let mut v = 0.0f32;
     g.bench_function("rgb_lut_eval_cos_f32", |b| {
         b.iter(|| {
-            v = (v + 0.618_034) % 1.0;
+            v += 0.618_034;
+            if v >= 1.0 {
+                v -= 1.0;
+            }
             lut.eval_cos(black_box(2.0 * v - 1.0))
         })
     });

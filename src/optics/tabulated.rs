@@ -27,7 +27,14 @@ pub struct TabulatedPhase {
     cdf: Vec<f64>,
     g: f64,
     raw_integral: f64,
+    /// guide_mu[b] = partition_point(μ_i ≤ −1 + 2b/M): narrows the segment search.
+    guide_mu: Vec<u32>,
+    /// guide_cdf[b] = partition_point(cdf_i ≤ b/M).
+    guide_cdf: Vec<u32>,
 }
+
+/// Number of guide buckets (a power of two, so u·M and b/M are exact).
+const GUIDE: usize = 4096;
 
 /// Exact 2π ∫ over one linear segment.
 fn seg_mass(h: f64, p0: f64, p1: f64) -> f64 {
@@ -103,12 +110,26 @@ impl TabulatedPhase {
         // acc is 1 up to rounding; make the last entry exactly 1 so u < 1 always lands.
         let last = cdf.len() - 1;
         cdf[last] = 1.0;
+        let guide_mu = (0..=GUIDE)
+            .map(|b| {
+                let m = -1.0 + 2.0 * (b as f64 / GUIDE as f64);
+                mu_s.partition_point(|&x| x <= m) as u32
+            })
+            .collect();
+        let guide_cdf = (0..=GUIDE)
+            .map(|b| {
+                let u = b as f64 / GUIDE as f64;
+                cdf.partition_point(|&c| c <= u) as u32
+            })
+            .collect();
         Ok(TabulatedPhase {
             mu: mu_s,
             p: p_n,
             cdf,
             g: gm / acc,
             raw_integral: total,
+            guide_mu,
+            guide_cdf,
         })
     }
 
@@ -150,9 +171,24 @@ impl TabulatedPhase {
     }
 
     fn segment(&self, mu: f64) -> usize {
-        // index i with mu[i] ≤ μ ≤ mu[i+1]
-        let i = self.mu.partition_point(|&m| m <= mu);
+        // index i with mu[i] ≤ μ ≤ mu[i+1]: the global partition point, found
+        // in the guide's bucket widened by one on each side (the bucket index
+        // of μ can be off by one through the rounding of μ + 1).
+        let b = ((mu + 1.0) * (GUIDE as f64 / 2.0)) as usize; // NaN → 0
+        let lo = self.guide_mu[b.saturating_sub(1).min(GUIDE)] as usize;
+        let hi = self.guide_mu[(b + 2).min(GUIDE)] as usize;
+        let i = lo + self.mu[lo..hi].partition_point(|&m| m <= mu);
         i.clamp(1, self.mu.len() - 1) - 1
+    }
+
+    fn cdf_segment(&self, u: f64) -> usize {
+        // first segment i with cdf[i+1] > u (skips zero-mass segments); u·M
+        // is exact (M a power of two), so u's bucket brackets the global
+        // partition point exactly.
+        let b = ((u * GUIDE as f64) as usize).min(GUIDE - 1);
+        let (lo, hi) = (self.guide_cdf[b] as usize, self.guide_cdf[b + 1] as usize);
+        let k = lo + self.cdf[lo..hi].partition_point(|&c| c <= u);
+        k.clamp(1, self.mu.len() - 1) - 1
     }
 
     /// Cumulative 2π ∫_{−1}^{μ} p dμ' (0 at μ = −1, 1 at μ = 1).
@@ -281,9 +317,7 @@ impl PhaseFunction for TabulatedPhase {
     /// quadratic CDF.
     fn sample_cos(&self, u: f64) -> f64 {
         let u = u.clamp(0.0, 1.0);
-        // first segment i with cdf[i+1] > u (skips zero-mass segments)
-        let k = self.cdf.partition_point(|&c| c <= u);
-        let i = k.clamp(1, self.mu.len() - 1) - 1;
+        let i = self.cdf_segment(u);
         let (m0, m1) = (self.mu[i], self.mu[i + 1]);
         let h = m1 - m0;
         let (p0, p1) = (self.p[i], self.p[i + 1]);
@@ -327,6 +361,30 @@ mod tests {
         assert!((m[2] - 0.64).abs() < 1e-3 && (m[3] - 0.512).abs() < 1e-3);
         assert!((t.raw_integral() - 1.0).abs() < 1e-4);
         assert!((t.cdf(1.0) - 1.0).abs() < 1e-15 && t.cdf(-1.0) == 0.0);
+    }
+
+    #[test]
+    fn guided_search_equals_global_search() {
+        let t = hg_table(0.95, 3000);
+        let mut r = crate::rng::Rng::new(5);
+        for i in 0..200_000 {
+            let u = if i < 5000 { i as f64 / 5000.0 } else { r.f64() };
+            let k = t.cdf.partition_point(|&c| c <= u).clamp(1, t.mu.len() - 1) - 1;
+            assert_eq!(t.cdf_segment(u), k, "u = {u}");
+            let m = if i % 2 == 0 {
+                2.0 * u - 1.0
+            } else {
+                1.0 - 1e-7 * u
+            };
+            let g = t.mu.partition_point(|&x| x <= m).clamp(1, t.mu.len() - 1) - 1;
+            assert_eq!(t.segment(m), g, "μ = {m}");
+        }
+        for m in [-1.0, 1.0, t.mu[17], t.mu[t.mu.len() - 2]] {
+            let g = t.mu.partition_point(|&x| x <= m).clamp(1, t.mu.len() - 1) - 1;
+            assert_eq!(t.segment(m), g);
+        }
+        assert!(t.eval(f64::NAN).is_nan() || t.eval(f64::NAN).is_finite());
+        assert!(t.sample_cos(f64::NAN).is_finite());
     }
 
     #[test]
