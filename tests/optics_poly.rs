@@ -318,12 +318,9 @@ fn bad_inputs_are_errors_not_panics() {
 fn f32_rgb_lookup_matches_the_f64_tables() {
     use cloudref::optics::lut::{texel_theta, RgbPhaseLut, LUT_SIZE};
     let o = rgb();
-    let lut = RgbPhaseLut::new(
-        [&o[0].phase_full, &o[1].phase_full, &o[2].phase_full],
-        [650.0, 550.0, 450.0],
-        LUT_SIZE,
-    )
-    .unwrap();
+    let lut = RgbPhaseLut::from_optics(o, true, LUT_SIZE).unwrap();
+    assert_eq!(lut.wavelengths_nm, [650.0, 550.0, 450.0]);
+    assert!(RgbPhaseLut::from_optics(&o[..2], true, LUT_SIZE).is_err());
     assert_eq!(lut.len(), 2048);
     // texel spacing: ≤ 0.015° at 1°, ≤ 0.2° at 180°
     let spacing = |i: usize| (texel_theta(i + 1, LUT_SIZE) - texel_theta(i, LUT_SIZE)).to_degrees();

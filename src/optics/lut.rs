@@ -28,6 +28,7 @@
 //! ~0.02° all read texel 0 — the same on CPU and GPU.
 
 use super::phase_fn::PhaseFunction;
+use super::poly::PolyOptics;
 use super::tabulated::TabulatedPhase;
 use crate::{Error, Result};
 
@@ -67,6 +68,40 @@ impl RgbPhaseLut {
             texels,
             wavelengths_nm,
         })
+    }
+
+    /// The texture of three [`PolyOptics`] (R, G, B order): their full Mie
+    /// phase functions when `full` (single scattering, as in the paper), else
+    /// their `phase` (truncated when they were computed with a cone).
+    pub fn from_optics(optics: &[PolyOptics], full: bool, n: usize) -> Result<Self> {
+        if optics.len() != 3 {
+            return Err(Error::arg(
+                "phase LUT",
+                format!(
+                    "needs exactly 3 wavelengths (R, G, B), got {}",
+                    optics.len()
+                ),
+                "compute optics at e.g. 650, 550, 450 nm",
+            ));
+        }
+        fn pick(o: &PolyOptics, full: bool) -> &TabulatedPhase {
+            if full {
+                &o.phase_full
+            } else {
+                &o.phase
+            }
+        }
+        let p = [
+            pick(&optics[0], full),
+            pick(&optics[1], full),
+            pick(&optics[2], full),
+        ];
+        let w = [
+            optics[0].wavelength_nm,
+            optics[1].wavelength_nm,
+            optics[2].wavelength_nm,
+        ];
+        Self::new(p, w, n)
     }
 
     /// Number of texels N.
