@@ -369,3 +369,39 @@ fn table_file_round_trip_of_the_rgb_cloud() {
         assert!((tab.eval_theta(th) - want).abs() <= 1e-12 * want, "{deg}°");
     }
 }
+
+/// Thorough variant (about a minute): the default dx = 0.05 against dx = 0.0125 at all three
+/// RGB wavelengths. Run with `cargo test --release --test optics_poly -- --ignored`.
+#[test]
+#[ignore]
+fn thorough_default_dx_is_converged_at_every_wavelength() {
+    for wl in [650.0, 550.0, 450.0] {
+        let run = |dx: f64| {
+            water_cloud(
+                &Dsd::default(),
+                wl,
+                0.0,
+                &Settings {
+                    dx,
+                    ..Settings::default()
+                },
+            )
+            .unwrap()
+        };
+        let (a, b) = (run(0.05), run(0.0125));
+        let (va, vb) = (a.phase.values(), b.phase.values());
+        let rms = (va
+            .iter()
+            .zip(vb)
+            .map(|(x, y)| ((x - y) / y).powi(2))
+            .sum::<f64>()
+            / va.len() as f64)
+            .sqrt();
+        println!("{wl} nm: rms relative difference dx 0.05 vs 0.0125 = {rms:.3e}");
+        assert!(rms < 3e-3, "{wl} nm: {rms}");
+        assert!(
+            (a.g - b.g).abs() < 2e-4
+                && (a.extinction_mie_per_m / b.extinction_mie_per_m - 1.0).abs() < 2e-4
+        );
+    }
+}
