@@ -18,5 +18,6 @@ pub mod optics;
 pub mod plot;
 pub mod progress;
 pub mod rng;
+pub mod transport;
 
 pub use error::{Error, Result};
