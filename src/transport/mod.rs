@@ -26,14 +26,14 @@
 pub mod flux;
 pub mod medium;
 pub mod stats;
-// pub mod table;
+pub mod table;
 pub mod view;
 pub mod walk;
 
 pub use flux::{simulate_fluxes, FluxOptions, FluxResult};
 pub use medium::{Medium, PhaseSpec, DEFAULT_EXTINCTION_PER_M};
 pub use stats::{GroupEstimate, Moments, StopReason};
-// TABLEUSE
+pub use table::{Canonical, CellRecord, Grid, TableAxis, TableHeader, TransportTable};
 pub use view::{simulate_view, CellResult, ViewConfig, ViewOptions, ViewRequest};
 
 /// The number of scattering-order groups: order 1 plus the paper's 8 groups.

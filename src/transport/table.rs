@@ -1,0 +1,671 @@
+//! The canonical transport tables ⟨T, c_x, c_z, σ⟩(φ_V, ψ_V, φ_L, d, t) per
+//! order group, their binary file format, and their lookup.
+//!
+//! # Axes (in this order; each sampled uniformly in its *coordinate*)
+//! | axis | quantity | coordinate | range |
+//! |---|---|---|---|
+//! | 0 | view zenith φ_V = angle(u, n) | φ_V = acos μ_V | [0, π] |
+//! | 1 | view azimuth ψ_V from the sun's | \|ψ_V\| | [0, π] |
+//! | 2 | sun zenith φ_L | φ_L = acos μ_L | [0, π/2] |
+//! | 3 | depth d of p | q = acos(1 − 2d/t)/π | [0, 1] |
+//! | 4 | slab thickness t | ln t | [ln t_min, ln t_max] |
+//!
+//! Angles are sampled uniformly in angle (the low orders' forward and
+//! backward lobes are features in angle, not in cosine). The depth uses a
+//! Chebyshev-like coordinate that puts samples densely near both faces,
+//! where T changes on the scale of one mean free path, and sparsely in the
+//! diffusive middle. Thickness is log-spaced. Only |ψ_V| is stored: T, c_z
+//! and σ are even in ψ_V and c_x is odd (mirror symmetry about the sun's
+//! plane), which the lookup applies. The row φ_L = π/2 (grazing sun) is not
+//! simulated: T = 0 there exactly, and c, σ repeat the previous row.
+//! Lengths (d, t, c, σ) are optical depths of the **physical** medium
+//! (κ of the full phase function, `extinction_convention` in the header).
+//!
+//! # Lookup: GPU texture semantics
+//! For an axis of n samples over [lo, hi] and a coordinate x, the texel-space
+//! position is f = clamp((x − lo)/(hi − lo)·(n − 1), 0, n − 1) (the
+//! normalised texture coordinate (f + 0.5)/n with texel centres on the
+//! samples, clamp-to-edge); i0 = min(⌊f⌋, n − 2), w = f − i0 (n = 1: i0 = 0,
+//! w = 0). The value is the multilinear blend of the 2⁵ corner texels with
+//! weights Π (1 − w_a or w_a), computed in f32 in the fixed corner order
+//! given by the bits of the corner index (bit a set = upper sample of axis a).
+//! Inputs beyond an axis end are clamped to it. Hardware texture filtering
+//! quantises w to 8 bits on most GPUs; a bit-exact port does the blend in
+//! the shader as written here.
+
+#![allow(clippy::needless_range_loop)] // index arithmetic over the 5 axes reads clearer with indices
+
+use super::{N_GROUPS, ORDER_GROUPS};
+use crate::{Error, Result};
+use half::f16;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+use std::path::Path;
+
+/// File magic: the first 8 bytes of every table file.
+pub const MAGIC: [u8; 8] = *b"CLDREFTT";
+/// Format version written and accepted by this build.
+pub const FORMAT_VERSION: u32 = 1;
+/// Version of the generator (simulator + table layout) that fills the values.
+pub const GENERATOR_VERSION: &str = concat!("cloudref ", env!("CARGO_PKG_VERSION"), " transport/1");
+/// The 4 quantities stored per group, in order.
+pub const FIELDS: [&str; 4] = ["T", "cx", "cz", "sigma"];
+/// The extinction convention of the stored lengths.
+pub const EXTINCTION_CONVENTION: &str =
+    "optical depth of the physical medium (extinction of the full, untruncated phase function)";
+
+/// A table's sampling and simulation parameters (a preset or a TOML file).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Grid {
+    /// Phase function spec (`iso`, `hg:G`, `mie`, `mie-full`).
+    pub phase: String,
+    /// Samples of φ_V over [0, π] (≥ 2).
+    pub n_phi_v: usize,
+    /// Samples of |ψ_V| over [0, π] (≥ 2).
+    pub n_psi: usize,
+    /// Samples of φ_L over [0, π/2] (≥ 2; the last, π/2, is the T = 0 row).
+    pub n_phi_l: usize,
+    /// Samples of the depth coordinate over [0, 1] (≥ 2).
+    pub n_d: usize,
+    /// Samples of ln t (≥ 2).
+    pub n_t: usize,
+    /// Thinnest slab (physical optical depth).
+    pub t_min: f64,
+    /// Thickest slab (physical optical depth).
+    pub t_max: f64,
+    /// Path budget per cell (a cell is one (φ_V, d, t); it serves all (ψ_V, φ_L)).
+    pub max_paths: u64,
+    /// Paths before the stopping rule is first checked.
+    pub min_paths: u64,
+    /// Target relative half-width of the 95 % CI (the paper's 0.05).
+    pub target_rel_ci: f64,
+}
+
+impl Grid {
+    /// A named preset: `ci` (a tiny HG grid that CI regenerates bit for bit),
+    /// `default` (the table shipped in `data/`, 3.5 MB) or `fine` (a cluster
+    /// job: 5° angles, 12 depths and thicknesses; see `docs/cluster.md`).
+    pub fn preset(name: &str) -> Result<Grid> {
+        let g = |n_phi_v, n_psi, n_phi_l, n_d, n_t, t_min, t_max, max_paths, min_paths| Grid {
+            phase: "mie".into(),
+            n_phi_v,
+            n_psi,
+            n_phi_l,
+            n_d,
+            n_t,
+            t_min,
+            t_max,
+            max_paths,
+            min_paths,
+            target_rel_ci: 0.05,
+        };
+        match name {
+            "ci" => Ok(Grid {
+                phase: "hg:0.85".into(),
+                ..g(3, 2, 3, 3, 2, 0.5, 8.0, 512, 256)
+            }),
+            "default" => Ok(g(13, 5, 7, 6, 6, 0.5, 128.0, 16384, 2048)),
+            "fine" => Ok(g(37, 13, 19, 12, 12, 0.25, 256.0, 1 << 20, 8192)),
+            _ => Err(Error::arg(
+                "--grid",
+                format!("unknown preset '{name}'"),
+                "use ci, default, fine, or a TOML file with the Grid fields",
+            )),
+        }
+    }
+
+    /// Reads a grid from a TOML file.
+    pub fn from_toml_file(path: &Path) -> Result<Grid> {
+        let s = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let g: Grid = toml::from_str(&s).map_err(|e| {
+            Error::input(
+                path,
+                "grid",
+                e.to_string(),
+                "see docs/transport.md for the Grid fields",
+            )
+        })?;
+        g.validate()
+            .map_err(|e| Error::input(path, "grid", e.to_string(), ""))?;
+        Ok(g)
+    }
+
+    /// Checks the ranges.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |f: &str, m: String| Err(Error::arg(f.to_string(), m, ""));
+        for (f, n) in [
+            ("n_phi_v", self.n_phi_v),
+            ("n_psi", self.n_psi),
+            ("n_phi_l", self.n_phi_l),
+            ("n_d", self.n_d),
+            ("n_t", self.n_t),
+        ] {
+            if !(2..=512).contains(&n) {
+                return bad(f, format!("must be in [2, 512], got {n}"));
+            }
+        }
+        if !(self.t_min > 0.0 && self.t_max > self.t_min && self.t_max <= 1e4) {
+            return bad(
+                "t_min/t_max",
+                format!(
+                    "need 0 < t_min < t_max ≤ 10⁴, got {} / {}",
+                    self.t_min, self.t_max
+                ),
+            );
+        }
+        if self.max_paths < 2 || self.min_paths < 1 {
+            return bad("max_paths", "need max_paths ≥ 2 and min_paths ≥ 1".into());
+        }
+        if !(self.target_rel_ci > 0.0) {
+            return bad("target_rel_ci", "must be > 0".into());
+        }
+        Ok(())
+    }
+
+    /// The 5 axes.
+    pub fn axes(&self) -> [TableAxis; 5] {
+        [
+            TableAxis::new("phi_v", "phi_v = acos(mu_v)", 0.0, PI, self.n_phi_v),
+            TableAxis::new("psi_v", "|psi_v|", 0.0, PI, self.n_psi),
+            TableAxis::new("phi_l", "phi_l = acos(mu_l)", 0.0, PI / 2.0, self.n_phi_l),
+            TableAxis::new("d", "q = acos(1 - 2 d/t)/pi", 0.0, 1.0, self.n_d),
+            TableAxis::new("t", "ln t", self.t_min.ln(), self.t_max.ln(), self.n_t),
+        ]
+    }
+
+    /// Number of cells (simulation units): n_phi_v · n_d · n_t.
+    pub fn n_cells(&self) -> usize {
+        self.n_phi_v * self.n_d * self.n_t
+    }
+
+    /// Number of table entries per group: the product of the axis sizes.
+    pub fn n_entries(&self) -> usize {
+        self.n_phi_v * self.n_psi * self.n_phi_l * self.n_d * self.n_t
+    }
+
+    /// The (i_phi_v, i_d, i_t) of cell `c` (φ_V fastest).
+    pub fn cell_indices(&self, c: usize) -> (usize, usize, usize) {
+        (
+            c % self.n_phi_v,
+            (c / self.n_phi_v) % self.n_d,
+            c / (self.n_phi_v * self.n_d),
+        )
+    }
+}
+
+/// One table axis: `n` samples uniform in `coordinate` over [lo, hi].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TableAxis {
+    /// Axis name.
+    pub name: String,
+    /// The coordinate in which samples are uniform (formula).
+    pub coordinate: String,
+    /// Coordinate of the first sample.
+    pub lo: f64,
+    /// Coordinate of the last sample.
+    pub hi: f64,
+    /// Number of samples.
+    pub n: usize,
+}
+
+impl TableAxis {
+    fn new(name: &str, coordinate: &str, lo: f64, hi: f64, n: usize) -> Self {
+        TableAxis {
+            name: name.into(),
+            coordinate: coordinate.into(),
+            lo,
+            hi,
+            n,
+        }
+    }
+    /// The coordinate of sample `i`.
+    pub fn at(&self, i: usize) -> f64 {
+        if self.n == 1 {
+            self.lo
+        } else {
+            self.lo + (self.hi - self.lo) * i as f64 / (self.n - 1) as f64
+        }
+    }
+    /// Texel position: lower index and weight (GPU clamp-to-edge rule, f32).
+    #[inline]
+    pub fn locate(&self, x: f32) -> (usize, f32) {
+        if self.n < 2 {
+            return (0, 0.0);
+        }
+        let lo = self.lo as f32;
+        let span = (self.hi - self.lo) as f32;
+        let nm1 = (self.n - 1) as f32;
+        let f = ((x - lo) / span * nm1).clamp(0.0, nm1);
+        let f = if f.is_nan() { 0.0 } else { f };
+        let i0 = (f.floor() as usize).min(self.n - 2);
+        (i0, f - i0 as f32)
+    }
+}
+
+/// The header of a table file (JSON inside the binary file).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TableHeader {
+    /// The grid (axes sizes, ranges, budgets, phase spec).
+    pub grid: Grid,
+    /// The axes, written out.
+    pub axes: Vec<TableAxis>,
+    /// Phase-function id of the medium actually simulated.
+    pub phase_id: String,
+    /// Truncated fraction f of the phase function (0 for full ones).
+    pub truncation: f64,
+    /// What the lengths are measured in.
+    pub extinction_convention: String,
+    /// Order-group labels.
+    pub groups: Vec<String>,
+    /// Field names per group.
+    pub fields: Vec<String>,
+    /// Random seed.
+    pub seed: u64,
+    /// Generator version.
+    pub generator: String,
+    /// Memory layout of the value arrays.
+    pub layout: String,
+}
+
+/// Per-cell simulation record.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct CellRecord {
+    /// Whether the cell has been computed (false in partial shards).
+    pub done: bool,
+    /// Whether it stopped on the CI criterion (true) or the budget (false).
+    pub converged: bool,
+    /// Paths traced.
+    pub paths: u64,
+    /// Scattering events simulated.
+    pub events: u64,
+}
+
+/// The canonical transport of one group at one input point (f32, lengths in
+/// physical optical depths; c_x across the sun's azimuth, c_z along it).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Canonical {
+    /// T: radiance at p along u per unit perpendicular sun irradiance (sr⁻¹).
+    pub t: f32,
+    /// Collector centre across the sun's azimuth, relative to the foot of p.
+    pub cx: f32,
+    /// Collector centre along the sun's azimuth (toward the sun: positive).
+    pub cz: f32,
+    /// Collector size (T-weighted RMS radius of the entry points).
+    pub sigma: f32,
+}
+
+/// A loaded (or freshly computed) transport table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TransportTable {
+    /// The header.
+    pub header: TableHeader,
+    /// Per-cell records (φ_V fastest, then d, then t).
+    pub cells: Vec<CellRecord>,
+    /// Values: layout `[t][d][phi_l][psi][phi_v][group][field]`.
+    pub values: Vec<f32>,
+    /// Standard errors, same layout; stored as f16 (relative for T, absolute
+    /// for c and σ), so after a load they carry f16 precision (3 digits).
+    pub stderr: Vec<f32>,
+    axes: [TableAxis; 5],
+}
+
+/// The layout string of [`TransportTable::values`].
+pub const LAYOUT: &str =
+    "[t][d][phi_l][psi][phi_v][group][field] little-endian; values f32, stderr f16 (T: relative se/T; c, sigma: absolute)";
+
+impl TransportTable {
+    /// An empty (all cells not done) table for `grid`.
+    pub fn empty(grid: &Grid, phase_id: &str, truncation: f64, seed: u64) -> Self {
+        let axes = grid.axes();
+        let n = grid.n_entries() * N_GROUPS * 4;
+        TransportTable {
+            header: TableHeader {
+                grid: grid.clone(),
+                axes: axes.to_vec(),
+                phase_id: phase_id.into(),
+                truncation,
+                extinction_convention: EXTINCTION_CONVENTION.into(),
+                groups: ORDER_GROUPS.iter().map(|s| s.to_string()).collect(),
+                fields: FIELDS.iter().map(|s| s.to_string()).collect(),
+                seed,
+                generator: GENERATOR_VERSION.into(),
+                layout: LAYOUT.into(),
+            },
+            cells: vec![CellRecord::default(); grid.n_cells()],
+            values: vec![0.0; n],
+            stderr: vec![0.0; n],
+            axes,
+        }
+    }
+
+    /// The grid.
+    pub fn grid(&self) -> &Grid {
+        &self.header.grid
+    }
+
+    /// Whether every cell is computed.
+    pub fn is_complete(&self) -> bool {
+        self.cells.iter().all(|c| c.done)
+    }
+
+    /// Flat index of (i_phi_v, i_psi, i_phi_l, i_d, i_t) → first value of group 0.
+    #[inline]
+    pub fn entry(&self, iv: usize, ip: usize, il: usize, id: usize, it: usize) -> usize {
+        let g = &self.header.grid;
+        ((((it * g.n_d + id) * g.n_phi_l + il) * g.n_psi + ip) * g.n_phi_v + iv) * (N_GROUPS * 4)
+    }
+
+    /// Sample coordinates: φ_V, |ψ_V|, φ_L (radians), d/t, t (optical depth) of an entry.
+    pub fn sample_point(&self, iv: usize, ip: usize, il: usize, id: usize, it: usize) -> [f64; 5] {
+        let a = &self.axes;
+        let q = a[3].at(id);
+        [
+            a[0].at(iv),
+            a[1].at(ip),
+            a[2].at(il),
+            (1.0 - (PI * q).cos()) / 2.0,
+            a[4].at(it).exp(),
+        ]
+    }
+
+    /// The axes.
+    pub fn axes(&self) -> &[TableAxis; 5] {
+        &self.axes
+    }
+
+    /// Serialises to the binary format (see `docs/transport.md`).
+    pub fn to_bytes(&self) -> Result<Vec<u8>> {
+        let header = serde_json::to_vec(&self.header)
+            .map_err(|e| Error::arg("table header", e.to_string(), ""))?;
+        let mut b =
+            Vec::with_capacity(64 + header.len() + self.cells.len() * 18 + self.values.len() * 6);
+        b.extend_from_slice(&MAGIC);
+        b.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+        b.extend_from_slice(&(header.len() as u32).to_le_bytes());
+        b.extend_from_slice(&header);
+        b.extend_from_slice(&(self.cells.len() as u64).to_le_bytes());
+        b.extend_from_slice(&(self.values.len() as u64).to_le_bytes());
+        for c in &self.cells {
+            b.push(c.done as u8);
+            b.push(c.converged as u8);
+            b.extend_from_slice(&c.paths.to_le_bytes());
+            b.extend_from_slice(&c.events.to_le_bytes());
+        }
+        for v in &self.values {
+            b.extend_from_slice(&v.to_le_bytes());
+        }
+        for (i, v) in self.stderr.iter().enumerate() {
+            b.extend_from_slice(&f16::from_f32(stored_stderr(i, *v, self.values[i])).to_le_bytes());
+        }
+        let sum = fnv1a64(&b);
+        b.extend_from_slice(&sum.to_le_bytes());
+        Ok(b)
+    }
+
+    /// Parses the binary format; `file` names the source in errors. Accepts
+    /// partial tables (shards, checkpoints): check [`Self::is_complete`].
+    pub fn from_bytes(b: &[u8], file: &Path) -> Result<Self> {
+        let err = |field: &str, msg: String, fix: &str| Error::input(file, field, msg, fix);
+        let regen = "regenerate it with `cloudref precompute` (or restore the file from git)";
+        if b.len() < 8 || b[..8] != MAGIC {
+            return Err(err(
+                "magic",
+                "not a cloudref transport table (bad magic)".into(),
+                "pass a .ctt file written by `cloudref precompute`",
+            ));
+        }
+        if b.len() < 8 + 4 + 4 + 8 {
+            return Err(err("size", format!("truncated: {} bytes", b.len()), regen));
+        }
+        let version = u32::from_le_bytes([b[8], b[9], b[10], b[11]]);
+        if version != FORMAT_VERSION {
+            return Err(err(
+                "version",
+                format!("format version {version}, this build reads version {FORMAT_VERSION}"),
+                regen,
+            ));
+        }
+        let body = b.len() - 8;
+        let stored = u64::from_le_bytes(
+            b[body..]
+                .try_into()
+                .map_err(|_| err("size", "truncated".into(), regen))?,
+        );
+        if fnv1a64(&b[..body]) != stored {
+            return Err(err(
+                "checksum",
+                "checksum mismatch: the file is corrupt or truncated".into(),
+                regen,
+            ));
+        }
+        let hlen = u32::from_le_bytes([b[12], b[13], b[14], b[15]]) as usize;
+        let mut p = 16usize;
+        let take = |p: &mut usize, n: usize| -> Result<&[u8]> {
+            if *p + n > body {
+                return Err(Error::input(
+                    file,
+                    "size",
+                    "shorter than its header says",
+                    regen,
+                ));
+            }
+            let s = &b[*p..*p + n];
+            *p += n;
+            Ok(s)
+        };
+        let header: TableHeader = serde_json::from_slice(take(&mut p, hlen)?)
+            .map_err(|e| err("header", e.to_string(), regen))?;
+        header
+            .grid
+            .validate()
+            .map_err(|e| err("header.grid", e.to_string(), regen))?;
+        let grid = header.grid.clone();
+        let n_cells = u64::from_le_bytes(
+            take(&mut p, 8)?
+                .try_into()
+                .map_err(|_| err("size", "".into(), regen))?,
+        ) as usize;
+        let n_vals = u64::from_le_bytes(
+            take(&mut p, 8)?
+                .try_into()
+                .map_err(|_| err("size", "".into(), regen))?,
+        ) as usize;
+        let want_vals = grid.n_entries() * N_GROUPS * 4;
+        if n_cells != grid.n_cells() || n_vals != want_vals {
+            return Err(err(
+                "size",
+                format!(
+                    "{n_cells} cells / {n_vals} values, the grid needs {} / {want_vals}",
+                    grid.n_cells()
+                ),
+                regen,
+            ));
+        }
+        if body - p != n_cells * 18 + n_vals * 6 {
+            return Err(err(
+                "size",
+                format!(
+                    "{} data bytes, expected {}",
+                    body - p,
+                    n_cells * 18 + n_vals * 6
+                ),
+                regen,
+            ));
+        }
+        let mut t = TransportTable::empty(&grid, &header.phase_id, header.truncation, header.seed);
+        t.header = header;
+        for c in t.cells.iter_mut() {
+            let r = take(&mut p, 18)?;
+            c.done = r[0] != 0;
+            c.converged = r[1] != 0;
+            c.paths = u64::from_le_bytes(r[2..10].try_into().unwrap_or([0; 8]));
+            c.events = u64::from_le_bytes(r[10..18].try_into().unwrap_or([0; 8]));
+        }
+        let raw = take(&mut p, n_vals * 4)?;
+        for (v, ch) in t.values.iter_mut().zip(raw.chunks_exact(4)) {
+            *v = f32::from_le_bytes([ch[0], ch[1], ch[2], ch[3]]);
+        }
+        let raw = take(&mut p, n_vals * 2)?;
+        for (i, ch) in raw.chunks_exact(2).enumerate() {
+            let x = f16::from_le_bytes([ch[0], ch[1]]).to_f32();
+            t.stderr[i] = if i % 4 == 0 { x * t.values[i] } else { x };
+        }
+        if t.values.iter().any(|v| !v.is_finite()) {
+            return Err(err("values", "non-finite value".into(), regen));
+        }
+        Ok(t)
+    }
+
+    /// Writes the table atomically.
+    pub fn save(&self, path: &Path) -> Result<()> {
+        crate::atomic::write_bytes_atomic(path, &self.to_bytes()?)
+    }
+
+    /// Loads a table, accepting partial ones (for `merge` and `--resume`).
+    pub fn load_any(path: &Path) -> Result<Self> {
+        let b = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        Self::from_bytes(&b, path)
+    }
+
+    /// Loads a complete table (the renderer's entry point).
+    pub fn load(path: &Path) -> Result<Self> {
+        let t = Self::load_any(path)?;
+        if !t.is_complete() {
+            let missing = t.cells.iter().filter(|c| !c.done).count();
+            return Err(Error::input(
+                path,
+                "cells",
+                format!(
+                    "incomplete table: {missing} of {} cells not computed",
+                    t.cells.len()
+                ),
+                "finish it with `cloudref precompute --resume` or `cloudref merge` all shards",
+            ));
+        }
+        Ok(t)
+    }
+
+    /// Looks up group `group` (index into [`ORDER_GROUPS`]) at μ_V = cos φ_V,
+    /// ψ_V (radians, any sign), μ_L, and d, t in physical optical depths.
+    /// Out-of-range inputs clamp to the axis ends; `group ≥ 9` returns zeros.
+    pub fn lookup(
+        &self,
+        group: usize,
+        mu_v: f32,
+        psi_v: f32,
+        mu_l: f32,
+        d_tau: f32,
+        t_tau: f32,
+    ) -> Canonical {
+        if group >= N_GROUPS {
+            return Canonical::default();
+        }
+        let (base, w, flip) = self.locate(mu_v, psi_v, mu_l, d_tau, t_tau);
+        let mut acc = [0.0f32; 4];
+        self.blend(&base, &w, group, &mut acc);
+        Canonical {
+            t: acc[0],
+            cx: acc[1] * flip,
+            cz: acc[2],
+            sigma: acc[3],
+        }
+    }
+
+    /// All 9 groups at once (shares the texel addressing).
+    pub fn lookup_all(
+        &self,
+        mu_v: f32,
+        psi_v: f32,
+        mu_l: f32,
+        d_tau: f32,
+        t_tau: f32,
+    ) -> [Canonical; N_GROUPS] {
+        let (base, w, flip) = self.locate(mu_v, psi_v, mu_l, d_tau, t_tau);
+        let mut out = [Canonical::default(); N_GROUPS];
+        for (g, o) in out.iter_mut().enumerate() {
+            let mut acc = [0.0f32; 4];
+            self.blend(&base, &w, g, &mut acc);
+            *o = Canonical {
+                t: acc[0],
+                cx: acc[1] * flip,
+                cz: acc[2],
+                sigma: acc[3],
+            };
+        }
+        out
+    }
+
+    #[inline]
+    fn locate(
+        &self,
+        mu_v: f32,
+        psi_v: f32,
+        mu_l: f32,
+        d_tau: f32,
+        t_tau: f32,
+    ) -> ([usize; 5], [f32; 5], f32) {
+        let phi_v = mu_v.clamp(-1.0, 1.0).acos();
+        // wrap ψ to (−π, π]; the table holds |ψ|, c_x is odd in ψ
+        let psi = psi_v.sin().atan2(psi_v.cos());
+        let flip = if psi < 0.0 { -1.0 } else { 1.0 };
+        let phi_l = mu_l.clamp(0.0, 1.0).acos();
+        let t = t_tau.max(1e-30);
+        let q = (1.0 - 2.0 * (d_tau / t)).clamp(-1.0, 1.0).acos() * std::f32::consts::FRAC_1_PI;
+        let x = [phi_v, psi.abs(), phi_l, q, t.ln()];
+        let mut base = [0usize; 5];
+        let mut w = [0.0f32; 5];
+        for a in 0..5 {
+            (base[a], w[a]) = self.axes[a].locate(x[a]);
+        }
+        (base, w, flip)
+    }
+
+    #[inline]
+    fn blend(&self, base: &[usize; 5], w: &[f32; 5], group: usize, acc: &mut [f32; 4]) {
+        let n = [
+            self.axes[0].n,
+            self.axes[1].n,
+            self.axes[2].n,
+            self.axes[3].n,
+            self.axes[4].n,
+        ];
+        for corner in 0..32usize {
+            let mut idx = [0usize; 5];
+            let mut wt = 1.0f32;
+            for a in 0..5 {
+                let up = (corner >> a) & 1 == 1;
+                idx[a] = (base[a] + up as usize).min(n[a] - 1);
+                wt *= if up { w[a] } else { 1.0 - w[a] };
+            }
+            let e = self.entry(idx[0], idx[1], idx[2], idx[3], idx[4]) + group * 4;
+            for f in 0..4 {
+                acc[f] += wt * self.values[e + f];
+            }
+        }
+    }
+}
+
+/// The f16 stored for a standard error: relative (se/T) for T, whose values
+/// span many decades, absolute for c and σ (optical depths).
+fn stored_stderr(i: usize, se: f32, value: f32) -> f32 {
+    if i % 4 == 0 {
+        if value > 0.0 {
+            se / value
+        } else {
+            0.0
+        }
+    } else {
+        se
+    }
+}
+
+/// FNV-1a 64-bit hash (the file checksum).
+pub fn fnv1a64(b: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &x in b {
+        h ^= x as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
