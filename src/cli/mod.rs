@@ -1,6 +1,8 @@
 //! Subcommands. Each lives in its own file and only parses, calls the
 //! library, and prints.
 
+mod merge;
+mod precompute;
 mod slab;
 
 use clap::{Parser, Subcommand};
@@ -25,6 +27,10 @@ pub enum Command {
     Info(InfoArgs),
     /// Monte-Carlo light transport in a plane-parallel cloud slab.
     Slab(slab::Args),
+    /// Precompute the canonical transport tables (or one shard).
+    Precompute(precompute::Args),
+    /// Merge precompute shards into one table.
+    Merge(merge::Args),
 }
 
 #[derive(clap::Args, Debug)]
@@ -54,6 +60,8 @@ pub fn run(cli: Cli) -> Result<i32> {
     pool.install(|| match cli.command {
         Command::Info(a) => info(a),
         Command::Slab(a) => slab::run(a),
+        Command::Precompute(a) => precompute::run(a),
+        Command::Merge(a) => merge::run(a),
     })
 }
 

@@ -25,6 +25,7 @@
 
 pub mod flux;
 pub mod medium;
+pub mod precompute;
 pub mod stats;
 pub mod table;
 pub mod view;

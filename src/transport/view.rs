@@ -19,6 +19,13 @@ use rayon::prelude::*;
 /// Paths per work chunk (unit of parallel work and of the fixed-order reduction).
 pub const VIEW_CHUNK: u64 = 256;
 
+/// Sun transmittances e^{−h/μ_L} below this are skipped (deep vertices of
+/// thick slabs): a skipped vertex contributes < 10⁻²⁰ · p_max, i.e. a bias
+/// below 10⁻¹⁶ in T even for paths of 10⁴ vertices and p_max ≈ 10² sr⁻¹,
+/// against table values ≥ 10⁻⁸. It saves the phase evaluations of most
+/// vertices of deep viewpoints.
+pub const ATT_CUTOFF: f64 = 1e-20;
+
 /// One sun configuration relative to the view direction.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ViewConfig {
@@ -175,6 +182,8 @@ pub fn simulate_view(medium: &Medium, req: &ViewRequest, opts: &ViewOptions) -> 
     let sin_v = (1.0 - req.mu_v * req.mu_v).max(0.0).sqrt();
     let dir = -DVec3::new(0.0, req.mu_v, sin_v);
     let phase = medium.phase();
+    // deeper than this, every sun transmittance is below ATT_CUTOFF
+    let h_cut = -ATT_CUTOFF.ln() / prep.inv_mu.iter().cloned().fold(f64::INFINITY, f64::min);
 
     let chunk = |c: u64| -> (Vec<Moments>, u64, u64) {
         let mut moments = vec![Moments::default(); nconf * SLOTS];
@@ -187,9 +196,13 @@ pub fn simulate_view(medium: &Medium, req: &ViewRequest, opts: &ViewOptions) -> 
             let mut rng = Rng::for_item(opts.seed, &[opts.stream, i]);
             let n = trace_adjoint(phase, tau_i, depth_i, dir, &mut rng, |k, x, v| {
                 let h = -x.y;
+                if h > h_cut {
+                    return;
+                }
                 let mut any = false;
                 for (a, &im) in att.iter_mut().zip(&prep.inv_mu) {
-                    *a = (-h * im).exp();
+                    let e = (-h * im).exp();
+                    *a = if e < ATT_CUTOFF { 0.0 } else { e };
                     any |= *a > 0.0;
                 }
                 if !any {
