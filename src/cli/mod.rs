@@ -2,6 +2,7 @@
 //! library, and prints.
 
 mod merge;
+mod plot_slab;
 mod precompute;
 mod slab;
 
@@ -31,6 +32,8 @@ pub enum Command {
     Precompute(precompute::Args),
     /// Merge precompute shards into one table.
     Merge(merge::Args),
+    /// Figure-3 / figure-8 style slab-transport plots.
+    PlotSlab(plot_slab::Args),
 }
 
 #[derive(clap::Args, Debug)]
@@ -62,6 +65,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Slab(a) => slab::run(a),
         Command::Precompute(a) => precompute::run(a),
         Command::Merge(a) => merge::run(a),
+        Command::PlotSlab(a) => plot_slab::run(a),
     })
 }
 

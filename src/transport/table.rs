@@ -157,7 +157,7 @@ impl Grid {
         if self.max_paths < 2 || self.min_paths < 1 {
             return bad("max_paths", "need max_paths ≥ 2 and min_paths ≥ 1".into());
         }
-        if !(self.target_rel_ci > 0.0) {
+        if self.target_rel_ci.is_nan() || self.target_rel_ci <= 0.0 {
             return bad("target_rel_ci", "must be > 0".into());
         }
         Ok(())
@@ -509,7 +509,11 @@ impl TransportTable {
         let raw = take(&mut p, n_vals * 2)?;
         for (i, ch) in raw.chunks_exact(2).enumerate() {
             let x = f16::from_le_bytes([ch[0], ch[1]]).to_f32();
-            t.stderr[i] = if i % 4 == 0 { x * t.values[i] } else { x };
+            t.stderr[i] = if i.is_multiple_of(4) {
+                x * t.values[i]
+            } else {
+                x
+            };
         }
         if t.values.iter().any(|v| !v.is_finite()) {
             return Err(err("values", "non-finite value".into(), regen));
@@ -649,7 +653,7 @@ impl TransportTable {
 /// The f16 stored for a standard error: relative (se/T) for T, whose values
 /// span many decades, absolute for c and σ (optical depths).
 fn stored_stderr(i: usize, se: f32, value: f32) -> f32 {
-    if i % 4 == 0 {
+    if i.is_multiple_of(4) {
         if value > 0.0 {
             se / value
         } else {
