@@ -149,3 +149,47 @@ fn cloud_c1_fast() {
 fn cloud_c1_thorough() {
     run(2_000_000, 400_000, true);
 }
+
+/// The default cloud at 550 nm: `mie` (5° truncation, τ scaled by 1 − f) and
+/// `mie-full` describe the same slab, so R and the total T (diffuse + direct)
+/// agree within noise; the direct beam differs (forward-peak photons count as
+/// unscattered in the truncated medium).
+#[test]
+fn truncated_and_full_mie_give_the_same_fluxes() {
+    let trunc = Medium::from_spec(&PhaseSpec::Mie, "test").unwrap();
+    let full = Medium::from_spec(&PhaseSpec::MieFull, "test").unwrap();
+    assert!(
+        trunc.truncation() > 0.3 && trunc.truncation() < 0.7,
+        "f = {}",
+        trunc.truncation()
+    );
+    let o = |seed| FluxOptions {
+        max_photons: 300_000,
+        min_photons: 300_000,
+        seed,
+        ..Default::default()
+    };
+    let a = simulate_fluxes(&trunc, 10.0, 0.6, &o(1)).unwrap();
+    let b = simulate_fluxes(&full, 10.0, 0.6, &o(2)).unwrap();
+    let se = a.r_total.1.hypot(b.r_total.1);
+    println!(
+        "R trunc {:.5} full {:.5} (se {se:.5}); T_dir {:.4} vs {:.4}",
+        a.r_total.0, b.r_total.0, a.t_direct, b.t_direct
+    );
+    assert!(
+        (a.r_total.0 - b.r_total.0).abs() <= 3.0 * se,
+        "R {} vs {}",
+        a.r_total.0,
+        b.r_total.0
+    );
+    let (ta, tb) = (a.t_total.0 + a.t_direct, b.t_total.0 + b.t_direct);
+    assert!((ta - tb).abs() <= 3.0 * se, "T {ta} vs {tb}");
+    assert!(a.t_direct > 2.0 * b.t_direct);
+    // and the truncated walk needs fewer scattering events (the paper: about half)
+    assert!(
+        (a.events as f64) < 0.7 * b.events as f64,
+        "{} vs {}",
+        a.events,
+        b.events
+    );
+}
