@@ -148,7 +148,15 @@ fn lookup_hits_samples_interpolates_and_clamps() {
     // ψ symmetry applied by the lookup: c_x odd, the rest even
     let a = t.lookup(2, 0.5, 1.0, 0.7, 1.0, 3.0);
     let b = t.lookup(2, 0.5, -1.0, 0.7, 1.0, 3.0);
+    assert!(a.cx != 0.0);
     assert_eq!(a.cx, -b.cx);
+    // in the sun's plane c_x is exactly 0 (stored so), and continuous through ψ = 0
+    assert_eq!(t.lookup(2, 0.5, 0.0, 0.7, 1.0, 3.0).cx, 0.0);
+    let c90 = t
+        .lookup(2, 0.5, std::f32::consts::FRAC_PI_2, 0.7, 1.0, 3.0)
+        .cx;
+    let near = t.lookup(2, 0.5, 1e-3, 0.7, 1.0, 3.0).cx;
+    assert!(near.abs() <= 1e-3 * c90.abs() + 1e-7, "{near} vs {c90}");
     assert_eq!((a.t, a.cz, a.sigma), (b.t, b.cz, b.sigma));
     // clamping: beyond t_max equals t_max; μ_L → 0 gives T = 0 (grazing row)
     let hi = t.lookup(3, 0.2, 0.3, 0.8, 4.0, 8.0);
@@ -210,9 +218,10 @@ fn table_samples_equal_direct_simulation() {
     let m = Medium::henyey_greenstein(0.85).unwrap();
     let r = simulate_view(&m, &req, &opts).unwrap();
     let e = t.entry(iv, 1, 1, id, it);
-    let k = g.n_psi + 1; // il = 1, ip = 1
+    let k = g.n_psi + 1; // il = 1, ip = 1 (ψ = 90°: c_x kept)
     for grp in 0..N_GROUPS {
         assert_eq!(t.values[e + grp * 4], r.groups[k][grp].t as f32);
+        assert_eq!(t.values[e + grp * 4 + 1], r.groups[k][grp].cx as f32);
         assert_eq!(t.values[e + grp * 4 + 3], r.groups[k][grp].sigma as f32);
     }
 }

@@ -164,10 +164,19 @@ fn store(table: &mut TransportTable, out: &CellOut) {
             if il + 1 < grid.n_phi_l {
                 let g = &out.groups[k];
                 k += 1;
+                // c_x is odd in ψ_V, so it is exactly 0 in the sun's plane
+                // (ψ_V = 0 and π): store the exact value, not the Monte-Carlo
+                // noise, so the lookup's mirror (c_x → −c_x for ψ < 0) is continuous
+                let in_plane = ip == 0 || ip + 1 == grid.n_psi;
                 for (gi, est) in g.iter().enumerate() {
                     let o = e + gi * 4;
-                    let v = [est.t, est.cx, est.cz, est.sigma];
-                    let s = [est.t_se, est.cx_se, est.cz_se, est.sigma_se];
+                    let (cx, cx_se) = if in_plane {
+                        (0.0, 0.0)
+                    } else {
+                        (est.cx, est.cx_se)
+                    };
+                    let v = [est.t, cx, est.cz, est.sigma];
+                    let s = [est.t_se, cx_se, est.cz_se, est.sigma_se];
                     for f in 0..4 {
                         table.values[o + f] = v[f] as f32;
                         table.stderr[o + f] = s[f] as f32;

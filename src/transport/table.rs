@@ -16,7 +16,8 @@
 //! where T changes on the scale of one mean free path, and sparsely in the
 //! diffusive middle. Thickness is log-spaced. Only |ψ_V| is stored: T, c_z
 //! and σ are even in ψ_V and c_x is odd (mirror symmetry about the sun's
-//! plane), which the lookup applies. The row φ_L = π/2 (grazing sun) is not
+//! plane), which the lookup applies; c_x is stored as exactly 0 at ψ_V = 0
+//! and π (in the sun's plane). The row φ_L = π/2 (grazing sun) is not
 //! simulated: T = 0 there exactly, and c, σ repeat the previous row.
 //! Lengths (d, t, c, σ) are optical depths of the **physical** medium
 //! (κ of the full phase function, `extinction_convention` in the header).
@@ -103,7 +104,7 @@ impl Grid {
         match name {
             "ci" => Ok(Grid {
                 phase: "hg:0.85".into(),
-                ..g(3, 2, 3, 3, 2, 0.5, 8.0, 512, 256)
+                ..g(3, 3, 3, 3, 2, 0.5, 8.0, 512, 256)
             }),
             "default" => Ok(g(13, 5, 7, 6, 6, 0.5, 128.0, 32768, 4096)),
             "fine" => Ok(g(37, 13, 19, 12, 12, 0.25, 256.0, 1 << 20, 8192)),
