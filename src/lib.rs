@@ -19,5 +19,6 @@ pub mod plot;
 pub mod progress;
 pub mod render;
 pub mod rng;
+pub mod transport;
 
 pub use error::{Error, Result};

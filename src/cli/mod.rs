@@ -1,6 +1,11 @@
 //! Subcommands. Each lives in its own file and only parses, calls the
 //! library, and prints.
 
+mod merge;
+mod plot_slab;
+mod precompute;
+mod slab;
+
 use clap::{Parser, Subcommand};
 use cloudref::{Error, Result};
 
@@ -25,6 +30,14 @@ pub enum Command {
     Info(InfoArgs),
     /// Mie scattering: one sphere (`mie`) or a droplet size distribution (`dsd`).
     Optics(optics::Args),
+    /// Monte-Carlo light transport in a plane-parallel cloud slab.
+    Slab(slab::Args),
+    /// Precompute the canonical transport tables (or one shard).
+    Precompute(precompute::Args),
+    /// Merge precompute shards into one table.
+    Merge(merge::Args),
+    /// Figure-3 / figure-8 style slab-transport plots.
+    PlotSlab(plot_slab::Args),
 }
 
 #[derive(clap::Args, Debug)]
@@ -54,6 +67,10 @@ pub fn run(cli: Cli) -> Result<i32> {
     pool.install(|| match cli.command {
         Command::Info(a) => info(a),
         Command::Optics(a) => optics::run(a),
+        Command::Slab(a) => slab::run(a),
+        Command::Precompute(a) => precompute::run(a),
+        Command::Merge(a) => merge::run(a),
+        Command::PlotSlab(a) => plot_slab::run(a),
     })
 }
 
