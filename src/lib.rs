@@ -19,5 +19,6 @@ pub mod optics;
 pub mod plot;
 pub mod progress;
 pub mod rng;
+pub mod scene;
 
 pub use error::{Error, Result};
