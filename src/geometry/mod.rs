@@ -4,11 +4,22 @@
 //! World frame: metres, **+y up**. Meshes are closed, counter-clockwise seen
 //! from outside (outward normals). The hot path (ray tests, field sampling,
 //! noise, density) is f32, as the paper's GPU shader computes it.
+//!
+//! The entry point is [`CloudGeometry::build`] (scene → mesh + BVH +
+//! optional hypertexture at the scene's time). Formulas and conventions are
+//! written out in `docs/geometry.md`.
 
 pub mod bvh;
+pub mod cloud;
+pub mod distance;
 pub mod generate;
+pub mod hypertexture;
 pub mod mesh;
 pub mod noise;
 
 pub use bvh::{Bvh, Crossing, Hit, Ray};
+pub use cloud::{scene_mesh, CloudGeometry};
+pub use distance::{DistanceField, DistanceFieldStats};
+pub use hypertexture::{Hypertexture, HypertextureParams};
 pub use mesh::{Mesh, MeshReport};
+pub use noise::Perlin;

@@ -1,0 +1,405 @@
+//! Narrow-band signed distance field D(p) under the cloud surface (paper §8),
+//! stored sparsely in bricks and sampled trilinearly with the GPU's rules.
+//!
+//! ## What is stored
+//! A regular grid of cubic voxels (edge `voxel`) covers the mesh bounds plus
+//! two voxels on every side; the longest axis has `resolution` texels. Texel
+//! (i, j, k) holds, at its centre `origin + (i + ½, j + ½, k + ½)·voxel`,
+//!
+//! ```text
+//! D = clamp(s · dist(p, surface), −2·voxel, h)     s = +1 inside, −1 outside
+//! ```
+//!
+//! so D = 0 on the surface, grows inside up to the layer depth `h` (the
+//! homogeneous core stores exactly `h`), and goes slightly negative outside
+//! (two voxels, enough for trilinear interpolation to put the zero crossing on
+//! the surface). Distances are exact Euclidean distances to the triangles
+//! (closest-point queries in the BVH, evaluated in f64); inside/outside comes
+//! from one crossing ray per texel row along +x (the repaired crossings of
+//! [`Bvh::crossings`]), so it is exact for a closed mesh.
+//!
+//! ## Sparse bricks
+//! Texels are grouped in bricks of 8³. A brick farther than `h + 2·voxel` from
+//! every triangle, or whose texels all came out equal, is not stored: the
+//! brick table holds a constant (`h` for core, `−2·voxel` for outside). Only
+//! the band bricks hold 8³ f32 (2 KiB). The build also keeps a dense
+//! inside/outside bitset while it runs (1 bit per texel: 16 MiB at 512³).
+//!
+//! ## Sampling (GPU texture rules)
+//! `x = (p − origin)/voxel − ½`, `i0 = floor(x)`, `f = x − i0`, the eight texels
+//! `clamp(i0 + {0,1}, 0, n − 1)` per axis (clamp-to-edge), trilinear weights
+//! `(1 − f, f)`. A shader port stores the same texels in a 3D texture (or a
+//! brick atlas with the same lookup) and gets the same values.
+
+use glam::{UVec3, Vec3};
+use rayon::prelude::*;
+
+use super::bvh::{Bvh, Ray};
+use super::mesh::Mesh;
+use crate::{Error, Result};
+
+/// Brick edge, texels.
+pub const BRICK: u32 = 8;
+const BRICK_TEXELS: usize = (BRICK * BRICK * BRICK) as usize;
+const CORE: u32 = u32::MAX - 1;
+const OUTSIDE: u32 = u32::MAX;
+
+/// One computed brick: index, texels unless uniform, and whether uniform core.
+type BrickResult = (u32, Option<Box<[f32]>>, bool);
+
+/// Build statistics of a [`DistanceField`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct DistanceFieldStats {
+    /// Texels per axis.
+    pub dims: UVec3,
+    /// Bricks per axis.
+    pub bricks: UVec3,
+    /// Bricks stored (the narrow band).
+    pub stored_bricks: usize,
+    /// Bricks whose texels were computed (candidates near the surface).
+    pub computed_bricks: usize,
+    /// Bytes held after the build (brick table + stored bricks).
+    pub bytes: usize,
+    /// Peak bytes during the build (adds the inside/outside bitset).
+    pub peak_bytes: usize,
+}
+
+/// The sparse narrow-band distance field of a closed mesh.
+#[derive(Clone, Debug)]
+pub struct DistanceField {
+    origin: Vec3,
+    voxel: f32,
+    dims: UVec3,
+    bdims: UVec3,
+    table: Vec<u32>,
+    data: Vec<f32>,
+    depth: f32,
+    outside: f32,
+    stats: DistanceFieldStats,
+}
+
+impl DistanceField {
+    /// Builds the field of `mesh` (with its `bvh`) for a layer of depth
+    /// `depth` metres, `resolution` texels along the longest axis (≥ 8).
+    /// Refuses, before allocating, a build whose buffers would exceed
+    /// `memory_limit` bytes (pass `u64::MAX` for no limit).
+    pub fn build(
+        mesh: &Mesh,
+        bvh: &Bvh,
+        depth: f32,
+        resolution: u32,
+        memory_limit: u64,
+    ) -> Result<DistanceField> {
+        let name = "render.distance_field_resolution";
+        if resolution < 8 {
+            return Err(Error::arg(
+                name,
+                format!("must be ≥ 8, got {resolution}"),
+                "use e.g. 256",
+            ));
+        }
+        if !(depth > 0.0 && depth.is_finite()) {
+            return Err(Error::arg(
+                "cloud.hypertexture.depth_m",
+                format!("must be > 0, got {depth}"),
+                "e.g. 100",
+            ));
+        }
+        let (lo, hi) = mesh.bounds();
+        let ext = hi - lo;
+        if !ext.is_finite() || ext.max_element() <= 0.0 {
+            return Err(Error::arg(
+                "mesh",
+                "the mesh has no extent",
+                "give a closed mesh around a volume",
+            ));
+        }
+        let voxel = ext.max_element() / (resolution - 4) as f32;
+        let origin = lo - Vec3::splat(2.0 * voxel);
+        let dims =
+            ((ext / voxel).ceil().as_uvec3() + UVec3::splat(4)).min(UVec3::splat(resolution));
+        let bdims = (dims + UVec3::splat(BRICK - 1)) / BRICK;
+        let nbricks = (bdims.x * bdims.y * bdims.z) as usize;
+        let row_words = dims.x.div_ceil(64) as usize;
+        let rows = (dims.y * dims.z) as usize;
+        let bitset_bytes = (rows * row_words * 8) as u64;
+        let table_bytes = (nbricks * 4) as u64;
+        let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
+        if bitset_bytes + table_bytes > memory_limit {
+            return Err(Error::arg(
+                name,
+                format!(
+                    "{resolution} needs {:.2} GiB before the band, over the {:.2} GiB limit",
+                    gib(bitset_bytes + table_bytes),
+                    gib(memory_limit)
+                ),
+                "lower render.distance_field_resolution",
+            ));
+        }
+        let outside = -2.0 * voxel;
+        let centre = |i: u32, j: u32, k: u32| {
+            origin + (Vec3::new(i as f32, j as f32, k as f32) + Vec3::splat(0.5)) * voxel
+        };
+
+        // 1. Inside/outside per texel: one crossing ray per row along +x.
+        let mut bits = vec![0u64; rows * row_words];
+        bits.par_chunks_mut(row_words).enumerate().for_each_init(
+            || Vec::with_capacity(32),
+            |buf, (row, words)| {
+                let (j, k) = (row as u32 % dims.y, row as u32 / dims.y);
+                let c = centre(0, j, k);
+                let start = Vec3::new(origin.x - voxel, c.y, c.z);
+                bvh.crossings(&Ray::new(start, Vec3::X), buf);
+                // Rows start outside the bounds, so the repaired crossings
+                // come in (entry, exit) pairs.
+                let mut inside_from = None;
+                for cr in buf.iter() {
+                    if cr.entering {
+                        inside_from = Some(cr.t);
+                    } else if let Some(t0) = inside_from.take() {
+                        fill_row(words, t0, cr.t, start.x, origin.x, voxel, dims.x);
+                    }
+                }
+            },
+        );
+        let inside = |i: u32, j: u32, k: u32| -> bool {
+            let w = bits[(k * dims.y + j) as usize * row_words + (i / 64) as usize];
+            (w >> (i % 64)) & 1 == 1
+        };
+
+        // 2. Candidate bricks: those within h + 2·voxel of a triangle.
+        let mut mark = vec![0u8; nbricks];
+        let bsize = BRICK as f32 * voxel;
+        let bidx = |b: UVec3| (b.x + bdims.x * (b.y + bdims.y * b.z)) as usize;
+        for t in 0..mesh.triangle_count() {
+            let [a, b, c] = mesh.corners(t);
+            let tlo = a.min(b).min(c) - Vec3::splat(2.0 * voxel) - origin;
+            let thi = a.max(b).max(c) + Vec3::splat(2.0 * voxel) - origin;
+            let b0 = (tlo / bsize)
+                .floor()
+                .max(Vec3::ZERO)
+                .as_uvec3()
+                .min(bdims - 1);
+            let b1 = (thi / bsize)
+                .floor()
+                .max(Vec3::ZERO)
+                .as_uvec3()
+                .min(bdims - 1);
+            for z in b0.z..=b1.z {
+                for y in b0.y..=b1.y {
+                    for x in b0.x..=b1.x {
+                        mark[bidx(UVec3::new(x, y, z))] = 1;
+                    }
+                }
+            }
+        }
+        let rings = ((depth + 2.0 * voxel) / bsize).ceil() as u32;
+        dilate(&mut mark, bdims, rings);
+        let candidates: Vec<u32> = (0..nbricks as u32)
+            .filter(|&b| mark[b as usize] != 0)
+            .collect();
+        let data_bytes = (candidates.len() * BRICK_TEXELS * 4) as u64;
+        let peak = bitset_bytes + table_bytes + 2 * data_bytes;
+        if peak > memory_limit {
+            return Err(Error::arg(
+                name,
+                format!(
+                    "{resolution} needs about {:.2} GiB for the band, over the {:.2} GiB limit",
+                    gib(peak),
+                    gib(memory_limit)
+                ),
+                "lower render.distance_field_resolution or cloud.hypertexture.depth_m",
+            ));
+        }
+
+        // 3. Texel values of the candidate bricks (in parallel, collected in order).
+        let computed: Vec<BrickResult> = candidates
+            .par_iter()
+            .map(|&b| {
+                let bx = b % bdims.x;
+                let by = (b / bdims.x) % bdims.y;
+                let bz = b / (bdims.x * bdims.y);
+                let mut vals = vec![0f32; BRICK_TEXELS].into_boxed_slice();
+                for lz in 0..BRICK {
+                    for ly in 0..BRICK {
+                        for lx in 0..BRICK {
+                            let (i, j, k) = (bx * BRICK + lx, by * BRICK + ly, bz * BRICK + lz);
+                            let v = if i >= dims.x || j >= dims.y || k >= dims.z {
+                                outside
+                            } else if inside(i, j, k) {
+                                bvh.closest_point(centre(i, j, k), depth)
+                                    .map_or(depth, |(d, _)| d.min(depth))
+                            } else {
+                                -bvh.closest_point(centre(i, j, k), -outside)
+                                    .map_or(-outside, |(d, _)| d.min(-outside))
+                            };
+                            vals[((lz * BRICK + ly) * BRICK + lx) as usize] = v;
+                        }
+                    }
+                }
+                if vals.iter().all(|&v| v == depth) {
+                    (b, None, true)
+                } else if vals.iter().all(|&v| v == outside) {
+                    (b, None, false)
+                } else {
+                    (b, Some(vals), false)
+                }
+            })
+            .collect();
+
+        // 4. The brick table: stored bricks, and constants elsewhere.
+        let mut table: Vec<u32> = (0..nbricks as u32)
+            .map(|b| {
+                let c = UVec3::new(
+                    b % bdims.x,
+                    (b / bdims.x) % bdims.y,
+                    b / (bdims.x * bdims.y),
+                ) * BRICK
+                    + UVec3::splat(BRICK / 2);
+                let c = c.min(dims - 1);
+                if inside(c.x, c.y, c.z) {
+                    CORE
+                } else {
+                    OUTSIDE
+                }
+            })
+            .collect();
+        let mut data = Vec::new();
+        let mut stored = 0usize;
+        for (b, vals, core) in &computed {
+            table[*b as usize] = match vals {
+                Some(v) => {
+                    data.extend_from_slice(v);
+                    stored += 1;
+                    (stored - 1) as u32
+                }
+                None if *core => CORE,
+                None => OUTSIDE,
+            };
+        }
+        drop(bits);
+        let bytes = table.len() * 4 + data.len() * 4;
+        Ok(DistanceField {
+            origin,
+            voxel,
+            dims,
+            bdims,
+            table,
+            data,
+            depth,
+            outside,
+            stats: DistanceFieldStats {
+                dims,
+                bricks: bdims,
+                stored_bricks: stored,
+                computed_bricks: candidates.len(),
+                bytes,
+                peak_bytes: peak as usize,
+            },
+        })
+    }
+
+    /// Layer depth h, m (the value stored in the core).
+    pub fn depth(&self) -> f32 {
+        self.depth
+    }
+
+    /// Voxel edge, m.
+    pub fn voxel(&self) -> f32 {
+        self.voxel
+    }
+
+    /// World position of the grid's minimum corner (texel (0,0,0)'s corner).
+    pub fn origin(&self) -> Vec3 {
+        self.origin
+    }
+
+    /// Texels per axis.
+    pub fn dims(&self) -> UVec3 {
+        self.dims
+    }
+
+    /// The value stored outside the band (−2 voxels).
+    pub fn outside_value(&self) -> f32 {
+        self.outside
+    }
+
+    /// Build statistics (sizes, bricks, bytes).
+    pub fn stats(&self) -> &DistanceFieldStats {
+        &self.stats
+    }
+
+    /// The texel (i, j, k) (no bounds clamping: callers clamp).
+    #[inline(always)]
+    pub fn texel(&self, i: u32, j: u32, k: u32) -> f32 {
+        let b = (i / BRICK) + self.bdims.x * ((j / BRICK) + self.bdims.y * (k / BRICK));
+        match self.table[b as usize] {
+            CORE => self.depth,
+            OUTSIDE => self.outside,
+            s => {
+                let l = ((k % BRICK) * BRICK + (j % BRICK)) * BRICK + (i % BRICK);
+                self.data[s as usize * BRICK_TEXELS + l as usize]
+            }
+        }
+    }
+
+    /// D(p), m: trilinear with texel centres at (i + ½)·voxel and
+    /// clamp-to-edge (module docs). Positive inside up to h, 0 on the surface,
+    /// down to −2 voxels outside.
+    #[inline]
+    pub fn sample(&self, p: Vec3) -> f32 {
+        let x = (p - self.origin) / self.voxel - Vec3::splat(0.5);
+        let f0 = x.floor();
+        let f = x - f0;
+        let n = self.dims.as_ivec3() - 1;
+        let i0 = f0.as_ivec3().clamp(glam::IVec3::ZERO, n).as_uvec3();
+        let i1 = (f0.as_ivec3() + 1).clamp(glam::IVec3::ZERO, n).as_uvec3();
+        let t = |a: u32, b: u32, c: u32| self.texel(a, b, c);
+        let lerp = |a: f32, b: f32, w: f32| a + (b - a) * w;
+        let c00 = lerp(t(i0.x, i0.y, i0.z), t(i1.x, i0.y, i0.z), f.x);
+        let c10 = lerp(t(i0.x, i1.y, i0.z), t(i1.x, i1.y, i0.z), f.x);
+        let c01 = lerp(t(i0.x, i0.y, i1.z), t(i1.x, i0.y, i1.z), f.x);
+        let c11 = lerp(t(i0.x, i1.y, i1.z), t(i1.x, i1.y, i1.z), f.x);
+        lerp(lerp(c00, c10, f.y), lerp(c01, c11, f.y), f.z)
+    }
+}
+
+/// Sets the bits of texels whose centre x lies in [start + t0, start + t1).
+fn fill_row(words: &mut [u64], t0: f32, t1: f32, start_x: f32, origin_x: f32, voxel: f32, n: u32) {
+    // Centre of texel i: origin_x + (i + ½)·voxel. Inside when x0 ≤ centre < x1.
+    let x0 = start_x + t0;
+    let x1 = start_x + t1;
+    let i0 = ((x0 - origin_x) / voxel - 0.5).ceil().max(0.0) as u32;
+    let i1 = (((x1 - origin_x) / voxel - 0.5).ceil().max(0.0) as u32).min(n);
+    for i in i0..i1 {
+        words[(i / 64) as usize] |= 1u64 << (i % 64);
+    }
+}
+
+/// Chebyshev dilation of a brick mask by `r` bricks (separable max filter).
+fn dilate(mask: &mut [u8], d: UVec3, r: u32) {
+    if r == 0 {
+        return;
+    }
+    let idx = |x: u32, y: u32, z: u32| (x + d.x * (y + d.y * z)) as usize;
+    for axis in 0..3 {
+        let src = mask.to_vec();
+        for z in 0..d.z {
+            for y in 0..d.y {
+                for x in 0..d.x {
+                    let p = [x, y, z];
+                    let c = p[axis];
+                    let lo = c.saturating_sub(r);
+                    let hi = (c + r).min(d[axis] - 1);
+                    let mut any = 0u8;
+                    for q in lo..=hi {
+                        let mut pp = p;
+                        pp[axis] = q;
+                        any |= src[idx(pp[0], pp[1], pp[2])];
+                    }
+                    mask[idx(x, y, z)] = any;
+                }
+            }
+        }
+    }
+}
