@@ -364,12 +364,28 @@ impl Bvh {
     /// `(distance, triangle)`, or `None` when every triangle is farther.
     /// Pruning starts from `max_dist`, so small bounds are fast.
     pub fn closest_point(&self, p: Vec3, max_dist: f32) -> Option<(f32, u32)> {
+        self.closest_slot(p, max_dist, u32::MAX)
+            .map(|(d, slot)| (d, self.ids[slot as usize]))
+    }
+
+    /// [`Bvh::closest_point`] returning the leaf-order slot, seeded with a
+    /// `hint` slot (e.g. the previous query's answer, `u32::MAX` for none)
+    /// whose distance tightens the initial bound: coherent queries prune
+    /// most of the tree.
+    pub(crate) fn closest_slot(&self, p: Vec3, max_dist: f32, hint: u32) -> Option<(f32, u32)> {
         let nodes = &self.bvh.nodes;
         if nodes.is_empty() {
             return None;
         }
         let mut best = max_dist * max_dist;
         let mut best_slot = u32::MAX;
+        if (hint as usize) < self.tris.len() {
+            let d2 = point_triangle_d2(p, &self.tris[hint as usize]);
+            if d2 < best {
+                best = d2;
+                best_slot = hint;
+            }
+        }
         let box_d2 = |n: &obvhs::bvh2::node::Bvh2Node| -> f32 {
             let a = n.aabb();
             let lo = Vec3::from(a.min);
@@ -426,22 +442,61 @@ impl Bvh {
         if best_slot == u32::MAX {
             None
         } else {
-            Some((best.sqrt(), self.ids[best_slot as usize]))
+            Some((best.sqrt(), best_slot))
         }
     }
 }
 
 /// Squared distance from `p` to the triangle `t` (Ericson, Real-Time
-/// Collision Detection §5.1.5), evaluated in f64 for robustness on slivers.
+/// Collision Detection §5.1.5). Relative to the triangle's first corner, so
+/// f32 keeps sub-millimetre precision at kilometre coordinates.
+#[inline]
 fn point_triangle_d2(p: Vec3, t: &[Vec3; 3]) -> f32 {
-    let (p, a, b, c) = (
-        p.as_dvec3(),
-        t[0].as_dvec3(),
-        t[1].as_dvec3(),
-        t[2].as_dvec3(),
-    );
-    let q = closest_on_triangle(p, a, b, c);
-    (p - q).length_squared() as f32
+    let (a, b, c) = (t[0], t[1], t[2]);
+    let ab = b - a;
+    let ac = c - a;
+    let ap = p - a;
+    let d1 = ab.dot(ap);
+    let d2 = ac.dot(ap);
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return ap.length_squared();
+    }
+    let bp = p - b;
+    let d3 = ab.dot(bp);
+    let d4 = ac.dot(bp);
+    if d3 >= 0.0 && d4 <= d3 {
+        return bp.length_squared();
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return (ap - ab * v).length_squared();
+    }
+    let cp = p - c;
+    let d5 = ab.dot(cp);
+    let d6 = ac.dot(cp);
+    if d6 >= 0.0 && d5 <= d6 {
+        return cp.length_squared();
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return (ap - ac * w).length_squared();
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return (bp - (c - b) * w).length_squared();
+    }
+    let denom = va + vb + vc;
+    if denom > 0.0 && denom.is_finite() {
+        let v = vb / denom;
+        let w = vc / denom;
+        return (ap - ab * v - ac * w).length_squared();
+    }
+    // Degenerate (zero-area) triangle: fall back to the f64 general routine.
+    let q = closest_on_triangle(p.as_dvec3(), a.as_dvec3(), b.as_dvec3(), c.as_dvec3());
+    (p.as_dvec3() - q).length_squared() as f32
 }
 
 fn closest_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
@@ -505,6 +560,32 @@ fn closest_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn f32_point_triangle_distance_matches_f64() {
+        let mut rng = crate::rng::Rng::new(2);
+        let mut r = || (rng.f32() - 0.5) * 100.0;
+        for _ in 0..10_000 {
+            let t = [
+                Vec3::new(r(), r(), r()) + Vec3::splat(1000.0),
+                Vec3::new(r(), r(), r()) + Vec3::splat(1000.0),
+                Vec3::new(r(), r(), r()) + Vec3::splat(1000.0),
+            ];
+            let p = Vec3::new(r(), r(), r()) * 2.0 + Vec3::splat(1000.0);
+            let q = closest_on_triangle(
+                p.as_dvec3(),
+                t[0].as_dvec3(),
+                t[1].as_dvec3(),
+                t[2].as_dvec3(),
+            );
+            let exact = (p.as_dvec3() - q).length();
+            let got = (point_triangle_d2(p, &t) as f64).sqrt();
+            assert!(
+                (got - exact).abs() < 1e-3 + 1e-5 * exact,
+                "{got} vs {exact}"
+            );
+        }
+    }
 
     #[test]
     fn closest_on_triangle_regions() {

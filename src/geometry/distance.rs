@@ -219,19 +219,41 @@ impl DistanceField {
                 let bx = b % bdims.x;
                 let by = (b / bdims.x) % bdims.y;
                 let bz = b / (bdims.x * bdims.y);
+                // Whole-brick early out: a brick whose centre is farther from
+                // the surface than its half-diagonal plus the band is uniform.
+                let half = 0.5 * bsize * 3f32.sqrt();
+                let bc = origin
+                    + (Vec3::new(bx as f32, by as f32, bz as f32) + Vec3::splat(0.5)) * bsize;
+                let ci = (UVec3::new(bx, by, bz) * BRICK + UVec3::splat(BRICK / 2)).min(dims - 1);
+                let centre_inside = inside(ci.x, ci.y, ci.z);
+                let reach = if centre_inside { depth } else { -outside } + half;
+                if bvh.closest_slot(bc, reach, u32::MAX).is_none() {
+                    return (b, None, centre_inside);
+                }
                 let mut vals = vec![0f32; BRICK_TEXELS].into_boxed_slice();
+                let mut hint = u32::MAX;
                 for lz in 0..BRICK {
                     for ly in 0..BRICK {
                         for lx in 0..BRICK {
                             let (i, j, k) = (bx * BRICK + lx, by * BRICK + ly, bz * BRICK + lz);
                             let v = if i >= dims.x || j >= dims.y || k >= dims.z {
                                 outside
-                            } else if inside(i, j, k) {
-                                bvh.closest_point(centre(i, j, k), depth)
-                                    .map_or(depth, |(d, _)| d.min(depth))
                             } else {
-                                -bvh.closest_point(centre(i, j, k), -outside)
-                                    .map_or(-outside, |(d, _)| d.min(-outside))
+                                let p = centre(i, j, k);
+                                let ins = inside(i, j, k);
+                                let bound = if ins { depth } else { -outside };
+                                let d = match bvh.closest_slot(p, bound, hint) {
+                                    Some((d, slot)) => {
+                                        hint = slot;
+                                        d.min(bound)
+                                    }
+                                    None => bound,
+                                };
+                                if ins {
+                                    d
+                                } else {
+                                    -d
+                                }
                             };
                             vals[((lz * BRICK + ly) * BRICK + lx) as usize] = v;
                         }
