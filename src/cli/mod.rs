@@ -1,6 +1,8 @@
 //! Subcommands. Each lives in its own file and only parses, calls the
 //! library, and prints.
 
+mod mesh;
+
 use clap::{Parser, Subcommand};
 use cloudref::{Error, Result};
 
@@ -21,6 +23,8 @@ pub struct Cli {
 pub enum Command {
     /// Print version, build and thread information.
     Info(InfoArgs),
+    /// Build, validate and export a scene's cloud mesh (OBJ).
+    Mesh(mesh::Args),
 }
 
 #[derive(clap::Args, Debug)]
@@ -49,6 +53,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         .map_err(|e| Error::arg("--threads", e.to_string(), ""))?;
     pool.install(|| match cli.command {
         Command::Info(a) => info(a),
+        Command::Mesh(a) => mesh::run(a),
     })
 }
 

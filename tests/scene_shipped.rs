@@ -1,0 +1,73 @@
+//! Every shipped scene loads, and its mesh is watertight and consistently wound.
+
+use cloudref::geometry::{scene_mesh, CloudGeometry};
+use cloudref::scene::{Scene, Shape};
+
+fn shipped() -> Vec<std::path::PathBuf> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let mut v: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn every_shipped_scene_has_a_closed_consistent_mesh() {
+    let files = shipped();
+    let names: Vec<String> = files
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    for want in [
+        "cumulus.toml",
+        "slab.toml",
+        "sphere.toml",
+        "stratocumulus.toml",
+    ] {
+        assert!(
+            names.iter().any(|n| n == want),
+            "{want} missing from scenes/"
+        );
+    }
+    for f in &files {
+        let s = Scene::load(f).unwrap_or_else(|e| panic!("{e}"));
+        let (mesh, warnings) = scene_mesh(&s, s.time).unwrap_or_else(|e| panic!("{e}"));
+        let r = mesh.validate();
+        assert!(r.is_closed_and_consistent(), "{}: {r:?}", f.display());
+        assert!(
+            r.signed_volume > 0.0,
+            "{}: normals must point outward",
+            f.display()
+        );
+        assert!(warnings.is_empty(), "{}: {warnings:?}", f.display());
+        let n = mesh.triangle_count();
+        match s.cloud.shape {
+            Shape::Stratocumulus => assert!((125_000..=135_000).contains(&n), "{n}"),
+            Shape::Cumulus => assert!((4_000..=6_000).contains(&n), "{n}"),
+            _ => assert!(n >= 12),
+        }
+    }
+}
+
+#[test]
+fn the_default_scene_is_a_cumulus_with_hypertexture_and_stratocumulus_animates() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let s = Scene::load_with_overrides(
+        dir.join("cumulus.toml"),
+        &[("render.distance_field_resolution", "64")],
+    )
+    .unwrap();
+    assert_eq!(s.cloud.shape, Shape::Cumulus);
+    assert!(s.cloud.hypertexture.enabled);
+    let g = CloudGeometry::build(&s).unwrap();
+    assert!(g.hypertexture.is_some());
+    let st = Scene::load(dir.join("stratocumulus.toml")).unwrap();
+    assert!(!st.cloud.hypertexture.enabled);
+    let a = scene_mesh(&st, 0.0).unwrap().0;
+    let b = scene_mesh(&st, 30.0).unwrap().0;
+    assert_eq!(a.triangles, b.triangles);
+    assert_ne!(a.positions, b.positions);
+}
