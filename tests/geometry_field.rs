@@ -197,3 +197,22 @@ fn cloud_geometry_pays_only_for_what_the_scene_names() {
     assert_eq!(g.density(Vec3::new(0.0, 500.0, 0.0)), 1.0);
     assert_eq!(g.density(Vec3::new(0.0, 800.0, 0.0)), 0.0);
 }
+
+#[test]
+fn update_time_moves_only_the_noise_of_a_static_cloud() {
+    let text = "[cloud]\nshape = \"sphere\"\n[cloud.sphere]\ncenter = [0, 500, 0]\nradius = 200\nsubdivisions = 4\n[cloud.hypertexture]\nenabled = true\ndepth_m = 60\nwind = [10, 0, 0]\n[render]\ndistance_field_resolution = 48\n";
+    let s = Scene::from_toml_str(text, "t.toml").unwrap();
+    let mut g = CloudGeometry::build(&s).unwrap();
+    let p = Vec3::new(0.0, 500.0 + 200.0 - 25.0, 0.0);
+    let before = g.density(p);
+    let field_before = g.hypertexture.as_ref().unwrap().field().sample(p);
+    g.update_time(&s, 7.0).unwrap();
+    let ht = g.hypertexture.as_ref().unwrap();
+    assert_eq!(ht.params().offset, Vec3::new(70.0, 0.0, 0.0));
+    assert_eq!(ht.field().sample(p), field_before);
+    // Same as a fresh build at that time.
+    let fresh = CloudGeometry::build_at(&s, 7.0).unwrap();
+    assert_eq!(g.density(p), fresh.density(p));
+    assert_ne!(g.density(p), before);
+    assert!(!CloudGeometry::mesh_is_animated(&s));
+}

@@ -133,6 +133,24 @@ impl CloudGeometry {
         })
     }
 
+    /// True when the scene's mesh changes with time (the stratocumulus):
+    /// then a new frame needs a new mesh, BVH and distance field.
+    pub fn mesh_is_animated(scene: &Scene) -> bool {
+        scene.cloud.shape == Shape::Stratocumulus
+    }
+
+    /// Brings the geometry to animation time `time` (s), rebuilding only
+    /// what depends on it: for a static mesh only the hypertexture noise
+    /// moves (free); an animated mesh is rebuilt with its BVH and field.
+    pub fn update_time(&mut self, scene: &Scene, time: f32) -> Result<()> {
+        if Self::mesh_is_animated(scene) {
+            *self = Self::build_at(scene, time)?;
+        } else if let Some(h) = &mut self.hypertexture {
+            h.set_offset(scene.cloud.hypertexture.wind * time);
+        }
+        Ok(())
+    }
+
     /// Mesh bounds (min, max), m.
     pub fn bounds(&self) -> (Vec3, Vec3) {
         self.bvh.bounds()

@@ -60,8 +60,12 @@ pub struct DistanceFieldStats {
     pub computed_bricks: usize,
     /// Bytes held after the build (brick table + stored bricks).
     pub bytes: usize,
-    /// Peak bytes during the build (adds the inside/outside bitset).
+    /// Peak bytes during the build (adds the inside/outside bitset and the
+    /// brick data held twice while it is packed).
     pub peak_bytes: usize,
+    /// The pre-allocation estimate checked against the memory limit (an
+    /// upper bound: it counts every candidate brick as stored).
+    pub estimated_bytes: usize,
 }
 
 /// The sparse narrow-band distance field of a closed mesh.
@@ -227,11 +231,11 @@ impl DistanceField {
                 let ci = (UVec3::new(bx, by, bz) * BRICK + UVec3::splat(BRICK / 2)).min(dims - 1);
                 let centre_inside = inside(ci.x, ci.y, ci.z);
                 let reach = if centre_inside { depth } else { -outside } + half;
-                if bvh.closest_slot(bc, reach, u32::MAX).is_none() {
+                let Some((dc, cslot)) = bvh.closest_slot(bc, reach, u32::MAX) else {
                     return (b, None, centre_inside);
-                }
+                };
                 let mut vals = vec![0f32; BRICK_TEXELS].into_boxed_slice();
-                let mut hint = u32::MAX;
+                let mut hint = cslot;
                 for lz in 0..BRICK {
                     for ly in 0..BRICK {
                         for lx in 0..BRICK {
@@ -241,13 +245,21 @@ impl DistanceField {
                             } else {
                                 let p = centre(i, j, k);
                                 let ins = inside(i, j, k);
-                                let bound = if ins { depth } else { -outside };
-                                let d = match bvh.closest_slot(p, bound, hint) {
-                                    Some((d, slot)) => {
-                                        hint = slot;
-                                        d.min(bound)
+                                let clamp = if ins { depth } else { -outside };
+                                // Triangle inequality on the unsigned distance:
+                                // dc − r ≤ d(p) ≤ dc + r with r = |p − bc|.
+                                let r = (p - bc).length();
+                                let d = if dc - r >= clamp {
+                                    clamp
+                                } else {
+                                    let bound = clamp.min(dc + r + 1e-3 * voxel);
+                                    match bvh.closest_slot(p, bound, hint) {
+                                        Some((d, slot)) => {
+                                            hint = slot;
+                                            d.min(clamp)
+                                        }
+                                        None => clamp,
                                     }
-                                    None => bound,
                                 };
                                 if ins {
                                     d
@@ -301,6 +313,7 @@ impl DistanceField {
         }
         drop(bits);
         let bytes = table.len() * 4 + data.len() * 4;
+        let peak_bytes = (bitset_bytes + table_bytes) as usize + 2 * data.len() * 4;
         Ok(DistanceField {
             origin,
             voxel,
@@ -316,7 +329,8 @@ impl DistanceField {
                 stored_bricks: stored,
                 computed_bricks: candidates.len(),
                 bytes,
-                peak_bytes: peak as usize,
+                peak_bytes,
+                estimated_bytes: peak as usize,
             },
         })
     }
@@ -371,11 +385,16 @@ impl DistanceField {
     #[inline]
     pub fn sample(&self, p: Vec3) -> f32 {
         let x = (p - self.origin) / self.voxel - Vec3::splat(0.5);
-        let f0 = x.floor();
-        let f = x - f0;
+        // floor by truncation (no libm call), clamped far outside the grid
+        // so the integer conversion cannot saturate.
+        let x = x.clamp(Vec3::splat(-2.0), self.dims.as_vec3() + 1.0);
+        let t0 = x.as_ivec3();
+        let down = t0.as_vec3().cmpgt(x);
+        let i0s = t0 - glam::IVec3::select(down, glam::IVec3::ONE, glam::IVec3::ZERO);
+        let f = x - i0s.as_vec3();
         let n = self.dims.as_ivec3() - 1;
-        let i0 = f0.as_ivec3().clamp(glam::IVec3::ZERO, n).as_uvec3();
-        let i1 = (f0.as_ivec3() + 1).clamp(glam::IVec3::ZERO, n).as_uvec3();
+        let i0 = i0s.clamp(glam::IVec3::ZERO, n).as_uvec3();
+        let i1 = (i0s + 1).clamp(glam::IVec3::ZERO, n).as_uvec3();
         let t = |a: u32, b: u32, c: u32| self.texel(a, b, c);
         let lerp = |a: f32, b: f32, w: f32| a + (b - a) * w;
         let c00 = lerp(t(i0.x, i0.y, i0.z), t(i1.x, i0.y, i0.z), f.x);

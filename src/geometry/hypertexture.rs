@@ -90,6 +90,12 @@ impl Hypertexture {
         &self.params
     }
 
+    /// Moves the noise to a new `wind · time` displacement (m); the
+    /// distance field is unchanged, so animating the noise costs nothing.
+    pub fn set_offset(&mut self, offset: Vec3) {
+        self.params.offset = offset;
+    }
+
     /// The sigmoid S(u) (module docs): 0 at u = −½, 1 at u = ½, clamped.
     #[inline]
     pub fn sigmoid(&self, u: f32) -> f32 {

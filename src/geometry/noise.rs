@@ -63,55 +63,69 @@ impl Perlin {
         &self.perm
     }
 
-    #[inline(always)]
-    fn hash(&self, x: i32, y: i32, z: i32) -> u8 {
-        let p = &self.perm;
-        let a = p[(x & 255) as usize] ^ (y & 255) as u8;
-        let b = p[a as usize] ^ (z & 255) as u8;
-        p[b as usize]
-    }
-
     /// Noise at `p` (lattice units), in [−1, 1]; 0 at every lattice point.
     #[inline]
     pub fn eval(&self, p: Vec3) -> f32 {
-        let fx = p.x.floor();
-        let fy = p.y.floor();
-        let fz = p.z.floor();
-        let (ix, iy, iz) = (fx as i32, fy as i32, fz as i32);
-        let (dx, dy, dz) = (p.x - fx, p.y - fy, p.z - fz);
-        let g = |ox: i32, oy: i32, oz: i32| -> f32 {
-            let x = dx - ox as f32;
-            let y = dy - oy as f32;
-            let z = dz - oz as f32;
-            match self.hash(ix + ox, iy + oy, iz + oz) & 15 {
-                0 | 12 => x + y,
-                1 | 13 => -x + y,
-                2 => x - y,
-                3 => -x - y,
-                4 => x + z,
-                5 => -x + z,
-                6 => x - z,
-                7 => -x - z,
-                8 => y + z,
-                9 | 14 => -y + z,
-                10 => y - z,
-                _ => -y - z, // 11 | 15
-            }
+        /// The 12 cube-edge gradients, indexed by `hash & 15` (12..15 repeat four of them),
+        /// the same table as the noise crate's `perlin_3d`.
+        const GRAD: [[f32; 3]; 16] = [
+            [1.0, 1.0, 0.0],
+            [-1.0, 1.0, 0.0],
+            [1.0, -1.0, 0.0],
+            [-1.0, -1.0, 0.0],
+            [1.0, 0.0, 1.0],
+            [-1.0, 0.0, 1.0],
+            [1.0, 0.0, -1.0],
+            [-1.0, 0.0, -1.0],
+            [0.0, 1.0, 1.0],
+            [0.0, -1.0, 1.0],
+            [0.0, 1.0, -1.0],
+            [0.0, -1.0, -1.0],
+            [1.0, 1.0, 0.0],
+            [-1.0, 1.0, 0.0],
+            [0.0, -1.0, 1.0],
+            [0.0, -1.0, -1.0],
+        ];
+        // floor without a libm call (x86-64 baseline has no SSE4.1 round):
+        // truncate, then step down for negative non-integers.
+        #[inline(always)]
+        fn floor_i(x: f32) -> (i32, f32) {
+            let t = x as i32;
+            let i = t - ((t as f32) > x) as i32;
+            (i, x - i as f32)
+        }
+        let (ix, dx) = floor_i(p.x);
+        let (iy, dy) = floor_i(p.y);
+        let (iz, dz) = floor_i(p.z);
+        let perm = &self.perm;
+        let (x0, x1) = ((ix & 255) as usize, (ix.wrapping_add(1) & 255) as usize);
+        let (y0, y1) = ((iy & 255) as u8, (iy.wrapping_add(1) & 255) as u8);
+        let (z0, z1) = ((iz & 255) as u8, (iz.wrapping_add(1) & 255) as u8);
+        // hash(x, y, z) = P[P[P[x] ^ y] ^ z], shared between corners.
+        let (hx0, hx1) = (perm[x0], perm[x1]);
+        let h00 = perm[(hx0 ^ y0) as usize];
+        let h01 = perm[(hx0 ^ y1) as usize];
+        let h10 = perm[(hx1 ^ y0) as usize];
+        let h11 = perm[(hx1 ^ y1) as usize];
+        let g = |h: u8, x: f32, y: f32, z: f32| -> f32 {
+            let v = &GRAD[(perm[h as usize] & 15) as usize];
+            v[0] * x + v[1] * y + v[2] * z
         };
+        let (ex, ey, ez) = (dx - 1.0, dy - 1.0, dz - 1.0);
+        let g000 = g(h00 ^ z0, dx, dy, dz);
+        let g001 = g(h00 ^ z1, dx, dy, ez);
+        let g010 = g(h01 ^ z0, dx, ey, dz);
+        let g011 = g(h01 ^ z1, dx, ey, ez);
+        let g100 = g(h10 ^ z0, ex, dy, dz);
+        let g101 = g(h10 ^ z1, ex, dy, ez);
+        let g110 = g(h11 ^ z0, ex, ey, dz);
+        let g111 = g(h11 ^ z1, ex, ey, ez);
         let fade = |t: f32| t * t * t * (t * (t * 6.0 - 15.0) + 10.0);
         let (u, v, w) = (fade(dx), fade(dy), fade(dz));
         let lerp = |a: f32, b: f32, t: f32| b * t + a * (1.0 - t);
         let r = lerp(
-            lerp(
-                lerp(g(0, 0, 0), g(0, 0, 1), w),
-                lerp(g(0, 1, 0), g(0, 1, 1), w),
-                v,
-            ),
-            lerp(
-                lerp(g(1, 0, 0), g(1, 0, 1), w),
-                lerp(g(1, 1, 0), g(1, 1, 1), w),
-                v,
-            ),
+            lerp(lerp(g000, g001, w), lerp(g010, g011, w), v),
+            lerp(lerp(g100, g101, w), lerp(g110, g111, w), v),
             u,
         ) * 1.154_700_5;
         r.clamp(-1.0, 1.0)
