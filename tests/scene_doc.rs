@@ -15,9 +15,11 @@ fn the_documented_example_equals_the_defaults() {
     let text = &block[open..open + close];
     let parsed =
         Scene::from_toml_str(text, "docs/scene-format.md").unwrap_or_else(|e| panic!("{e}"));
-    let mut expected = Scene::default();
-    expected.source = parsed.source.clone();
-    expected.base_dir = parsed.base_dir.clone();
+    let mut expected = Scene {
+        source: parsed.source.clone(),
+        base_dir: parsed.base_dir.clone(),
+        ..Default::default()
+    };
     expected.sun.elevation_deg = Some(40.0);
     expected.sun.azimuth_deg = Some(30.0);
     expected.cloud.cumulus = Some(CumulusShape::default());
