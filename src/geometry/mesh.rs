@@ -293,15 +293,25 @@ impl Mesh {
                 "give a valid Wavefront OBJ file",
             )
         })?;
+        // Weld bit-identical positions (exporters often repeat a vertex per
+        // object or per UV seam), so shared edges are recognised as shared.
         let mut mesh = Mesh::default();
+        let mut weld: HashMap<[u32; 3], u32> = HashMap::new();
         for m in models {
-            let base = mesh.positions.len() as u32;
             let p = &m.mesh.positions;
-            for v in p.chunks_exact(3) {
-                mesh.positions.push(Vec3::new(v[0], v[1], v[2]));
-            }
+            let remap: Vec<u32> = p
+                .chunks_exact(3)
+                .map(|v| {
+                    let key = [v[0].to_bits(), v[1].to_bits(), v[2].to_bits()];
+                    *weld.entry(key).or_insert_with(|| {
+                        mesh.positions.push(Vec3::new(v[0], v[1], v[2]));
+                        (mesh.positions.len() - 1) as u32
+                    })
+                })
+                .collect();
             for t in m.mesh.indices.chunks_exact(3) {
-                mesh.triangles.push([base + t[0], base + t[1], base + t[2]]);
+                let r = |i: u32| remap.get(i as usize).copied().unwrap_or(u32::MAX);
+                mesh.triangles.push([r(t[0]), r(t[1]), r(t[2])]);
             }
         }
         Ok(mesh)
