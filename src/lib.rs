@@ -14,11 +14,13 @@
 
 pub mod atomic;
 pub mod error;
+pub mod geometry;
 pub mod optics;
 pub mod plot;
 pub mod progress;
 pub mod render;
 pub mod rng;
 pub mod transport;
+pub mod scene;
 
 pub use error::{Error, Result};

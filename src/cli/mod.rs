@@ -5,6 +5,7 @@ mod merge;
 mod plot_slab;
 mod precompute;
 mod slab;
+mod mesh;
 
 use clap::{Parser, Subcommand};
 use cloudref::{Error, Result};
@@ -38,6 +39,8 @@ pub enum Command {
     Merge(merge::Args),
     /// Figure-3 / figure-8 style slab-transport plots.
     PlotSlab(plot_slab::Args),
+    /// Build, validate and export a scene's cloud mesh (OBJ).
+    Mesh(mesh::Args),
 }
 
 #[derive(clap::Args, Debug)]
@@ -71,6 +74,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Precompute(a) => precompute::run(a),
         Command::Merge(a) => merge::run(a),
         Command::PlotSlab(a) => plot_slab::run(a),
+        Command::Mesh(a) => mesh::run(a),
     })
 }
 
