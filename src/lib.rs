@@ -14,6 +14,7 @@
 
 pub mod atomic;
 pub mod error;
+pub mod lightmaps;
 pub mod optics;
 pub mod plot;
 pub mod progress;

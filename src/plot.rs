@@ -128,7 +128,11 @@ pub fn render_rgb(plot: &Plot) -> Result<Vec<u8>> {
     });
     let (w, h) = plot.size;
     if w < 64 || h < 64 || (w as u64) * (h as u64) > 64_000_000 {
-        return Err(Error::arg("plot size", format!("{w}x{h} is out of range"), "use 64..8000 pixels a side"));
+        return Err(Error::arg(
+            "plot size",
+            format!("{w}x{h} is out of range"),
+            "use 64..8000 pixels a side",
+        ));
     }
     let pts: Vec<Vec<(f64, f64)>> = plot
         .series
@@ -213,8 +217,11 @@ pub fn write_png(plot: &Plot, path: impl AsRef<Path>) -> Result<()> {
         .ok_or_else(|| Error::arg("plot", "buffer size mismatch", ""))?;
     crate::atomic::write_atomic(path, |w| {
         let mut bytes = Vec::new();
-        img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)
-            .map_err(|e| Error::arg("png encoding", e.to_string(), ""))?;
+        img.write_to(
+            &mut std::io::Cursor::new(&mut bytes),
+            image::ImageFormat::Png,
+        )
+        .map_err(|e| Error::arg("png encoding", e.to_string(), ""))?;
         w.write_all(&bytes).map_err(|e| Error::io(path, e))
     })
 }
@@ -227,20 +234,35 @@ mod tests {
     fn draws_series_in_their_colour_and_drops_nonpositive_on_log_axes() {
         let plot = Plot {
             title: "test".into(),
-            x: Axis { label: "x".into(), ..Default::default() },
-            y: Axis { label: "y".into(), log: true, range: None },
+            x: Axis {
+                label: "x".into(),
+                ..Default::default()
+            },
+            y: Axis {
+                label: "y".into(),
+                log: true,
+                range: None,
+            },
             series: vec![Series {
                 label: "s".into(),
-                points: (0..50).map(|i| (i as f64, (i as f64 - 5.0).exp())).collect(),
+                points: (0..50)
+                    .map(|i| (i as f64, (i as f64 - 5.0).exp()))
+                    .collect(),
                 color: (255, 0, 0),
                 style: Style::Line,
             }],
             size: (320, 240),
         };
         let buf = render_rgb(&plot).unwrap();
-        let red = buf.chunks(3).filter(|p| p[0] > 200 && p[1] < 60 && p[2] < 60).count();
+        let red = buf
+            .chunks(3)
+            .filter(|p| p[0] > 200 && p[1] < 60 && p[2] < 60)
+            .count();
         assert!(red > 100, "expected a red line, found {red} red pixels");
-        let bad = Plot { size: (10, 10), ..plot };
+        let bad = Plot {
+            size: (10, 10),
+            ..plot
+        };
         assert!(render_rgb(&bad).is_err());
     }
 }

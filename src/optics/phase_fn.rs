@@ -86,7 +86,13 @@ mod tests {
         let (mut s0, mut s1) = (0.0, 0.0);
         for i in 0..=n {
             let mu = -1.0 + i as f64 * h;
-            let w = if i == 0 || i == n { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+            let w = if i == 0 || i == n {
+                1.0
+            } else if i % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            };
             let v = p.eval(mu);
             s0 += w * v;
             s1 += w * v * mu;

@@ -1,0 +1,175 @@
+//! What the light-map build needs from the geometry: a ray caster that
+//! reports every crossing of a ray with the cloud's closed surface, and,
+//! for the Hypertexture, the density ρ(p).
+//!
+//! The build owns these two small traits so that it can be tested against
+//! analytic shapes (spheres, slabs) and run over any BVH.
+
+use glam::Vec3;
+
+/// One crossing of a light ray with the cloud surface.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Crossing {
+    /// Distance along the (unit) ray direction from its origin, metres.
+    pub t: f32,
+    /// Surface normal at the crossing, world space. Either orientation and
+    /// any non-zero length are accepted: the build orients the normal of the
+    /// first entry toward the sun and normalises it.
+    pub normal: Vec3,
+}
+
+/// Reusable output buffer of [`LightCaster::cast`] (one per worker thread,
+/// so the per-texel loop does not allocate).
+#[derive(Clone, Debug, Default)]
+pub struct CastResult {
+    /// Every crossing with `t > 0`. The caster may append them in any order;
+    /// the build sorts them by `t` (ties keep the caster's order).
+    pub crossings: Vec<Crossing>,
+}
+
+/// A ray caster over the cloud's closed surface (a mesh BVH, an analytic
+/// shape). Must be deterministic: the same ray gives the same crossings.
+pub trait LightCaster: Sync {
+    /// Appends to `out.crossings` (already cleared by the caller) every
+    /// crossing of the ray `origin + t·dir`, `t > 0`, with the surface.
+    /// `dir` is unit length. For a watertight surface the crossings
+    /// alternate entry, exit, entry, exit, …
+    fn cast(&self, origin: Vec3, dir: Vec3, out: &mut CastResult);
+}
+
+/// The Hypertexture density ρ(p) (dimensionless; the cloud surface is the
+/// iso-surface ρ = ρ0). Any `Fn(Vec3) -> f32 + Sync` is one.
+pub trait Density: Sync {
+    /// ρ at world point `p`.
+    fn density(&self, p: Vec3) -> f32;
+}
+
+impl<F: Fn(Vec3) -> f32 + Sync> Density for F {
+    #[inline]
+    fn density(&self, p: Vec3) -> f32 {
+        self(p)
+    }
+}
+
+/// Hypertexture narrow-band march for Zmin (paper section 8: Zmin stores the
+/// depth of the first point where ρ > ρ0).
+///
+/// Along a texel's ray, each mesh interval `[entry, exit]` (crossings paired
+/// in order: (0, 1), (2, 3), …; an odd last crossing closes no interval) is
+/// marched from its entry with samples `t_k = entry + k·step`,
+/// `k = 0, 1, …` while `k·step ≤ min(max_distance, exit − entry)`:
+/// - the first sample with `ρ(t_k) > ρ0` ends the march; for `k > 0` the
+///   depth is refined by the secant through the previous sample,
+///   `z = entry + ((k−1)·step + step · f)`, `f = clamp((ρ0 − ρ_{k−1}) /
+///   (ρ_k − ρ_{k−1}), 0, 1)`, with samples at `entry_point + dir·(k·step)`; for `k = 0` it
+///   is the entry depth;
+/// - if the band is exhausted (`exit − entry > max_distance`) without such a
+///   sample, the core is reached: `z = entry + max_distance` (below the band
+///   the cloud is homogeneous, paper figure 6);
+/// - if the interval ends first (a thin part), the next interval is marched.
+///
+/// If no interval gives a depth, the texel is empty (coverage 0): the light
+/// ray crosses only tenuous matter. The normal stored with Zmin is the mesh
+/// normal at the entry of the interval where the depth was found (the paper
+/// modulates Zmin only); Zmax stays the last mesh exit.
+#[derive(Clone, Copy)]
+pub struct Hypertexture<'a> {
+    /// ρ(p).
+    pub density: &'a dyn Density,
+    /// Iso-value defining the surface.
+    pub rho0: f32,
+    /// March step along the light, metres (> 0).
+    pub step: f32,
+    /// Depth of the band below each mesh entry, measured along the light,
+    /// metres (≥ 0). Set it to the band thickness h divided by the smallest
+    /// cosine between light and surface normal you care about (e.g. 2h).
+    pub max_distance: f32,
+}
+
+/// Largest accepted `max_distance / step` (samples per interval).
+pub const MAX_MARCH_SAMPLES: f32 = 65536.0;
+
+impl std::fmt::Debug for Hypertexture<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Hypertexture")
+            .field("rho0", &self.rho0)
+            .field("step", &self.step)
+            .field("max_distance", &self.max_distance)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Hypertexture<'_> {
+    /// Checks the march parameters; errors name the field and the fix.
+    pub fn validate(&self) -> crate::Result<()> {
+        use crate::Error;
+        if !self.rho0.is_finite() {
+            return Err(Error::arg(
+                "hypertexture.rho0",
+                format!("{} is not finite", self.rho0),
+                "use the iso-value of the cloud surface, e.g. 0.5",
+            ));
+        }
+        if !(self.step.is_finite() && self.step > 0.0) {
+            return Err(Error::arg(
+                "hypertexture.step",
+                format!("{} m is not a positive finite step", self.step),
+                "use about the hypertexture voxel size",
+            ));
+        }
+        if !(self.max_distance.is_finite() && self.max_distance >= 0.0) {
+            return Err(Error::arg(
+                "hypertexture.max_distance",
+                format!("{} m is not a finite depth ≥ 0", self.max_distance),
+                "use about twice the band thickness h",
+            ));
+        }
+        if self.max_distance / self.step > MAX_MARCH_SAMPLES {
+            return Err(Error::arg(
+                "hypertexture.step",
+                format!(
+                    "{} samples per ray (max_distance {} m / step {} m) exceed {MAX_MARCH_SAMPLES}",
+                    self.max_distance / self.step,
+                    self.max_distance,
+                    self.step
+                ),
+                "increase the step or reduce max_distance",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The march of the type docs over one interval starting at world point
+    /// `entry_p` (depth `entry`), direction `dir`, interval length `len`.
+    /// Returns the depth where ρ first exceeds ρ0, or `None`.
+    #[inline]
+    pub fn march_interval(&self, entry_p: Vec3, entry: f32, dir: Vec3, len: f32) -> Option<f32> {
+        let reach = self.max_distance.min(len);
+        let mut k: u32 = 0;
+        let mut prev = 0.0f32;
+        loop {
+            let s = k as f32 * self.step;
+            if s > reach {
+                break;
+            }
+            let rho = self.density.density(entry_p + dir * s);
+            if rho > self.rho0 {
+                if k == 0 {
+                    return Some(entry);
+                }
+                let s_prev = (k - 1) as f32 * self.step;
+                // In [0, 1) for finite ρ; the clamp keeps a NaN density finite.
+                let frac = (self.rho0 - prev) / (rho - prev);
+                let frac = if frac >= 0.0 { frac.min(1.0) } else { 0.0 };
+                return Some(entry + (s_prev + self.step * frac));
+            }
+            prev = rho;
+            k += 1;
+        }
+        if len > self.max_distance {
+            Some(entry + self.max_distance)
+        } else {
+            None
+        }
+    }
+}

@@ -1,0 +1,443 @@
+//! The light maps: build over a [`LightCaster`] and the queries the renderer
+//! makes (filtered Zmin, Zmax, N at a scale σ; d, t and l(x)).
+
+use super::caster::{CastResult, Crossing, Hypertexture, LightCaster};
+use super::frame::{dot3, LightFrame};
+use super::pyramid::{Level, Pyramid};
+use super::sampler;
+use glam::{Vec2, Vec3};
+
+/// Channel layout of a light-map texel: two RGBA32F textures side by side.
+///
+/// Texture 0 = `(A·Zmin, A·Zmax, A·crossings, A)`,
+/// texture 1 = `(A·Nx, A·Ny, A·Nz, A)`. `A` is the coverage (1 where the
+/// light ray meets the cloud, 0 elsewhere at level 0). Depths are metres
+/// along the light from the near plane; `N` is the unit outward world-space
+/// normal at the Zmin point; `crossings` is the number of surface crossings
+/// of the texel's ray (2 for a convex shape).
+pub mod channel {
+    /// `A·Zmin`.
+    pub const AZ_MIN: usize = 0;
+    /// `A·Zmax`.
+    pub const AZ_MAX: usize = 1;
+    /// `A·crossings`.
+    pub const A_CROSSINGS: usize = 2;
+    /// `A` (texture 0 alpha).
+    pub const A: usize = 3;
+    /// `A·Nx`.
+    pub const AN_X: usize = 4;
+    /// `A·Ny`.
+    pub const AN_Y: usize = 5;
+    /// `A·Nz`.
+    pub const AN_Z: usize = 6;
+    /// `A` again (texture 1 alpha; equal to channel 3 at every level).
+    pub const A_N: usize = 7;
+    /// Channels per texel.
+    pub const COUNT: usize = 8;
+}
+
+/// A texel: the 8 premultiplied channels of [`channel`].
+pub type Texel = [f32; channel::COUNT];
+
+/// Filtered coverage below which a sample counts as "no cloud"
+/// (`2⁻¹⁶`, far above f32 denormals, which GPUs may flush to zero).
+pub const MIN_COVERAGE: f32 = 1.0 / 65536.0;
+
+/// Light-map resolution (the build's only setting besides the Hypertexture).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LightMapSettings {
+    /// Texels along light-space x (default 512; any value in
+    /// `[MIN_RESOLUTION, MAX_RESOLUTION]`, power of two or not).
+    pub width: usize,
+    /// Texels along light-space y (default 512).
+    pub height: usize,
+}
+
+impl Default for LightMapSettings {
+    fn default() -> Self {
+        LightMapSettings {
+            width: 512,
+            height: 512,
+        }
+    }
+}
+
+/// The cloud surface seen from the light, filtered at some scale.
+///
+/// When `coverage < MIN_COVERAGE` (no cloud along this light ray at this
+/// scale) the sample is *empty*: `z_min = z_max = 0`, `crossings = 0`,
+/// `normal = to_sun`. Callers must test [`SurfaceSample::covered`] before
+/// using the depths (a point under an empty sample is lit directly).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfaceSample {
+    /// Filtered coverage `A ∈ [0, 1]`.
+    pub coverage: f32,
+    /// Filtered first-entry depth `Z^λ_min / A^λ` (metres along the light).
+    pub z_min: f32,
+    /// Filtered last-exit depth `Z^λ_max / A^λ`.
+    pub z_max: f32,
+    /// `normalize(N^λ)`: unit, world space, outward (toward the sun side).
+    pub normal: Vec3,
+    /// Filtered mean number of surface crossings (> 2: non-convex).
+    pub crossings: f32,
+}
+
+impl SurfaceSample {
+    /// Whether the sample holds cloud (`coverage ≥ MIN_COVERAGE`).
+    #[inline]
+    pub fn covered(&self) -> bool {
+        self.coverage >= MIN_COVERAGE
+    }
+
+    /// Thickness along the light, `t = z_max − z_min` (0 when empty).
+    #[inline]
+    pub fn thickness(&self) -> f32 {
+        self.z_max - self.z_min
+    }
+}
+
+/// Texel counts of a build, for reports and AOV captions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct LightMapStats {
+    /// Level-0 texels with coverage 1.
+    pub covered: usize,
+    /// Covered texels whose ray crosses the surface more than twice (where
+    /// the first-entry/last-exit assumption adds empty space as matter).
+    pub non_convex: usize,
+    /// Texels whose ray met the mesh but whose Hypertexture march found no
+    /// ρ > ρ0 (left empty).
+    pub tenuous: usize,
+}
+
+/// Light-view depth and normal maps with their MIP pyramid.
+#[derive(Clone, Debug)]
+pub struct LightMaps {
+    frame: LightFrame,
+    pyramid: Pyramid<{ channel::COUNT }>,
+    crossings: Vec<u32>,
+    stats: LightMapStats,
+    inv_texel: f32,
+}
+
+/// Level-0 texel for one ray from its sorted crossings (the build rule).
+fn resolve_texel(
+    origin: Vec3,
+    dir: Vec3,
+    to_sun: Vec3,
+    crossings: &[Crossing],
+    hyper: Option<&Hypertexture<'_>>,
+) -> Texel {
+    let n = crossings.len();
+    if n < 2 {
+        return [0.0; channel::COUNT];
+    }
+    let mut z_min = crossings[0].t;
+    let mut normal_raw = crossings[0].normal;
+    let z_max = crossings[n - 1].t;
+    if let Some(h) = hyper {
+        let mut found = None;
+        for pair in crossings.chunks_exact(2) {
+            let entry = pair[0].t;
+            let len = pair[1].t - entry;
+            if let Some(z) = h.march_interval(origin + dir * entry, entry, dir, len) {
+                found = Some((z, pair[0].normal));
+                break;
+            }
+        }
+        match found {
+            Some((z, nrm)) => {
+                z_min = z;
+                normal_raw = nrm;
+            }
+            None => return [0.0; channel::COUNT],
+        }
+    }
+    let mut nrm = normal_raw.normalize_or(to_sun);
+    if dot3(nrm, dir) > 0.0 {
+        nrm = -nrm;
+    }
+    [z_min, z_max, n as f32, 1.0, nrm.x, nrm.y, nrm.z, 1.0]
+}
+
+impl LightMaps {
+    /// Builds Zmin, Zmax, N, A and the crossings map by casting one ray per
+    /// level-0 texel along the light (rows in parallel), then the pyramid.
+    ///
+    /// - `caster`: the cloud surface; `bounds_min/max`: its bounding box;
+    ///   `to_sun`: direction toward the sun (any non-zero length).
+    /// - Per texel: crossings with non-finite `t` are dropped, the rest sorted
+    ///   by `t`. Fewer than 2 crossings → empty texel. Otherwise
+    ///   `Zmin` = first crossing (or the Hypertexture depth, see
+    ///   [`Hypertexture`]), `Zmax` = last crossing, `N` = the normal there,
+    ///   flipped if needed to face the sun and normalised (`to_sun` if it
+    ///   is zero), `A = 1`, `crossings` = their number.
+    ///
+    /// The result is bit-identical for any thread count (no reduction; each
+    /// texel depends only on its own ray).
+    pub fn build<C: LightCaster + ?Sized>(
+        caster: &C,
+        bounds_min: Vec3,
+        bounds_max: Vec3,
+        to_sun: Vec3,
+        settings: &LightMapSettings,
+        hypertexture: Option<&Hypertexture<'_>>,
+    ) -> crate::Result<Self> {
+        use rayon::prelude::*;
+        if let Some(h) = hypertexture {
+            h.validate()?;
+        }
+        let frame = LightFrame::fit(
+            bounds_min,
+            bounds_max,
+            to_sun,
+            settings.width,
+            settings.height,
+        )?;
+        let (w, h) = (frame.width, frame.height);
+        let mut texels = vec![[0.0f32; channel::COUNT]; w * h];
+        let mut crossings = vec![0u32; w * h];
+        texels
+            .par_chunks_mut(w)
+            .zip(crossings.par_chunks_mut(w))
+            .enumerate()
+            .for_each_init(CastResult::default, |buf, (j, (row, xrow))| {
+                for i in 0..w {
+                    let origin = frame.texel_ray_origin(i, j);
+                    buf.crossings.clear();
+                    caster.cast(origin, frame.z_axis, buf);
+                    buf.crossings.retain(|c| c.t.is_finite());
+                    buf.crossings.sort_by(|a, b| a.t.total_cmp(&b.t));
+                    row[i] = resolve_texel(
+                        origin,
+                        frame.z_axis,
+                        frame.to_sun,
+                        &buf.crossings,
+                        hypertexture,
+                    );
+                    xrow[i] = buf.crossings.len() as u32;
+                }
+            });
+        // Counted from the maps in index order (deterministic). A texel with
+        // ≥ 2 crossings but no coverage is one the Hypertexture left empty.
+        let mut stats = LightMapStats::default();
+        for (t, &n) in texels.iter().zip(&crossings) {
+            if t[channel::A] > 0.0 {
+                stats.covered += 1;
+                if n > 2 {
+                    stats.non_convex += 1;
+                }
+            } else if n >= 2 {
+                stats.tenuous += 1;
+            }
+        }
+        let pyramid = Pyramid::from_base(Level {
+            width: w,
+            height: h,
+            texels,
+        })?;
+        Ok(LightMaps {
+            inv_texel: frame.inv_texel(),
+            frame,
+            pyramid,
+            crossings,
+            stats,
+        })
+    }
+
+    /// Wraps an already-built level 0 (e.g. rasterised on a GPU, or
+    /// synthetic in tests) with its frame; builds the pyramid. `crossings`
+    /// may be empty (no debug map) or hold `width·height` counts.
+    pub fn from_level0(
+        frame: LightFrame,
+        texels: Vec<Texel>,
+        crossings: Vec<u32>,
+    ) -> crate::Result<Self> {
+        let n = frame.width * frame.height;
+        if texels.len() != n || (!crossings.is_empty() && crossings.len() != n) {
+            return Err(crate::Error::arg(
+                "light map level 0",
+                format!(
+                    "{} texels and {} crossings for a {}×{} frame",
+                    texels.len(),
+                    crossings.len(),
+                    frame.width,
+                    frame.height
+                ),
+                "give width·height texels (and width·height crossings or none)",
+            ));
+        }
+        let mut stats = LightMapStats::default();
+        for (k, t) in texels.iter().enumerate() {
+            if t[channel::A] > 0.0 {
+                stats.covered += 1;
+                if crossings.get(k).is_some_and(|&c| c > 2) {
+                    stats.non_convex += 1;
+                }
+            }
+        }
+        let pyramid = Pyramid::from_base(Level {
+            width: frame.width,
+            height: frame.height,
+            texels,
+        })?;
+        Ok(LightMaps {
+            inv_texel: frame.inv_texel(),
+            frame,
+            pyramid,
+            crossings,
+            stats,
+        })
+    }
+
+    /// The light camera.
+    #[inline]
+    pub fn frame(&self) -> &LightFrame {
+        &self.frame
+    }
+
+    /// The premultiplied pyramid (level 0 = the raw maps).
+    #[inline]
+    pub fn pyramid(&self) -> &Pyramid<{ channel::COUNT }> {
+        &self.pyramid
+    }
+
+    /// Level-0 crossings-count debug map, row-major (`width·height`, or empty
+    /// if built with [`LightMaps::from_level0`] without one). 0: the ray
+    /// misses; 2: convex; 4, 6, …: the ray leaves and re-enters the cloud, and
+    /// the gaps are counted as matter (paper figure 12a; see docs/lightmaps.md).
+    #[inline]
+    pub fn crossings(&self) -> &[u32] {
+        &self.crossings
+    }
+
+    /// Texel counts of the build.
+    #[inline]
+    pub fn stats(&self) -> LightMapStats {
+        self.stats
+    }
+
+    /// Level of detail for a footprint `sigma` (metres):
+    /// `min(log2(max(σ / texel, 1)), levels − 1)`.
+    #[inline]
+    pub fn lod(&self, sigma: f32) -> f32 {
+        sampler::lod(sigma, self.inv_texel, self.pyramid.len())
+    }
+
+    /// Resolves a filtered texel into a [`SurfaceSample`]:
+    /// `z = (A·Z)/A`, `N = (A·N)·inversesqrt(|A·N|²)` (the division by A
+    /// cancels in the normalisation), empty when `A < MIN_COVERAGE`;
+    /// `normal = to_sun` also when `|A·N|² ≤ (10⁻⁶·A)²` (normals that cancel).
+    #[inline]
+    pub fn resolve(&self, t: &Texel) -> SurfaceSample {
+        let a = t[channel::A];
+        if a.is_nan() || a < MIN_COVERAGE {
+            return SurfaceSample {
+                coverage: a.max(0.0),
+                z_min: 0.0,
+                z_max: 0.0,
+                normal: self.frame.to_sun,
+                crossings: 0.0,
+            };
+        }
+        let n = Vec3::new(t[channel::AN_X], t[channel::AN_Y], t[channel::AN_Z]);
+        let len2 = dot3(n, n);
+        let floor = 1e-6 * a;
+        let normal = if len2 > floor * floor {
+            n * (1.0 / len2.sqrt())
+        } else {
+            self.frame.to_sun
+        };
+        SurfaceSample {
+            coverage: a,
+            z_min: t[channel::AZ_MIN] / a,
+            z_max: t[channel::AZ_MAX] / a,
+            normal,
+            crossings: t[channel::A_CROSSINGS] / a,
+        }
+    }
+
+    /// The surface at texture coordinate `uv` and level of detail `lambda`
+    /// (trilinear fetch, then [`LightMaps::resolve`]).
+    #[inline]
+    pub fn sample_uv(&self, uv: Vec2, lambda: f32) -> SurfaceSample {
+        let t = sampler::trilinear(&self.pyramid, uv, lambda);
+        self.resolve(&t)
+    }
+
+    /// The surface filtered at footprint `sigma` (metres) on the light ray
+    /// through world point `p`.
+    #[inline]
+    pub fn surface(&self, p: Vec3, sigma: f32) -> SurfaceSample {
+        let l = self.frame.to_light(p);
+        self.sample_uv(self.frame.uv(l), self.lod(sigma))
+    }
+
+    /// `d` along the light: depth of world point `p` below the surface
+    /// filtered at `sigma`, `z(p) − Zmin^σ` (negative above the surface,
+    /// toward the sun), with the filtered sample; `None` when no cloud lies
+    /// on `p`'s light ray at that scale. See [`along_light_to_normal`] for
+    /// the tangent-slab depth.
+    #[inline]
+    pub fn depth_below_surface(&self, p: Vec3, sigma: f32) -> Option<(f32, SurfaceSample)> {
+        let l = self.frame.to_light(p);
+        let s = self.sample_uv(self.frame.uv(l), self.lod(sigma));
+        s.covered().then_some((l.z - s.z_min, s))
+    }
+
+    /// `l(x)` for single scattering (paper eq. 1): distance from world point
+    /// `p` to the lit surface toward the sun, `max(0, z(p) − Zmin)` read
+    /// bilinearly at level 0; 0 when no cloud lies on the light ray.
+    /// Non-convex shapes count the gaps as matter (figure 12a).
+    #[inline]
+    pub fn sun_distance(&self, p: Vec3) -> f32 {
+        let l = self.frame.to_light(p);
+        let t = sampler::bilinear(self.pyramid.level(0), self.frame.uv(l));
+        let s = self.resolve(&t);
+        if s.covered() {
+            (l.z - s.z_min).max(0.0)
+        } else {
+            0.0
+        }
+    }
+
+    /// World position of the filtered surface point on the light ray through
+    /// `p`: `p` moved along the light to depth `sample.z_min` (the point
+    /// c′ of the paper's figure 9, where the tangent slab touches).
+    #[inline]
+    pub fn surface_point(&self, p: Vec3, sample: &SurfaceSample) -> Vec3 {
+        let l = self.frame.to_light(p);
+        self.frame.to_world(Vec3::new(l.x, l.y, sample.z_min))
+    }
+}
+
+/// Cosine between the tangent-slab normal and the sun, `μ_L = N·to_sun`.
+#[inline]
+pub fn mu_light(normal: Vec3, to_sun: Vec3) -> f32 {
+    dot3(normal, to_sun)
+}
+
+/// A length measured along the light (depth `d` below the lit face, or
+/// thickness `t`) converted to the tangent slab's normal: `len · μ_L`, with
+/// `μ_L = N·to_sun` clamped to `[0, 1]`.
+///
+/// Derivation: the slab's lit face is the plane through the surface point c′
+/// with unit normal N. A point `p = c′ + d_L·z_axis` (d_L along the light)
+/// lies at `d_N = (c′ − p)·N = −d_L (z_axis·N) = d_L μ_L` below that plane;
+/// a light ray crossing a slab of normal thickness `t_N` travels
+/// `t_L = t_N / μ_L` inside it.
+#[inline]
+#[allow(clippy::manual_clamp)] // max/min map a NaN μ to 0; f32::clamp would return NaN
+pub fn along_light_to_normal(len_along_light: f32, mu_l: f32) -> f32 {
+    len_along_light * mu_l.max(0.0).min(1.0)
+}
+
+/// The inverse of [`along_light_to_normal`]: `len_N / μ_L`, with `μ_L`
+/// clamped to `[MIN_MU, 1]` so grazing light gives a large finite length.
+#[inline]
+#[allow(clippy::manual_clamp)] // max/min map a NaN μ to MIN_MU; f32::clamp would return NaN
+pub fn normal_to_along_light(len_along_normal: f32, mu_l: f32) -> f32 {
+    len_along_normal / mu_l.max(MIN_MU).min(1.0)
+}
+
+/// Smallest `μ_L` used by [`normal_to_along_light`].
+pub const MIN_MU: f32 = 1e-6;
