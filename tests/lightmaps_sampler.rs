@@ -257,14 +257,7 @@ fn bad_base_level_is_an_error() {
 
 /// A synthetic light frame over [0, w]×[0, h] texels of size 1 m.
 fn frame(w: usize, h: usize) -> LightFrame {
-    let mut f = LightFrame::fit(
-        Vec3::new(-1.0, -1.0, -1.0),
-        Vec3::new(1.0, 1.0, 1.0),
-        Vec3::Z,
-        w,
-        h,
-    )
-    .unwrap();
+    let mut f = LightFrame::fit(&[Vec3::splat(-1.0), Vec3::splat(1.0)], Vec3::Z, w, h).unwrap();
     f.texel = 1.0;
     f.inv_extent_x = 1.0 / w as f32;
     f.inv_extent_y = 1.0 / h as f32;

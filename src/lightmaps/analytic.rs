@@ -23,6 +23,24 @@ impl Sphere {
             self.center + Vec3::splat(self.radius),
         )
     }
+
+    /// Six points whose extents along the light-frame axes for `to_sun` are
+    /// the sphere's (× 1.0001): the centre ± r along each axis. Passed to
+    /// [`super::LightMaps::build`], they give the tightest fit around the disk.
+    pub fn enclosing_points(&self, to_sun: Vec3) -> [Vec3; 6] {
+        let z = -to_sun.normalize();
+        let (x, y) = super::frame::orthonormal_basis(z);
+        let r = self.radius * 1.0001;
+        let c = self.center;
+        [
+            c + x * r,
+            c - x * r,
+            c + y * r,
+            c - y * r,
+            c + z * r,
+            c - z * r,
+        ]
+    }
 }
 
 impl LightCaster for Sphere {
@@ -63,12 +81,15 @@ pub struct OrientedBox {
 }
 
 impl OrientedBox {
-    /// Axis-aligned bounds `(min, max)` of the box.
-    pub fn bounds(&self) -> (Vec3, Vec3) {
-        let e = self.axes[0].abs() * self.half.x
-            + self.axes[1].abs() * self.half.y
-            + self.axes[2].abs() * self.half.z;
-        (self.center - e, self.center + e)
+    /// The 8 corners of the box (the tightest points to enclose).
+    pub fn corners(&self) -> [Vec3; 8] {
+        std::array::from_fn(|k| {
+            let s = |b: usize| if k & b == 0 { -1.0f32 } else { 1.0 };
+            self.center
+                + self.axes[0] * (s(1) * self.half.x)
+                + self.axes[1] * (s(2) * self.half.y)
+                + self.axes[2] * (s(4) * self.half.z)
+        })
     }
 }
 

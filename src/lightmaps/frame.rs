@@ -29,11 +29,14 @@
 //! (j + 0.5)·texel, 0)` and travels along `z_axis`.
 //!
 //! # Fit
-//! The 8 corners of the bounding box are projected (in f64) onto the axes.
+//! The points to enclose — the mesh vertices (tightest: the mesh lies in
+//! their convex hull), or the 8 corners of a bounding box
+//! ([`box_corners`]) — are projected (in f64) onto the axes; only their
+//! extents along each axis are used.
 //! Texels are square: `texel = max(extent_x / (width − 2), extent_y /
-//! (height − 2))`, so the box's shadow fits inside the map with at least one
-//! empty texel on every side (clamp-to-edge then reads "no cloud" outside
-//! the map). The window is centred on the projected box. Any `width, height
+//! (height − 2))`, so the points' shadow fits inside the map with at least
+//! one empty texel on every side (clamp-to-edge then reads "no cloud"
+//! outside the map). The window is centred on the projected extent. Any `width, height
 //! ≥ 4` works, power of two or not (see the pyramid docs for what
 //! non-power-of-two sizes do to coarse levels); the default is 512².
 
@@ -81,6 +84,18 @@ pub fn orthonormal_basis(n: Vec3) -> (Vec3, Vec3) {
     (x, y)
 }
 
+/// The 8 corners of the box `[lo, hi]` (corner `k` takes `hi` on axis `a`
+/// where bit `a` of `k` is set).
+pub fn box_corners(lo: Vec3, hi: Vec3) -> [Vec3; 8] {
+    std::array::from_fn(|k| {
+        Vec3::new(
+            if k & 1 == 0 { lo.x } else { hi.x },
+            if k & 2 == 0 { lo.y } else { hi.y },
+            if k & 4 == 0 { lo.z } else { hi.z },
+        )
+    })
+}
+
 /// `((a.x·b.x + a.y·b.y) + a.z·b.z)` in f32, the dot product order of the docs.
 #[inline(always)]
 pub fn dot3(a: Vec3, b: Vec3) -> f32 {
@@ -88,19 +103,14 @@ pub fn dot3(a: Vec3, b: Vec3) -> f32 {
 }
 
 impl LightFrame {
-    /// Fits the light camera to the box `[bounds_min, bounds_max]` for a sun
-    /// toward `to_sun` (any non-zero length) at `width × height` texels.
+    /// Fits the light camera around `points` (mesh vertices or
+    /// [`box_corners`]) for a sun toward `to_sun` (any non-zero length) at
+    /// `width × height` texels.
     ///
     /// Errors (naming the parameter and the fix) for a zero or non-finite
-    /// sun direction, non-finite or inverted bounds, a box whose shadow is a
+    /// sun direction, no points or a non-finite one, points whose shadow is a
     /// point, or a size outside `[MIN_RESOLUTION, MAX_RESOLUTION]`.
-    pub fn fit(
-        bounds_min: Vec3,
-        bounds_max: Vec3,
-        to_sun: Vec3,
-        width: usize,
-        height: usize,
-    ) -> crate::Result<Self> {
+    pub fn fit(points: &[Vec3], to_sun: Vec3, width: usize, height: usize) -> crate::Result<Self> {
         use crate::Error;
         for (name, n) in [("light map width", width), ("light map height", height)] {
             if !(MIN_RESOLUTION..=MAX_RESOLUTION).contains(&n) {
@@ -119,12 +129,18 @@ impl LightFrame {
                 "give the direction toward the sun, e.g. (0.3, 0.5, 0.8)",
             ));
         }
-        if !bounds_min.is_finite() || !bounds_max.is_finite() || bounds_min.cmpgt(bounds_max).any()
-        {
+        if points.is_empty() {
             return Err(Error::arg(
                 "cloud bounds",
-                format!("[{bounds_min}, {bounds_max}] is not a finite box with min ≤ max"),
-                "pass the mesh's axis-aligned bounding box",
+                "no points to enclose",
+                "pass the mesh vertices or the 8 corners of its bounding box",
+            ));
+        }
+        if let Some(p) = points.iter().find(|p| !p.is_finite()) {
+            return Err(Error::arg(
+                "cloud bounds",
+                format!("point {p} is not finite"),
+                "pass finite mesh vertices or bounding-box corners",
             ));
         }
         let to_sun = to_sun / len;
@@ -133,24 +149,8 @@ impl LightFrame {
         let axes = [x_axis, y_axis, z_axis];
         let mut lo = [f64::INFINITY; 3];
         let mut hi = [f64::NEG_INFINITY; 3];
-        for k in 0..8 {
-            let c = [
-                if k & 1 == 0 {
-                    bounds_min.x
-                } else {
-                    bounds_max.x
-                } as f64,
-                if k & 2 == 0 {
-                    bounds_min.y
-                } else {
-                    bounds_max.y
-                } as f64,
-                if k & 4 == 0 {
-                    bounds_min.z
-                } else {
-                    bounds_max.z
-                } as f64,
-            ];
+        for p in points {
+            let c = [p.x as f64, p.y as f64, p.z as f64];
             for (a, axis) in axes.iter().enumerate() {
                 let d = c[0] * axis.x as f64 + c[1] * axis.y as f64 + c[2] * axis.z as f64;
                 lo[a] = lo[a].min(d);
@@ -163,8 +163,8 @@ impl LightFrame {
         if !(texel.is_finite() && texel > 0.0) {
             return Err(Error::arg(
                 "cloud bounds",
-                format!("the box [{bounds_min}, {bounds_max}] seen from the sun has no area"),
-                "pass the bounds of a cloud with non-zero extent",
+                "the points seen from the sun cover no area",
+                "pass the vertices or bounds of a cloud with non-zero extent",
             ));
         }
         let x0 = 0.5 * (lo[0] + hi[0]) - 0.5 * width as f64 * texel;

@@ -163,8 +163,10 @@ impl LightMaps {
     /// Builds Zmin, Zmax, N, A and the crossings map by casting one ray per
     /// level-0 texel along the light (rows in parallel), then the pyramid.
     ///
-    /// - `caster`: the cloud surface; `bounds_min/max`: its bounding box;
-    ///   `to_sun`: direction toward the sun (any non-zero length).
+    /// - `caster`: the cloud surface; `enclose`: points whose extents along
+    ///   the light axes bound the cloud's (its mesh vertices — tightest — or
+    ///   [`super::frame::box_corners`] of its bounds), used to fit the
+    ///   [`LightFrame`]; `to_sun`: direction toward the sun (any non-zero length).
     /// - Per texel: crossings with non-finite `t` are dropped, the rest sorted
     ///   by `t`. Fewer than 2 crossings → empty texel. Otherwise
     ///   `Zmin` = first crossing (or the Hypertexture depth, see
@@ -176,8 +178,7 @@ impl LightMaps {
     /// texel depends only on its own ray).
     pub fn build<C: LightCaster + ?Sized>(
         caster: &C,
-        bounds_min: Vec3,
-        bounds_max: Vec3,
+        enclose: &[Vec3],
         to_sun: Vec3,
         settings: &LightMapSettings,
         hypertexture: Option<&Hypertexture<'_>>,
@@ -186,13 +187,7 @@ impl LightMaps {
         if let Some(h) = hypertexture {
             h.validate()?;
         }
-        let frame = LightFrame::fit(
-            bounds_min,
-            bounds_max,
-            to_sun,
-            settings.width,
-            settings.height,
-        )?;
+        let frame = LightFrame::fit(enclose, to_sun, settings.width, settings.height)?;
         let (w, h) = (frame.width, frame.height);
         let mut texels = vec![[0.0f32; channel::COUNT]; w * h];
         let mut crossings = vec![0u32; w * h];

@@ -37,7 +37,7 @@ pub mod pyramid;
 pub mod sampler;
 
 pub use caster::{CastResult, Crossing, Density, Hypertexture, LightCaster};
-pub use frame::LightFrame;
+pub use frame::{box_corners, LightFrame};
 pub use maps::{
     along_light_to_normal, channel, mu_light, normal_to_along_light, LightMapSettings,
     LightMapStats, LightMaps, SurfaceSample, Texel, MIN_COVERAGE, MIN_MU,
