@@ -14,10 +14,12 @@
 
 pub mod atomic;
 pub mod error;
+pub mod geometry;
 pub mod lightmaps;
 pub mod optics;
 pub mod plot;
 pub mod progress;
 pub mod rng;
+pub mod scene;
 
 pub use error::{Error, Result};
