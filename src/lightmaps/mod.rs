@@ -33,6 +33,7 @@ pub mod analytic;
 pub mod caster;
 pub mod frame;
 pub mod maps;
+pub mod mesh_caster;
 pub mod pyramid;
 pub mod sampler;
 
@@ -42,4 +43,5 @@ pub use maps::{
     along_light_to_normal, channel, mu_light, normal_to_along_light, LightMapSettings,
     LightMapStats, LightMaps, SurfaceSample, Texel, MIN_COVERAGE, MIN_MU,
 };
+pub use mesh_caster::{MeshCaster, NormalMode};
 pub use pyramid::{Level, Pyramid};
