@@ -147,9 +147,59 @@ fn lod_is_monotone_clamped_and_finite() {
             "σ {sigma}: {l} < {prev}"
         );
         let want = ((sigma as f64 * inv_texel as f64).max(1.0)).log2().min(9.0);
-        assert!((l as f64 - want).abs() < 1e-5, "σ {sigma}: {l} vs {want}");
+        assert!((l as f64 - want).abs() < 1e-6, "σ {sigma}: {l} vs {want}");
         prev = l;
         sigma *= 1.0007;
+    }
+}
+
+#[test]
+fn log2_is_accurate_exact_at_powers_of_two_and_monotone_across_the_split() {
+    use cloudref::lightmaps::sampler::log2_ge1;
+    for k in 0..40 {
+        assert_eq!(log2_ge1((2.0f64).powi(k) as f32), k as f32);
+    }
+    let mut rng0 = Rng::new(16);
+    for _ in 0..100_000 {
+        let x = rng0.f32() * 20000.0 - 1.0;
+        assert_eq!(
+            cloudref::lightmaps::sampler::floor_small(x),
+            x.floor(),
+            "{x}"
+        );
+    }
+    for x in [-1.0f32, -0.5, -1e-30, -0.0, 0.0, 0.99999994, 1.0, 16383.999] {
+        assert_eq!(
+            cloudref::lightmaps::sampler::floor_small(x),
+            x.floor(),
+            "{x}"
+        );
+    }
+    assert_eq!(log2_ge1(f32::INFINITY), f32::INFINITY);
+    assert_eq!(log2_ge1(f32::MAX), 128.0f32.min(log2_ge1(f32::MAX)));
+    let mut rng = Rng::new(15);
+    for _ in 0..100_000 {
+        let r = (2.0f64).powf(rng.f64() * 30.0) as f32;
+        let want = (r as f64).log2();
+        let got = log2_ge1(r) as f64;
+        // 2·10⁻⁷ + 1 ULP of the result.
+        let ulp = (want.abs().max(1.0) * EPS * 2.0).max(1e-45);
+        assert!(
+            (got - want).abs() <= 2e-7 + ulp,
+            "log2({r}) = {got} vs {want}"
+        );
+    }
+    // Adjacent floats around the mantissa split √2·2^k never step backward.
+    for k in 0..20 {
+        let c = std::f32::consts::SQRT_2 * (1u32 << k) as f32;
+        let mut x = f32::from_bits(c.to_bits() - 3000);
+        let mut prev = log2_ge1(x);
+        for _ in 0..6000 {
+            x = f32::from_bits(x.to_bits() + 1);
+            let l = log2_ge1(x);
+            assert!(l >= prev, "log2 steps back at {x}: {l} < {prev}");
+            prev = l;
+        }
     }
 }
 

@@ -26,7 +26,8 @@
 //!
 //! // lod(sigma, inv_texel, levels): σ is the filter footprint in metres,
 //! // inv_texel = 1 / (level-0 texel size in metres)
-//! lambda = min(log2(max(sigma * inv_texel, 1.0)), levels - 1);
+//! lambda = min(log2_ge1(max(sigma * inv_texel, 1.0)), levels - 1);
+//! // log2_ge1: log2 written with add/mul/div only (see its doc)
 //!
 //! // trilinear(pyramid, uv, lambda)
 //! l0 = int(floor(lambda)); l1 = min(l0 + 1, levels - 1); f = lambda - l0;
@@ -42,22 +43,25 @@
 //! bit (`a + 0·(b − a) == a` for finite values); it only saves the fetch.
 //!
 //! # Matching a GPU port (ULP budget)
-//! Every step above except `log2` is an IEEE-754 binary32 add, subtract,
-//! multiply, floor, min/max or conversion, which Vulkan, Direct3D and Metal
-//! perform correctly rounded. A shader that does the filtering in code with
-//! `texelFetch` (and `precise`, so `a + f*(b - a)` is not contracted into an
-//! FMA) therefore reproduces `axis_taps`, `bilinear` and `trilinear` bit for
-//! bit for the same `lambda`. `log2` is allowed an absolute error of 2⁻²¹ on
-//! Vulkan, which moves the trilinear weight by as much and the result by at
-//! most `2⁻²¹ · |bilinear(l1) − bilinear(l0)|`. With FMA contraction each
-//! lerp may differ by 1 ULP of its result (3 ULP over a trilinear fetch).
+//! Every step above is an IEEE-754 binary32 add, subtract, multiply, floor,
+//! min/max, bit manipulation or conversion, which Vulkan, Direct3D and
+//! Metal perform correctly rounded, plus one division inside `log2_ge1`. A
+//! shader that does the filtering in code with `texelFetch` (and `precise`,
+//! so `a + f*(b - a)` is not contracted into an FMA) therefore reproduces
+//! `axis_taps`, `bilinear` and `trilinear` bit for bit, and `lod` up to the
+//! division (Vulkan allows 2.5 ULP for `x / y`), which moves `lambda` by at
+//! most ~3·10⁻⁸ and the result by as much times `|bilinear(l1) −
+//! bilinear(l0)|`. A port that uses the built-in `log2` instead (absolute
+//! error 2⁻²¹ on Vulkan) moves the trilinear weight by up to 5·10⁻⁷. With
+//! FMA contraction each lerp may differ by 1 ULP of its result (3 ULP over
+//! a trilinear fetch).
 //! Hardware filtering (`texture()`/`textureLod()` with a linear sampler)
 //! quantises the weights (8 fractional bits on current GPUs) and does not
 //! meet this budget: its results differ by up to `2⁻⁹` of the difference
 //! between neighbouring texels.
 
 use super::pyramid::{Level, Pyramid};
-use glam::Vec2;
+use glam::{Vec2, Vec4};
 
 /// `a + f·(b − a)`, the lerp of the module docs (exact when `a == b`).
 #[inline(always)]
@@ -71,15 +75,36 @@ pub fn lerp(a: f32, b: f32, f: f32) -> f32 {
 /// are in `[0, n)` and the weight in `[0, 1)`.
 #[inline(always)]
 pub fn axis_taps(u: f32, n: usize) -> (usize, usize, f32) {
-    let nf = n as f32;
+    // Level sizes are ≤ MAX_RESOLUTION, far below 2³¹: the u32/i32 casts are exact.
+    let nf = n as u32 as f32;
     let x = (u * nf - 0.5).max(-1.0).min(nf);
-    let xf = x.floor();
-    let f = x - xf;
-    let i = xf as i64;
-    let last = n as i64 - 1;
-    let i0 = i.clamp(0, last) as usize;
-    let i1 = (i + 1).clamp(0, last) as usize;
+    let i = floor_to_int(x);
+    let f = x - i as f32;
+    let last = n as i32 - 1;
+    let i0 = i.max(0).min(last) as usize;
+    let i1 = (i + 1).max(0).min(last) as usize;
     (i0, i1, f)
+}
+
+/// Per-channel lerp of two texels (`a + f·(b − a)` on every channel). The
+/// 8-channel light-map texel runs as two 4-lane SSE lerps, which round
+/// exactly like the scalar code (IEEE single add/sub/mul per lane).
+#[inline(always)]
+pub fn lerp_texel<const C: usize>(a: &[f32; C], b: &[f32; C], f: f32) -> [f32; C] {
+    let mut out = [0.0f32; C];
+    if C == 8 {
+        let fv = Vec4::splat(f);
+        for h in [0usize, 4] {
+            let av = Vec4::from_slice(&a[h..h + 4]);
+            let bv = Vec4::from_slice(&b[h..h + 4]);
+            (av + fv * (bv - av)).write_to_slice(&mut out[h..h + 4]);
+        }
+    } else {
+        for c in 0..C {
+            out[c] = lerp(a[c], b[c], f);
+        }
+    }
+    out
 }
 
 /// Bilinear sample of one level at `uv`, clamp-to-edge (module docs).
@@ -87,17 +112,12 @@ pub fn axis_taps(u: f32, n: usize) -> (usize, usize, f32) {
 pub fn bilinear<const C: usize>(level: &Level<C>, uv: Vec2) -> [f32; C] {
     let (i0, i1, fx) = axis_taps(uv.x, level.width);
     let (j0, j1, fy) = axis_taps(uv.y, level.height);
-    let t00 = level.at(i0, j0);
-    let t10 = level.at(i1, j0);
-    let t01 = level.at(i0, j1);
-    let t11 = level.at(i1, j1);
-    let mut out = [0.0f32; C];
-    for c in 0..C {
-        let top = lerp(t00[c], t10[c], fx);
-        let bot = lerp(t01[c], t11[c], fx);
-        out[c] = lerp(top, bot, fy);
-    }
-    out
+    let w = level.width;
+    let r0 = &level.texels[j0 * w..j0 * w + w];
+    let r1 = &level.texels[j1 * w..j1 * w + w];
+    let top = lerp_texel(&r0[i0], &r0[i1], fx);
+    let bot = lerp_texel(&r1[i0], &r1[i1], fx);
+    lerp_texel(&top, &bot, fy)
 }
 
 /// Level of detail for a filter footprint `sigma` (metres) on a pyramid of
@@ -106,7 +126,64 @@ pub fn bilinear<const C: usize>(level: &Level<C>, uv: Vec2) -> [f32; C] {
 #[inline]
 pub fn lod(sigma: f32, inv_texel: f32, levels: usize) -> f32 {
     let r = (sigma * inv_texel).max(1.0);
-    r.log2().min((levels - 1) as f32)
+    log2_ge1(r).min((levels - 1) as f32)
+}
+
+/// `floor(x)` for `|x| < 2³¹` (every use here: `x ∈ [−1, n]`), by
+/// truncation toward zero and one step down for negative non-integers. Same
+/// value as `floor` (a shader uses `floor`); written out because x86-64
+/// without SSE4.1 has no floor instruction and calls libm.
+#[inline(always)]
+pub fn floor_small(x: f32) -> f32 {
+    floor_to_int(x) as f32
+}
+
+/// `int(floor(x))` for `|x| < 2³¹` (see [`floor_small`]).
+#[inline(always)]
+pub fn floor_to_int(x: f32) -> i32 {
+    let t = x as i32;
+    t - ((t as f32) > x) as i32
+}
+
+/// `√2` in f32 (`0x3FB504F3`), the mantissa split point of [`log2_ge1`].
+const SQRT2: f32 = std::f32::consts::SQRT_2;
+/// `2/(ln 2 · (2k+1))` rounded to f32 (shortest round-trip decimals), the
+/// series coefficients of [`log2_ge1`].
+const L1: f32 = 2.885_39;
+const L3: f32 = 0.961_796_7;
+const L5: f32 = 0.577_078_04;
+const L7: f32 = 0.412_198_57;
+const L9: f32 = 0.320_598_9;
+
+/// `log2(r)` for `r ≥ 1` (and `+∞`), with add/multiply/divide only, so a
+/// shader can reproduce it exactly (the platform `log2` differs between
+/// libm builds and GPUs):
+///
+/// ```text
+/// e = (bits(r) >> 23) - 127;  m = r with exponent 0, m ∈ [1, 2);
+/// if (m > SQRT2) { m = m * 0.5; e = e + 1; }      // m ∈ [√½, √2]
+/// s = (m - 1) / (m + 1);  s2 = s * s;             // |s| ≤ 0.1716
+/// log2 = e + s * (L1 + s2 * (L3 + s2 * (L5 + s2 * (L7 + s2 * L9))));
+/// ```
+///
+/// (`L(2k+1) = 2/(ln 2 · (2k+1))`, the atanh series of ln m.) Series error
+/// < 2·10⁻⁹; f32 rounding keeps the result within 2·10⁻⁷ + 1 ULP of
+/// `log2(r)`; exact (`e`) at powers of two.
+#[inline]
+pub fn log2_ge1(r: f32) -> f32 {
+    if r >= f32::INFINITY {
+        return f32::INFINITY;
+    }
+    let bits = r.to_bits();
+    let mut e = ((bits >> 23) & 0xff) as i32 - 127;
+    let mut m = f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000);
+    if m > SQRT2 {
+        m *= 0.5;
+        e += 1;
+    }
+    let s = (m - 1.0) / (m + 1.0);
+    let s2 = s * s;
+    e as f32 + s * (L1 + s2 * (L3 + s2 * (L5 + s2 * (L7 + s2 * L9))))
 }
 
 /// Trilinear sample at `uv` and level of detail `lambda` (clamped to
@@ -115,18 +192,14 @@ pub fn lod(sigma: f32, inv_texel: f32, levels: usize) -> f32 {
 pub fn trilinear<const C: usize>(pyramid: &Pyramid<C>, uv: Vec2, lambda: f32) -> [f32; C] {
     let last = pyramid.len() - 1;
     let lambda = lambda.max(0.0).min(last as f32);
-    let lf = lambda.floor();
-    let l0 = lf as usize;
+    let l0i = floor_to_int(lambda);
+    let l0 = l0i as usize;
     let l1 = (l0 + 1).min(last);
-    let f = lambda - lf;
+    let f = lambda - l0i as f32;
     let a = bilinear(pyramid.level(l0), uv);
     if f == 0.0 {
         return a;
     }
     let b = bilinear(pyramid.level(l1), uv);
-    let mut out = [0.0f32; C];
-    for c in 0..C {
-        out[c] = lerp(a[c], b[c], f);
-    }
-    out
+    lerp_texel(&a, &b, f)
 }

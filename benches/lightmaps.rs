@@ -1,0 +1,101 @@
+//! Light-map speed: the full per-frame build (cast + pyramid) of the cumulus
+//! at 512², the pyramid alone, and the renderer's query.
+//!
+//! Run: `cargo bench --bench lightmaps` (numbers in docs/performance.md).
+
+use cloudref::geometry::generate::{cumulus, CumulusParams};
+use cloudref::geometry::Bvh;
+use cloudref::lightmaps::{LightMapSettings, LightMaps, MeshCaster, NormalMode, Pyramid};
+use cloudref::rng::Rng;
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+use glam::Vec3;
+use std::hint::black_box;
+
+fn to_sun() -> Vec3 {
+    Vec3::new(0.35, 0.8, -0.25).normalize()
+}
+
+fn bench(c: &mut Criterion) {
+    let mesh = cumulus(&CumulusParams::default());
+    let bvh = Bvh::build(&mesh);
+    let caster = MeshCaster::new(&bvh, &mesh, NormalMode::Smooth);
+    let set = LightMapSettings::default();
+    let mut g = c.benchmark_group("lightmaps");
+    g.sample_size(10);
+    g.bench_function("build_cumulus_512", |b| {
+        b.iter(|| {
+            black_box(
+                LightMaps::build(&caster, caster.enclosing_points(), to_sun(), &set, None).unwrap(),
+            )
+        })
+    });
+    let maps = LightMaps::build(&caster, caster.enclosing_points(), to_sun(), &set, None).unwrap();
+    let base = maps.pyramid().level(0).clone();
+    g.bench_function("pyramid_512", |b| {
+        b.iter_batched(
+            || base.clone(),
+            |l| black_box(Pyramid::from_base(l).unwrap()),
+            BatchSize::LargeInput,
+        )
+    });
+    // 4096 queries at random points in the cloud's bounds and random σ.
+    let (lo, hi) = bvh.bounds();
+    let mut rng = Rng::new(3);
+    let pts: Vec<(Vec3, f32)> = (0..4096)
+        .map(|_| {
+            let p = lo + (hi - lo) * Vec3::new(rng.f32(), rng.f32(), rng.f32());
+            (p, rng.f32() * 400.0)
+        })
+        .collect();
+    // Coherent access, as neighbouring pixels of a render make: a 64×64
+    // grid of points across the cloud's middle at one σ.
+    let coherent: Vec<(Vec3, f32)> = (0..4096)
+        .map(|k| {
+            let (i, j) = ((k % 64) as f32 / 64.0, (k / 64) as f32 / 64.0);
+            (
+                lo + (hi - lo) * Vec3::new(0.2 + 0.6 * i, 0.5, 0.2 + 0.6 * j),
+                50.0,
+            )
+        })
+        .collect();
+    g.sample_size(30);
+    g.bench_function("surface_query_coherent_x4096", |b| {
+        b.iter(|| {
+            let mut acc = 0.0f32;
+            for &(p, s) in &coherent {
+                let smp = maps.surface(p, s);
+                acc += smp.z_min + smp.normal.x;
+            }
+            black_box(acc)
+        })
+    });
+    g.bench_function("surface_query_x4096", |b| {
+        b.iter(|| {
+            let mut acc = 0.0f32;
+            for &(p, s) in &pts {
+                let smp = maps.surface(p, s);
+                acc += smp.z_min + smp.normal.x;
+            }
+            black_box(acc)
+        })
+    });
+    g.bench_function("sun_distance_x4096", |b| {
+        b.iter(|| {
+            let mut acc = 0.0f32;
+            for &(p, _) in &pts {
+                acc += maps.sun_distance(p);
+            }
+            black_box(acc)
+        })
+    });
+    g.finish();
+}
+
+criterion_group! {
+    name = benches;
+    // Plots off: criterion's plotters backend panics on this machine's fonts,
+    // and the numbers are what docs/performance.md records.
+    config = Criterion::default().without_plots();
+    targets = bench
+}
+criterion_main!(benches);
