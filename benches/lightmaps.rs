@@ -1,5 +1,6 @@
-//! Light-map speed: the full per-frame build (cast + pyramid) of the cumulus
-//! at 512², the pyramid alone, and the renderer's query.
+//! Light-map speed: the full per-frame build (maps + pyramid) of the cumulus
+//! at 512², by rasterisation (the default for meshes) and by one BVH ray per
+//! texel (the reference), the pyramid alone, and the renderer's queries.
 //!
 //! Run: `cargo bench --bench lightmaps` (numbers in docs/performance.md).
 
@@ -22,7 +23,14 @@ fn bench(c: &mut Criterion) {
     let set = LightMapSettings::default();
     let mut g = c.benchmark_group("lightmaps");
     g.sample_size(10);
-    g.bench_function("build_cumulus_512", |b| {
+    g.bench_function("build_cumulus_512_raster", |b| {
+        b.iter(|| {
+            black_box(
+                LightMaps::build_mesh(&mesh, to_sun(), &set, NormalMode::Smooth, None).unwrap(),
+            )
+        })
+    });
+    g.bench_function("build_cumulus_512_rays", |b| {
         b.iter(|| {
             black_box(
                 LightMaps::build(&caster, caster.enclosing_points(), to_sun(), &set, None).unwrap(),

@@ -189,3 +189,186 @@ fn cumulus_maps_agree_with_independent_bvh_queries() {
         maps.crossings().iter().filter(|&&n| n > 2).count()
     );
 }
+
+/// Compares the rasterised maps with the BVH ray-cast maps texel by texel.
+/// Returns (compared texels, coverage mismatches, crossing mismatches,
+/// texels whose flat normal names another facet).
+fn compare_raster_with_rays(mesh: &cloudref::geometry::Mesh, w: usize, h: usize) -> [usize; 4] {
+    let bvh = Bvh::build(mesh);
+    let set = LightMapSettings {
+        width: w,
+        height: h,
+    };
+    let mut out = [0usize; 4];
+    for mode in [NormalMode::Smooth, NormalMode::Flat] {
+        let caster = MeshCaster::new(&bvh, mesh, mode);
+        let rays = LightMaps::build(&caster, &mesh.positions, to_sun(), &set, None).unwrap();
+        let rast = LightMaps::build_mesh(mesh, to_sun(), &set, mode, None).unwrap();
+        assert_eq!(rays.frame(), rast.frame());
+        let f = *rays.frame();
+        let (a, b) = (rast.pyramid().level(0), rays.pyramid().level(0));
+        for k in 0..a.texels.len() {
+            let (ta, tb) = (&a.texels[k], &b.texels[k]);
+            if ta[channel::A] != tb[channel::A] {
+                out[1] += (mode == NormalMode::Smooth) as usize;
+                continue;
+            }
+            if rast.crossings()[k] != rays.crossings()[k] {
+                out[2] += (mode == NormalMode::Smooth) as usize;
+                continue;
+            }
+            if tb[channel::A] == 0.0 {
+                continue;
+            }
+            let na = Vec3::new(ta[channel::AN_X], ta[channel::AN_Y], ta[channel::AN_Z]);
+            let nb = Vec3::new(tb[channel::AN_X], tb[channel::AN_Y], tb[channel::AN_Z]);
+            let mu = nb.dot(f.to_sun);
+            if mu < 0.2 {
+                continue; // the grazing rim: snapping × a slope > 5
+            }
+            // Snapping moves vertices by ≤ 1/512 texel: depth by ≲ that times the slope.
+            let tol = f.texel / 64.0 * (1.0 - mu * mu).sqrt() / mu + 2e-4 * ta[channel::AZ_MAX];
+            let (dz0, dz1) = (
+                (ta[channel::AZ_MIN] - tb[channel::AZ_MIN]).abs(),
+                (ta[channel::AZ_MAX] - tb[channel::AZ_MAX]).abs(),
+            );
+            assert!(
+                dz0 <= tol,
+                "{mode:?} texel {k} ({}, {}): {} vs {} μ {mu}",
+                k % w,
+                k / w,
+                ta[channel::AZ_MIN],
+                tb[channel::AZ_MIN]
+            );
+            assert!(
+                dz1 <= f.texel,
+                "{mode:?} texel {k}: Zmax {} vs {}",
+                ta[channel::AZ_MAX],
+                tb[channel::AZ_MAX]
+            );
+            match mode {
+                NormalMode::Smooth => {
+                    assert!(
+                        (na - nb).length() < 1e-2,
+                        "{mode:?} texel {k}: {na} vs {nb}"
+                    );
+                    out[0] += 1;
+                }
+                NormalMode::Flat => out[3] += ((na - nb).length() > 1e-5) as usize,
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn rasterised_maps_match_the_ray_cast_maps() {
+    let s = icosphere(Vec3::new(0.0, 1500.0, 0.0), 500.0, 4);
+    let [n, cov, cross, facet] = compare_raster_with_rays(&s, 96, 80);
+    assert!(
+        n > 3000 && cov <= 8 && cross <= 8 && facet <= 8,
+        "icosphere: {n} {cov} {cross} {facet}"
+    );
+    let c = cumulus(&CumulusParams::default());
+    let [n, cov, cross, facet] = compare_raster_with_rays(&c, 128, 100);
+    assert!(
+        n > 4000 && cov <= 16 && cross <= 16 && facet <= 16,
+        "cumulus: {n} {cov} {cross} {facet}"
+    );
+    // A box: 12 large triangles, every texel edge case of the tie rule.
+    let b = cloudref::geometry::generate::box_mesh(
+        Vec3::new(-2000.0, 900.0, -1500.0),
+        Vec3::new(2500.0, 1200.0, 1800.0),
+    );
+    let [n, cov, cross, facet] = compare_raster_with_rays(&b, 64, 64);
+    assert!(
+        n > 1500 && cov <= 4 && cross <= 4 && facet == 0,
+        "box: {n} {cov} {cross} {facet}"
+    );
+}
+
+#[test]
+fn rasterised_build_is_bit_identical_across_thread_counts() {
+    let mesh = cumulus(&CumulusParams::default());
+    let set = LightMapSettings {
+        width: 100,
+        height: 90,
+    };
+    let density = |p: Vec3| 0.5 + 0.5 * (p.x * 0.01).sin() * (p.z * 0.013).cos();
+    let ht = cloudref::lightmaps::Hypertexture {
+        density: &density,
+        rho0: 0.6,
+        step: 10.0,
+        max_distance: 150.0,
+    };
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                LightMaps::build_mesh(&mesh, to_sun(), &set, NormalMode::Smooth, Some(&ht)).unwrap()
+            })
+    };
+    let (a, b) = (run(1), run(3));
+    assert!(a.stats().covered > 1000, "{:?}", a.stats());
+    assert_eq!(a.stats(), b.stats());
+    assert_eq!(a.crossings(), b.crossings());
+    for l in 0..a.pyramid().len() {
+        let (x, y) = (&a.pyramid().level(l).texels, &b.pyramid().level(l).texels);
+        assert!(x
+            .iter()
+            .zip(y)
+            .all(|(p, q)| p.iter().zip(q).all(|(u, v)| u.to_bits() == v.to_bits())));
+    }
+    // Out-of-range indices are an error, not a panic.
+    let mut bad = mesh.clone();
+    bad.triangles[0][1] = 1_000_000;
+    let e = LightMaps::build_mesh(&bad, to_sun(), &set, NormalMode::Smooth, None).unwrap_err();
+    assert!(e.to_string().contains("cloud mesh"), "{e}");
+}
+
+#[test]
+fn corner_normals_keep_sharp_edges_and_smooth_the_rest() {
+    use cloudref::lightmaps::mesh_caster::corner_normals;
+    let b = cloudref::geometry::generate::box_mesh(Vec3::splat(-1.0), Vec3::new(4.0, 0.5, 2.0));
+    for (t, cn) in corner_normals(&b).iter().enumerate() {
+        let [p, q, r] = b.corners(t);
+        let face = (q - p).cross(r - p).normalize();
+        assert!(
+            cn.iter().all(|n| (*n - face).length() < 1e-6),
+            "box corner normals are the face normal"
+        );
+    }
+    let s = icosphere(Vec3::ZERO, 10.0, 3);
+    for (t, cn) in corner_normals(&s).iter().enumerate() {
+        let tri = s.triangles[t];
+        for (k, n) in cn.iter().enumerate() {
+            let radial = s.positions[tri[k] as usize].normalize();
+            assert!(
+                (*n - radial).length() < 1.5e-2,
+                "icosphere corner normal ≈ radial: {n} vs {radial}"
+            );
+        }
+    }
+}
+
+/// The thorough variant at the paper's 512²: every texel of the cumulus,
+/// rasterised vs BVH rays. `cargo test --release --test lightmaps_geometry --
+/// --ignored --nocapture` (a few seconds); prints the counts quoted in
+/// docs/lightmaps.md.
+#[test]
+#[ignore]
+fn cumulus_512_raster_and_rays_agree() {
+    let c = cumulus(&CumulusParams::default());
+    let [n, cov, cross, facet] = compare_raster_with_rays(&c, 512, 512);
+    let bvh = Bvh::build(&c);
+    let set = LightMapSettings::default();
+    let caster = MeshCaster::new(&bvh, &c, NormalMode::Smooth);
+    let rays = LightMaps::build(&caster, &c.positions, to_sun(), &set, None).unwrap();
+    let rast = LightMaps::build_mesh(&c, to_sun(), &set, NormalMode::Smooth, None).unwrap();
+    println!("cumulus 512²: rays {:?}", rays.stats());
+    println!("cumulus 512²: raster {:?}", rast.stats());
+    println!("compared {n}, coverage mismatches {cov}, crossing mismatches {cross}, other facet {facet}");
+    assert!(cov <= 64 && cross <= 64 && facet <= 64);
+}

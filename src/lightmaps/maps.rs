@@ -3,8 +3,10 @@
 
 use super::caster::{CastResult, Crossing, Hypertexture, LightCaster};
 use super::frame::{dot3, LightFrame};
+use super::mesh_caster::NormalMode;
 use super::pyramid::{Level, Pyramid};
 use super::sampler;
+use crate::geometry::Mesh;
 use glam::{Vec2, Vec3};
 
 /// Channel layout of a light-map texel: two RGBA32F textures side by side.
@@ -120,7 +122,7 @@ pub struct LightMaps {
 }
 
 /// Level-0 texel for one ray from its sorted crossings (the build rule).
-fn resolve_texel(
+pub(crate) fn resolve_texel(
     origin: Vec3,
     dir: Vec3,
     to_sun: Vec3,
@@ -159,7 +161,71 @@ fn resolve_texel(
     [z_min, z_max, n as f32, 1.0, nrm.x, nrm.y, nrm.z, 1.0]
 }
 
+/// Texel counts, in index order (deterministic). A texel with ≥ 2 crossings
+/// but no coverage is one the Hypertexture left empty.
+fn stats_of(texels: &[Texel], crossings: &[u32]) -> LightMapStats {
+    let mut stats = LightMapStats::default();
+    for (k, t) in texels.iter().enumerate() {
+        let n = crossings.get(k).copied().unwrap_or(0);
+        if t[channel::A] > 0.0 {
+            stats.covered += 1;
+            if n > 2 {
+                stats.non_convex += 1;
+            }
+        } else if n >= 2 {
+            stats.tenuous += 1;
+        }
+    }
+    stats
+}
+
 impl LightMaps {
+    /// Builds the maps of a closed mesh by **rasterising** it from the light
+    /// (the fast path, [`super::raster`]: the paper's GPU approach, ~25×
+    /// faster than one BVH ray per texel, same rule up to 1/256-texel vertex
+    /// snapping). The frame is fitted to the mesh vertices. Errors for an
+    /// empty mesh, non-finite vertices, out-of-range triangle indices, and
+    /// everything [`LightMaps::build`] rejects.
+    pub fn build_mesh(
+        mesh: &Mesh,
+        to_sun: Vec3,
+        settings: &LightMapSettings,
+        normals: NormalMode,
+        hypertexture: Option<&Hypertexture<'_>>,
+    ) -> crate::Result<Self> {
+        if let Some(h) = hypertexture {
+            h.validate()?;
+        }
+        let n = mesh.positions.len();
+        if let Some((t, _)) = mesh
+            .triangles
+            .iter()
+            .enumerate()
+            .find(|(_, tri)| tri.iter().any(|&k| k as usize >= n))
+        {
+            return Err(crate::Error::arg(
+                "cloud mesh",
+                format!("triangle {t} indexes a vertex ≥ the {n} vertices"),
+                "validate the mesh (Mesh::validate) before building light maps",
+            ));
+        }
+        let frame = LightFrame::fit(&mesh.positions, to_sun, settings.width, settings.height)?;
+        let (texels, crossings) = super::raster::rasterize(mesh, &frame, normals, hypertexture);
+        let stats = stats_of(&texels, &crossings);
+        let pyramid = Pyramid::from_base(Level {
+            width: frame.width,
+            height: frame.height,
+            texels,
+        })?;
+        Ok(LightMaps {
+            inv_texel: frame.inv_texel(),
+            frame,
+            pyramid,
+            crossings,
+            stats,
+        })
+    }
+
     /// Builds Zmin, Zmax, N, A and the crossings map by casting one ray per
     /// level-0 texel along the light (rows in parallel), then the pyramid.
     ///
@@ -212,19 +278,7 @@ impl LightMaps {
                     xrow[i] = buf.crossings.len() as u32;
                 }
             });
-        // Counted from the maps in index order (deterministic). A texel with
-        // ≥ 2 crossings but no coverage is one the Hypertexture left empty.
-        let mut stats = LightMapStats::default();
-        for (t, &n) in texels.iter().zip(&crossings) {
-            if t[channel::A] > 0.0 {
-                stats.covered += 1;
-                if n > 2 {
-                    stats.non_convex += 1;
-                }
-            } else if n >= 2 {
-                stats.tenuous += 1;
-            }
-        }
+        let stats = stats_of(&texels, &crossings);
         let pyramid = Pyramid::from_base(Level {
             width: w,
             height: h,
@@ -261,15 +315,7 @@ impl LightMaps {
                 "give width·height texels (and width·height crossings or none)",
             ));
         }
-        let mut stats = LightMapStats::default();
-        for (k, t) in texels.iter().enumerate() {
-            if t[channel::A] > 0.0 {
-                stats.covered += 1;
-                if crossings.get(k).is_some_and(|&c| c > 2) {
-                    stats.non_convex += 1;
-                }
-            }
-        }
+        let stats = stats_of(&texels, &crossings);
         let pyramid = Pyramid::from_base(Level {
             width: frame.width,
             height: frame.height,

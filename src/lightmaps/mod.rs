@@ -35,6 +35,7 @@ pub mod frame;
 pub mod maps;
 pub mod mesh_caster;
 pub mod pyramid;
+pub mod raster;
 pub mod sampler;
 
 pub use caster::{CastResult, Crossing, Density, Hypertexture, LightCaster};
