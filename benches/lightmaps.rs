@@ -96,6 +96,17 @@ fn bench(c: &mut Criterion) {
             black_box(acc)
         })
     });
+    // The shipped scene, Hypertexture on (distance field at the scene's 256):
+    // the renderer's per-frame call.
+    let scene =
+        cloudref::scene::Scene::load(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/cumulus.toml"))
+            .unwrap();
+    let cloud = cloudref::geometry::CloudGeometry::build(&scene).unwrap();
+    let set = LightMapSettings::from_scene(&scene).unwrap();
+    g.sample_size(10);
+    g.bench_function("build_cumulus_toml_512_hypertexture", |b| {
+        b.iter(|| black_box(LightMaps::build_cloud(&cloud, scene.sun.to_sun(), &set).unwrap()))
+    });
     g.finish();
 }
 

@@ -369,6 +369,8 @@ fn cumulus_512_raster_and_rays_agree() {
     let rast = LightMaps::build_mesh(&c, to_sun(), &set, NormalMode::Smooth, None).unwrap();
     println!("cumulus 512²: rays {:?}", rays.stats());
     println!("cumulus 512²: raster {:?}", rast.stats());
-    println!("compared {n}, coverage mismatches {cov}, crossing mismatches {cross}, other facet {facet}");
+    println!(
+        "compared {n}, coverage mismatches {cov}, crossing mismatches {cross}, other facet {facet}"
+    );
     assert!(cov <= 64 && cross <= 64 && facet <= 64);
 }

@@ -31,6 +31,7 @@
 
 pub mod analytic;
 pub mod caster;
+pub mod cloud;
 pub mod frame;
 pub mod maps;
 pub mod mesh_caster;
@@ -39,6 +40,7 @@ pub mod raster;
 pub mod sampler;
 
 pub use caster::{CastResult, Crossing, Density, Hypertexture, LightCaster};
+pub use cloud::cloud_march;
 pub use frame::{box_corners, LightFrame};
 pub use maps::{
     along_light_to_normal, channel, mu_light, normal_to_along_light, LightMapSettings,

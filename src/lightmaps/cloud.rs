@@ -1,0 +1,90 @@
+//! The renderer's per-frame entry point: the light maps of a scene's cloud
+//! ([`CloudGeometry`]: mesh, BVH, optional Hypertexture).
+//!
+//! ```toml
+//! [render]
+//! lightmap_resolution = 512      # W = H (any value ≥ 4; docs/lightmaps.md)
+//! [cloud]
+//! iso_level = 0.5                # ρ0: Zmin is the first point where ρ > ρ0
+//! [cloud.hypertexture]
+//! enabled = true                 # Zmin marched through the narrow band
+//! depth_m = 100.0                # h: the band; the march reaches 4h along the light
+//! ```
+
+use super::caster::{Density, Hypertexture};
+use super::maps::{LightMapSettings, LightMaps};
+use super::mesh_caster::NormalMode;
+use crate::geometry::CloudGeometry;
+use crate::scene::Scene;
+use glam::Vec3;
+
+impl Density for crate::geometry::Hypertexture {
+    #[inline]
+    fn density(&self, p: Vec3) -> f32 {
+        crate::geometry::Hypertexture::density(self, p)
+    }
+}
+
+/// How far below each mesh entry the Zmin march reaches, in layer depths h.
+/// ρ = 1 below depth h (the core), so every ray that meets the core within
+/// this distance finds ρ > ρ0 there; 4h covers light up to 75.5° from the
+/// surface normal.
+pub const MARCH_DEPTHS: f32 = 4.0;
+
+impl LightMapSettings {
+    /// `W = H = render.lightmap_resolution`, checked against the light-map
+    /// range with an error that names the scene file and field.
+    pub fn from_scene(scene: &Scene) -> crate::Result<Self> {
+        let n = scene.render.lightmap_resolution as usize;
+        if !(super::frame::MIN_RESOLUTION..=super::frame::MAX_RESOLUTION).contains(&n) {
+            return Err(crate::Error::input(
+                &scene.source,
+                "render.lightmap_resolution",
+                format!(
+                    "{n} texels is outside [{}, {}]",
+                    super::frame::MIN_RESOLUTION,
+                    super::frame::MAX_RESOLUTION
+                ),
+                "use e.g. 512 (the paper's size; any value in range)",
+            ));
+        }
+        Ok(LightMapSettings {
+            width: n,
+            height: n,
+        })
+    }
+}
+
+/// The Hypertexture march [`LightMaps::build_cloud`] uses for `cloud`:
+/// ρ0 = `cloud.iso_level`, step = the distance field's voxel (the paper's
+/// "first voxel with ρ > ρ0"), reach = `MARCH_DEPTHS`·h. `None` without a
+/// Hypertexture.
+pub fn cloud_march(cloud: &CloudGeometry) -> Option<Hypertexture<'_>> {
+    cloud.hypertexture.as_ref().map(|h| Hypertexture {
+        density: h,
+        rho0: cloud.iso_level,
+        step: h.field().voxel(),
+        max_distance: MARCH_DEPTHS * h.params().depth,
+    })
+}
+
+impl LightMaps {
+    /// The light maps of a scene's cloud for a sun toward `to_sun`: the mesh
+    /// rasterised from the light ([`LightMaps::build_mesh`], smooth corner
+    /// normals), Zmin marched through the Hypertexture when the scene has one
+    /// ([`cloud_march`]). The paper rebuilds these every frame.
+    pub fn build_cloud(
+        cloud: &CloudGeometry,
+        to_sun: Vec3,
+        settings: &LightMapSettings,
+    ) -> crate::Result<Self> {
+        let march = cloud_march(cloud);
+        LightMaps::build_mesh(
+            &cloud.mesh,
+            to_sun,
+            settings,
+            NormalMode::Smooth,
+            march.as_ref(),
+        )
+    }
+}
