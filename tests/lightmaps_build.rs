@@ -626,3 +626,61 @@ fn normals_are_oriented_toward_the_sun_normalised_and_crossings_sorted() {
     }
     assert!(b.stats().covered > 400, "{}", b.stats().covered);
 }
+
+#[test]
+fn debug_images_show_coverage_depth_and_non_convex_texels() {
+    use cloudref::lightmaps::debug::{debug_rgb, write_debug_png, DebugMap};
+    let to_sun = sun();
+    let a = Sphere {
+        center: Vec3::new(0.0, 0.0, 2000.0),
+        radius: 300.0,
+    };
+    let b = Sphere {
+        center: a.center - to_sun * 1000.0 + Vec3::new(150.0, 0.0, 0.0),
+        radius: 300.0,
+    };
+    let lo = a.bounds().0.min(b.bounds().0);
+    let hi = a.bounds().1.max(b.bounds().1);
+    let maps = LightMaps::build(
+        &[a, b][..],
+        &box_corners(lo, hi),
+        to_sun,
+        &LightMapSettings {
+            width: 48,
+            height: 40,
+        },
+        None,
+    )
+    .unwrap();
+    let (w, h, rgb) = debug_rgb(&maps, DebugMap::Crossings, 0);
+    assert_eq!((w, h, rgb.len()), (48, 40, 48 * 40 * 3));
+    let px = |k: usize| [rgb[3 * k], rgb[3 * k + 1], rgb[3 * k + 2]];
+    let count = |c: [u8; 3]| (0..w * h).filter(|&k| px(k) == c).count();
+    // Image row 0 is map row h − 1: orange pixels are exactly the 4-crossing texels.
+    let fours = maps.crossings().iter().filter(|&&n| n == 4).count();
+    assert!(fours > 50);
+    assert_eq!(count([255, 140, 0]), fours);
+    assert_eq!(
+        count([0, 0, 64]),
+        maps.crossings().iter().filter(|&&n| n == 0).count()
+    );
+    let flipped = |i: usize, j: usize| px((h - 1 - j) * w + i);
+    let k4 = maps.crossings().iter().position(|&n| n == 4).unwrap();
+    assert_eq!(flipped(k4 % w, k4 / w), [255, 140, 0]);
+    // Zmin: nearer is darker; coverage is white where covered.
+    let (_, _, z) = debug_rgb(&maps, DebugMap::ZMin, 0);
+    assert!(z.chunks(3).any(|p| p == [0, 0, 0]) && z.chunks(3).any(|p| p[0] > 200 && p[0] == p[2]));
+    let dir = std::env::temp_dir().join(format!("cloudref_lightmaps_debug_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for m in DebugMap::ALL {
+        let path = dir.join(format!("{}.png", m.name()));
+        write_debug_png(&maps, m, 1, &path).unwrap();
+        let img = image::open(&path).unwrap();
+        assert_eq!(
+            (img.width(), img.height()),
+            (24, 20),
+            "level 1 is half size"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

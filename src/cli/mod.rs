@@ -1,6 +1,7 @@
 //! Subcommands. Each lives in its own file and only parses, calls the
 //! library, and prints.
 
+mod lightmaps;
 mod mesh;
 
 use clap::{Parser, Subcommand};
@@ -25,6 +26,8 @@ pub enum Command {
     Info(InfoArgs),
     /// Build, validate and export a scene's cloud mesh (OBJ).
     Mesh(mesh::Args),
+    /// Build a scene's light maps (Zmin, Zmax, N, pyramids); debug PNGs and stats.
+    Lightmaps(lightmaps::Args),
 }
 
 #[derive(clap::Args, Debug)]
@@ -54,6 +57,7 @@ pub fn run(cli: Cli) -> Result<i32> {
     pool.install(|| match cli.command {
         Command::Info(a) => info(a),
         Command::Mesh(a) => mesh::run(a),
+        Command::Lightmaps(a) => lightmaps::run(a),
     })
 }
 

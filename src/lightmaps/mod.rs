@@ -32,6 +32,7 @@
 pub mod analytic;
 pub mod caster;
 pub mod cloud;
+pub mod debug;
 pub mod frame;
 pub mod maps;
 pub mod mesh_caster;
