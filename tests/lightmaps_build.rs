@@ -279,8 +279,28 @@ fn tilted_slab_gives_d_and_t_along_the_light_and_along_the_normal() {
             let c = maps.surface_point(p, &smp);
             let d_dot = (c - p).dot(smp.normal) as f64;
             assert!((d_dot - dn).abs() < 0.01, "{d_dot} vs {dn}");
+            // The same through TangentSlab, also from a collector c whose
+            // light ray is not p's (the slab is a plane: same depth).
+            let ts = maps.tangent_slab(p, sigma).unwrap();
+            assert!(
+                (ts.depth(p) as f64 - dn).abs() < 0.01
+                    && (ts.thickness as f64 - thickness).abs() < tol
+            );
+            assert!((ts.mu_l as f64 - mu).abs() < 1e-5);
+            let other = maps
+                .tangent_slab(p + (a1 * 300.0).as_vec3(), sigma)
+                .unwrap();
+            assert!(
+                (other.depth(p) as f64 - dn).abs() < 0.02,
+                "{} vs {dn}",
+                other.depth(p)
+            );
         }
     }
+    // No cloud on the light ray: no slab.
+    assert!(maps
+        .tangent_slab(slab.center + (a1 * 20_000.0).as_vec3(), 0.0)
+        .is_none());
     // Grazing and back-lit normals stay finite.
     assert_eq!(along_light_to_normal(10.0, -0.5), 0.0);
     assert!(normal_to_along_light(10.0, 0.0).is_finite());

@@ -451,6 +451,54 @@ impl LightMaps {
     }
 }
 
+/// The slab tangent to the surface filtered at σ where the light ray through
+/// a point (the collector c of paper §6.1) meets it: the frame in which the
+/// canonical function's `d` and `t` are measured (figure 7a).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TangentSlab {
+    /// c′: the filtered surface point on the light ray (the lit face).
+    pub point: Vec3,
+    /// Unit outward normal of the lit face (the filtered N).
+    pub normal: Vec3,
+    /// `μ_L = N·to_sun`, clamped to `[0, 1]`.
+    pub mu_l: f32,
+    /// Thickness along the normal, `t_N = (Zmax − Zmin)·μ_L`.
+    pub thickness: f32,
+    /// The filtered sample it was made from.
+    pub sample: SurfaceSample,
+}
+
+impl TangentSlab {
+    /// Depth of world point `p` below the lit face along the normal,
+    /// `d_N = (c′ − p)·N` (negative above the face). For `p` on the light
+    /// ray of c′ this is `d_L·μ_L`.
+    #[inline]
+    pub fn depth(&self, p: Vec3) -> f32 {
+        dot3(self.point - p, self.normal)
+    }
+}
+
+impl LightMaps {
+    /// The tangent slab at the light ray through `c`, surface filtered at
+    /// `sigma`; `None` where no cloud lies on that ray at that scale.
+    #[inline]
+    pub fn tangent_slab(&self, c: Vec3, sigma: f32) -> Option<TangentSlab> {
+        let l = self.frame.to_light(c);
+        let s = self.sample_uv(self.frame.uv(l), self.lod(sigma));
+        if !s.covered() {
+            return None;
+        }
+        let mu_l = mu_light(s.normal, self.frame.to_sun).clamp(0.0, 1.0);
+        Some(TangentSlab {
+            point: self.frame.to_world(Vec3::new(l.x, l.y, s.z_min)),
+            normal: s.normal,
+            mu_l,
+            thickness: along_light_to_normal(s.thickness(), mu_l),
+            sample: s,
+        })
+    }
+}
+
 /// Cosine between the tangent-slab normal and the sun, `μ_L = N·to_sun`.
 #[inline]
 pub fn mu_light(normal: Vec3, to_sun: Vec3) -> f32 {

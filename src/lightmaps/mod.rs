@@ -16,8 +16,10 @@
 //! - [`sampler`]: the GPU texture rules (texel centres, clamp-to-edge,
 //!   bilinear, trilinear, the LOD from σ), one shader function each.
 //! - Queries: [`LightMaps::surface`], [`LightMaps::depth_below_surface`],
-//!   [`LightMaps::sun_distance`], and the along-light ↔ slab-normal
-//!   conversions [`along_light_to_normal`], [`normal_to_along_light`].
+//!   [`LightMaps::sun_distance`], [`LightMaps::tangent_slab`] (the collector
+//!   search's slab: c′, N, μ_L, t along N, and `d_N = (c′ − p)·N`), and the
+//!   along-light ↔ slab-normal conversions [`along_light_to_normal`],
+//!   [`normal_to_along_light`].
 //!
 //! Conventions: metres; depths along the light's propagation direction
 //! (`z_axis = −to_sun`); normals are unit, world space, outward (facing the
@@ -45,7 +47,7 @@ pub use cloud::cloud_march;
 pub use frame::{box_corners, LightFrame};
 pub use maps::{
     along_light_to_normal, channel, mu_light, normal_to_along_light, LightMapSettings,
-    LightMapStats, LightMaps, SurfaceSample, Texel, MIN_COVERAGE, MIN_MU,
+    LightMapStats, LightMaps, SurfaceSample, TangentSlab, Texel, MIN_COVERAGE, MIN_MU,
 };
 pub use mesh_caster::{MeshCaster, NormalMode};
 pub use pyramid::{Level, Pyramid};
