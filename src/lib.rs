@@ -15,6 +15,7 @@
 pub mod atomic;
 pub mod error;
 pub mod geometry;
+pub mod lightmaps;
 pub mod optics;
 pub mod plot;
 pub mod progress;

@@ -5,6 +5,7 @@ mod merge;
 mod plot_slab;
 mod precompute;
 mod slab;
+mod lightmaps;
 mod mesh;
 
 use clap::{Parser, Subcommand};
@@ -41,6 +42,8 @@ pub enum Command {
     PlotSlab(plot_slab::Args),
     /// Build, validate and export a scene's cloud mesh (OBJ).
     Mesh(mesh::Args),
+    /// Build a scene's light maps (Zmin, Zmax, N, pyramids); debug PNGs and stats.
+    Lightmaps(lightmaps::Args),
 }
 
 #[derive(clap::Args, Debug)]
@@ -75,6 +78,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Merge(a) => merge::run(a),
         Command::PlotSlab(a) => plot_slab::run(a),
         Command::Mesh(a) => mesh::run(a),
+        Command::Lightmaps(a) => lightmaps::run(a),
     })
 }
 
