@@ -14,9 +14,11 @@
 
 pub mod atomic;
 pub mod error;
+pub mod film;
 pub mod optics;
 pub mod plot;
 pub mod progress;
 pub mod rng;
+pub mod validate;
 
 pub use error::{Error, Result};

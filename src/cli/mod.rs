@@ -1,6 +1,8 @@
 //! Subcommands. Each lives in its own file and only parses, calls the
 //! library, and prints.
 
+mod compare;
+
 use clap::{Parser, Subcommand};
 use cloudref::{Error, Result};
 
@@ -21,6 +23,8 @@ pub struct Cli {
 pub enum Command {
     /// Print version, build and thread information.
     Info(InfoArgs),
+    /// Compare an image under test with a reference (exit 0 pass, 1 fail, 2 error).
+    Compare(Box<compare::Args>),
 }
 
 #[derive(clap::Args, Debug)]
@@ -49,6 +53,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         .map_err(|e| Error::arg("--threads", e.to_string(), ""))?;
     pool.install(|| match cli.command {
         Command::Info(a) => info(a),
+        Command::Compare(a) => compare::run(*a),
     })
 }
 
