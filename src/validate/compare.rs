@@ -252,7 +252,8 @@ pub struct ZChannel {
     /// Mean z (a bias shows as a mean far from 0: its standard error is
     /// about 1/√tested).
     pub mean_z: f64,
-    /// Pairs whose total variance is 0 (judged by the tolerance test).
+    /// Pairs that differ but whose total variance is 0 (judged by the
+    /// tolerance test instead; equal pairs are not counted).
     pub zero_variance: u64,
 }
 
