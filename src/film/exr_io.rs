@@ -1,6 +1,6 @@
 //! Multi-layer OpenEXR files: every layer of a [`Film`] in one single-part
-//! scan-line file, f32 samples, ZIP (lossless) compression, so reading gives
-//! back the written bits.
+//! scan-line file, f32 samples, lossless compression (ZIPS by default), so
+//! reading gives back the written bits.
 //!
 //! Channel names follow the OpenEXR layer convention (`layer.channel`, bare
 //! names for the main layer), which oiiotool, Blender and tev read as layers.
@@ -45,8 +45,41 @@ fn ascii_json(s: &str) -> String {
     out
 }
 
-/// Writes every layer of `film` to `path` as OpenEXR (f32, ZIP), atomically.
+/// Lossless OpenEXR compressions (every one gives back the written bits).
+///
+/// Deflate is slow for f32 planes. On the 2-core dev VM (shared with other
+/// builds, so under load), an 800×600 film of 49 channels of smooth data
+/// (94 MB raw) took 0.38 s to write uncompressed, 0.92 s with
+/// [`ExrCompression::Zips`] and 2.0 s with [`ExrCompression::Zip`]; reading
+/// the ZIPS file took 0.44 s (`cargo bench --bench compare -- --noplot`,
+/// group `exr_800x600_49ch`, which also prints the file sizes).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ExrCompression {
+    /// No compression: fastest, largest.
+    None,
+    /// Run-length encoding (helps only on flat regions).
+    Rle,
+    /// Deflate, one scan line a block (`ZIPS`): the default.
+    #[default]
+    Zips,
+    /// Deflate, 16 scan lines a block (`ZIP`).
+    Zip,
+    /// Wavelet (`PIZ`): smallest on noisy data, slow to read.
+    Piz,
+}
+
+/// Writes every layer of `film` to `path` as OpenEXR (f32, lossless
+/// [`ExrCompression::Zips`]), atomically.
 pub fn write_exr(path: impl AsRef<Path>, film: &Film) -> Result<()> {
+    write_exr_with(path, film, ExrCompression::default())
+}
+
+/// [`write_exr`] with a chosen compression.
+pub fn write_exr_with(
+    path: impl AsRef<Path>,
+    film: &Film,
+    compression: ExrCompression,
+) -> Result<()> {
     let path = path.as_ref();
     if film.layers().is_empty() {
         return Err(Error::arg(
@@ -89,7 +122,17 @@ pub fn write_exr(path: impl AsRef<Path>, film: &Film) -> Result<()> {
     let layer = x::Layer::new(
         (film.width(), film.height()),
         attrs,
-        x::Encoding::SMALL_LOSSLESS,
+        x::Encoding {
+            compression: match compression {
+                ExrCompression::None => x::Compression::Uncompressed,
+                ExrCompression::Rle => x::Compression::RLE,
+                ExrCompression::Zips => x::Compression::ZIP1,
+                ExrCompression::Zip => x::Compression::ZIP16,
+                ExrCompression::Piz => x::Compression::PIZ,
+            },
+            blocks: x::Blocks::ScanLines,
+            line_order: x::LineOrder::Increasing,
+        },
         x::AnyChannels::sort(x::SmallVec::from_vec(channels)),
     );
     let image = x::Image::from_layer(layer);

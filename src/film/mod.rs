@@ -31,7 +31,7 @@
 mod exr_io;
 mod png_io;
 
-pub use exr_io::{read_exr, read_exr_layer, write_exr};
+pub use exr_io::{read_exr, read_exr_layer, write_exr, write_exr_with, ExrCompression};
 pub use png_io::{read_png, srgb_eotf, srgb_oetf, write_png_rgb8, write_png_srgb8, PngDomain};
 
 use crate::{Error, Result};

@@ -38,9 +38,10 @@
 //! `min_pass_fraction` (99.75 %) of the pixel-channels pass. Pairs with zero
 //! total variance fall back to the tolerance test (exact by default).
 
-use super::stats::{percentile_sorted, sidak_level, two_sided_p, ulp_distance, z_critical};
+use super::stats::{sidak_level, two_sided_p, ulp_distance, z_critical};
 use crate::film::{display_layer_name, Layer};
 use crate::{Error, Result};
+use rayon::prelude::*;
 use serde::Serialize;
 use std::path::PathBuf;
 
@@ -411,23 +412,185 @@ pub struct Comparison {
     pub maps: ErrorMaps,
 }
 
+/// Max, mean and nearest-rank percentiles, by selection (O(n) per
+/// percentile) rather than a full sort: the same values a sort would give.
 fn stats(mut v: Vec<f64>, ps: &[f64]) -> Option<ErrorStats> {
     if v.is_empty() {
         return None;
     }
-    let mean = v.iter().sum::<f64>() / v.len() as f64;
-    v.sort_unstable_by(f64::total_cmp);
+    let n = v.len();
+    let mean = v.iter().sum::<f64>() / n as f64;
+    let max = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    // Ranks in ascending order; select each in the part above the previous.
+    let mut order: Vec<(usize, f64)> = ps
+        .iter()
+        .map(|&p| ((p / 100.0 * n as f64).ceil() as usize).clamp(1, n) - 1)
+        .zip(ps.iter().copied())
+        .collect();
+    order.sort_by_key(|&(r, _)| r);
+    let mut values = vec![0.0; ps.len()];
+    let mut lo = 0usize;
+    for &(r, p) in &order {
+        let (_, x, _) = v[lo..].select_nth_unstable_by(r - lo, f64::total_cmp);
+        let x = *x;
+        lo = r;
+        for (slot, &q) in values.iter_mut().zip(ps) {
+            if q == p {
+                *slot = x;
+            }
+        }
+    }
     Some(ErrorStats {
-        max: *v.last()?,
+        max,
         mean,
         percentiles: ps
             .iter()
-            .map(|&p| Percentile {
-                p,
-                value: percentile_sorted(&v, p).unwrap_or(0.0),
-            })
+            .zip(values)
+            .map(|(&p, value)| Percentile { p, value })
             .collect(),
     })
+}
+
+struct ChannelPlanes<'a> {
+    a: &'a [f32],
+    b: &'a [f32],
+    var_b: Option<&'a [f32]>,
+    var_a: Option<&'a [f32]>,
+}
+
+struct ChannelResult {
+    report: ChannelReport,
+    abs: Vec<f32>,
+    rel: Vec<f32>,
+    ulps: Vec<f32>,
+    z: Option<Vec<f32>>,
+    tol_fail: Vec<bool>,
+    z_fail: Vec<bool>,
+}
+
+/// Every per-pair quantity of one channel, in pixel order.
+fn channel(
+    name: &str,
+    p: &ChannelPlanes,
+    included: &[bool],
+    n_incl: usize,
+    level: f64,
+    opts: &CompareOptions,
+) -> ChannelResult {
+    let n = p.b.len();
+    let mut out = ChannelResult {
+        report: ChannelReport {
+            name: name.to_string(),
+            finite_pairs: 0,
+            abs: None,
+            rel: None,
+            max_ulps: None,
+            mse: None,
+            psnr_peak: None,
+            psnr_db: None,
+            failing: 0,
+            nan_mismatch: 0,
+            inf_mismatch: 0,
+            nonfinite_matched: 0,
+            z: None,
+        },
+        abs: vec![0.0; n],
+        rel: vec![0.0; n],
+        ulps: vec![0.0; n],
+        z: p.var_b.map(|_| vec![0.0; n]),
+        tol_fail: vec![false; n],
+        z_fail: vec![false; n],
+    };
+    let r = &mut out.report;
+    let mut absv = Vec::with_capacity(n_incl);
+    let mut relv = Vec::with_capacity(n_incl);
+    let (mut sq, mut peak) = (0.0f64, 0.0f64);
+    let mut zc = ZChannel {
+        tested: 0,
+        passed: 0,
+        max_abs_z: 0.0,
+        mean_z: 0.0,
+        zero_variance: 0,
+    };
+    let (mut zsum, mut zcount) = (0.0f64, 0u64);
+    for i in 0..n {
+        if !included[i] {
+            continue;
+        }
+        let (x, y) = (p.a[i], p.b[i]);
+        let pass = pair_passes(x, y, opts);
+        if !pass {
+            r.failing += 1;
+            out.tol_fail[i] = true;
+        }
+        let u = ulp_distance(x, y);
+        if let Some(u) = u {
+            r.max_ulps = Some(r.max_ulps.map_or(u, |m| m.max(u)));
+        }
+        let finite = x.is_finite() && y.is_finite();
+        let (d, rel) = if finite {
+            let d = (x as f64 - y as f64).abs();
+            let rel = d / (y as f64).abs().max(opts.rel_floor);
+            absv.push(d);
+            relv.push(rel);
+            sq += d * d;
+            peak = peak.max((y as f64).abs());
+            (d, rel)
+        } else if (x.is_nan() && y.is_nan()) || x == y {
+            r.nonfinite_matched += 1;
+            (0.0, 0.0)
+        } else {
+            if x.is_nan() || y.is_nan() {
+                r.nan_mismatch += 1;
+            } else {
+                r.inf_mismatch += 1;
+            }
+            (f64::INFINITY, f64::INFINITY)
+        };
+        out.abs[i] = d as f32;
+        out.rel[i] = rel as f32;
+        out.ulps[i] = u.map_or(f32::INFINITY, |u| u as f32);
+        if let (Some(pvb), Some(zm)) = (p.var_b, out.z.as_mut()) {
+            zc.tested += 1;
+            let var = pvb[i] as f64 + p.var_a.map_or(0.0, |v| v[i] as f64);
+            let (zv, ok) = if !finite || x == y {
+                (if pass { 0.0 } else { f64::INFINITY }, pass)
+            } else if var == 0.0 {
+                zc.zero_variance += 1;
+                (if pass { 0.0 } else { f64::INFINITY }, pass)
+            } else {
+                let z = (x as f64 - y as f64) / var.sqrt();
+                zc.max_abs_z = zc.max_abs_z.max(z.abs());
+                zsum += z;
+                zcount += 1;
+                (z, two_sided_p(z) > level)
+            };
+            if ok {
+                zc.passed += 1;
+            } else {
+                out.z_fail[i] = true;
+            }
+            zm[i] = zv as f32;
+        }
+    }
+    r.finite_pairs = absv.len() as u64;
+    r.mse = (!absv.is_empty()).then(|| sq / absv.len() as f64);
+    r.psnr_peak = opts.psnr_peak.or((!absv.is_empty()).then_some(peak));
+    r.psnr_db = match (r.mse, r.psnr_peak) {
+        (Some(m), Some(pk)) if m > 0.0 && pk > 0.0 => Some(10.0 * (pk * pk / m).log10()),
+        _ => None,
+    };
+    r.abs = stats(absv, &opts.percentiles);
+    r.rel = stats(relv, &opts.percentiles);
+    if p.var_b.is_some() {
+        zc.mean_z = if zcount > 0 {
+            zsum / zcount as f64
+        } else {
+            0.0
+        };
+        r.z = Some(zc);
+    }
+    out
 }
 
 /// Outcome of one pair under the tolerance test.
@@ -534,16 +697,6 @@ pub fn compare(inputs: &CompareInputs, opts: &CompareOptions) -> Result<Comparis
     let n_incl = included.iter().filter(|&&i| i).count() as u64;
     let nc = b.channel_count();
     let names: Vec<&str> = b.channels().iter().map(|s| s.as_str()).collect();
-    let mut abs_map = Layer::new("abs", &names, w, h)?;
-    let mut rel_map = Layer::new("rel", &names, w, h)?;
-    let mut ulp_map = Layer::new("ulps", &names, w, h)?;
-    let mut z_map = match inputs.var_b {
-        Some(_) => Some(Layer::new("z", &names, w, h)?),
-        None => None,
-    };
-    let mut tol_fail_px = vec![false; n];
-    let mut z_fail_px = vec![false; n];
-
     // Validate variances first (so an error leaves nothing computed).
     for (vl, chans, vn) in [(inputs.var_b, &vbch, nvb), (inputs.var_a, &vach, nva)] {
         if let (Some(v), Some(chans)) = (vl, chans) {
@@ -567,111 +720,43 @@ pub fn compare(inputs: &CompareInputs, opts: &CompareOptions) -> Result<Comparis
     } else {
         opts.alpha
     };
-
-    let mut channels = Vec::with_capacity(nc);
-    for (k, name) in names.iter().enumerate() {
-        let pa = a.plane(ach[k]);
-        let pb = b.plane(k);
-        let pvb = inputs.var_b.zip(vbch.as_ref()).map(|(v, c)| v.plane(c[k]));
-        let pva = inputs.var_a.zip(vach.as_ref()).map(|(v, c)| v.plane(c[k]));
-        let mut absv = Vec::with_capacity(n_incl as usize);
-        let mut relv = Vec::with_capacity(n_incl as usize);
-        let (mut max_ulps, mut failing, mut nan_mm, mut inf_mm, mut nf_ok) =
-            (None::<u64>, 0u64, 0u64, 0u64, 0u64);
-        let (mut sq, mut peak) = (0.0f64, 0.0f64);
-        let (mut zt, mut zp, mut zmax, mut zsum, mut zzero, mut zcount) =
-            (0u64, 0u64, 0.0f64, 0.0f64, 0u64, 0u64);
-        for i in 0..n {
-            if !included[i] {
-                continue;
-            }
-            let (x, y) = (pa[i], pb[i]);
-            let pass = pair_passes(x, y, opts);
-            if !pass {
-                failing += 1;
-                tol_fail_px[i] = true;
-            }
-            let u = ulp_distance(x, y);
-            if let Some(u) = u {
-                max_ulps = Some(max_ulps.map_or(u, |m: u64| m.max(u)));
-            }
-            let finite = x.is_finite() && y.is_finite();
-            let (d, r) = if finite {
-                let d = (x as f64 - y as f64).abs();
-                let r = d / (y as f64).abs().max(opts.rel_floor);
-                absv.push(d);
-                relv.push(r);
-                sq += d * d;
-                peak = peak.max((y as f64).abs());
-                (d, r)
-            } else if (x.is_nan() && y.is_nan()) || x == y {
-                nf_ok += 1;
-                (0.0, 0.0)
-            } else {
-                if x.is_nan() || y.is_nan() {
-                    nan_mm += 1;
-                } else {
-                    inf_mm += 1;
-                }
-                (f64::INFINITY, f64::INFINITY)
+    let has_var = inputs.var_b.is_some();
+    // Channels are independent: run them in parallel, collect in order.
+    let per: Vec<ChannelResult> = (0..nc)
+        .into_par_iter()
+        .map(|k| {
+            let planes = ChannelPlanes {
+                a: a.plane(ach[k]),
+                b: b.plane(k),
+                var_b: inputs.var_b.zip(vbch.as_ref()).map(|(v, c)| v.plane(c[k])),
+                var_a: inputs.var_a.zip(vach.as_ref()).map(|(v, c)| v.plane(c[k])),
             };
-            abs_map.plane_mut(k)[i] = d as f32;
-            rel_map.plane_mut(k)[i] = r as f32;
-            ulp_map.plane_mut(k)[i] = u.map_or(f32::INFINITY, |u| u as f32);
-            if let (Some(pvb), Some(zm)) = (pvb, z_map.as_mut()) {
-                zt += 1;
-                let var = pvb[i] as f64 + pva.map_or(0.0, |p| p[i] as f64);
-                let (zv, ok) = if x.is_nan() || y.is_nan() || !finite || x == y {
-                    (if pass { 0.0 } else { f64::INFINITY }, pass)
-                } else if var == 0.0 {
-                    zzero += 1;
-                    (if pass { 0.0 } else { f64::INFINITY }, pass)
-                } else {
-                    let z = (x as f64 - y as f64) / var.sqrt();
-                    zmax = zmax.max(z.abs());
-                    zsum += z;
-                    zcount += 1;
-                    (z, two_sided_p(z) > level)
-                };
-                if ok {
-                    zp += 1;
-                } else {
-                    z_fail_px[i] = true;
-                }
-                zm.plane_mut(k)[i] = zv as f32;
-            }
+            channel(names[k], &planes, &included, n_incl as usize, level, opts)
+        })
+        .collect();
+    let mut abs_map = Layer::new("abs", &names, w, h)?;
+    let mut rel_map = Layer::new("rel", &names, w, h)?;
+    let mut ulp_map = Layer::new("ulps", &names, w, h)?;
+    let mut z_map = if has_var {
+        Some(Layer::new("z", &names, w, h)?)
+    } else {
+        None
+    };
+    let mut tol_fail_px = vec![false; n];
+    let mut z_fail_px = vec![false; n];
+    let mut channels = Vec::with_capacity(nc);
+    for (k, r) in per.into_iter().enumerate() {
+        abs_map.plane_mut(k).copy_from_slice(&r.abs);
+        rel_map.plane_mut(k).copy_from_slice(&r.rel);
+        ulp_map.plane_mut(k).copy_from_slice(&r.ulps);
+        if let (Some(zm), Some(z)) = (z_map.as_mut(), &r.z) {
+            zm.plane_mut(k).copy_from_slice(z);
         }
-        let mse = (!absv.is_empty()).then(|| sq / absv.len() as f64);
-        let peak = opts.psnr_peak.or((!absv.is_empty()).then_some(peak));
-        let psnr = match (mse, peak) {
-            (Some(m), Some(p)) if m > 0.0 && p > 0.0 => Some(10.0 * (p * p / m).log10()),
-            _ => None,
-        };
-        channels.push(ChannelReport {
-            name: name.to_string(),
-            finite_pairs: absv.len() as u64,
-            abs: stats(absv, &opts.percentiles),
-            rel: stats(relv, &opts.percentiles),
-            max_ulps,
-            mse,
-            psnr_peak: peak,
-            psnr_db: psnr,
-            failing,
-            nan_mismatch: nan_mm,
-            inf_mismatch: inf_mm,
-            nonfinite_matched: nf_ok,
-            z: z_map.as_ref().map(|_| ZChannel {
-                tested: zt,
-                passed: zp,
-                max_abs_z: zmax,
-                mean_z: if zcount > 0 {
-                    zsum / zcount as f64
-                } else {
-                    0.0
-                },
-                zero_variance: zzero,
-            }),
-        });
+        for i in 0..n {
+            tol_fail_px[i] |= r.tol_fail[i];
+            z_fail_px[i] |= r.z_fail[i];
+        }
+        channels.push(r.report);
     }
 
     let failing_pixels = tol_fail_px.iter().filter(|&&f| f).count() as u64;
