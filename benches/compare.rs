@@ -1,6 +1,6 @@
 //! Speed of `compare` and of film I/O at the paper's 800×600.
 //! Run: `cargo bench --bench compare -- --noplot` (numbers in
-//! docs/performance.md; `--noplot` because criterion's plot output fails
+//! docs/validation.md and docs/film.md; `--noplot` because criterion's plot output fails
 //! on this machine).
 
 use cloudref::film::{read_exr, write_exr, write_exr_with, ExrCompression, Film, Layer};

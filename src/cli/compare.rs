@@ -189,10 +189,10 @@ pub fn run(a: Args) -> Result<i32> {
         for w in &written {
             if let Some(p) = w.get("heatmap") {
                 println!(
-                    "heatmap: {} ({}, top colour = {})",
+                    "heatmap: {} ({}, top colour = {:.4e})",
                     p.as_str().unwrap_or(""),
                     w["metric"].as_str().unwrap_or(""),
-                    w["scale"]
+                    w["scale"].as_f64().unwrap_or(0.0)
                 );
             }
             if let Some(p) = w.get("error_mask") {

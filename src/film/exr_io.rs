@@ -49,9 +49,9 @@ fn ascii_json(s: &str) -> String {
 ///
 /// Deflate is slow for f32 planes. On the 2-core dev VM (shared with other
 /// builds, so under load), an 800×600 film of 49 channels of smooth data
-/// (94 MB raw) took 0.38 s to write uncompressed, 0.92 s with
-/// [`ExrCompression::Zips`] and 2.0 s with [`ExrCompression::Zip`]; reading
-/// the ZIPS file took 0.44 s (`cargo bench --bench compare -- --noplot`,
+/// (94 MB raw) took 0.40 s to write uncompressed, 1.2 s with
+/// [`ExrCompression::Zips`] (16 MB) and 2.5 s with [`ExrCompression::Zip`];
+/// reading the ZIPS file took 0.38 s (`cargo bench --bench compare -- --noplot`,
 /// group `exr_800x600_49ch`, which also prints the file sizes).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum ExrCompression {

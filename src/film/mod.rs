@@ -545,6 +545,24 @@ impl Film {
     /// [`Tile`] (set every pixel of every layer it owns). Tiles are merged in
     /// row-major order, so the result is the same for any thread count as
     /// long as `shade` depends only on the pixel.
+    ///
+    /// ```
+    /// use cloudref::film::{Film, DEFAULT_LAYER};
+    /// let mut film = Film::new(64, 48)?;
+    /// let rgba = film.add_layer(DEFAULT_LAYER, &["R", "G", "B", "A"])?;
+    /// let iters = film.add_layer("iters", &["0", "1", "2", "3", "4", "5", "6", "7"])?;
+    /// film.render_tiles(32, |tile| {
+    ///     let r = tile.rect();
+    ///     for y in r.y0..r.y0 + r.height {
+    ///         for x in r.x0..r.x0 + r.width {
+    ///             tile.set(rgba, x, y, &[x as f32, y as f32, 0.0, 1.0]);
+    ///             tile.set(iters, x, y, &[3.0; 8]);
+    ///         }
+    ///     }
+    /// });
+    /// assert_eq!(film.layer(rgba).get(40, 30, 1), 30.0);
+    /// # Ok::<(), cloudref::Error>(())
+    /// ```
     pub fn render_tiles<F>(&mut self, tile: usize, shade: F)
     where
         F: Fn(&mut Tile) + Sync,

@@ -658,6 +658,19 @@ fn match_channels(
 /// (B's channels, found by name in A and in the variance images), as the
 /// module documentation defines. Errors on mismatched sizes, missing
 /// channels, or negative / non-finite variances, naming the input.
+///
+/// ```
+/// use cloudref::film::Layer;
+/// use cloudref::validate::compare::{compare, CompareInputs, CompareOptions};
+/// let b = Layer::from_planes("", &["Y"], 4, 1, vec![1.0, 2.0, 3.0, 4.0])?;
+/// let a = Layer::from_planes("", &["Y"], 4, 1, vec![1.0, 2.0, 3.0, 4.5])?;
+/// let opts = CompareOptions { abs: Some(0.1), ..CompareOptions::default() };
+/// let c = compare(&CompareInputs::new(&a, &b), &opts)?;
+/// assert_eq!(c.report.tolerance.failing_pixels, 1);
+/// assert!(!c.report.pass);
+/// assert_eq!(c.report.channels[0].abs.as_ref().unwrap().max, 0.5);
+/// # Ok::<(), cloudref::Error>(())
+/// ```
 pub fn compare(inputs: &CompareInputs, opts: &CompareOptions) -> Result<Comparison> {
     opts.validate()?;
     let (a, b) = (inputs.a, inputs.b);
