@@ -8,7 +8,7 @@
 //! - [`write_heatmap`] and [`write_error_mask`] write the per-pixel maps.
 //!
 //! Definitions (formulas, pass rule, z-test assumptions) are in the
-//! [`compare`] module documentation and `docs/validation.md`.
+//! [`compare`](mod@compare) module documentation and `docs/validation.md`.
 
 pub mod compare;
 mod flip;
