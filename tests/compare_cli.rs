@@ -205,6 +205,26 @@ fn z_test_from_the_command_line() {
     // ... and passes once the corner is masked out.
     let (code, _, _) = run(&[&t, &mc, &"--var", &var, &"--mask", &d.join("mask.png")]);
     assert_eq!(code, 0);
+    // Mean and variance in one file: the variance as layer "var".
+    let mut both = read_exr(&mc).unwrap();
+    let v = read_exr(&var)
+        .unwrap()
+        .into_layers()
+        .remove(0)
+        .renamed("var")
+        .unwrap();
+    both.push_layer(v).unwrap();
+    let mv = d.join("mc_and_var.exr");
+    write_exr(&mv, &both).unwrap();
+    let (code, out, _) = run(&[&r, &mv, &"--var", &mv, &"--var-layer", &"var", &"--json"]);
+    assert_eq!(code, 0, "{out}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["z_test"]["tested"], 96 * 64 * 4);
+    // Channels subset: only R and G are tested.
+    let (code, out, _) = run(&[&t, &mc, &"--var", &var, &"--channels", &"R,G", &"--json"]);
+    assert_eq!(code, 1);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["z_test"]["tested"], 96 * 64 * 2);
     std::fs::remove_dir_all(&d).unwrap();
 }
 
