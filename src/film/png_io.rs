@@ -227,4 +227,5 @@ pub fn read_png(path: impl AsRef<Path>, domain: PngDomain) -> Result<Layer> {
         })
         .collect();
     Layer::from_interleaved(super::DEFAULT_LAYER, names, w, h, &vals)
+        .map_err(|e| Error::input(path, "IHDR", e.to_string(), ""))
 }

@@ -109,16 +109,20 @@ pub fn format_text(fc: &FileComparison) -> String {
         );
     }
     let t = &r.tolerance;
-    let tol = |v: Option<String>| v.unwrap_or_else(|| "-".into());
-    let rule = if t.abs.is_none() && t.rel.is_none() && t.ulps.is_none() {
+    let mut given = Vec::new();
+    if let Some(x) = t.abs {
+        given.push(format!("abs {}", g(x)));
+    }
+    if let Some(x) = t.rel {
+        given.push(format!("rel {}", g(x)));
+    }
+    if let Some(x) = t.ulps {
+        given.push(format!("ulps {x}"));
+    }
+    let rule = if given.is_empty() {
         "exact".to_string()
     } else {
-        format!(
-            "abs {} or rel {} or ulps {}",
-            tol(t.abs.map(g)),
-            tol(t.rel.map(g)),
-            tol(t.ulps.map(|u| u.to_string()))
-        )
+        given.join(" or ")
     };
     let _ = writeln!(
         o,
