@@ -220,6 +220,24 @@ fn z_test_from_the_command_line() {
     assert_eq!(code, 0, "{out}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["z_test"]["tested"], 96 * 64 * 4);
+    // "var" is the conventional name (film::variance_layer_name): found
+    // without --var-layer. Had the mean layer (≈ 1) been taken as the
+    // variance, |z| would be ≈ 0.02 and the biased corner would pass.
+    let mcv = mv.clone();
+    let (code, out, _) = run(&[&t, &mcv, &"--var", &mcv, &"--json"]);
+    assert_eq!(
+        code, 1,
+        "the biased corner must fail against the variance in \"var\""
+    );
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let failed = v["z_test"]["tested"].as_u64().unwrap() - v["z_test"]["passed"].as_u64().unwrap();
+    assert!((288..=290).contains(&failed), "{failed}");
+    let (code, _, err) = run(&[&r, &mcv, &"--var", &mcv, &"--var-layer", &"nope"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("layer \"nope\"") && err.contains("\"var\""),
+        "{err}"
+    );
     // Channels subset: only R and G are tested.
     let (code, out, _) = run(&[&t, &mc, &"--var", &var, &"--channels", &"R,G", &"--json"]);
     assert_eq!(code, 1);

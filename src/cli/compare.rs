@@ -58,7 +58,8 @@ pub struct Args {
     /// Layer of A and B to compare (default: the main layer).
     #[arg(long, value_name = "NAME", default_value = "")]
     pub layer: String,
-    /// Layer of the variance images (default: --layer).
+    /// Layer of the variance images (default: "<layer>.var", or "var" for the main
+    /// layer, when the file has it; else --layer).
     #[arg(long, value_name = "NAME")]
     pub var_layer: Option<String>,
     /// Channels to compare, comma separated (default: all of B's).

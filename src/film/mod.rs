@@ -47,6 +47,18 @@ pub const DEFAULT_LAYER: &str = "";
 /// malformed header or a typo in `--width` can request.
 pub const MAX_PIXELS: usize = 1 << 28;
 
+/// The conventional name of the layer holding the variance of the mean of
+/// layer `layer`: `var` for the main layer, `<layer>.var` otherwise (e.g.
+/// `group.2.var`). A Monte-Carlo writer that stores mean and variance in one
+/// EXR uses it; `cloudref compare --var` looks for it first.
+pub fn variance_layer_name(layer: &str) -> String {
+    if layer.is_empty() {
+        "var".to_string()
+    } else {
+        format!("{layer}.var")
+    }
+}
+
 /// How a layer is referred to in messages: `"(default)"` for the main layer.
 pub fn display_layer_name(name: &str) -> String {
     if name.is_empty() {

@@ -56,7 +56,9 @@ pub struct CompareFiles {
     pub mask: Option<PathBuf>,
     /// Layer of A and B (`--layer`; `""` = default layer).
     pub layer: String,
-    /// Layer of the variance files (`--var-layer`; `None` = `layer`).
+    /// Layer of the variance files (`--var-layer`). `None`: the file's
+    /// [`crate::film::variance_layer_name`] of `layer` (`var`,
+    /// `group.2.var`) if it has one, else `layer` itself.
     pub var_layer: Option<String>,
     /// Channels to compare (`--channels`; `None` = all of B's).
     pub channels: Option<Vec<String>>,
@@ -151,13 +153,29 @@ pub fn compare_files(files: &CompareFiles, opts: &CompareOptions) -> Result<File
             "compare images of the same size",
         ));
     }
-    let vlayer = files.var_layer.as_deref().unwrap_or(&files.layer);
+    let load_var = |p: &Path| -> Result<Layer> {
+        if let Some(l) = &files.var_layer {
+            return Ok(load(p, l, files.png_domain)?.0);
+        }
+        let img = read_image(p, files.png_domain)?;
+        let conventional = crate::film::variance_layer_name(&files.layer);
+        let name = if img.film.layer_id(&conventional).is_some() {
+            conventional
+        } else {
+            files.layer.clone()
+        };
+        let id = img
+            .film
+            .layer_id(&name)
+            .ok_or_else(|| img.film.missing_layer(&name, p))?;
+        Ok(img.film.into_layers().swap_remove(id.0))
+    };
     let var_b = match &files.var {
-        Some(p) => Some(load(p, vlayer, files.png_domain)?.0),
+        Some(p) => Some(load_var(p)?),
         None => None,
     };
     let var_a = match &files.var_a {
-        Some(p) => Some(load(p, vlayer, files.png_domain)?.0),
+        Some(p) => Some(load_var(p)?),
         None => None,
     };
     let mask = match &files.mask {
