@@ -1,6 +1,8 @@
 //! FLIP, the perceptual error of Andersson et al. (HPG 2020; HDR-FLIP,
 //! Eurographics 2021), through the pure-Rust `flip-rs` crate (a port of
-//! NVIDIA's FLIP v1.7; no C++ toolchain needed, unlike `nv-flip`).
+//! NVIDIA's FLIP v1.7; no C++ toolchain needed, unlike `nv-flip`). Its
+//! means agree with NVIDIA's `flip-evaluator` to 1e-4 (LDR) and 5e-4 (HDR)
+//! relative on the example of `docs/validation.md`.
 //!
 //! - LDR-FLIP takes sRGB-encoded values in [0, 1] (PNG code values).
 //! - HDR-FLIP takes linear values, tone-maps both images with ACES over a
