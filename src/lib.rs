@@ -16,6 +16,7 @@ pub mod atomic;
 pub mod error;
 pub mod geometry;
 pub mod lightmaps;
+pub mod film;
 pub mod optics;
 pub mod plot;
 pub mod progress;
@@ -23,5 +24,6 @@ pub mod render;
 pub mod rng;
 pub mod transport;
 pub mod scene;
+pub mod validate;
 
 pub use error::{Error, Result};

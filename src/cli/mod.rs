@@ -7,6 +7,7 @@ mod precompute;
 mod slab;
 mod lightmaps;
 mod mesh;
+mod compare;
 
 use clap::{Parser, Subcommand};
 use cloudref::{Error, Result};
@@ -44,6 +45,8 @@ pub enum Command {
     Mesh(mesh::Args),
     /// Build a scene's light maps (Zmin, Zmax, N, pyramids); debug PNGs and stats.
     Lightmaps(lightmaps::Args),
+    /// Compare an image under test with a reference (exit 0 pass, 1 fail, 2 error).
+    Compare(Box<compare::Args>),
 }
 
 #[derive(clap::Args, Debug)]
@@ -79,6 +82,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::PlotSlab(a) => plot_slab::run(a),
         Command::Mesh(a) => mesh::run(a),
         Command::Lightmaps(a) => lightmaps::run(a),
+        Command::Compare(a) => compare::run(*a),
     })
 }
 
