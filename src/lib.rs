@@ -14,16 +14,16 @@
 
 pub mod atomic;
 pub mod error;
+pub mod film;
 pub mod geometry;
 pub mod lightmaps;
-pub mod film;
 pub mod optics;
 pub mod plot;
 pub mod progress;
 pub mod render;
 pub mod rng;
-pub mod transport;
 pub mod scene;
+pub mod transport;
 pub mod validate;
 
 pub use error::{Error, Result};

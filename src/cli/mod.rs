@@ -1,13 +1,13 @@
 //! Subcommands. Each lives in its own file and only parses, calls the
 //! library, and prints.
 
+mod compare;
+mod lightmaps;
 mod merge;
+mod mesh;
 mod plot_slab;
 mod precompute;
 mod slab;
-mod lightmaps;
-mod mesh;
-mod compare;
 
 use clap::{Parser, Subcommand};
 use cloudref::{Error, Result};

@@ -25,6 +25,7 @@
 
 pub mod flux;
 pub mod medium;
+pub mod model;
 pub mod precompute;
 pub mod stats;
 pub mod table;
@@ -33,6 +34,7 @@ pub mod walk;
 
 pub use flux::{simulate_fluxes, FluxOptions, FluxResult};
 pub use medium::{Medium, PhaseSpec, DEFAULT_EXTINCTION_PER_M};
+pub use model::CanonicalModel;
 pub use stats::{GroupEstimate, Moments, StopReason};
 pub use table::{Canonical, CellRecord, Grid, TableAxis, TableHeader, TransportTable};
 pub use view::{simulate_view, CellResult, ViewConfig, ViewOptions, ViewRequest};

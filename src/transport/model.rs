@@ -1,0 +1,71 @@
+//! The one interface through which the renderer reads the canonical
+//! transport function ⟨T, c, σ⟩(μ_V, ψ_V, μ_L, d, t), whatever represents it:
+//! the raw 5D Monte-Carlo tables ([`TransportTable`], `transport = "table"`,
+//! accurate) or the paper's compact analytic fit (`transport = "fit"`, the
+//! form a GPU shader evaluates). The renderer's code is the same for both.
+//!
+//! Conventions are those of [`crate::transport`]: μ_V = cos φ_V with u the
+//! direction the radiance travels, ψ_V from the sun's azimuth (0: toward the
+//! sun's side), μ_L = cos φ_L, and d, t in optical depths of the physical
+//! medium. Out-of-domain inputs clamp to the model's domain (each model
+//! documents its domain).
+
+use super::{Canonical, TransportTable, N_GROUPS};
+
+/// A canonical transport function (table or fit), evaluated in f32.
+pub trait CanonicalModel: Send + Sync {
+    /// Group `group` (index into [`super::ORDER_GROUPS`]; ≥ [`N_GROUPS`] gives zeros).
+    fn lookup(
+        &self,
+        group: usize,
+        mu_v: f32,
+        psi_v: f32,
+        mu_l: f32,
+        d_tau: f32,
+        t_tau: f32,
+    ) -> Canonical;
+
+    /// All groups at once (a model may share work between groups).
+    fn lookup_all(
+        &self,
+        mu_v: f32,
+        psi_v: f32,
+        mu_l: f32,
+        d_tau: f32,
+        t_tau: f32,
+    ) -> [Canonical; N_GROUPS] {
+        std::array::from_fn(|g| self.lookup(g, mu_v, psi_v, mu_l, d_tau, t_tau))
+    }
+
+    /// A short name for reports and file metadata ("table", "fit:paper", ...).
+    fn name(&self) -> &str;
+}
+
+impl CanonicalModel for TransportTable {
+    fn lookup(
+        &self,
+        group: usize,
+        mu_v: f32,
+        psi_v: f32,
+        mu_l: f32,
+        d_tau: f32,
+        t_tau: f32,
+    ) -> Canonical {
+        TransportTable::lookup(self, group, mu_v, psi_v, mu_l, d_tau, t_tau)
+    }
+
+    fn lookup_all(
+        &self,
+        mu_v: f32,
+        psi_v: f32,
+        mu_l: f32,
+        d_tau: f32,
+        t_tau: f32,
+    ) -> [Canonical; N_GROUPS] {
+        TransportTable::lookup_all(self, mu_v, psi_v, mu_l, d_tau, t_tau)
+    }
+
+    fn name(&self) -> &str {
+        "table"
+    }
+}
