@@ -368,6 +368,50 @@ impl Bvh {
             .map(|(d, slot)| (d, self.ids[slot as usize]))
     }
 
+    /// Every triangle within `radius` of `p`, as (distance, leaf-order
+    /// slot), appended to `out` sorted by distance (ties by slot).
+    pub(crate) fn slots_within(&self, p: Vec3, radius: f32, out: &mut Vec<(f32, u32)>) {
+        out.clear();
+        let nodes = &self.bvh.nodes;
+        if nodes.is_empty() {
+            return;
+        }
+        let r2 = radius * radius;
+        let box_d2 = |n: &obvhs::bvh2::node::Bvh2Node| -> f32 {
+            let a = n.aabb();
+            let d = (Vec3::from(a.min) - p)
+                .max(p - Vec3::from(a.max))
+                .max(Vec3::ZERO);
+            d.length_squared()
+        };
+        let mut stack = Vec::with_capacity(64);
+        stack.push(0u32);
+        while let Some(i) = stack.pop() {
+            let node = &nodes[i as usize];
+            if box_d2(node) > r2 {
+                continue;
+            }
+            if node.is_leaf() {
+                for slot in node.first_index..node.first_index + node.prim_count {
+                    let d2 = point_triangle_d2(p, &self.tris[slot as usize]);
+                    if d2 <= r2 {
+                        out.push((d2.sqrt(), slot));
+                    }
+                }
+            } else {
+                stack.push(node.first_index);
+                stack.push(node.first_index + 1);
+            }
+        }
+        out.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    }
+
+    /// Squared distance from `p` to the triangle in leaf-order `slot`.
+    #[inline]
+    pub(crate) fn slot_d2(&self, p: Vec3, slot: u32) -> f32 {
+        point_triangle_d2(p, &self.tris[slot as usize])
+    }
+
     /// [`Bvh::closest_point`] returning the leaf-order slot, seeded with a
     /// `hint` slot (e.g. the previous query's answer, `u32::MAX` for none)
     /// whose distance tightens the initial bound: coherent queries prune

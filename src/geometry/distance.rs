@@ -234,8 +234,16 @@ impl DistanceField {
                 let Some((dc, cslot)) = bvh.closest_slot(bc, reach, u32::MAX) else {
                     return (b, None, centre_inside);
                 };
+                // Every triangle that can be the nearest (within the clamp) to a
+                // texel of this brick lies within min(band, dc + half) + half of
+                // its centre: gather them once, sorted by centre distance e_t.
+                // For a texel at r from the centre, d(p, t) ≥ e_t − r, so the
+                // scan stops as soon as e_t − r reaches the best distance.
+                let _ = cslot;
+                let band = depth.max(-outside);
+                let mut cands = Vec::new();
+                bvh.slots_within(bc, band.min(dc + half) + half, &mut cands);
                 let mut vals = vec![0f32; BRICK_TEXELS].into_boxed_slice();
-                let mut hint = cslot;
                 for lz in 0..BRICK {
                     for ly in 0..BRICK {
                         for lx in 0..BRICK {
@@ -252,14 +260,15 @@ impl DistanceField {
                                 let d = if dc - r >= clamp {
                                     clamp
                                 } else {
-                                    let bound = clamp.min(dc + r + 1e-3 * voxel);
-                                    match bvh.closest_slot(p, bound, hint) {
-                                        Some((d, slot)) => {
-                                            hint = slot;
-                                            d.min(clamp)
+                                    let mut best2 = clamp * clamp;
+                                    for &(e, slot) in &cands {
+                                        let lb = e - r;
+                                        if lb > 0.0 && lb * lb >= best2 {
+                                            break;
                                         }
-                                        None => clamp,
+                                        best2 = best2.min(bvh.slot_d2(p, slot));
                                     }
+                                    best2.sqrt().min(clamp)
                                 };
                                 if ins {
                                     d

@@ -9,6 +9,8 @@
 //! optional hypertexture at the scene's time). Formulas and conventions are
 //! written out in `docs/geometry.md`.
 
+#![warn(missing_docs)]
+
 pub mod bvh;
 pub mod cloud;
 pub mod distance;

@@ -25,6 +25,8 @@
 //! toward the sun is `(cos e cos a, sin e, cos e sin a)` (azimuth from +x
 //! toward +z).
 
+#![warn(missing_docs)]
+
 mod toml_util;
 mod types;
 mod validate;
