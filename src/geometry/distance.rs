@@ -42,6 +42,9 @@ use crate::{Error, Result};
 pub const BRICK: u32 = 8;
 const BRICK_TEXELS: usize = (BRICK * BRICK * BRICK) as usize;
 const CORE: u32 = u32::MAX - 1;
+/// Above this many candidate triangles per brick, per-texel BVH queries
+/// beat scanning the brick's sorted candidate list.
+const MAX_SCAN: usize = 96;
 const OUTSIDE: u32 = u32::MAX;
 
 /// One computed brick: index, texels unless uniform, and whether uniform core.
@@ -239,7 +242,7 @@ impl DistanceField {
                 // its centre: gather them once, sorted by centre distance e_t.
                 // For a texel at r from the centre, d(p, t) ≥ e_t − r, so the
                 // scan stops as soon as e_t − r reaches the best distance.
-                let _ = cslot;
+                let mut hint = cslot;
                 let band = depth.max(-outside);
                 let mut cands = Vec::new();
                 bvh.slots_within(bc, band.min(dc + half) + half, &mut cands);
@@ -259,6 +262,17 @@ impl DistanceField {
                                 let r = (p - bc).length();
                                 let d = if dc - r >= clamp {
                                     clamp
+                                } else if cands.len() > MAX_SCAN {
+                                    // Fine mesh (many triangles per brick): a BVH
+                                    // query per texel, seeded with the last answer.
+                                    let bound = clamp.min(dc + r + 1e-3 * voxel);
+                                    match bvh.closest_slot(p, bound, hint) {
+                                        Some((d, slot)) => {
+                                            hint = slot;
+                                            d.min(clamp)
+                                        }
+                                        None => clamp,
+                                    }
                                 } else {
                                     let mut best2 = clamp * clamp;
                                     for &(e, slot) in &cands {
