@@ -198,3 +198,21 @@ fn overrides_are_applied_and_validated_like_the_file() {
     assert!(e.contains("camera.fov_deg (line 4)"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn resolved_scenes_round_trip_through_toml() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    for name in [
+        "cumulus.toml",
+        "slab.toml",
+        "sphere.toml",
+        "stratocumulus.toml",
+    ] {
+        let s = Scene::load_with_overrides(dir.join(name), &[("render.iterations", "7")]).unwrap();
+        let text = s.to_toml_string().unwrap();
+        let back = Scene::from_toml_str(&text, dir.join(name))
+            .unwrap_or_else(|e| panic!("{name}: {e}\n{text}"));
+        assert_eq!(back, s, "{name}");
+        assert_eq!(back.render.iterations, 7);
+    }
+}

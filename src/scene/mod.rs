@@ -104,6 +104,16 @@ impl Scene {
     }
 }
 
+impl Scene {
+    /// The scene as TOML with every value resolved (defaults filled in,
+    /// overrides applied, paths resolved): a reproducible record of what was
+    /// rendered. Loading it again gives an equal scene.
+    pub fn to_toml_string(&self) -> Result<String> {
+        toml::to_string(self)
+            .map_err(|e| Error::arg("scene", format!("cannot write the scene as TOML: {e}"), ""))
+    }
+}
+
 fn describe_de_error(
     e: &toml::de::Error,
     file: &Path,

@@ -415,7 +415,7 @@ pub struct StratocumulusShape {
     pub frequency: f32,
     /// fBm octaves, 1..=12. Default 4.
     pub octaves: u32,
-    /// Grid cells per side (4n² + 8n triangles), 1..=2000. Default 180 (131 040 triangles).
+    /// Grid cells per side (4n² + 8n triangles), 1..=1000. Default 180 (131 040 triangles).
     pub cells: u32,
     /// Seed. Default 1.
     pub seed: u64,

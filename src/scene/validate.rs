@@ -342,7 +342,7 @@ pub(super) fn validate(s: &mut Scene, text: &str, overrides: &[(&str, &str)]) ->
             "e.g. 0.000667",
         )?;
         c.range_u("cloud.stratocumulus.octaves", st.octaves, 1, 12, "e.g. 4")?;
-        c.range_u("cloud.stratocumulus.cells", st.cells, 1, 2000, "e.g. 180")?;
+        c.range_u("cloud.stratocumulus.cells", st.cells, 1, 1000, "e.g. 180")?;
         if !st.evolution.is_finite() {
             return Err(c.err(
                 "cloud.stratocumulus.evolution",
