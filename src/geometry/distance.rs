@@ -42,6 +42,9 @@ use crate::{Error, Result};
 pub const BRICK: u32 = 8;
 const BRICK_TEXELS: usize = (BRICK * BRICK * BRICK) as usize;
 const CORE: u32 = u32::MAX - 1;
+/// Above this many candidate triangles per brick, per-texel BVH queries
+/// beat scanning the brick's sorted candidate list.
+const MAX_SCAN: usize = 96;
 const OUTSIDE: u32 = u32::MAX;
 
 /// One computed brick: index, texels unless uniform, and whether uniform core.
@@ -234,8 +237,16 @@ impl DistanceField {
                 let Some((dc, cslot)) = bvh.closest_slot(bc, reach, u32::MAX) else {
                     return (b, None, centre_inside);
                 };
-                let mut vals = vec![0f32; BRICK_TEXELS].into_boxed_slice();
+                // Every triangle that can be the nearest (within the clamp) to a
+                // texel of this brick lies within min(band, dc + half) + half of
+                // its centre: gather them once, sorted by centre distance e_t.
+                // For a texel at r from the centre, d(p, t) ≥ e_t − r, so the
+                // scan stops as soon as e_t − r reaches the best distance.
                 let mut hint = cslot;
+                let band = depth.max(-outside);
+                let mut cands = Vec::new();
+                bvh.slots_within(bc, band.min(dc + half) + half, &mut cands);
+                let mut vals = vec![0f32; BRICK_TEXELS].into_boxed_slice();
                 for lz in 0..BRICK {
                     for ly in 0..BRICK {
                         for lx in 0..BRICK {
@@ -251,7 +262,9 @@ impl DistanceField {
                                 let r = (p - bc).length();
                                 let d = if dc - r >= clamp {
                                     clamp
-                                } else {
+                                } else if cands.len() > MAX_SCAN {
+                                    // Fine mesh (many triangles per brick): a BVH
+                                    // query per texel, seeded with the last answer.
                                     let bound = clamp.min(dc + r + 1e-3 * voxel);
                                     match bvh.closest_slot(p, bound, hint) {
                                         Some((d, slot)) => {
@@ -260,6 +273,16 @@ impl DistanceField {
                                         }
                                         None => clamp,
                                     }
+                                } else {
+                                    let mut best2 = clamp * clamp;
+                                    for &(e, slot) in &cands {
+                                        let lb = e - r;
+                                        if lb > 0.0 && lb * lb >= best2 {
+                                            break;
+                                        }
+                                        best2 = best2.min(bvh.slot_d2(p, slot));
+                                    }
+                                    best2.sqrt().min(clamp)
                                 };
                                 if ins {
                                     d

@@ -25,6 +25,8 @@
 //! toward the sun is `(cos e cos a, sin e, cos e sin a)` (azimuth from +x
 //! toward +z).
 
+#![warn(missing_docs)]
+
 mod toml_util;
 mod types;
 mod validate;
@@ -99,6 +101,16 @@ impl Scene {
             .unwrap_or_else(|| PathBuf::from("."));
         validate::validate(&mut scene, text, overrides)?;
         Ok(scene)
+    }
+}
+
+impl Scene {
+    /// The scene as TOML with every value resolved (defaults filled in,
+    /// overrides applied, paths resolved): a reproducible record of what was
+    /// rendered. Loading it again gives an equal scene.
+    pub fn to_toml_string(&self) -> Result<String> {
+        toml::to_string(self)
+            .map_err(|e| Error::arg("scene", format!("cannot write the scene as TOML: {e}"), ""))
     }
 }
 
