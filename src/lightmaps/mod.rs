@@ -29,7 +29,8 @@
 //! Why premultiplied alpha: texels where the light misses the cloud hold
 //! `(0, 0)`; averaging `(A·Z, A)` and dividing at the end gives the mean
 //! depth of the *covered* texels only, so the silhouette never pulls the
-//! filtered surface toward the near plane (paper section 7, after [DS03]).
+//! filtered surface toward the near plane (paper section 7, after
+//! Dachsbacher & Stamminger 2003).
 
 pub mod analytic;
 pub mod caster;
