@@ -704,3 +704,26 @@ fn debug_images_show_coverage_depth_and_non_convex_texels() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn light_maps_are_shareable_across_render_threads() {
+    fn shareable<T: Send + Sync>(_: &T) {}
+    let maps = build_sphere(16, 16);
+    shareable(&maps);
+    // Concurrent queries give the single-threaded answers.
+    let pts: Vec<Vec3> = (0..256)
+        .map(|k| {
+            sphere().center
+                + Vec3::new(
+                    (k % 16) as f32 * 40.0 - 300.0,
+                    (k / 16) as f32 * 40.0 - 300.0,
+                    0.0,
+                )
+        })
+        .collect();
+    let serial: Vec<_> = pts.iter().map(|&p| maps.surface(p, 50.0)).collect();
+    use rayon::prelude::*;
+    let parallel: Vec<_> = pts.par_iter().map(|&p| maps.surface(p, 50.0)).collect();
+    assert_eq!(serial, parallel);
+    assert!(serial.iter().any(|s| s.covered()));
+}
