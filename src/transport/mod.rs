@@ -34,7 +34,9 @@ pub mod walk;
 pub use flux::{simulate_fluxes, FluxOptions, FluxResult};
 pub use medium::{Medium, PhaseSpec, DEFAULT_EXTINCTION_PER_M};
 pub use stats::{GroupEstimate, Moments, StopReason};
-pub use table::{Canonical, CellRecord, Grid, TableAxis, TableHeader, TransportTable};
+pub use table::{
+    Canonical, CellRecord, Grid, TableAxis, TableHeader, TransportTable, DEFAULT_TABLE_PATH,
+};
 pub use view::{simulate_view, CellResult, ViewConfig, ViewOptions, ViewRequest};
 
 /// The number of scattering-order groups: order 1 plus the paper's 8 groups.

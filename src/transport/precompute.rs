@@ -229,7 +229,7 @@ pub fn precompute(
         None => fresh,
     };
     let start = Instant::now();
-    let mut todo: Vec<usize> = (0..grid.n_cells())
+    let mut pending: Vec<usize> = (0..grid.n_cells())
         .filter(|&c| opts.shard.owns(c) && !table.cells[c].done)
         .collect();
     let mut summary = PrecomputeSummary {
@@ -240,18 +240,18 @@ pub fn precompute(
     };
     // thickest slabs and deepest viewpoints first (the slowest cells), for
     // load balance; the order changes no value
-    todo.sort_by_key(|&c| {
+    pending.sort_by_key(|&c| {
         let (_, id, it) = grid.cell_indices(c);
         std::cmp::Reverse((it, id, c))
     });
     let progress = if opts.progress {
-        Progress::new(todo.len() as u64, "precompute")
+        Progress::new(pending.len() as u64, "precompute")
     } else {
         Progress::hidden()
     };
     let batch = (2 * rayon::current_num_threads()).max(4);
     let mut last_ckpt = Instant::now();
-    for chunk in todo.chunks(batch) {
+    for chunk in pending.chunks(batch) {
         let outs: Vec<Result<CellOut>> = chunk
             .par_iter()
             .map(|&c| compute_cell(&table, &medium, c, opts.seed))

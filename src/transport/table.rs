@@ -43,6 +43,9 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use std::path::Path;
 
+/// Where the shipped default table lives, relative to the repository root.
+pub const DEFAULT_TABLE_PATH: &str = "data/transport.ctt";
+
 /// File magic: the first 8 bytes of every table file.
 pub const MAGIC: [u8; 8] = *b"CLDREFTT";
 /// Format version written and accepted by this build.
