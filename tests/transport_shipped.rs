@@ -42,9 +42,8 @@ fn shipped_table_loads_and_matches_an_independent_run() {
     let e = t.entry(iv, ip, il, id, it);
     let total: f64 = r.groups[0].iter().map(|g| g.t).sum();
     let mut checked = 0;
-    for g in 0..N_GROUPS {
+    for (g, mc) in r.groups[0].iter().enumerate() {
         let (tab, tab_se) = (t.values[e + g * 4] as f64, t.stderr[e + g * 4] as f64);
-        let mc = r.groups[0][g];
         if mc.t < 0.1 * total {
             continue;
         }
