@@ -9,6 +9,8 @@ mod slab;
 use clap::{Parser, Subcommand};
 use cloudref::{Error, Result};
 
+mod optics;
+
 /// cloudref: a CPU reference renderer for clouds (collector-area method of
 /// Bouthors et al. 2007/2008).
 #[derive(Parser, Debug)]
@@ -34,6 +36,8 @@ pub enum Command {
     Merge(merge::Args),
     /// Figure-3 / figure-8 style slab-transport plots.
     PlotSlab(plot_slab::Args),
+    /// Mie scattering: one sphere (`mie`) or a droplet size distribution (`dsd`).
+    Optics(optics::Args),
 }
 
 #[derive(clap::Args, Debug)]
@@ -66,6 +70,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Precompute(a) => precompute::run(a),
         Command::Merge(a) => merge::run(a),
         Command::PlotSlab(a) => plot_slab::run(a),
+        Command::Optics(a) => optics::run(a),
     })
 }
 
