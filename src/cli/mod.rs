@@ -7,6 +7,7 @@ mod merge;
 mod mesh;
 mod plot_slab;
 mod precompute;
+mod render;
 mod slab;
 
 use clap::{Parser, Subcommand};
@@ -47,6 +48,8 @@ pub enum Command {
     Lightmaps(lightmaps::Args),
     /// Compare an image under test with a reference (exit 0 pass, 1 fail, 2 error).
     Compare(Box<compare::Args>),
+    /// Render a scene (collector-area method) to PNG / multi-layer EXR.
+    Render(Box<render::Args>),
 }
 
 #[derive(clap::Args, Debug)]
@@ -83,6 +86,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Mesh(a) => mesh::run(a),
         Command::Lightmaps(a) => lightmaps::run(a),
         Command::Compare(a) => compare::run(*a),
+        Command::Render(a) => render::run(*a),
     })
 }
 

@@ -1,5 +1,422 @@
-//! The collector-area renderer (paper sections 6–8). This module will hold
-//! the per-pixel kernel; the post-processing stages that follow the kernel
-//! (aerial perspective, tone mapping) live in [`post`].
+//! The collector-area renderer (paper sections 6–8): [`render`] turns a
+//! [`Scene`] into a multi-layer [`Film`] with the per-pixel [`kernel`]; the
+//! post-processing stages (aerial perspective, tone mapping) live in [`post`].
+//!
+//! Conventions: see [`kernel`] and `docs/algorithm.md` (cos θ = 1 forward,
+//! lengths in metres, the canonical function's lengths in optical depths of
+//! κ = N0 π r_e², eq. 4). Tiles are shaded in parallel with rayon and merged
+//! in a fixed order: the output is bit-identical for any thread count.
 
+pub mod kernel;
 pub mod post;
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use glam::Vec3;
+
+use crate::film::{Film, DEFAULT_LAYER};
+use crate::geometry::CloudGeometry;
+use crate::lightmaps::{LightMapSettings, LightMaps};
+use crate::optics::lut::{RgbPhaseLut, LUT_SIZE};
+use crate::optics::poly::{water_cloud_spectrum, Settings as OpticsSettings, DEFAULT_RGB_NM};
+use crate::optics::table_file::PhaseTableFile;
+use crate::optics::Dsd;
+use crate::progress::Progress;
+use crate::scene::{Scene, Transport};
+use crate::transport::{CanonicalModel, TransportTable, ORDER_GROUPS};
+use crate::{Error, Result};
+use kernel::{CameraRig, Kernel, KernelParams, Light, PixelOut, MS_GROUPS};
+
+/// The shipped transport table, relative to the repository root.
+pub const DEFAULT_TABLE: &str = "data/transport.ctt";
+
+/// The shared, scene-independent (per droplet distribution) resources of a
+/// render: the canonical transport model and the RGB phase texture. Build
+/// once and reuse across frames or renders.
+#[derive(Clone)]
+pub struct Assets {
+    /// Canonical transport function (table now; the fit plugs in through the trait).
+    pub model: Arc<dyn CanonicalModel>,
+    /// Full-Mie RGB phase texture (650, 550, 450 nm) for single scattering.
+    pub phase: Arc<RgbPhaseLut>,
+}
+
+/// Finds the transport table: `path` if given, else `data/transport.ctt` in
+/// the working directory, else in the crate's source tree.
+pub fn resolve_table(path: Option<&Path>) -> PathBuf {
+    if let Some(p) = path {
+        return p.to_path_buf();
+    }
+    let local = PathBuf::from(DEFAULT_TABLE);
+    if local.exists() {
+        return local;
+    }
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(DEFAULT_TABLE)
+}
+
+impl Assets {
+    /// Loads the transport model the scene asks for and computes (or loads,
+    /// with `cloud.optics_table`) the RGB phase texture of its droplets.
+    pub fn prepare(scene: &Scene, table: Option<&Path>) -> Result<Assets> {
+        let model: Arc<dyn CanonicalModel> = match scene.render.transport {
+            Transport::Table => Arc::new(TransportTable::load(&resolve_table(table))?),
+            Transport::Fit => {
+                return Err(Error::input(
+                    &scene.source,
+                    "render.transport",
+                    "the compact fit is not part of this build",
+                    "use transport = \"table\" (the shipped data/transport.ctt)",
+                ))
+            }
+        };
+        let phase = match &scene.cloud.optics_table {
+            Some(p) => {
+                let f = PhaseTableFile::read(p)?;
+                if f.wavelengths_nm.len() != 3 {
+                    return Err(Error::input(
+                        p,
+                        "wavelengths_nm",
+                        format!(
+                            "has {} wavelengths, the renderer needs 3 (R, G, B)",
+                            f.wavelengths_nm.len()
+                        ),
+                        "write it with cloudref optics dsd --wavelengths-nm 650,550,450",
+                    ));
+                }
+                let t = [f.tabulated(0)?, f.tabulated(1)?, f.tabulated(2)?];
+                let w = [
+                    f.wavelengths_nm[0],
+                    f.wavelengths_nm[1],
+                    f.wavelengths_nm[2],
+                ];
+                RgbPhaseLut::new([&t[0], &t[1], &t[2]], w, LUT_SIZE)?
+            }
+            None => {
+                let d = scene.cloud.droplets();
+                let dsd = Dsd::ModifiedGamma {
+                    re_um: d.r_e_um as f64,
+                    gamma: d.gamma as f64,
+                    n0_per_m3: d.n0,
+                };
+                let rgb = water_cloud_spectrum(
+                    &dsd,
+                    &DEFAULT_RGB_NM,
+                    0.0,
+                    &OpticsSettings::default(),
+                    &Progress::hidden(),
+                )?;
+                RgbPhaseLut::from_optics(&rgb, true, LUT_SIZE)?
+            }
+        };
+        Ok(Assets {
+            model,
+            phase: Arc::new(phase),
+        })
+    }
+}
+
+/// Per-render options beyond the scene file (defaults: the scene's size and
+/// time, the shipped table, AOV group 0 = "2", no progress bar).
+#[derive(Clone, Debug, Default)]
+pub struct RenderSettings {
+    /// Image width (default: the scene's camera.width).
+    pub width: Option<u32>,
+    /// Image height (default: the scene's camera.height).
+    pub height: Option<u32>,
+    /// Transport table path (default [`resolve_table`]).
+    pub table: Option<PathBuf>,
+    /// Group index 0..8 (into the 8 multiple-scattering groups) whose
+    /// collector, σ, d, t are written to the `collector` layer.
+    pub aov_group: usize,
+    /// Animation time (default: the scene's `time`).
+    pub time: Option<f32>,
+    /// Show a progress bar (on a terminal).
+    pub progress: bool,
+}
+
+/// The multiple-scattering group names (`"2"`, `"3-4"`, …, `"31+"`).
+pub fn ms_group_names() -> [&'static str; MS_GROUPS] {
+    std::array::from_fn(|g| ORDER_GROUPS[g + 1])
+}
+
+/// Parses a group name (`"3-4"`) or index (`"2"` is the group named "2").
+pub fn parse_group(name: &str) -> Result<usize> {
+    ms_group_names()
+        .iter()
+        .position(|g| *g == name)
+        .ok_or_else(|| {
+            Error::arg(
+                "--aov-group",
+                format!("unknown group {name:?}"),
+                format!("use one of {}", ms_group_names().join(", ")),
+            )
+        })
+}
+
+/// Convergence statistics of the sun's collector searches.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct RenderStats {
+    /// Pixels where multiple scattering was evaluated.
+    pub ms_pixels: u64,
+    /// Per group: share of those pixels whose search converged within the cap.
+    pub converged_share: [f64; MS_GROUPS],
+    /// Per group: mean iterations.
+    pub mean_iterations: [f64; MS_GROUPS],
+}
+
+/// A rendered frame: the film (layers below) and statistics.
+///
+/// Layers: `""` (R, G, B, A: final linear radiance, A = opacity), `single`
+/// (R, G, B), `group.<name>` (R, G, B) for each multiple-scattering group,
+/// `iters` and `step` and `converged` (channels = the 8 group names; the
+/// sun's search), `collector` (cx, cy, cz, sigma, d, t for the AOV group:
+/// world metres, d and t in optical depths).
+pub struct RenderOutput {
+    /// The image and AOVs.
+    pub film: Film,
+    /// Convergence statistics.
+    pub stats: RenderStats,
+}
+
+/// Renders `scene` with the shipped (or given) table; see [`render_with`].
+pub fn render(scene: &Scene, settings: &RenderSettings) -> Result<RenderOutput> {
+    let assets = Assets::prepare(scene, settings.table.as_deref())?;
+    render_with(scene, settings, &assets)
+}
+
+/// Builds the cloud and light maps for the frame and renders it with `assets`.
+pub fn render_with(
+    scene: &Scene,
+    settings: &RenderSettings,
+    assets: &Assets,
+) -> Result<RenderOutput> {
+    let time = settings.time.unwrap_or(scene.time);
+    let cloud = CloudGeometry::build_at(scene, time)?;
+    render_cloud(scene, settings, assets, &cloud)
+}
+
+/// Renders an already built cloud (light maps rebuilt: they depend on the sun).
+pub fn render_cloud(
+    scene: &Scene,
+    settings: &RenderSettings,
+    assets: &Assets,
+    cloud: &CloudGeometry,
+) -> Result<RenderOutput> {
+    let w = settings.width.unwrap_or(scene.camera.width);
+    let h = settings.height.unwrap_or(scene.camera.height);
+    if w == 0 || h == 0 || w > 16384 || h > 16384 {
+        return Err(Error::arg(
+            "--width/--height",
+            format!("{w}×{h} is outside 1..=16384"),
+            "use e.g. --width 800 --height 600",
+        ));
+    }
+    if settings.aov_group >= MS_GROUPS {
+        return Err(Error::arg(
+            "--aov-group",
+            "group index out of range",
+            "use 0..8",
+        ));
+    }
+    let cam = &scene.camera;
+    let rig =
+        CameraRig::new(cam.position, cam.look_at, cam.up, cam.fov_deg, w, h).ok_or_else(|| {
+            Error::input(
+                &scene.source,
+                "camera",
+                "position, look_at and up give no view frame",
+                "make look_at differ from position and up not parallel to the view",
+            )
+        })?;
+    let lm = LightMapSettings::from_scene(scene)?;
+    let sun_dir = scene.sun.to_sun();
+    let sun_maps = LightMaps::build_cloud(cloud, sun_dir, &lm)?;
+    let sky_maps = if scene.sky.enabled {
+        Some(LightMaps::build_cloud(cloud, Vec3::Y, &lm)?)
+    } else {
+        None
+    };
+    let ground_maps = if scene.ground_light.enabled {
+        Some(LightMaps::build_cloud(cloud, -Vec3::Y, &lm)?)
+    } else {
+        None
+    };
+    let mut lights = vec![Light {
+        maps: &sun_maps,
+        to_light: sun_dir,
+        irradiance: scene.sun.irradiance,
+        single: true,
+    }];
+    if let Some(m) = &sky_maps {
+        lights.push(Light {
+            maps: m,
+            to_light: Vec3::Y,
+            irradiance: scene.sky.color,
+            single: false,
+        });
+    }
+    if let Some(m) = &ground_maps {
+        lights.push(Light {
+            maps: m,
+            to_light: -Vec3::Y,
+            irradiance: scene.ground_light.color,
+            single: false,
+        });
+    }
+    let atm = &scene.atmosphere;
+    let params = KernelParams {
+        kappa: cloud.extinction,
+        rho0: cloud.iso_level,
+        march_steps: scene.render.march_steps,
+        iterations: scene.render.iterations,
+        tolerance: scene.render.tolerance,
+        sigma0: scene.render.sigma0_m,
+        single_scattering: scene.render.single_scattering,
+        multiple_scattering: scene.render.groups,
+        aerial: atm.aerial_perspective.then_some(post::AerialParams {
+            beta_rayleigh: atm.beta_rayleigh,
+            beta_mie: atm.beta_mie,
+            g_mie: atm.g_mie,
+        }),
+        ground: scene
+            .ground
+            .enabled
+            .then_some((scene.ground.height, scene.ground.albedo)),
+        // A uniform sky of horizontal irradiance E has radiance E/π.
+        background: if scene.sky.enabled {
+            scene.sky.color * std::f32::consts::FRAC_1_PI
+        } else {
+            Vec3::ZERO
+        },
+        sky_irradiance: if scene.sky.enabled {
+            scene.sky.color
+        } else {
+            Vec3::ZERO
+        },
+        camera_inside: cloud.bvh.contains(cam.position),
+        aov_group: settings.aov_group,
+    };
+    let k = Kernel {
+        cloud,
+        model: assets.model.as_ref(),
+        phase: assets.phase.as_ref(),
+        lights: &lights,
+        camera: rig,
+        params,
+    };
+    let names = ms_group_names();
+    let mut film = Film::new(w as usize, h as usize)?;
+    let rgba = film.add_layer(DEFAULT_LAYER, &["R", "G", "B", "A"])?;
+    let single = film.add_layer("single", &["R", "G", "B"])?;
+    let mut groups = Vec::with_capacity(MS_GROUPS);
+    for n in names {
+        groups.push(film.add_layer(&format!("group.{n}"), &["R", "G", "B"])?);
+    }
+    let iters = film.add_layer("iters", &names)?;
+    let step = film.add_layer("step", &names)?;
+    let conv = film.add_layer("converged", &names)?;
+    let coll = film.add_layer("collector", &["cx", "cy", "cz", "sigma", "d", "t"])?;
+    film.set_attribute("cloudref.scene", &scene.source.display().to_string());
+    film.set_attribute("cloudref.transport", assets.model.name());
+    film.set_attribute("cloudref.aov_group", names[settings.aov_group]);
+    let tile = scene.render.tile_size.max(1) as usize;
+    let n_tiles = film.tile_rects(tile).len() as u64;
+    let progress = if settings.progress {
+        Progress::new(n_tiles, "render")
+    } else {
+        Progress::hidden()
+    };
+    let ag = settings.aov_group;
+    film.render_tiles(tile, |t| {
+        let r = t.rect();
+        let mut buf = [0f32; MS_GROUPS];
+        for y in r.y0..r.y0 + r.height {
+            for x in r.x0..r.x0 + r.width {
+                let px: PixelOut = kernel::shade_pixel(&k, x as u32, y as u32);
+                t.set(rgba, x, y, &[px.rgb.x, px.rgb.y, px.rgb.z, px.alpha]);
+                t.set(single, x, y, &px.single.to_array());
+                for (g, id) in groups.iter().enumerate() {
+                    t.set(*id, x, y, &px.groups[g].to_array());
+                }
+                for (g, b) in buf.iter_mut().enumerate() {
+                    *b = px.search[g].iterations as f32;
+                }
+                t.set(iters, x, y, &buf);
+                for (g, b) in buf.iter_mut().enumerate() {
+                    *b = px.search[g].step;
+                }
+                t.set(step, x, y, &buf);
+                for (g, b) in buf.iter_mut().enumerate() {
+                    *b = if px.search[g].converged { 1.0 } else { 0.0 };
+                }
+                t.set(conv, x, y, &buf);
+                let s = &px.search[ag];
+                t.set(
+                    coll,
+                    x,
+                    y,
+                    &[s.c.x, s.c.y, s.c.z, s.sigma, s.d_tau, s.t_tau],
+                );
+            }
+        }
+        progress.inc(1);
+    });
+    progress.finish();
+    let stats = stats_of(&film, iters, conv);
+    Ok(RenderOutput { film, stats })
+}
+
+fn stats_of(film: &Film, iters: crate::film::LayerId, conv: crate::film::LayerId) -> RenderStats {
+    let it = film.layer(iters);
+    let cv = film.layer(conv);
+    let mut s = RenderStats::default();
+    let n = film.width() * film.height();
+    let p0 = it.plane(0);
+    let ms: Vec<bool> = (0..n).map(|i| p0[i] > 0.0).collect();
+    s.ms_pixels = ms.iter().filter(|b| **b).count() as u64;
+    for g in 0..MS_GROUPS {
+        let (mut c, mut sum) = (0u64, 0f64);
+        for (i, _) in ms.iter().enumerate().filter(|(_, m)| **m) {
+            c += (cv.plane(g)[i] > 0.5) as u64;
+            sum += it.plane(g)[i] as f64;
+        }
+        let m = s.ms_pixels.max(1) as f64;
+        s.converged_share[g] = c as f64 / m;
+        s.mean_iterations[g] = sum / m;
+    }
+    s
+}
+
+/// Tone maps the film's main layer for the PNG (post.rs; Reinhard or exposure+clamp).
+pub fn tonemapped(scene: &Scene, film: &Film) -> Result<crate::film::Layer> {
+    let main = film
+        .layer_by_name(DEFAULT_LAYER)
+        .ok_or_else(|| Error::arg("film", "no main layer", "render first"))?;
+    let n = film.width() * film.height();
+    let px: Vec<Vec3> = (0..n)
+        .map(|i| Vec3::new(main.plane(0)[i], main.plane(1)[i], main.plane(2)[i]))
+        .collect();
+    let o = &scene.output;
+    let tp = post::ToneMapParams {
+        key: o.key,
+        white: o.white,
+        exposure: o.exposure,
+    };
+    let lavg = post::log_average_luminance(&px, o.exposure);
+    let mut out: Vec<f32> = Vec::with_capacity(n * 3);
+    for p in &px {
+        let c = match o.tone_map {
+            crate::scene::ToneMap::Reinhard => post::tonemap_reinhard(*p, lavg, &tp),
+            crate::scene::ToneMap::None => (*p * o.exposure).clamp(Vec3::ZERO, Vec3::ONE),
+        };
+        out.extend_from_slice(&c.to_array());
+    }
+    crate::film::Layer::from_interleaved(
+        DEFAULT_LAYER,
+        &["R", "G", "B"],
+        film.width(),
+        film.height(),
+        &out,
+    )
+}

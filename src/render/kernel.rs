@@ -1,0 +1,537 @@
+//! The per-pixel kernel of the collector-area renderer (paper §6, §8, §8.1).
+//!
+//! Every function here is f32, allocation-free, and maps one-to-one onto a
+//! shader function of the same name; `docs/algorithm.md` is the
+//! specification, section by section of the paper.
+//!
+//! Conventions (all world space, metres, radians):
+//! * `view_dir`: unit propagation direction of the eye ray (eye → scene).
+//! * `to_light`: unit vector toward a directional light (sun, sky = +y,
+//!   ground = −y). Scattering angle of single scattering:
+//!   `cos θ = view_dir · to_light` (cos θ = 1: looking into the sun, forward).
+//! * The canonical function receives `u = −view_dir`, the direction in
+//!   which the radiance received at p travels (docs/transport.md §1).
+//! * Optical depths = metres × κ, κ = N0 π r_e² (eq. 4), the extinction the
+//!   shipped transport table's lengths are expressed in.
+
+use glam::Vec3;
+
+use crate::geometry::bvh::Ray;
+use crate::geometry::CloudGeometry;
+use crate::lightmaps::LightMaps;
+use crate::optics::lut::RgbPhaseLut;
+use crate::render::post::{aerial_perspective, AerialParams};
+use crate::transport::{Canonical, CanonicalModel};
+
+/// Number of multiple-scattering order groups (table groups 1..=8:
+/// 2, 3-4, 5-6, 7-8, 9-12, 13-18, 19-30, 31+).
+pub const MS_GROUPS: usize = 8;
+
+/// Segments of the eye ray through a non-convex mesh (enter/exit pairs)
+/// shaded before the ray is treated as leaving the cloud.
+pub const MAX_SEGMENTS: usize = 4;
+
+/// The march stops once the eye-ray transmittance falls below this.
+pub const MIN_TRANSMITTANCE: f32 = 1e-4;
+
+/// A directional light seen through its light maps.
+pub struct Light<'a> {
+    /// Depth maps built toward `to_light`.
+    pub maps: &'a LightMaps,
+    /// Unit vector toward the light.
+    pub to_light: Vec3,
+    /// Irradiance perpendicular to the beam, linear RGB.
+    pub irradiance: Vec3,
+    /// Whether single scattering is computed for this light (the sun only:
+    /// the paper runs only the multiple-scattering algorithm for sky and ground).
+    pub single: bool,
+}
+
+/// A pinhole camera: pixel (x, y) (origin top left) maps to a ray.
+#[derive(Clone, Copy, Debug)]
+pub struct CameraRig {
+    /// Eye position.
+    pub origin: Vec3,
+    /// Unit forward axis.
+    pub forward: Vec3,
+    /// Unit right axis.
+    pub right: Vec3,
+    /// Unit up axis (orthogonal to forward and right).
+    pub up: Vec3,
+    /// tan(fov_y / 2).
+    pub tan_half_fov: f32,
+    /// Image width, pixels.
+    pub width: u32,
+    /// Image height, pixels.
+    pub height: u32,
+}
+
+impl CameraRig {
+    /// The rig of a camera at `position` looking at `look_at`; `None` when the
+    /// axes are degenerate (look_at = position, or up parallel to the view).
+    pub fn new(
+        position: Vec3,
+        look_at: Vec3,
+        up: Vec3,
+        fov_deg: f32,
+        width: u32,
+        height: u32,
+    ) -> Option<CameraRig> {
+        let forward = (look_at - position).normalize_or_zero();
+        let right = forward.cross(up).normalize_or_zero();
+        if forward == Vec3::ZERO || right == Vec3::ZERO || width == 0 || height == 0 {
+            return None;
+        }
+        let up = right.cross(forward);
+        Some(CameraRig {
+            origin: position,
+            forward,
+            right,
+            up,
+            tan_half_fov: (fov_deg.to_radians() * 0.5).tan(),
+            width,
+            height,
+        })
+    }
+}
+
+/// Unit eye-ray direction through the centre of pixel (x, y): NDC
+/// `sx = (2(x + ½)/W − 1)·aspect·tan(fov/2)`, `sy = (1 − 2(y + ½)/H)·tan(fov/2)`.
+#[inline]
+pub fn camera_ray(cam: &CameraRig, x: u32, y: u32) -> Vec3 {
+    let aspect = cam.width as f32 / cam.height as f32;
+    let sx = (2.0 * (x as f32 + 0.5) / cam.width as f32 - 1.0) * aspect * cam.tan_half_fov;
+    let sy = (1.0 - 2.0 * (y as f32 + 0.5) / cam.height as f32) * cam.tan_half_fov;
+    (cam.forward + cam.right * sx + cam.up * sy).normalize()
+}
+
+/// Constant inputs of the kernel (the shader's uniforms).
+#[derive(Clone, Copy, Debug)]
+pub struct KernelParams {
+    /// κ of the homogeneous core (eq. 4), m⁻¹.
+    pub kappa: f32,
+    /// Surface iso-level ρ0.
+    pub rho0: f32,
+    /// Samples of the eye-ray march per segment.
+    pub march_steps: u32,
+    /// Cap on collector-search iterations.
+    pub iterations: u32,
+    /// Convergence tolerance (relative to σ).
+    pub tolerance: f32,
+    /// Initial collector size σ0, m.
+    pub sigma0: f32,
+    /// Single scattering on.
+    pub single_scattering: bool,
+    /// Multiple scattering (8 groups) on.
+    pub multiple_scattering: bool,
+    /// Aerial perspective, when on.
+    pub aerial: Option<AerialParams>,
+    /// Ground plane y = height with this albedo, when on.
+    pub ground: Option<(f32, Vec3)>,
+    /// Background (sky) radiance where the eye ray escapes.
+    pub background: Vec3,
+    /// The sky light's irradiance on the ground (for the ground's shading).
+    pub sky_irradiance: Vec3,
+    /// True when the eye lies inside the cloud mesh.
+    pub camera_inside: bool,
+    /// The group whose collector is written to the AOVs (0..8).
+    pub aov_group: usize,
+}
+
+/// Result of one collector search (paper §6.1, figure 9).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CollectorResult {
+    /// Canonical T of the final configuration (sr⁻¹ per unit irradiance).
+    pub t: f32,
+    /// Iterations performed (lookups).
+    pub iterations: u32,
+    /// True when ‖c_{i+1} − c′_i‖ < tolerance·σ_{i+1} before the cap.
+    pub converged: bool,
+    /// Last step ‖c_{i+1} − c′_i‖, m.
+    pub step: f32,
+    /// Final collector centre (world, on the last tangent slab's lit face).
+    pub c: Vec3,
+    /// Final collector size σ, m.
+    pub sigma: f32,
+    /// d of the final lookup, optical depths.
+    pub d_tau: f32,
+    /// t of the final lookup, optical depths.
+    pub t_tau: f32,
+}
+
+/// Everything the kernel writes for one pixel (the AOVs).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PixelOut {
+    /// Final radiance (after aerial perspective and compositing).
+    pub rgb: Vec3,
+    /// Opacity of the cloud along the eye ray.
+    pub alpha: f32,
+    /// Single scattering (sun), before aerial perspective.
+    pub single: Vec3,
+    /// Each group's contribution (all lights), before aerial perspective.
+    pub groups: [Vec3; MS_GROUPS],
+    /// Sun's collector search per group.
+    pub search: [CollectorResult; MS_GROUPS],
+    /// True when multiple scattering was evaluated at this pixel.
+    pub has_ms: bool,
+}
+
+/// The kernel: scene resources plus uniforms.
+pub struct Kernel<'a> {
+    /// Mesh, BVH, hypertexture.
+    pub cloud: &'a CloudGeometry,
+    /// Canonical transport function (table or fit).
+    pub model: &'a dyn CanonicalModel,
+    /// RGB Mie phase function (full Mie) for single scattering.
+    pub phase: &'a RgbPhaseLut,
+    /// Sun first, then sky and ground when on.
+    pub lights: &'a [Light<'a>],
+    /// Camera.
+    pub camera: CameraRig,
+    /// Uniforms.
+    pub params: KernelParams,
+}
+
+/// Cloud density ρ(p): the Hypertexture's when on, else 1 (homogeneous core).
+#[inline]
+pub fn density(cloud: &CloudGeometry, p: Vec3) -> f32 {
+    match &cloud.hypertexture {
+        Some(h) => h.density(p).clamp(0.0, 1.0),
+        None => 1.0,
+    }
+}
+
+/// Exponentially spaced march abscissa: `x(u) = δ (e^{u ln(1 + L/δ)} − 1)`,
+/// u = k/N, δ = 1/κ (one mean free path): x(0) = 0, x(1) = L, steps grow
+/// geometrically from ≈ δ ln(1 + L/δ)/N at the entry.
+#[inline]
+pub fn march_abscissa(u: f32, len: f32, kappa: f32) -> f32 {
+    let delta = 1.0 / kappa.max(1e-12);
+    let a = (len / delta).ln_1p();
+    (delta * (u * a).exp_m1()).min(len)
+}
+
+/// ∫₀^Δ κρ e^{−(E0 + (E1 − E0) s/Δ)} ds for a segment whose attenuation
+/// exponent E goes linearly from `e0` to `e1`: κρΔ (e^{−E0} − e^{−E1})/(E1 − E0),
+/// κρΔ e^{−E0} when E1 ≈ E0 (the heterogeneous generalisation of eq. 1).
+#[inline]
+pub fn segment_inscatter(kappa_rho: f32, len: f32, e0: f32, e1: f32) -> f32 {
+    let de = e1 - e0;
+    if de.abs() < 1e-4 {
+        kappa_rho * len * (-0.5 * (e0 + e1)).exp()
+    } else {
+        kappa_rho * len * (-e0).exp() * (-(-de).exp_m1()) / de
+    }
+}
+
+/// The slab frame of a tangent slab (docs/transport.md §1): `n` the lit
+/// face's outward normal (+y), `z` the sun's azimuth in the tangent plane
+/// (+z, toward the sun), `x = n × z`. When the light is along the normal
+/// (no azimuth), `z` is any unit tangent (then T, c are azimuth-free).
+#[inline]
+pub fn slab_frame(normal: Vec3, to_light: Vec3) -> (Vec3, Vec3, Vec3) {
+    let n = normal;
+    let zt = to_light - n * to_light.dot(n);
+    let z = if zt.length_squared() > 1e-10 {
+        zt.normalize()
+    } else {
+        crate::lightmaps::frame::orthonormal_basis(n).0
+    };
+    let x = n.cross(z);
+    (x, n, z)
+}
+
+/// The canonical inputs (μ_V, ψ_V) of a radiance direction `u` in a slab
+/// frame: μ_V = u·n, ψ_V = atan2(u·x, u·z).
+#[inline]
+pub fn view_angles(u: Vec3, frame: (Vec3, Vec3, Vec3)) -> (f32, f32) {
+    let (x, n, z) = frame;
+    let mu_v = u.dot(n).clamp(-1.0, 1.0);
+    let psi_v = u.dot(x).atan2(u.dot(z));
+    (mu_v, psi_v)
+}
+
+/// World position of a canonical collector (c_x, c_z) in optical depths,
+/// relative to `foot` (the foot of p on the lit face): foot + (c_x x + c_z z)/κ.
+#[inline]
+pub fn collector_world(
+    foot: Vec3,
+    cx: f32,
+    cz: f32,
+    frame: (Vec3, Vec3, Vec3),
+    kappa: f32,
+) -> Vec3 {
+    let (x, _, z) = frame;
+    foot + (x * cx + z * cz) * (1.0 / kappa)
+}
+
+/// The fixed-point collector search of §6.1 / figure 9 for one group and one
+/// light, at the shading point `p` with radiance direction `u = −view_dir`.
+pub fn collector_search(
+    model: &dyn CanonicalModel,
+    maps: &LightMaps,
+    to_light: Vec3,
+    group: usize,
+    p: Vec3,
+    u: Vec3,
+    prm: &KernelParams,
+) -> CollectorResult {
+    let kappa = prm.kappa;
+    let mut c = p;
+    let mut sigma = prm.sigma0;
+    let mut out = CollectorResult::default();
+    for i in 0..prm.iterations.max(1) {
+        // Step 2: project c along the light onto the surface filtered at σ.
+        let Some(slab) = maps.tangent_slab(c, sigma) else {
+            // No cloud on the light ray at this scale: keep the last result.
+            break;
+        };
+        let frame = slab_frame(slab.normal, to_light);
+        let d_m = slab.depth(p).clamp(0.0, slab.thickness.max(0.0));
+        let t_m = slab.thickness.max(0.0);
+        let (mu_v, psi_v) = view_angles(u, frame);
+        let (d_tau, t_tau) = (d_m * kappa, t_m * kappa);
+        // Step 3: the canonical function.
+        let can: Canonical = model.lookup(group + 1, mu_v, psi_v, slab.mu_l, d_tau, t_tau);
+        let foot = p + slab.normal * slab.depth(p);
+        let target = collector_world(foot, can.cx, can.cz, frame, kappa);
+        // Step clamp ‖c_{i+1} − c′_i‖ < σ_i.
+        let delta = target - slab.point;
+        let len = delta.length();
+        let c_next = if len > sigma && len > 0.0 {
+            slab.point + delta * (sigma / len)
+        } else {
+            target
+        };
+        let sigma_next = (can.sigma / kappa).max(1.0 / kappa);
+        let step = (c_next - slab.point).length();
+        out = CollectorResult {
+            t: if can.t.is_finite() {
+                can.t.max(0.0)
+            } else {
+                0.0
+            },
+            iterations: i + 1,
+            converged: false,
+            step,
+            c: c_next,
+            sigma: sigma_next,
+            d_tau,
+            t_tau,
+        };
+        if step < prm.tolerance * sigma_next {
+            out.converged = true;
+            break;
+        }
+        c = c_next;
+        sigma = sigma_next;
+    }
+    out
+}
+
+/// Ground plane shading: Lambert `albedo/π · (E_sun max(0, s_y) T_cloud + E_sky)`,
+/// with the cloud's shadow as the conservative two-stream diffuse
+/// transmission `1/(1 + ¾(1 − g)τ)` of the thickness the sun's maps give
+/// (g = 0.86, the default cloud's asymmetry) — an approximation outside the paper.
+pub fn shade_ground(k: &Kernel, p: Vec3, albedo: Vec3) -> Vec3 {
+    let mut e = k.params.sky_irradiance;
+    if let Some(sun) = k.lights.first() {
+        let cos = sun.to_light.y.max(0.0);
+        let s = sun.maps.surface(p, 0.0);
+        let tr = if s.covered() && sun.maps.frame().to_light(p).z > s.z_min {
+            let tau = k.params.kappa * s.thickness() * cos;
+            1.0 / (1.0 + 0.75 * (1.0 - 0.86) * tau)
+        } else {
+            1.0
+        };
+        e += sun.irradiance * cos * tr;
+    }
+    albedo * e * std::f32::consts::FRAC_1_PI
+}
+
+/// One enter/exit segment [t0, t1] of the eye ray through the mesh: eqs. 1, 2
+/// marched with exponentially spaced samples, then the multiple-scattering
+/// point p and the 8 collector searches per light. Accumulates radiance into
+/// `out` weighted by the incoming eye transmittance `*trans`, updates it.
+pub fn shade_segment(
+    k: &Kernel,
+    o: Vec3,
+    dir: Vec3,
+    t0: f32,
+    t1: f32,
+    trans: &mut f32,
+    out: &mut PixelOut,
+) {
+    let prm = &k.params;
+    let kappa = prm.kappa;
+    let len = (t1 - t0).max(0.0);
+    let n = prm.march_steps.max(1);
+    let sun = k.lights.first();
+    let phase = sun.map(|s| k.phase.eval_cos(dir.dot(s.to_light)));
+    let mut tau = 0.0f32; // eye optical depth from the segment entry
+    let mut x_prev = 0.0f32;
+    let mut l_prev = match sun {
+        Some(s) if prm.single_scattering => s.maps.sun_distance(o + dir * t0),
+        _ => 0.0,
+    };
+    let mut rho_prev = density(k.cloud, o + dir * t0);
+    // Shading point: first point with ρ ≥ ρ0, else the densest point.
+    let mut p_found: Option<(Vec3, f32)> = None;
+    let mut best = (o + dir * t0, rho_prev, 0.0f32);
+    if rho_prev >= prm.rho0 {
+        p_found = Some((o + dir * t0, 0.0));
+    }
+    let mut single = 0.0f32;
+    for i in 1..=n {
+        let x = march_abscissa(i as f32 / n as f32, len, kappa);
+        let dx = x - x_prev;
+        let pm = o + dir * (t0 + 0.5 * (x + x_prev));
+        let pe = o + dir * (t0 + x);
+        let rho = density(k.cloud, pm);
+        let rho_end = density(k.cloud, pe);
+        let dtau = kappa * rho * dx;
+        if p_found.is_none() {
+            if rho_end >= prm.rho0 {
+                // Linear interpolation of ρ between the two samples.
+                let f = if rho_end > rho_prev {
+                    ((prm.rho0 - rho_prev) / (rho_end - rho_prev)).clamp(0.0, 1.0)
+                } else {
+                    1.0
+                };
+                let xs = x_prev + f * dx;
+                p_found = Some((o + dir * (t0 + xs), tau + kappa * rho * f * dx));
+            } else if rho_end > best.1 {
+                best = (pe, rho_end, tau + dtau);
+            }
+        }
+        if prm.single_scattering {
+            if let Some(s) = sun {
+                let l = s.maps.sun_distance(pe);
+                let e0 = tau + kappa * l_prev;
+                let e1 = tau + dtau + kappa * l;
+                single += segment_inscatter(kappa * rho, dx, e0, e1);
+                l_prev = l;
+            }
+        }
+        tau += dtau;
+        rho_prev = rho_end;
+        x_prev = x;
+        if *trans * (-tau).exp() < MIN_TRANSMITTANCE {
+            break;
+        }
+    }
+    let w_in = *trans;
+    if let (Some(s), Some(ph)) = (sun, phase) {
+        let ss = Vec3::from(ph) * s.irradiance * (single * w_in);
+        out.single += ss;
+    }
+    if prm.multiple_scattering {
+        let (p, weight) = match p_found {
+            Some((p, tau_p)) => (p, (-tau_p).exp()),
+            None => (
+                best.0,
+                (-best.2).exp() * (best.1 / prm.rho0.max(1e-6)).min(1.0),
+            ),
+        };
+        let u = -dir;
+        let w = w_in * weight;
+        if w > 0.0 {
+            out.has_ms = true;
+            for (li, light) in k.lights.iter().enumerate() {
+                for g in 0..MS_GROUPS {
+                    let r = collector_search(k.model, light.maps, light.to_light, g, p, u, prm);
+                    out.groups[g] += light.irradiance * (r.t * w);
+                    if li == 0 {
+                        out.search[g] = r;
+                    }
+                }
+            }
+        }
+    }
+    *trans *= (-tau).exp();
+}
+
+/// The whole pixel: eye ray, ground plane first, cloud segments, aerial
+/// perspective, composite over the background.
+pub fn shade_pixel(k: &Kernel, x: u32, y: u32) -> PixelOut {
+    let prm = &k.params;
+    let o = k.camera.origin;
+    let dir = camera_ray(&k.camera, x, y);
+    let mut out = PixelOut::default();
+    let t_ground = match prm.ground {
+        Some((h, _)) if dir.y != 0.0 => {
+            let t = (h - o.y) / dir.y;
+            if t > 0.0 {
+                t
+            } else {
+                f32::INFINITY
+            }
+        }
+        _ => f32::INFINITY,
+    };
+    let mut trans = 1.0f32;
+    let mut t_first = f32::INFINITY;
+    let mut t = 0.0f32;
+    let mut inside = prm.camera_inside;
+    for _ in 0..MAX_SEGMENTS {
+        let t_in = if inside {
+            t
+        } else {
+            let ray = Ray::new(o + dir * t, dir);
+            match k.cloud.bvh.closest_hit(&ray, f32::INFINITY) {
+                Some(h) => t + h.t,
+                None => break,
+            }
+        };
+        if t_in >= t_ground {
+            break;
+        }
+        let eps = 1e-2 + 1e-5 * t_in;
+        let ray = Ray::new(o + dir * (t_in + eps), dir);
+        let t_out = match k.cloud.bvh.closest_hit(&ray, f32::INFINITY) {
+            Some(h) => (t_in + eps + h.t).min(t_ground),
+            None => (t_in + eps).min(t_ground),
+        };
+        t_first = t_first.min(t_in);
+        shade_segment(k, o, dir, t_in, t_out, &mut trans, &mut out);
+        if trans < MIN_TRANSMITTANCE {
+            break;
+        }
+        t = t_out + eps;
+        inside = false;
+    }
+    out.alpha = 1.0 - trans;
+    let cloud: Vec3 = out.single + out.groups.iter().copied().sum::<Vec3>();
+    let (to_sun, e_sun) = k
+        .lights
+        .first()
+        .map_or((Vec3::Y, Vec3::ZERO), |s| (s.to_light, s.irradiance));
+    let aerial = |l: Vec3, dist: f32, a: f32| -> Vec3 {
+        match &prm.aerial {
+            Some(ap) => {
+                let lin = aerial_perspective(Vec3::ZERO, dist, dir, to_sun, e_sun, ap);
+                let fex = aerial_perspective(Vec3::ONE, dist, dir, to_sun, e_sun, ap) - lin;
+                l * fex + lin * a
+            }
+            None => l,
+        }
+    };
+    let behind = match prm.ground {
+        Some((_, albedo)) if t_ground.is_finite() => {
+            aerial(shade_ground(k, o + dir * t_ground, albedo), t_ground, 1.0)
+        }
+        _ => prm.background,
+    };
+    let front = if t_first.is_finite() {
+        aerial(cloud, t_first, out.alpha)
+    } else {
+        Vec3::ZERO
+    };
+    let rgb = front + behind * trans;
+    out.rgb = if rgb.is_finite() {
+        rgb.max(Vec3::ZERO)
+    } else {
+        Vec3::ZERO
+    };
+    out
+}

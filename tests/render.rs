@@ -1,0 +1,284 @@
+//! Renderer tests (issue 7): the slab reproduces the canonical function,
+//! single scattering matches the closed form, symmetric scenes give symmetric
+//! images, outputs are finite and non-negative over every shipped scene and
+//! extreme cameras/suns, the collector search converges on the slab, and
+//! 1 vs 2 threads give identical bits. Small images (≤ 64×48) keep the whole
+//! file within a few tens of seconds on 2 cores.
+
+use std::path::Path;
+use std::sync::OnceLock;
+
+use cloudref::film::Film;
+use cloudref::render::kernel::{camera_ray, collector_world, slab_frame, view_angles, CameraRig};
+use cloudref::render::{render_with, Assets, RenderOutput, RenderSettings};
+use cloudref::scene::Scene;
+use glam::Vec3;
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The Mie RGB texture takes seconds: computed once for the whole file.
+fn assets() -> &'static Assets {
+    static A: OnceLock<Assets> = OnceLock::new();
+    A.get_or_init(|| {
+        let s = Scene::load(root().join("scenes/slab.toml")).unwrap();
+        Assets::prepare(&s, Some(&root().join("data/transport.ctt"))).unwrap()
+    })
+}
+
+fn scene(name: &str, sets: &[(&str, &str)]) -> Scene {
+    let mut all: Vec<(&str, &str)> = vec![
+        ("render.lightmap_resolution", "128"),
+        ("render.distance_field_resolution", "48"),
+    ];
+    all.extend_from_slice(sets);
+    Scene::load_with_overrides(root().join("scenes").join(name), &all).unwrap()
+}
+
+fn render(s: &Scene, w: u32, h: u32) -> RenderOutput {
+    let st = RenderSettings {
+        width: Some(w),
+        height: Some(h),
+        ..RenderSettings::default()
+    };
+    render_with(s, &st, assets()).unwrap()
+}
+
+fn get(f: &Film, layer: &str, ch: usize, x: usize, y: usize) -> f32 {
+    f.layer_by_name(layer).unwrap().get(x, y, ch)
+}
+
+#[test]
+fn slab_pixels_reproduce_the_canonical_function() {
+    let s = scene("slab.toml", &[("render.single_scattering", "false")]);
+    let (w, h) = (32u32, 24u32);
+    let out = render(&s, w, h);
+    let cam = &s.camera;
+    let rig = CameraRig::new(cam.position, cam.look_at, cam.up, cam.fov_deg, w, h).unwrap();
+    let to_sun = s.sun.to_sun();
+    let kappa = s.cloud.droplets().extinction();
+    let t_tau = 500.0 * kappa;
+    let model = assets().model.as_ref();
+    let mut checked = 0;
+    for &(x, y) in &[(16u32, 12u32), (3, 3), (28, 20), (5, 18)] {
+        let u = -camera_ray(&rig, x, y);
+        // Independent frame: n = +y, z = the sun's horizontal azimuth, x = y × z.
+        let z = Vec3::new(to_sun.x, 0.0, to_sun.z).normalize();
+        let xa = Vec3::Y.cross(z);
+        let mu_v = u.y;
+        let psi_v = u.dot(xa).atan2(u.dot(z));
+        // The renderer's d and t (from the light maps) must be the slab's:
+        // p on the lit face (d ≈ 0, within the maps' depth precision) and t = 500 m.
+        let (d, t) = (
+            get(&out.film, "collector", 4, x as usize, y as usize),
+            get(&out.film, "collector", 5, x as usize, y as usize),
+        );
+        println!("  d {d} t {t} (slab: d 0, t {t_tau})");
+        assert!((0.0..0.05).contains(&d), "d = {d} optical depths");
+        assert!((t - t_tau).abs() < 0.005 * t_tau, "t = {t} vs {t_tau}");
+        let mut want = 0.0f32;
+        for g in 1..=8 {
+            want += model.lookup(g, mu_v, psi_v, to_sun.y, d, t).t;
+        }
+        let got = get(&out.film, "", 1, x as usize, y as usize);
+        let rel = (got - want).abs() / want;
+        println!("pixel ({x},{y}) μ_V {mu_v:.3} ψ_V {psi_v:.3}: render {got:.5} lookup {want:.5} rel {rel:.2e}");
+        assert!(want > 0.01, "the slab reflects: {want}");
+        assert!(rel < 2e-3, "pixel ({x},{y}): {got} vs {want}");
+        checked += 1;
+    }
+    assert_eq!(checked, 4);
+    // Per-group convergence on the slab: the fixed point is reached at once.
+    for (g, share) in out.stats.converged_share.iter().enumerate() {
+        assert!(*share >= 0.95, "group {g}: only {share} converged");
+    }
+    assert!(out.stats.ms_pixels as u32 == w * h);
+}
+
+#[test]
+fn slab_single_scattering_matches_the_closed_form() {
+    let s = scene(
+        "slab.toml",
+        &[("render.groups", "false"), ("render.march_steps", "64")],
+    );
+    let (w, h) = (16u32, 12u32);
+    let out = render(&s, w, h);
+    let cam = &s.camera;
+    let rig = CameraRig::new(cam.position, cam.look_at, cam.up, cam.fov_deg, w, h).unwrap();
+    let to_sun = s.sun.to_sun();
+    let kappa = s.cloud.droplets().extinction();
+    let (x, y) = (8u32, 6u32);
+    let dir = camera_ray(&rig, x, y);
+    let mu_v = -dir.y;
+    let mu_l = to_sun.y;
+    // T1 = p(θ) (1 − e^{−τ(1 + μ_V/μ_L)/μ_V}) / (1 + μ_V/μ_L), cos θ = dir · to_sun.
+    let a = 1.0 + mu_v / mu_l;
+    let tau_v = 500.0 * kappa / mu_v;
+    let p = assets().phase.eval_cos(dir.dot(to_sun));
+    for (c, pc) in p.iter().enumerate() {
+        let want = pc * (1.0 - (-tau_v * a).exp()) / a;
+        let got = get(&out.film, "single", c, x as usize, y as usize);
+        println!("channel {c}: single {got:.6} closed form {want:.6}");
+        assert!((got - want).abs() < 0.03 * want, "{got} vs {want}");
+    }
+}
+
+#[test]
+fn forward_scattering_is_toward_the_sun() {
+    // A thin slab seen from below: looking into the sun (cos θ = 1, the Mie
+    // forward peak) is far brighter in single scattering than looking away.
+    let base = [
+        ("cloud.box.max", "[50000.0, 1020.0, 50000.0]"),
+        ("render.groups", "false"),
+        ("sun.elevation_deg", "60.0"),
+        ("sun.azimuth_deg", "90.0"),
+        ("camera.position", "[0.0, 500.0, 0.0]"),
+        ("camera.fov_deg", "10.0"),
+    ];
+    let mut toward = base.to_vec();
+    // Look along the sun (to_sun = (0, sin 60°, cos 60°)).
+    toward.push(("camera.look_at", "[0.0, 1366.0, 500.0]"));
+    let mut away = base.to_vec();
+    away.push(("camera.look_at", "[0.0, 1366.0, -500.0]"));
+    let a = render(&scene("slab.toml", &toward), 8, 6);
+    let b = render(&scene("slab.toml", &away), 8, 6);
+    let fa = get(&a.film, "single", 1, 4, 3);
+    let fb = get(&b.film, "single", 1, 4, 3);
+    println!("toward the sun {fa}, away {fb}");
+    assert!(fa > 20.0 * fb && fb > 0.0, "{fa} vs {fb}");
+}
+
+#[test]
+fn slab_frame_round_trips_and_matches_transport_conventions() {
+    for &(n, s) in &[
+        (Vec3::Y, Vec3::new(0.3, 0.8, 0.5)),
+        (Vec3::new(0.2, 0.9, -0.3), Vec3::new(-0.5, 0.6, 0.2)),
+        (Vec3::Y, Vec3::Y),
+    ] {
+        let n = n.normalize();
+        let s = s.normalize();
+        let f = slab_frame(n, s);
+        let (x, y, z) = f;
+        // Right-handed orthonormal: x = y × z, y = the lit face's normal.
+        assert!((x - y.cross(z)).length() < 1e-5 && (x.length() - 1.0).abs() < 1e-5);
+        assert!(x.dot(z).abs() < 1e-5 && y.dot(z).abs() < 1e-5 && y == n);
+        // The sun lies in the y–z plane on the +z side: s = (0, μ_L, sin φ_L).
+        assert!(s.dot(x).abs() < 1e-5 && s.dot(z) >= -1e-6);
+        // u = (sin φ sin ψ, cos φ, sin φ cos ψ) round-trips through view_angles.
+        for &(phi, psi) in &[(0.3f32, 0.4f32), (2.0, -2.5), (1.2, 3.0)] {
+            let u = x * (phi.sin() * psi.sin()) + y * phi.cos() + z * (phi.sin() * psi.cos());
+            let (mu, ps) = view_angles(u, f);
+            assert!(
+                (mu - phi.cos()).abs() < 1e-5 && (ps - psi).abs() < 1e-4,
+                "{mu} {ps}"
+            );
+        }
+        // c_z > 0 is toward the sun's side, c_x along x.
+        let foot = Vec3::new(1.0, 2.0, 3.0);
+        let c = collector_world(foot, 2.0, 3.0, f, 0.5);
+        assert!(((c - foot).dot(z) - 6.0).abs() < 1e-4 && ((c - foot).dot(x) - 4.0).abs() < 1e-4);
+    }
+}
+
+#[test]
+fn symmetric_scene_gives_a_symmetric_image() {
+    // Sphere on the axis, sun in the camera's x = 0 plane: mirror in x.
+    let s = scene("sphere.toml", &[("sun.direction", "[0.0, -0.5, 0.8]")]);
+    let (w, h) = (24u32, 18u32);
+    let out = render(&s, w, h);
+    let l = out.film.layer_by_name("").unwrap();
+    let mut worst = 0.0f32;
+    let mut lit = 0;
+    for y in 0..h as usize {
+        for x in 0..w as usize / 2 {
+            let a = l.get(x, y, 1);
+            let b = l.get(w as usize - 1 - x, y, 1);
+            if a.max(b) > 1e-3 {
+                lit += 1;
+                worst = worst.max((a - b).abs() / a.max(b));
+            }
+        }
+    }
+    println!("mirror asymmetry {worst:.2e} over {lit} pixel pairs");
+    assert!(lit > 20, "the sphere is visible");
+    assert!(worst < 0.03, "asymmetry {worst}");
+}
+
+fn assert_clean(name: &str, out: &RenderOutput) {
+    for layer in out.film.layers() {
+        let signed = layer.name() == "collector";
+        for (i, v) in layer.data().iter().enumerate() {
+            assert!(
+                v.is_finite(),
+                "{name}: layer {:?} sample {i} = {v}",
+                layer.name()
+            );
+            if !signed {
+                assert!(
+                    *v >= 0.0,
+                    "{name}: layer {:?} sample {i} = {v}",
+                    layer.name()
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn no_nan_inf_or_negative_over_shipped_scenes_and_extreme_cases() {
+    for name in [
+        "cumulus.toml",
+        "stratocumulus.toml",
+        "sphere.toml",
+        "slab.toml",
+    ] {
+        let s = scene(name, &[]);
+        assert_clean(name, &render(&s, 16, 12));
+    }
+    let cases: &[(&str, &[(&str, &str)])] = &[
+        ("grazing sun", &[("sun.elevation_deg", "0.5")]),
+        (
+            "sun behind the cloud",
+            &[("sun.elevation_deg", "10.0"), ("sun.azimuth_deg", "90.0")],
+        ),
+        ("sun straight down", &[("sun.elevation_deg", "90.0")]),
+        (
+            "camera inside",
+            &[
+                ("camera.position", "[0.0, 1600.0, 0.0]"),
+                ("camera.look_at", "[0.0, 1600.0, 1000.0]"),
+            ],
+        ),
+        ("ground on", &[("ground.enabled", "true")]),
+    ];
+    for (what, sets) in cases {
+        let s = scene("cumulus.toml", sets);
+        let out = render(&s, 16, 12);
+        assert_clean(what, &out);
+        if *what == "camera inside" {
+            // Every pixel sees cloud from inside.
+            let a = out.film.layer_by_name("").unwrap();
+            assert!((0..16).all(|x| a.get(x, 6, 3) > 0.5), "inside: opaque");
+        }
+    }
+}
+
+#[test]
+fn one_and_two_threads_give_identical_bits() {
+    let s = scene("sphere.toml", &[]);
+    let run = |n| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap()
+            .install(|| render(&s, 20, 14))
+    };
+    let a = run(1);
+    let b = run(2);
+    for (la, lb) in a.film.layers().iter().zip(b.film.layers()) {
+        let ba: Vec<u32> = la.data().iter().map(|v| v.to_bits()).collect();
+        let bb: Vec<u32> = lb.data().iter().map(|v| v.to_bits()).collect();
+        assert_eq!(ba, bb, "layer {:?}", la.name());
+    }
+}
