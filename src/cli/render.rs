@@ -101,6 +101,9 @@ pub fn run(a: Args) -> Result<i32> {
                 "ms_pixels": out.stats.ms_pixels,
                 "converged_share": out.stats.converged_share,
                 "mean_iterations": out.stats.mean_iterations,
+                "cloud_s": out.stats.cloud_s,
+                "maps_s": out.stats.maps_s,
+                "kernel_s": out.stats.kernel_s,
                 "png": a.output.as_ref().map(|p| p.display().to_string()),
                 "exr": a.exr.as_ref().map(|p| p.display().to_string()),
             })
@@ -111,6 +114,10 @@ pub fn run(a: Args) -> Result<i32> {
             a.scene.display(),
             out.film.width(),
             out.film.height()
+        );
+        println!(
+            "  cloud {:.2} s, light maps {:.2} s, kernel {:.2} s",
+            out.stats.cloud_s, out.stats.maps_s, out.stats.kernel_s
         );
         for (g, n) in names.iter().enumerate() {
             println!(

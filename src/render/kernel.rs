@@ -376,10 +376,10 @@ pub fn shade_segment(
     };
     let mut rho_prev = density(k.cloud, o + dir * t0);
     // Shading point: first point with ρ ≥ ρ0, else the densest point.
-    let mut p_found: Option<(Vec3, f32)> = None;
-    let mut best = (o + dir * t0, rho_prev, 0.0f32);
+    let mut p_found: Option<Vec3> = None;
+    let mut best = (o + dir * t0, rho_prev);
     if rho_prev >= prm.rho0 {
-        p_found = Some((o + dir * t0, 0.0));
+        p_found = Some(o + dir * t0);
     }
     let mut single = 0.0f32;
     for i in 1..=n {
@@ -399,9 +399,9 @@ pub fn shade_segment(
                     1.0
                 };
                 let xs = x_prev + f * dx;
-                p_found = Some((o + dir * (t0 + xs), tau + kappa * rho * f * dx));
+                p_found = Some(o + dir * (t0 + xs));
             } else if rho_end > best.1 {
-                best = (pe, rho_end, tau + dtau);
+                best = (pe, rho_end);
             }
         }
         if prm.single_scattering {
@@ -426,15 +426,12 @@ pub fn shade_segment(
         out.single += ss;
     }
     if prm.multiple_scattering {
-        let (p, weight) = match p_found {
-            Some((p, tau_p)) => (p, (-tau_p).exp()),
-            None => (
-                best.0,
-                (-best.2).exp() * (best.1 / prm.rho0.max(1e-6)).min(1.0),
-            ),
-        };
+        // p: the first point with ρ ≥ ρ0, else the densest sample; the
+        // group radiance is weighted by the segment's opacity (the shader's
+        // output blended over what lies behind, as the paper's deferred pass).
+        let p = p_found.unwrap_or(best.0);
         let u = -dir;
-        let w = w_in * weight;
+        let w = w_in * (-(-tau).exp_m1());
         if w > 0.0 {
             out.has_ms = true;
             for (li, light) in k.lights.iter().enumerate() {

@@ -163,6 +163,12 @@ pub struct RenderStats {
     pub converged_share: [f64; MS_GROUPS],
     /// Per group: mean iterations.
     pub mean_iterations: [f64; MS_GROUPS],
+    /// Wall seconds spent building the cloud (mesh, BVH, distance field); 0 in [`render_cloud`].
+    pub cloud_s: f64,
+    /// Wall seconds spent building the light maps (sun, sky, ground).
+    pub maps_s: f64,
+    /// Wall seconds spent in the per-pixel kernel.
+    pub kernel_s: f64,
 }
 
 /// A rendered frame: the film (layers below) and statistics.
@@ -192,8 +198,12 @@ pub fn render_with(
     assets: &Assets,
 ) -> Result<RenderOutput> {
     let time = settings.time.unwrap_or(scene.time);
+    let t0 = std::time::Instant::now();
     let cloud = CloudGeometry::build_at(scene, time)?;
-    render_cloud(scene, settings, assets, &cloud)
+    let cloud_s = t0.elapsed().as_secs_f64();
+    let mut out = render_cloud(scene, settings, assets, &cloud)?;
+    out.stats.cloud_s = cloud_s;
+    Ok(out)
 }
 
 /// Renders an already built cloud (light maps rebuilt: they depend on the sun).
@@ -230,6 +240,7 @@ pub fn render_cloud(
             )
         })?;
     let lm = LightMapSettings::from_scene(scene)?;
+    let t_maps = std::time::Instant::now();
     let sun_dir = scene.sun.to_sun();
     let sun_maps = LightMaps::build_cloud(cloud, sun_dir, &lm)?;
     let sky_maps = if scene.sky.enabled {
@@ -242,6 +253,7 @@ pub fn render_cloud(
     } else {
         None
     };
+    let maps_s = t_maps.elapsed().as_secs_f64();
     let mut lights = vec![Light {
         maps: &sun_maps,
         to_light: sun_dir,
@@ -328,6 +340,7 @@ pub fn render_cloud(
         Progress::hidden()
     };
     let ag = settings.aov_group;
+    let t_kernel = std::time::Instant::now();
     film.render_tiles(tile, |t| {
         let r = t.rect();
         let mut buf = [0f32; MS_GROUPS];
@@ -363,7 +376,9 @@ pub fn render_cloud(
         progress.inc(1);
     });
     progress.finish();
-    let stats = stats_of(&film, iters, conv);
+    let mut stats = stats_of(&film, iters, conv);
+    stats.maps_s = maps_s;
+    stats.kernel_s = t_kernel.elapsed().as_secs_f64();
     Ok(RenderOutput { film, stats })
 }
 
