@@ -185,8 +185,31 @@ pub struct RenderOutput {
     pub stats: RenderStats,
 }
 
+/// The image size of a render, after checking the settings (size in
+/// 1..=16384, AOV group in range) — done before any expensive work.
+pub fn check_settings(scene: &Scene, settings: &RenderSettings) -> Result<(u32, u32)> {
+    let w = settings.width.unwrap_or(scene.camera.width);
+    let h = settings.height.unwrap_or(scene.camera.height);
+    if w == 0 || h == 0 || w > 16384 || h > 16384 {
+        return Err(Error::arg(
+            "--width/--height",
+            format!("{w}×{h} is outside 1..=16384"),
+            "use e.g. --width 800 --height 600",
+        ));
+    }
+    if settings.aov_group >= MS_GROUPS {
+        return Err(Error::arg(
+            "--aov-group",
+            "group index out of range",
+            "use 0..8",
+        ));
+    }
+    Ok((w, h))
+}
+
 /// Renders `scene` with the shipped (or given) table; see [`render_with`].
 pub fn render(scene: &Scene, settings: &RenderSettings) -> Result<RenderOutput> {
+    check_settings(scene, settings)?;
     let assets = Assets::prepare(scene, settings.table.as_deref())?;
     render_with(scene, settings, &assets)
 }
@@ -213,22 +236,7 @@ pub fn render_cloud(
     assets: &Assets,
     cloud: &CloudGeometry,
 ) -> Result<RenderOutput> {
-    let w = settings.width.unwrap_or(scene.camera.width);
-    let h = settings.height.unwrap_or(scene.camera.height);
-    if w == 0 || h == 0 || w > 16384 || h > 16384 {
-        return Err(Error::arg(
-            "--width/--height",
-            format!("{w}×{h} is outside 1..=16384"),
-            "use e.g. --width 800 --height 600",
-        ));
-    }
-    if settings.aov_group >= MS_GROUPS {
-        return Err(Error::arg(
-            "--aov-group",
-            "group index out of range",
-            "use 0..8",
-        ));
-    }
+    let (w, h) = check_settings(scene, settings)?;
     let cam = &scene.camera;
     let rig =
         CameraRig::new(cam.position, cam.look_at, cam.up, cam.fov_deg, w, h).ok_or_else(|| {
