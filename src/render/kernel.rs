@@ -42,8 +42,9 @@ pub struct Light<'a> {
     pub to_light: Vec3,
     /// Irradiance perpendicular to the beam, linear RGB.
     pub irradiance: Vec3,
-    /// Whether single scattering is computed for this light (the sun only:
-    /// the paper runs only the multiple-scattering algorithm for sky and ground).
+    /// Whether single scattering is computed for this light. Only the first
+    /// light (the sun) is ever single-scattered: the paper runs only the
+    /// multiple-scattering algorithm for the sky and ground lights.
     pub single: bool,
 }
 
@@ -366,7 +367,7 @@ pub fn shade_segment(
     let kappa = prm.kappa;
     let len = (t1 - t0).max(0.0);
     let n = prm.march_steps.max(1);
-    let sun = k.lights.first();
+    let sun = k.lights.first().filter(|s| s.single);
     let phase = sun.map(|s| k.phase.eval_cos(dir.dot(s.to_light)));
     let mut tau = 0.0f32; // eye optical depth from the segment entry
     let mut x_prev = 0.0f32;
