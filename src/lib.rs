@@ -20,6 +20,7 @@ pub mod lightmaps;
 pub mod optics;
 pub mod plot;
 pub mod progress;
+pub mod reference;
 pub mod render;
 pub mod rng;
 pub mod scene;

@@ -7,6 +7,7 @@ mod merge;
 mod mesh;
 mod plot_slab;
 mod precompute;
+mod reference;
 mod slab;
 
 use clap::{Parser, Subcommand};
@@ -47,6 +48,8 @@ pub enum Command {
     Lightmaps(lightmaps::Args),
     /// Compare an image under test with a reference (exit 0 pass, 1 fail, 2 error).
     Compare(Box<compare::Args>),
+    /// Unbiased Monte-Carlo reference of a scene (mean + variance layers, order groups).
+    Reference(reference::Args),
 }
 
 #[derive(clap::Args, Debug)]
@@ -83,6 +86,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Mesh(a) => mesh::run(a),
         Command::Lightmaps(a) => lightmaps::run(a),
         Command::Compare(a) => compare::run(*a),
+        Command::Reference(a) => reference::run(a),
     })
 }
 

@@ -1,0 +1,126 @@
+//! `cloudref reference SCENE.toml`: the Monte-Carlo ground truth of a scene
+//! (mean and variance layers in one EXR). Definitions in `docs/validation.md`.
+
+use std::path::PathBuf;
+
+use cloudref::reference::{render_reference, ReferenceSettings, Stop};
+use cloudref::scene::Scene;
+use cloudref::{Error, Result};
+
+/// Unbiased path-traced reference of a scene: main RGBA, order-group layers
+/// and the variance of the mean of each (for `cloudref compare --var`).
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Scene file (TOML).
+    pub scene: PathBuf,
+    /// Samples per pixel (bit-reproducible; default 64 when no stop is given).
+    #[arg(long, conflicts_with_all = ["time_s", "target_rel_err"])]
+    pub spp: Option<u64>,
+    /// Stop after this many seconds (the result depends on the machine's speed).
+    #[arg(long, conflicts_with = "target_rel_err")]
+    pub time_s: Option<f64>,
+    /// Stop when the image's relative standard error is at most E.
+    #[arg(long, value_name = "E")]
+    pub target_rel_err: Option<f64>,
+    /// Most samples per pixel with --time-s / --target-rel-err.
+    #[arg(long, default_value_t = 1 << 20)]
+    pub max_spp: u64,
+    /// Output EXR.
+    #[arg(short, long, default_value = "reference.exr")]
+    pub output: PathBuf,
+    /// Image width (overrides camera.width).
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Image height (overrides camera.height).
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Override a scene value, e.g. --set sun.elevation_deg=30 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Random seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Use the 5°-truncated phase functions with κ(1 − f): orders as in the collector tables.
+    #[arg(long)]
+    pub truncated: bool,
+    /// Sample each pixel over its square (box filter) instead of at its centre.
+    #[arg(long)]
+    pub jitter: bool,
+    /// Print a JSON summary on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs the command.
+pub fn run(a: Args) -> Result<i32> {
+    let mut sets: Vec<(String, String)> = a
+        .set
+        .iter()
+        .map(|s| {
+            s.split_once('=')
+                .map(|(k, v)| (k.to_string(), v.to_string()))
+                .ok_or_else(|| {
+                    Error::arg(
+                        format!("--set {s}"),
+                        "expected KEY=VALUE",
+                        "e.g. --set sun.elevation_deg=30",
+                    )
+                })
+        })
+        .collect::<Result<_>>()?;
+    if let Some(w) = a.width {
+        sets.push(("camera.width".into(), w.to_string()));
+    }
+    if let Some(h) = a.height {
+        sets.push(("camera.height".into(), h.to_string()));
+    }
+    let refs: Vec<(&str, &str)> = sets.iter().map(|(k, v)| (k.as_str(), v.as_str())).collect();
+    let scene = Scene::load_with_overrides(&a.scene, &refs)?;
+    let stop = match (a.spp, a.time_s, a.target_rel_err) {
+        (Some(n), _, _) => Stop::Spp(n),
+        (_, Some(t), _) => Stop::TimeS(t),
+        (_, _, Some(e)) => Stop::TargetRelErr(e),
+        _ => Stop::Spp(64),
+    };
+    let settings = ReferenceSettings {
+        stop,
+        max_spp: a.max_spp,
+        seed: a.seed,
+        truncated: a.truncated,
+        jitter: a.jitter,
+        environment: None,
+        progress: true,
+    };
+    let out = render_reference(&scene, &settings)?;
+    for w in &out.warnings {
+        eprintln!("warning: {w}");
+    }
+    cloudref::film::write_exr(&a.output, &out.film)?;
+    if a.json {
+        println!(
+            "{}",
+            serde_json::json!({
+                "scene": a.scene.display().to_string(),
+                "output": a.output.display().to_string(),
+                "width": out.film.width(),
+                "height": out.film.height(),
+                "spp": out.spp,
+                "seconds": out.seconds,
+                "rel_err": out.rel_err,
+                "truncated": a.truncated,
+                "warnings": out.warnings,
+            })
+        );
+    } else {
+        println!(
+            "{}: {}x{}, {} spp, {:.1} s, relative standard error {:.3e}",
+            a.output.display(),
+            out.film.width(),
+            out.film.height(),
+            out.spp,
+            out.seconds,
+            out.rel_err
+        );
+    }
+    Ok(0)
+}

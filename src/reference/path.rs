@@ -1,0 +1,202 @@
+//! One random walk: the eye ray, scattering events in the cloud with
+//! next-event estimation toward every light, bounces on the Lambertian
+//! ground, escape into the environment.
+//!
+//! Directions are propagation directions (cos θ = 1 forward). The walk runs
+//! from the eye (adjoint): at a vertex reached along `d`, light propagating
+//! along ℓ scatters toward the eye (along −d) with cos θ = −ℓ·d; the next
+//! direction d′ is drawn with cos(d, d′) from the phase function.
+//!
+//! Estimator (unbiased): free paths by delta tracking (density κ e^{−τ},
+//! analog: albedo 1, no weights), directions from the phase function (the
+//! sampled density is the phase function), so the throughput stays 1 in the
+//! cloud. At each vertex x_k (order k) every light adds
+//! E · p(cos θ) · T(x_k → light) (T by ratio tracking) to order group k. The
+//! ground (opaque plane, albedo a) adds a/π · E · max(0, ω_l·n) · T per light
+//! and continues with a cosine-weighted direction (weight × a); Russian
+//! roulette runs only there, when the throughput falls below ½, with survival
+//! probability equal to the throughput (survivors divided by it): unbiased.
+//! A walk that escapes adds its throughput × the environment radiance. No
+//! depth limit: in the cloud a walk ends only by leaving it.
+
+use glam::DVec3;
+use std::f64::consts::{PI, TAU};
+
+use super::tracker::{Scratch, Tracker};
+use super::Media;
+use crate::rng::Rng;
+use crate::transport::{group_of, walk::rotate};
+
+/// Number of accumulated radiance layers: 0 = order 0 (no scattering in the
+/// cloud: ground and environment seen directly or through it), 1..=9 = the
+/// order groups of [`crate::transport::ORDER_GROUPS`].
+pub const N_ORDER_LAYERS: usize = 1 + crate::transport::N_GROUPS;
+
+/// A directional light.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Light {
+    /// Unit vector toward the light (−propagation).
+    pub to_light: DVec3,
+    /// Irradiance on a plane perpendicular to the beam, RGB.
+    pub irradiance: [f64; 3],
+    /// Whether the ground plane casts a shadow for it (false for the ground
+    /// light, which stands for light coming from the ground itself).
+    pub shadowed_by_ground: bool,
+}
+
+/// The ground plane y = `height`, Lambertian.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ground {
+    /// Height of the plane, m.
+    pub height: f64,
+    /// Albedo, RGB in [0, 1].
+    pub albedo: [f64; 3],
+}
+
+/// Everything a walk needs, shared by all threads.
+pub struct World<'a> {
+    /// Extinction field.
+    pub tracker: Tracker<'a>,
+    /// Channel media.
+    pub media: &'a Media,
+    /// Directional lights.
+    pub lights: Vec<Light>,
+    /// Ground plane, when on.
+    pub ground: Option<Ground>,
+    /// Radiance of escaped walks (RGB); zero is a black background.
+    pub environment: [f64; 3],
+}
+
+/// The direction at angle acos(`cos_t`) from `v`, azimuth `phi` about it
+/// (`cos_t` = 1 gives `v`: forward).
+#[inline]
+pub fn scatter_direction(v: DVec3, cos_t: f64, phi: f64) -> DVec3 {
+    rotate(v, cos_t, phi)
+}
+
+impl World<'_> {
+    /// Distance along the ray to the ground plane (∞ when none or not hit).
+    #[inline]
+    fn ground_t(&self, o: DVec3, d: DVec3) -> f64 {
+        match &self.ground {
+            Some(g) if d.y < 0.0 && o.y > g.height => (g.height - o.y) / d.y,
+            _ => f64::INFINITY,
+        }
+    }
+
+    /// Transmittance from `x` toward light `l` (0 when the ground blocks it).
+    #[inline]
+    fn light_transmittance(
+        &self,
+        x: DVec3,
+        l: &Light,
+        kappa: f64,
+        rng: &mut Rng,
+        s: &mut Scratch,
+    ) -> f64 {
+        let tg = if l.shadowed_by_ground {
+            self.ground_t(x, l.to_light)
+        } else {
+            f64::INFINITY
+        };
+        if tg.is_finite() {
+            return 0.0;
+        }
+        self.tracker
+            .transmittance(x, l.to_light, f64::INFINITY, kappa, rng, s)
+    }
+
+    /// Traces the walk of medium `m` from `o` along unit `d`, adding the
+    /// radiance of the channels that use medium `m` into `acc[layer][c]`.
+    pub fn trace(
+        &self,
+        m: usize,
+        o: DVec3,
+        d: DVec3,
+        rng: &mut Rng,
+        s: &mut Scratch,
+        acc: &mut [[f64; 3]; N_ORDER_LAYERS],
+    ) {
+        let med = &self.media.media[m];
+        let kappa = med.extinction;
+        let mut w = [0.0f64; 3];
+        for c in 0..3 {
+            if self.media.channel[c] == m {
+                w[c] = 1.0;
+            }
+        }
+        let (mut x, mut d) = (o, d);
+        let mut k = 0u32;
+        loop {
+            let tg = self.ground_t(x, d);
+            match self.tracker.free_flight(x, d, tg, kappa, rng, s) {
+                Some(t) => {
+                    x += d * t;
+                    k += 1;
+                    let layer = 1 + group_of(k);
+                    for l in &self.lights {
+                        let cos = l.to_light.dot(d); // = −ℓ·d
+                        let p = med.phase.eval(cos.clamp(-1.0, 1.0));
+                        if p <= 0.0 {
+                            continue;
+                        }
+                        let tr = self.light_transmittance(x, l, kappa, rng, s);
+                        if tr > 0.0 {
+                            for c in 0..3 {
+                                acc[layer][c] += w[c] * l.irradiance[c] * p * tr;
+                            }
+                        }
+                    }
+                    let ct = med.phase.sample_cos(rng.f64());
+                    d = scatter_direction(d, ct, TAU * rng.f64());
+                }
+                None if tg.is_finite() => {
+                    // the ground (tg finite implies Some(ground))
+                    let Some(g) = self.ground else { return };
+                    x += d * tg;
+                    x.y = g.height;
+                    let layer = if k == 0 { 0 } else { 1 + group_of(k) };
+                    for l in &self.lights {
+                        let cos = l.to_light.y;
+                        if cos <= 0.0 {
+                            continue;
+                        }
+                        let tr = self.light_transmittance(x, l, kappa, rng, s);
+                        if tr > 0.0 {
+                            for c in 0..3 {
+                                acc[layer][c] +=
+                                    w[c] * g.albedo[c] / PI * l.irradiance[c] * cos * tr;
+                            }
+                        }
+                    }
+                    for c in 0..3 {
+                        w[c] *= g.albedo[c];
+                    }
+                    let q = w[0].max(w[1]).max(w[2]);
+                    if q <= 0.0 {
+                        return;
+                    }
+                    if q < 0.5 {
+                        if rng.f64() >= q {
+                            return;
+                        }
+                        for wc in &mut w {
+                            *wc /= q;
+                        }
+                    }
+                    // cosine-weighted about +y: BRDF·cos/pdf = albedo (applied above)
+                    let u1 = rng.f64();
+                    let ct = (1.0 - u1).sqrt();
+                    d = scatter_direction(DVec3::Y, ct, TAU * rng.f64());
+                }
+                None => {
+                    let layer = if k == 0 { 0 } else { 1 + group_of(k) };
+                    for c in 0..3 {
+                        acc[layer][c] += w[c] * self.environment[c];
+                    }
+                    return;
+                }
+            }
+        }
+    }
+}
