@@ -100,7 +100,11 @@ fn furnace_gives_the_environment_radiance() {
         // a corner pixel misses the sphere: all order 0; the centre is mostly scattered light
         let d = out.film.layer_by_name(DIRECT_LAYER).unwrap();
         assert_eq!(d.get(0, 0, 0), 1.0);
-        assert!(d.get(3, 2, 0) < 0.5, "ht={ht}: direct at the centre {}", d.get(3, 2, 0));
+        assert!(
+            d.get(3, 2, 0) < 0.5,
+            "ht={ht}: direct at the centre {}",
+            d.get(3, 2, 0)
+        );
     }
 }
 
@@ -269,7 +273,7 @@ max = [100.0, 50.0, 100.0]
     let x = chi2(&counts, &e);
     println!("free flight χ² = {x:.1} (20 dof)");
     assert!(x < 45.3, "χ² = {x}"); // P = 0.001 at 20 dof
-    // transmittance is exact for the homogeneous box
+                                   // transmittance is exact for the homogeneous box
     let t = tr.transmittance(o, d, f64::INFINITY, kappa, &mut rng, &mut sc);
     assert!((t - (-kappa * chord).exp()).abs() < 1e-5);
 
@@ -301,7 +305,10 @@ max = [100.0, 50.0, 100.0]
     let se = (p * (1.0 - p) / n as f64 + (ts2 / n as f64 - m * m) / n as f64).sqrt();
     println!("hypertexture: P(pass) = {p:.5}, mean T = {m:.5} ± {se:.1e}");
     assert!((p - m).abs() < 4.0 * se);
-    assert!(p > (-kappa * chord).exp() + 10.0 * se, "the layer is thinner than the core");
+    assert!(
+        p > (-kappa * chord).exp() + 10.0 * se,
+        "the layer is thinner than the core"
+    );
 }
 
 /// Direction construction: cos θ = 1 is forward; the angle to the old
@@ -399,7 +406,10 @@ fn deterministic_for_any_thread_count_and_layers_add_up() {
                 for g in 0..N_GROUPS {
                     sum += layer_px(f, &group_layer_name(g), x, y, c);
                 }
-                assert!((main - sum).abs() <= 1e-5 * main.max(1e-6), "{main} vs {sum}");
+                assert!(
+                    (main - sum).abs() <= 1e-5 * main.max(1e-6),
+                    "{main} vs {sum}"
+                );
                 assert!(main.is_finite() && main >= 0.0);
             }
         }
@@ -462,8 +472,14 @@ fn mie_case(spp: u64, w: u32, h: u32) {
     };
     let a = render_reference_with(&s, &geo, &full, &set).unwrap().film;
     let b = render_reference_with(&s, &geo, &trunc, &set).unwrap().film;
-    let (ma, va) = (a.layer_by_name("").unwrap(), a.layer_by_name("var").unwrap());
-    let (mb, vb) = (b.layer_by_name("").unwrap(), b.layer_by_name("var").unwrap());
+    let (ma, va) = (
+        a.layer_by_name("").unwrap(),
+        a.layer_by_name("var").unwrap(),
+    );
+    let (mb, vb) = (
+        b.layer_by_name("").unwrap(),
+        b.layer_by_name("var").unwrap(),
+    );
     let (mut n, mut bad, mut sa, mut sb, mut sv) = (0, 0, 0.0, 0.0, 0.0);
     for y in 0..h as usize {
         for x in 0..w as usize {
@@ -483,7 +499,9 @@ fn mie_case(spp: u64, w: u32, h: u32) {
         }
     }
     let z = (sa - sb) / sv.sqrt();
-    println!("full Σ {sa:.5} vs truncated Σ {sb:.5}: z = {z:+.2}; {bad} of {n} pixel-channels |z| > 4");
+    println!(
+        "full Σ {sa:.5} vs truncated Σ {sb:.5}: z = {z:+.2}; {bad} of {n} pixel-channels |z| > 4"
+    );
     assert!(n > 20);
     assert!(bad * 50 <= n, "{bad} of {n}");
     assert!(z.abs() < 4.0, "image sums differ: z = {z}");
@@ -495,7 +513,11 @@ fn bad_settings_are_errors() {
     let s = scene(SPHERE, &[]);
     let geo = CloudGeometry::build(&s).unwrap();
     let media = Media::uniform(hg(0.5), 0.05).unwrap();
-    for stop in [Stop::Spp(1), Stop::TimeS(-1.0), Stop::TargetRelErr(f64::NAN)] {
+    for stop in [
+        Stop::Spp(1),
+        Stop::TimeS(-1.0),
+        Stop::TargetRelErr(f64::NAN),
+    ] {
         let e = render_reference_with(
             &s,
             &geo,

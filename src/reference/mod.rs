@@ -218,6 +218,7 @@ pub fn scene_world<'a>(
 
 /// Renders the reference of `scene` (builds its geometry and optics).
 pub fn render_reference(scene: &Scene, settings: &ReferenceSettings) -> Result<ReferenceOutput> {
+    check_settings(settings)?;
     let geometry = CloudGeometry::build(scene)?;
     let media = Media::from_scene(scene, &geometry, settings.truncated)?;
     render_reference_with(scene, &geometry, &media, settings)
@@ -320,7 +321,16 @@ pub fn render_reference_with(
                     let acc = &mut row[x * NV * 2..(x + 1) * NV * 2];
                     for j in first..first + n {
                         let mut rng = Rng::for_item(settings.seed, &[pix, j]);
-                        let v = sample(&world, &cam, &unique, x, y, settings.jitter, &mut rng, &mut scratch);
+                        let v = sample(
+                            &world,
+                            &cam,
+                            &unique,
+                            x,
+                            y,
+                            settings.jitter,
+                            &mut rng,
+                            &mut scratch,
+                        );
                         for (i, &vi) in v.iter().enumerate() {
                             acc[2 * i] += vi;
                             acc[2 * i + 1] += vi * vi;

@@ -119,12 +119,10 @@ impl World<'_> {
     ) {
         let med = &self.media.media[m];
         let kappa = med.extinction;
-        let mut w = [0.0f64; 3];
-        for c in 0..3 {
-            if self.media.channel[c] == m {
-                w[c] = 1.0;
-            }
-        }
+        let mut w = self
+            .media
+            .channel
+            .map(|ch| if ch == m { 1.0f64 } else { 0.0 });
         let (mut x, mut d) = (o, d);
         let mut k = 0u32;
         loop {
@@ -169,8 +167,8 @@ impl World<'_> {
                             }
                         }
                     }
-                    for c in 0..3 {
-                        w[c] *= g.albedo[c];
+                    for (wc, a) in w.iter_mut().zip(g.albedo) {
+                        *wc *= a;
                     }
                     let q = w[0].max(w[1]).max(w[2]);
                     if q <= 0.0 {
