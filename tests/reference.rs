@@ -186,6 +186,15 @@ max = [30000.0, {top}, 30000.0]
         },
     )
     .unwrap();
+    // order 1 in closed form: T₁ = p(cos θ)(1 − e^{−aL})/a, a = 1 + μ_V/μ_L, L = τ/μ_V
+    let (mv, ml) = (vz.cos(), sz.cos());
+    let cos_t = -(sz.cos() * vz.cos() + sz.sin() * vz.sin());
+    let a_ = 1.0 + mv / ml;
+    let t1 = HenyeyGreenstein::new(g).unwrap().eval(cos_t) * (1.0 - (-a_ * tau / mv).exp()) / a_;
+    let r1 = layer_px(&out.film, &group_layer_name(0), 0, 0, 1);
+    let z1 = (r1 - t1) / layer_px(&out.film, "group.1.var", 0, 0, 1).sqrt();
+    println!("order 1: reference {r1:.6e}, closed form {t1:.6e}: z = {z1:+.2}");
+    assert!(z1.abs() < 4.0, "order 1 z = {z1}");
     let mut total = (0.0, 0.0);
     for gi in 0..N_GROUPS {
         let name = group_layer_name(gi);
