@@ -8,6 +8,7 @@ mod mesh;
 mod plot_slab;
 mod precompute;
 mod render;
+mod reference;
 mod slab;
 
 use clap::{Parser, Subcommand};
@@ -50,6 +51,8 @@ pub enum Command {
     Compare(Box<compare::Args>),
     /// Render a scene (collector-area method) to PNG / multi-layer EXR.
     Render(Box<render::Args>),
+    /// Unbiased Monte-Carlo reference of a scene (mean + variance layers, order groups).
+    Reference(reference::Args),
 }
 
 #[derive(clap::Args, Debug)]
@@ -87,6 +90,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Lightmaps(a) => lightmaps::run(a),
         Command::Compare(a) => compare::run(*a),
         Command::Render(a) => render::run(*a),
+        Command::Reference(a) => reference::run(a),
     })
 }
 
