@@ -7,8 +7,8 @@ mod merge;
 mod mesh;
 mod plot_slab;
 mod precompute;
-mod render;
 mod reference;
+mod render;
 mod slab;
 
 use clap::{Parser, Subcommand};
