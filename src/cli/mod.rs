@@ -2,6 +2,7 @@
 //! library, and prints.
 
 mod compare;
+mod fit;
 mod lightmaps;
 mod merge;
 mod mesh;
@@ -47,6 +48,8 @@ pub enum Command {
     Lightmaps(lightmaps::Args),
     /// Compare an image under test with a reference (exit 0 pass, 1 fail, 2 error).
     Compare(Box<compare::Args>),
+    /// Fit the paper's compact transport function to a table; accuracy report.
+    Fit(fit::Args),
 }
 
 #[derive(clap::Args, Debug)]
@@ -83,6 +86,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Mesh(a) => mesh::run(a),
         Command::Lightmaps(a) => lightmaps::run(a),
         Command::Compare(a) => compare::run(*a),
+        Command::Fit(a) => fit::run(a),
     })
 }
 

@@ -23,6 +23,7 @@
 //! perpendicular to the beam (sr⁻¹); the direct solar beam is never included.
 //! Scattering angle: cos θ = 1 is forward.
 
+pub mod fit;
 pub mod flux;
 pub mod medium;
 pub mod model;
@@ -32,6 +33,7 @@ pub mod table;
 pub mod view;
 pub mod walk;
 
+pub use fit::{FitModel, FitOptions};
 pub use flux::{simulate_fluxes, FluxOptions, FluxResult};
 pub use medium::{Medium, PhaseSpec, DEFAULT_EXTINCTION_PER_M};
 pub use model::CanonicalModel;

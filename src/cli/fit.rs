@@ -1,0 +1,120 @@
+//! `cloudref fit`: fit the paper's compact canonical transport function to a
+//! Monte-Carlo table, write it, and report its accuracy.
+
+use clap::Args as ClapArgs;
+use cloudref::transport::fit::{accuracy_report, fit_table, FitOptions};
+use cloudref::transport::{FitModel, TransportTable};
+use cloudref::{Error, Result};
+use std::path::PathBuf;
+
+/// Fit (`--table T.ctt -o F.ctf`), or report the accuracy of a fit file
+/// against a table (`--table T.ctt --fit F.ctf --report`), or both.
+#[derive(ClapArgs, Debug)]
+pub struct Args {
+    /// The Monte-Carlo table (`.ctt`).
+    #[arg(long, default_value = "data/transport.ctt")]
+    pub table: PathBuf,
+    /// Output fit file (`.ctf`), written atomically.
+    #[arg(short = 'o', long = "output")]
+    pub output: Option<PathBuf>,
+    /// Read this fit instead of fitting (with --report).
+    #[arg(long)]
+    pub fit: Option<PathBuf>,
+    /// Print the per-group accuracy table (fit vs table, with the MC error).
+    #[arg(long)]
+    pub report: bool,
+    /// Levenberg–Marquardt iterations per sub-fit.
+    #[arg(long, default_value_t = 300)]
+    pub max_iter: usize,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs the command.
+pub fn run(a: Args) -> Result<i32> {
+    let table = TransportTable::load(&a.table)?;
+    let start = std::time::Instant::now();
+    let (model, stats) = match &a.fit {
+        Some(f) => (FitModel::load(f)?, Vec::new()),
+        None => {
+            if a.output.is_none() && !a.report {
+                return Err(Error::arg(
+                    "-o",
+                    "nothing to do",
+                    "give -o FILE.ctf to write the fit, or --report",
+                ));
+            }
+            let opt = FitOptions {
+                max_iter: a.max_iter,
+                ..FitOptions::default()
+            };
+            fit_table(&table, &opt)?
+        }
+    };
+    let secs = start.elapsed().as_secs_f64();
+    if let Some(o) = &a.output {
+        let src = format!("{} ({})", a.table.display(), table.header.generator);
+        model.save(o, &src)?;
+    }
+    let acc = if a.report {
+        accuracy_report(&model, &table)
+    } else {
+        Vec::new()
+    };
+    if a.json {
+        let j = serde_json::json!({
+            "table": a.table.display().to_string(),
+            "output": a.output.as_ref().map(|p| p.display().to_string()),
+            "form": model.form,
+            "seconds": secs,
+            "fit": stats,
+            "accuracy": acc,
+        });
+        println!("{}", serde_json::to_string_pretty(&j).unwrap_or_default());
+        return Ok(0);
+    }
+    if !stats.is_empty() {
+        println!(
+            "fitted '{}' to {} in {secs:.1} s",
+            model.form,
+            a.table.display()
+        );
+        for s in &stats {
+            println!(
+                "  {:>6}: T {} pts, {} it, chi2/pt {:.3}; c {} pts chi2/pt {:.3}; sigma chi2/pt {:.3}",
+                s.group,
+                s.t_points,
+                s.t_iterations,
+                s.t_chi2 / s.t_points.max(1) as f64,
+                s.c_points,
+                s.c_chi2 / (2 * s.c_points.max(1)) as f64,
+                s.sigma_chi2 / s.c_points.max(1) as f64
+            );
+        }
+    }
+    if let Some(o) = &a.output {
+        println!("wrote {}", o.display());
+    }
+    if a.report {
+        println!("| group | entries | T rel RMS | T rel p99 | T rel RMS (T-w) | MC rel se median | MC rel se (T-w) | |Δc|/σ (T-w) | MC se c/σ (T-w) | Δσ/σ (T-w) | MC se σ/σ (T-w) |");
+        println!("|---|---|---|---|---|---|---|---|---|---|---|");
+        for r in &acc {
+            println!(
+                "| {} | {} | {:.1} % | {:.1} % | {:.1} % | {:.1} % | {:.1} % | {:.3} | {:.3} | {:.1} % | {:.1} % |",
+                r.group,
+                r.entries,
+                100.0 * r.t_rel_rms,
+                100.0 * r.t_rel_p99,
+                100.0 * r.t_rel_rms_tw,
+                100.0 * r.mc_rel_se_median,
+                100.0 * r.mc_rel_se_tw,
+                r.c_err_sigma_tw,
+                r.mc_c_se_sigma_tw,
+                100.0 * r.sigma_rel_tw,
+                100.0 * r.mc_sigma_rel_se_tw
+            );
+        }
+    }
+    Ok(0)
+}

@@ -1,0 +1,133 @@
+//! Accuracy of a compact model against the Monte-Carlo table it was fitted
+//! to, per group, compared with the table's own Monte-Carlo error.
+//!
+//! Entries: every table node with μ_L > 0 whose T is ≥ 10⁻⁴ of the group's
+//! largest ("whole domain"; relative errors of T are meaningless where T is
+//! zero). "T-weighted" statistics weight each entry by its T (the part of the
+//! domain that carries light). c and σ errors are in units of the entry's
+//! Monte-Carlo σ (floored at 0.01: order 1 seen from the lit face has σ → 0), over entries with T ≥ 10⁻³ of the group's largest.
+
+use crate::transport::model::CanonicalModel;
+use crate::transport::{TransportTable, N_GROUPS, ORDER_GROUPS};
+use serde::Serialize;
+
+/// One compared entry: table values, their standard errors, the model.
+type Row = ([f64; 4], [f64; 4], crate::transport::Canonical);
+
+/// Accuracy of one group.
+#[derive(Clone, Debug, Serialize)]
+pub struct GroupAccuracy {
+    /// Group label.
+    pub group: String,
+    /// Entries compared (T ≥ 10⁻⁴ of the group's largest).
+    pub entries: usize,
+    /// Relative RMS error of T over the entries.
+    pub t_rel_rms: f64,
+    /// 99th percentile of |relative error| of T.
+    pub t_rel_p99: f64,
+    /// T-weighted relative RMS error of T.
+    pub t_rel_rms_tw: f64,
+    /// Monte-Carlo relative se of T: median over the entries.
+    pub mc_rel_se_median: f64,
+    /// Monte-Carlo relative se of T: T-weighted RMS.
+    pub mc_rel_se_tw: f64,
+    /// |c_fit − c_mc|/σ_mc: T-weighted RMS.
+    pub c_err_sigma_tw: f64,
+    /// Monte-Carlo se of c in units of σ: T-weighted RMS.
+    pub mc_c_se_sigma_tw: f64,
+    /// (σ_fit − σ_mc)/σ_mc: T-weighted RMS.
+    pub sigma_rel_tw: f64,
+    /// Monte-Carlo se of σ relative to σ: T-weighted RMS.
+    pub mc_sigma_rel_se_tw: f64,
+}
+
+/// Compares `model` with `table` at every table node (f32 lookups, the
+/// renderer's path).
+pub fn accuracy_report(model: &dyn CanonicalModel, table: &TransportTable) -> Vec<GroupAccuracy> {
+    let gr = table.grid();
+    let mut out = Vec::with_capacity(N_GROUPS);
+    for (g, label) in ORDER_GROUPS.iter().enumerate() {
+        let mut rows = Vec::new();
+        for it in 0..gr.n_t {
+            for id in 0..gr.n_d {
+                for il in 0..gr.n_phi_l {
+                    for ip in 0..gr.n_psi {
+                        for iv in 0..gr.n_phi_v {
+                            let s = table.sample_point(iv, ip, il, id, it);
+                            if s[2].cos() < 1e-6 {
+                                continue;
+                            }
+                            let e = table.entry(iv, ip, il, id, it) + g * 4;
+                            let f = model.lookup(
+                                g,
+                                s[0].cos() as f32,
+                                s[1] as f32,
+                                s[2].cos() as f32,
+                                (s[3] * s[4]) as f32,
+                                s[4] as f32,
+                            );
+                            let v: [f64; 4] = std::array::from_fn(|k| table.values[e + k] as f64);
+                            let se: [f64; 4] = std::array::from_fn(|k| table.stderr[e + k] as f64);
+                            rows.push((v, se, f));
+                        }
+                    }
+                }
+            }
+        }
+        let tmax = rows.iter().map(|r| r.0[0]).fold(0.0f64, f64::max);
+        let sel: Vec<_> = rows
+            .iter()
+            .filter(|r| r.0[0] > 1e-4 * tmax && tmax > 0.0)
+            .collect();
+        let mut rel: Vec<f64> = sel
+            .iter()
+            .map(|r| (r.2.t as f64 - r.0[0]) / r.0[0])
+            .collect();
+        let n = rel.len().max(1) as f64;
+        let t_rel_rms = (rel.iter().map(|x| x * x).sum::<f64>() / n).sqrt();
+        let wsum: f64 = sel.iter().map(|r| r.0[0]).sum::<f64>().max(1e-300);
+        let tw = |f: &dyn Fn(&Row) -> f64| {
+            (sel.iter().map(|r| r.0[0] * f(r).powi(2)).sum::<f64>() / wsum).sqrt()
+        };
+        let t_rel_rms_tw = tw(&|r| (r.2.t as f64 - r.0[0]) / r.0[0]);
+        let mc_rel_se_tw = tw(&|r| r.1[0] / r.0[0]);
+        let mut mcse: Vec<f64> = sel.iter().map(|r| r.1[0] / r.0[0]).collect();
+        rel.iter_mut().for_each(|x| *x = x.abs());
+        let p99 = quantile(&mut rel, 0.99);
+        let mc_med = quantile(&mut mcse, 0.5);
+        let cw = |f: &dyn Fn(&Row) -> f64| {
+            let l: Vec<_> = sel
+                .iter()
+                .filter(|r| r.0[0] >= 1e-3 * tmax && r.0[3] > 0.0)
+                .collect();
+            let w: f64 = l.iter().map(|r| r.0[0]).sum::<f64>().max(1e-300);
+            (l.iter().map(|r| r.0[0] * f(r).powi(2)).sum::<f64>() / w).sqrt()
+        };
+        out.push(GroupAccuracy {
+            group: label.to_string(),
+            entries: sel.len(),
+            t_rel_rms,
+            t_rel_p99: p99,
+            t_rel_rms_tw,
+            mc_rel_se_median: mc_med,
+            mc_rel_se_tw,
+            c_err_sigma_tw: cw(&|r| {
+                ((r.2.cx as f64 - r.0[1]).powi(2) + (r.2.cz as f64 - r.0[2]).powi(2)).sqrt()
+                    / r.0[3].max(0.01)
+            }),
+            mc_c_se_sigma_tw: cw(&|r| (r.1[1].powi(2) + r.1[2].powi(2)).sqrt() / r.0[3].max(0.01)),
+            sigma_rel_tw: cw(&|r| (r.2.sigma as f64 - r.0[3]) / r.0[3].max(0.01)),
+            mc_sigma_rel_se_tw: cw(&|r| r.1[3] / r.0[3].max(0.01)),
+        });
+    }
+    out
+}
+
+fn quantile(v: &mut [f64], q: f64) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(|a, b| a.total_cmp(b));
+    let i = ((v.len() - 1) as f64 * q).round() as usize;
+    v[i]
+}
