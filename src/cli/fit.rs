@@ -23,6 +23,9 @@ pub struct Args {
     /// Print the per-group accuracy table (fit vs table, with the MC error).
     #[arg(long)]
     pub report: bool,
+    /// Write figure-8-style plots of every group into this directory (fig8-fit-GROUP.png).
+    #[arg(long)]
+    pub plots: Option<PathBuf>,
     /// Levenberg–Marquardt iterations per sub-fit.
     #[arg(long, default_value_t = 300)]
     pub max_iter: usize,
@@ -56,6 +59,14 @@ pub fn run(a: Args) -> Result<i32> {
     if let Some(o) = &a.output {
         let src = format!("{} ({})", a.table.display(), table.header.generator);
         model.save(o, &src)?;
+    }
+    if let Some(dir) = &a.plots {
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        for (g, label) in cloudref::transport::ORDER_GROUPS.iter().enumerate() {
+            let p = dir.join(format!("fig8-fit-{label}.png"));
+            cloudref::transport::fit::plot_fig8(&model, &table, g, &p)?;
+            println!("wrote {}", p.display());
+        }
     }
     let acc = if a.report {
         accuracy_report(&model, &table)

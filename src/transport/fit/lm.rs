@@ -114,10 +114,12 @@ pub fn solve(
                 p.copy_from_slice(&trial);
                 std::mem::swap(&mut sys, &mut tsys);
                 cost = c;
+                // a tiny gain under heavy damping is a stall, not convergence: go on
+                let converged = rel < 1e-9 && lambda < 1e-2;
                 lambda = (lambda / 3.0).max(1e-12);
                 accepted = true;
                 iterations += 1;
-                if rel < 1e-9 {
+                if converged {
                     return LmReport {
                         iterations,
                         cost,

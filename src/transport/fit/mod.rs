@@ -43,11 +43,13 @@
 
 mod file;
 mod lm;
+mod plots;
 mod report;
 mod solve;
 
 pub use file::{FIT_FORMAT_VERSION, FIT_MAGIC};
 pub use lm::LmReport;
+pub use plots::plot_fig8;
 pub use report::{accuracy_report, GroupAccuracy};
 pub use solve::{fit_table, FitOptions, GroupFitStats};
 
