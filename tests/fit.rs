@@ -234,3 +234,60 @@ fn theta_is_the_scattering_angle() {
     let x = m.inputs(-1.0, 0.0, 1.0, 0.0, 1.0);
     assert!(x.theta.abs() < 1e-3, "{}", x.theta);
 }
+
+#[test]
+fn cli_refuses_bad_fit_file_with_exit_2() {
+    let dir = std::env::temp_dir().join(format!("cloudref-fitcli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.ctf");
+    std::fs::write(&bad, b"not a fit").unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_cloudref"))
+        .args([
+            "fit",
+            "--table",
+            "data/transport-ci.ctt",
+            "--report",
+            "--fit",
+        ])
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.ctf") && err.contains("magic"), "{err}");
+    // the shipped fit loads and reports against its table's ci sibling without error
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_cloudref"))
+        .args([
+            "fit",
+            "--table",
+            "data/transport-ci.ctt",
+            "--fit",
+            "data/transport-fit.ctf",
+            "--report",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["accuracy"].as_array().unwrap().len(), N_GROUPS);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn shipped_fit_loads_and_is_finite() {
+    let m = FitModel::load(Path::new("data/transport-fit.ctf")).unwrap();
+    assert_eq!(m.name(), "fit:paper");
+    for g in 0..N_GROUPS {
+        for k in 0..=36 {
+            let mv = (k as f32 * 5.0f32.to_radians()).cos();
+            let c = m.lookup(g, mv, 0.0, 0.9, 1.0, 16.0);
+            assert!(c.t.is_finite() && c.t >= 0.0 && c.sigma >= 0.0);
+        }
+    }
+}
