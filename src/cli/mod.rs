@@ -2,6 +2,7 @@
 //! library, and prints.
 
 mod compare;
+mod fit;
 mod lightmaps;
 mod merge;
 mod mesh;
@@ -53,6 +54,8 @@ pub enum Command {
     Render(Box<render::Args>),
     /// Unbiased Monte-Carlo reference of a scene (mean + variance layers, order groups).
     Reference(reference::Args),
+    /// Fit the paper's compact transport function to a table; accuracy report.
+    Fit(fit::Args),
 }
 
 #[derive(clap::Args, Debug)]
@@ -91,6 +94,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Compare(a) => compare::run(*a),
         Command::Render(a) => render::run(*a),
         Command::Reference(a) => reference::run(a),
+        Command::Fit(a) => fit::run(a),
     })
 }
 
