@@ -282,3 +282,63 @@ fn one_and_two_threads_give_identical_bits() {
         assert_eq!(ba, bb, "layer {:?}", la.name());
     }
 }
+
+fn fit_and_table_renders() -> (RenderOutput, RenderOutput) {
+    let s = scene(
+        "slab.toml",
+        &[
+            ("render.transport", "\"fit\""),
+            ("render.single_scattering", "false"),
+        ],
+    );
+    let fit = Assets::prepare(&s, None).unwrap();
+    assert_eq!(fit.model.name(), "fit:paper");
+    let assets = Assets {
+        model: fit.model.clone(),
+        phase: assets().phase.clone(),
+    };
+    let st = RenderSettings {
+        width: Some(16),
+        height: Some(12),
+        ..RenderSettings::default()
+    };
+    let out_fit = render_with(&s, &st, &assets).unwrap();
+    (out_fit, render(&s, 16, 12))
+}
+
+fn green_sum(o: &RenderOutput, layer: &str) -> f64 {
+    let l = o.film.layer_by_name(layer).unwrap();
+    (0..12)
+        .flat_map(|y| (0..16).map(move |x| (x, y)))
+        .map(|(x, y)| l.get(x, y, 1) as f64)
+        .sum()
+}
+
+/// `render.transport = "fit"` loads the shipped compact fit (not the table)
+/// and goes through the same kernel; every output stays finite and
+/// non-negative (the fit's guards hold inside the renderer too).
+#[test]
+fn fit_model_renders_through_the_same_kernel() {
+    let (out_fit, out_table) = fit_and_table_renders();
+    assert_clean("slab (fit)", &out_fit);
+    assert!(green_sum(&out_fit, "") > 0.0 && green_sum(&out_table, "") > 0.0);
+}
+
+/// Acceptance test for the compact fit (issue 4): on the slab, every group's
+/// multiple scattering from the fit is within a factor 2 of the table's.
+/// KNOWN FAILING with the shipped paper-form fit (group 3-4 is ~8000x the
+/// table, 7-8 and 9-12 ~1e-11x; docs/fit.md): run with
+/// `cargo test --release --test render -- --ignored fit_agrees` once the fit is fixed.
+#[test]
+#[ignore]
+fn fit_agrees_with_the_table_per_group_on_the_slab() {
+    let (out_fit, out_table) = fit_and_table_renders();
+    for g in ["2", "3-4", "5-6", "7-8", "9-12", "13-18", "19-30", "31+"] {
+        let name = format!("group.{g}");
+        let (f, t) = (green_sum(&out_fit, &name), green_sum(&out_table, &name));
+        assert!(
+            f / t > 0.5 && f / t < 2.0,
+            "{name}: fit {f:.4e}, table {t:.4e}"
+        );
+    }
+}

@@ -29,7 +29,8 @@ pub struct Args {
     /// Group whose collector c, σ, d, t go to the `collector` layer: 2, 3-4, 5-6, 7-8, 9-12, 13-18, 19-30, 31+.
     #[arg(long, default_value = "2")]
     pub aov_group: String,
-    /// Transport table (default: data/transport.ctt).
+    /// Transport model file: the table (default data/transport.ctt) or, with
+    /// render.transport = "fit", the compact fit (default data/transport-fit.ctf).
     #[arg(long)]
     pub table: Option<PathBuf>,
     /// Animation time, seconds (default: the scene's `time`).

@@ -24,7 +24,7 @@ use crate::optics::table_file::PhaseTableFile;
 use crate::optics::Dsd;
 use crate::progress::Progress;
 use crate::scene::{Scene, Transport};
-use crate::transport::{CanonicalModel, TransportTable, ORDER_GROUPS};
+use crate::transport::{CanonicalModel, FitModel, TransportTable, ORDER_GROUPS};
 use crate::{Error, Result};
 use kernel::{CameraRig, Kernel, KernelParams, Light, PixelOut, MS_GROUPS};
 
@@ -36,7 +36,7 @@ pub const DEFAULT_TABLE: &str = "data/transport.ctt";
 /// once and reuse across frames or renders.
 #[derive(Clone)]
 pub struct Assets {
-    /// Canonical transport function (table now; the fit plugs in through the trait).
+    /// Canonical transport function: the raw table or the compact fit (`render.transport`).
     pub model: Arc<dyn CanonicalModel>,
     /// Full-Mie RGB phase texture (650, 550, 450 nm) for single scattering.
     pub phase: Arc<RgbPhaseLut>,
@@ -45,14 +45,23 @@ pub struct Assets {
 /// Finds the transport table: `path` if given, else `data/transport.ctt` in
 /// the working directory, else in the crate's source tree.
 pub fn resolve_table(path: Option<&Path>) -> PathBuf {
+    resolve_data(path, DEFAULT_TABLE)
+}
+
+/// The shipped compact fit (`transport = "fit"`), relative to the repository root.
+pub const DEFAULT_FIT: &str = "data/transport-fit.ctf";
+
+/// Finds a shipped data file: `path` if given, else `default` relative to the
+/// working directory, else relative to the crate's source tree.
+pub fn resolve_data(path: Option<&Path>, default: &str) -> PathBuf {
     if let Some(p) = path {
         return p.to_path_buf();
     }
-    let local = PathBuf::from(DEFAULT_TABLE);
+    let local = PathBuf::from(default);
     if local.exists() {
         return local;
     }
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(DEFAULT_TABLE)
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(default)
 }
 
 impl Assets {
@@ -61,14 +70,8 @@ impl Assets {
     pub fn prepare(scene: &Scene, table: Option<&Path>) -> Result<Assets> {
         let model: Arc<dyn CanonicalModel> = match scene.render.transport {
             Transport::Table => Arc::new(TransportTable::load(&resolve_table(table))?),
-            Transport::Fit => {
-                return Err(Error::input(
-                    &scene.source,
-                    "render.transport",
-                    "the compact fit is not part of this build",
-                    "use transport = \"table\" (the shipped data/transport.ctt)",
-                ))
-            }
+            // `table` names the model file whichever model the scene asks for.
+            Transport::Fit => Arc::new(FitModel::load(&resolve_data(table, DEFAULT_FIT))?),
         };
         let phase = match &scene.cloud.optics_table {
             Some(p) => {
