@@ -17,10 +17,8 @@
 use std::sync::Arc;
 
 use crate::geometry::CloudGeometry;
-use crate::optics::poly::{water_cloud_spectrum, DEFAULT_RGB_NM};
 use crate::optics::table_file::PhaseTableFile;
-use crate::optics::{Dsd, PhaseFunction, PolyOptics, Settings, TabulatedPhase};
-use crate::progress::Progress;
+use crate::optics::{PhaseFunction, PolyOptics, TabulatedPhase};
 use crate::scene::Scene;
 use crate::transport::medium::{FastTabulated, MIE_TRUNCATION_DEG};
 use crate::{Error, Result};
@@ -176,19 +174,7 @@ impl Media {
             }
             return Self::from_full_phases(p, kappa, truncated);
         }
-        let d = scene.cloud.droplets();
-        let dsd = Dsd::ModifiedGamma {
-            re_um: d.r_e_um as f64,
-            gamma: d.gamma as f64,
-            n0_per_m3: d.n0,
-        };
-        let optics = water_cloud_spectrum(
-            &dsd,
-            &DEFAULT_RGB_NM,
-            0.0,
-            &Settings::default(),
-            &Progress::hidden(),
-        )?;
+        let optics = scene.cloud.droplets().rgb_optics()?;
         Self::from_optics(&optics, kappa, truncated)
     }
 }

@@ -19,9 +19,7 @@ use crate::film::{Film, DEFAULT_LAYER};
 use crate::geometry::CloudGeometry;
 use crate::lightmaps::{LightMapSettings, LightMaps};
 use crate::optics::lut::{RgbPhaseLut, LUT_SIZE};
-use crate::optics::poly::{water_cloud_spectrum, Settings as OpticsSettings, DEFAULT_RGB_NM};
 use crate::optics::table_file::PhaseTableFile;
-use crate::optics::Dsd;
 use crate::progress::Progress;
 use crate::scene::{Scene, Transport};
 use crate::transport::{CanonicalModel, FitModel, TransportTable, ORDER_GROUPS};
@@ -96,20 +94,7 @@ impl Assets {
                 RgbPhaseLut::new([&t[0], &t[1], &t[2]], w, LUT_SIZE)?
             }
             None => {
-                let d = scene.cloud.droplets();
-                let dsd = Dsd::ModifiedGamma {
-                    re_um: d.r_e_um as f64,
-                    gamma: d.gamma as f64,
-                    n0_per_m3: d.n0,
-                };
-                let rgb = water_cloud_spectrum(
-                    &dsd,
-                    &DEFAULT_RGB_NM,
-                    0.0,
-                    &OpticsSettings::default(),
-                    &Progress::hidden(),
-                )?;
-                RgbPhaseLut::from_optics(&rgb, true, LUT_SIZE)?
+                RgbPhaseLut::from_optics(&scene.cloud.droplets().rgb_optics()?, true, LUT_SIZE)?
             }
         };
         Ok(Assets {

@@ -469,6 +469,29 @@ impl Droplets {
         let r = self.r_e_um as f64 * 1e-6;
         (self.n0 * std::f64::consts::PI * r * r) as f32
     }
+
+    /// The modified-Gamma distribution (eq. 3) these parameters describe.
+    pub fn dsd(&self) -> crate::optics::Dsd {
+        crate::optics::Dsd::ModifiedGamma {
+            re_um: self.r_e_um as f64,
+            gamma: self.gamma as f64,
+            n0_per_m3: self.n0,
+        }
+    }
+
+    /// Untruncated water-cloud Mie optics of these droplets at the renderer's
+    /// R, G, B wavelengths (650, 550, 450 nm): what the renderer's
+    /// single-scattering texture and the reference tracer's media are built
+    /// from (one definition, so the two cannot drift apart).
+    pub fn rgb_optics(&self) -> crate::Result<Vec<crate::optics::PolyOptics>> {
+        crate::optics::poly::water_cloud_spectrum(
+            &self.dsd(),
+            &crate::optics::poly::DEFAULT_RGB_NM,
+            0.0,
+            &crate::optics::Settings::default(),
+            &crate::progress::Progress::hidden(),
+        )
+    }
 }
 
 /// `[cloud.hypertexture]`: procedural density in a layer of depth `depth_m`
