@@ -34,19 +34,7 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(a: Args) -> Result<i32> {
-    let sets: Vec<(&str, &str)> = a
-        .set
-        .iter()
-        .map(|s| {
-            s.split_once('=').ok_or_else(|| {
-                Error::arg(
-                    format!("--set {s}"),
-                    "expected KEY=VALUE",
-                    "e.g. --set render.lightmap_resolution=256",
-                )
-            })
-        })
-        .collect::<Result<_>>()?;
+    let sets = super::parse_sets(&a.set)?;
     let scene = Scene::load_with_overrides(&a.scene, &sets)?;
     let time = a.time.unwrap_or(scene.time);
     if !time.is_finite() {

@@ -26,24 +26,9 @@ pub struct Args {
     pub json: bool,
 }
 
-/// Splits `--set` arguments into (key, value) pairs.
-fn parse_sets(sets: &[String]) -> Result<Vec<(&str, &str)>> {
-    sets.iter()
-        .map(|s| {
-            s.split_once('=').ok_or_else(|| {
-                Error::arg(
-                    format!("--set {s}"),
-                    "expected KEY=VALUE",
-                    "e.g. --set render.iterations=4",
-                )
-            })
-        })
-        .collect()
-}
-
 /// Runs the command.
 pub fn run(a: Args) -> Result<i32> {
-    let sets = parse_sets(&a.set)?;
+    let sets = super::parse_sets(&a.set)?;
     let scene = Scene::load_with_overrides(&a.scene, &sets)?;
     let time = a.time.unwrap_or(scene.time);
     if !time.is_finite() {

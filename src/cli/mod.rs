@@ -98,6 +98,22 @@ pub fn run(cli: Cli) -> Result<i32> {
     })
 }
 
+/// Splits `--set KEY=VALUE` arguments into (key, value) pairs; shared by every
+/// command that loads a scene, so the error reads the same everywhere.
+pub fn parse_sets(sets: &[String]) -> Result<Vec<(&str, &str)>> {
+    sets.iter()
+        .map(|s| {
+            s.split_once('=').ok_or_else(|| {
+                Error::arg(
+                    format!("--set {s}"),
+                    "expected KEY=VALUE",
+                    "e.g. --set render.iterations=4",
+                )
+            })
+        })
+        .collect()
+}
+
 fn info(a: InfoArgs) -> Result<i32> {
     let version = env!("CARGO_PKG_VERSION");
     let threads = rayon::current_num_threads();

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use cloudref::reference::{render_reference, ReferenceSettings, Stop};
 use cloudref::scene::Scene;
-use cloudref::{Error, Result};
+use cloudref::Result;
 
 /// Unbiased path-traced reference of a scene: main RGBA, order-group layers
 /// and the variance of the mean of each (for `cloudref compare --var`).
@@ -53,21 +53,10 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(a: Args) -> Result<i32> {
-    let mut sets: Vec<(String, String)> = a
-        .set
-        .iter()
-        .map(|s| {
-            s.split_once('=')
-                .map(|(k, v)| (k.to_string(), v.to_string()))
-                .ok_or_else(|| {
-                    Error::arg(
-                        format!("--set {s}"),
-                        "expected KEY=VALUE",
-                        "e.g. --set sun.elevation_deg=30",
-                    )
-                })
-        })
-        .collect::<Result<_>>()?;
+    let mut sets: Vec<(String, String)> = super::parse_sets(&a.set)?
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
     if let Some(w) = a.width {
         sets.push(("camera.width".into(), w.to_string()));
     }

@@ -46,19 +46,7 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(a: Args) -> Result<i32> {
-    let sets: Vec<(&str, &str)> = a
-        .set
-        .iter()
-        .map(|s| {
-            s.split_once('=').ok_or_else(|| {
-                Error::arg(
-                    format!("--set {s}"),
-                    "expected KEY=VALUE",
-                    "e.g. --set render.iterations=5",
-                )
-            })
-        })
-        .collect::<Result<_>>()?;
+    let sets = super::parse_sets(&a.set)?;
     if a.output.is_none() && a.exr.is_none() {
         return Err(Error::arg(
             "-o/--exr",
