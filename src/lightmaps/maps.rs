@@ -211,19 +211,7 @@ impl LightMaps {
         }
         let frame = LightFrame::fit(&mesh.positions, to_sun, settings.width, settings.height)?;
         let (texels, crossings) = super::raster::rasterize(mesh, &frame, normals, hypertexture);
-        let stats = stats_of(&texels, &crossings);
-        let pyramid = Pyramid::from_base(Level {
-            width: frame.width,
-            height: frame.height,
-            texels,
-        })?;
-        Ok(LightMaps {
-            inv_texel: frame.inv_texel(),
-            frame,
-            pyramid,
-            crossings,
-            stats,
-        })
+        Self::from_level0(frame, texels, crossings)
     }
 
     /// Builds Zmin, Zmax, N, A and the crossings map by casting one ray per
@@ -278,19 +266,7 @@ impl LightMaps {
                     xrow[i] = buf.crossings.len() as u32;
                 }
             });
-        let stats = stats_of(&texels, &crossings);
-        let pyramid = Pyramid::from_base(Level {
-            width: w,
-            height: h,
-            texels,
-        })?;
-        Ok(LightMaps {
-            inv_texel: frame.inv_texel(),
-            frame,
-            pyramid,
-            crossings,
-            stats,
-        })
+        Self::from_level0(frame, texels, crossings)
     }
 
     /// Wraps an already-built level 0 (e.g. rasterised on a GPU, or
