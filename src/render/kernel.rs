@@ -175,6 +175,9 @@ pub struct PixelOut {
     pub search: [CollectorResult; MS_GROUPS],
     /// True when multiple scattering was evaluated at this pixel.
     pub has_ms: bool,
+    /// The multiple-scattering shading point p whose sun searches are in
+    /// `search` (world, m; the last shaded segment's), when `has_ms`.
+    pub ms_point: Vec3,
 }
 
 /// The kernel: scene resources plus uniforms.
@@ -268,6 +271,7 @@ pub fn collector_world(
 
 /// The fixed-point collector search of §6.1 / figure 9 for one group and one
 /// light, at the shading point `p` with radiance direction `u = −view_dir`.
+#[inline]
 pub fn collector_search(
     model: &dyn CanonicalModel,
     maps: &LightMaps,
@@ -276,6 +280,38 @@ pub fn collector_search(
     p: Vec3,
     u: Vec3,
     prm: &KernelParams,
+) -> CollectorResult {
+    collector_search_traced(model, maps, to_light, group, p, u, prm, |_| {})
+}
+
+/// One iteration of the collector search, as reported to the observer of
+/// [`collector_search_traced`] (for convergence studies: `cloudref converge`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SearchStep {
+    /// Iteration index, 0-based (the lookup number).
+    pub iteration: u32,
+    /// Collector centre c_i the iteration started from (world, m).
+    pub c_in: Vec3,
+    /// Scale σ_i the surface was filtered at (m).
+    pub sigma_in: f32,
+    /// The result after this iteration (t, step, c_{i+1}, σ_{i+1}, d, t, converged).
+    pub result: CollectorResult,
+}
+
+/// [`collector_search`] with an observer called once per iteration, in order.
+/// The observer sees the same f32 values the kernel computes; with a no-op
+/// observer this *is* `collector_search` (same code, same bits).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn collector_search_traced<F: FnMut(&SearchStep)>(
+    model: &dyn CanonicalModel,
+    maps: &LightMaps,
+    to_light: Vec3,
+    group: usize,
+    p: Vec3,
+    u: Vec3,
+    prm: &KernelParams,
+    mut observe: F,
 ) -> CollectorResult {
     let kappa = prm.kappa;
     let mut c = p;
@@ -320,8 +356,15 @@ pub fn collector_search(
             d_tau,
             t_tau,
         };
-        if step < prm.tolerance * sigma_next {
-            out.converged = true;
+        let converged = step < prm.tolerance * sigma_next;
+        out.converged = converged;
+        observe(&SearchStep {
+            iteration: i,
+            c_in: c,
+            sigma_in: sigma,
+            result: out,
+        });
+        if converged {
             break;
         }
         c = c_next;
@@ -435,6 +478,7 @@ pub fn shade_segment(
         let w = w_in * (-(-tau).exp_m1());
         if w > 0.0 {
             out.has_ms = true;
+            out.ms_point = p;
             for (li, light) in k.lights.iter().enumerate() {
                 for g in 0..MS_GROUPS {
                     let r = collector_search(k.model, light.maps, light.to_light, g, p, u, prm);

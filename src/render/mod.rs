@@ -217,6 +217,163 @@ pub fn render_with(
     Ok(out)
 }
 
+/// Everything the per-pixel kernel reads for one frame besides the cloud and
+/// the assets: the camera rig, the light maps of the sun, sky and ground
+/// lights (those the scene enables), and the uniforms. Build it with
+/// [`Frame::prepare`], then shade with [`Frame::with_kernel`] — the way
+/// [`render_cloud`] and the convergence tools drive the same kernel.
+pub struct Frame {
+    /// Image width, pixels.
+    pub width: u32,
+    /// Image height, pixels.
+    pub height: u32,
+    /// The camera.
+    pub rig: CameraRig,
+    /// Sun maps, direction toward the sun and irradiance.
+    pub sun: (LightMaps, Vec3, Vec3),
+    /// Sky light maps (toward +y) and irradiance, when the sky is on.
+    pub sky: Option<(LightMaps, Vec3)>,
+    /// Ground light maps (toward −y) and irradiance, when the ground light is on.
+    pub ground: Option<(LightMaps, Vec3)>,
+    /// The kernel's uniforms.
+    pub params: KernelParams,
+    /// Wall seconds spent building the light maps.
+    pub maps_s: f64,
+}
+
+impl Frame {
+    /// Checks the settings, fits the camera and builds the light maps of
+    /// `cloud` for `scene`'s sun, sky and ground lights.
+    pub fn prepare(
+        scene: &Scene,
+        settings: &RenderSettings,
+        cloud: &CloudGeometry,
+    ) -> Result<Frame> {
+        let (w, h) = check_settings(scene, settings)?;
+        let cam = &scene.camera;
+        let rig = CameraRig::new(cam.position, cam.look_at, cam.up, cam.fov_deg, w, h).ok_or_else(
+            || {
+                Error::input(
+                    &scene.source,
+                    "camera",
+                    "position, look_at and up give no view frame",
+                    "make look_at differ from position and up not parallel to the view",
+                )
+            },
+        )?;
+        let lm = LightMapSettings::from_scene(scene)?;
+        let t_maps = std::time::Instant::now();
+        let sun_dir = scene.sun.to_sun();
+        let sun_maps = LightMaps::build_cloud(cloud, sun_dir, &lm)?;
+        let sky = if scene.sky.enabled {
+            Some((
+                LightMaps::build_cloud(cloud, Vec3::Y, &lm)?,
+                scene.sky.color,
+            ))
+        } else {
+            None
+        };
+        let ground = if scene.ground_light.enabled {
+            Some((
+                LightMaps::build_cloud(cloud, -Vec3::Y, &lm)?,
+                scene.ground_light.color,
+            ))
+        } else {
+            None
+        };
+        let maps_s = t_maps.elapsed().as_secs_f64();
+        let atm = &scene.atmosphere;
+        let params = KernelParams {
+            kappa: cloud.extinction,
+            rho0: cloud.iso_level,
+            march_steps: scene.render.march_steps,
+            iterations: scene.render.iterations,
+            tolerance: scene.render.tolerance,
+            sigma0: scene.render.sigma0_m,
+            single_scattering: scene.render.single_scattering,
+            multiple_scattering: scene.render.groups,
+            aerial: atm.aerial_perspective.then_some(post::AerialParams {
+                beta_rayleigh: atm.beta_rayleigh,
+                beta_mie: atm.beta_mie,
+                g_mie: atm.g_mie,
+            }),
+            ground: scene
+                .ground
+                .enabled
+                .then_some((scene.ground.height, scene.ground.albedo)),
+            // A uniform sky of horizontal irradiance E has radiance E/π.
+            background: if scene.sky.enabled {
+                scene.sky.color * std::f32::consts::FRAC_1_PI
+            } else {
+                Vec3::ZERO
+            },
+            sky_irradiance: if scene.sky.enabled {
+                scene.sky.color
+            } else {
+                Vec3::ZERO
+            },
+            camera_inside: cloud.bvh.contains(cam.position),
+            aov_group: settings.aov_group,
+        };
+        Ok(Frame {
+            width: w,
+            height: h,
+            rig,
+            sun: (sun_maps, sun_dir, scene.sun.irradiance),
+            sky,
+            ground,
+            params,
+            maps_s,
+        })
+    }
+
+    /// The lights in kernel order: sun (single-scattered), then sky, ground.
+    pub fn lights(&self) -> Vec<Light<'_>> {
+        let mut lights = vec![Light {
+            maps: &self.sun.0,
+            to_light: self.sun.1,
+            irradiance: self.sun.2,
+            single: true,
+        }];
+        if let Some((m, e)) = &self.sky {
+            lights.push(Light {
+                maps: m,
+                to_light: Vec3::Y,
+                irradiance: *e,
+                single: false,
+            });
+        }
+        if let Some((m, e)) = &self.ground {
+            lights.push(Light {
+                maps: m,
+                to_light: -Vec3::Y,
+                irradiance: *e,
+                single: false,
+            });
+        }
+        lights
+    }
+
+    /// Runs `f` with the frame's kernel over `cloud` and `assets`.
+    pub fn with_kernel<R>(
+        &self,
+        cloud: &CloudGeometry,
+        assets: &Assets,
+        f: impl FnOnce(&Kernel) -> R,
+    ) -> R {
+        let lights = self.lights();
+        let k = Kernel {
+            cloud,
+            model: assets.model.as_ref(),
+            phase: assets.phase.as_ref(),
+            lights: &lights,
+            camera: self.rig,
+            params: self.params,
+        };
+        f(&k)
+    }
+}
+
 /// Renders an already built cloud (light maps rebuilt: they depend on the sun).
 pub fn render_cloud(
     scene: &Scene,
@@ -224,95 +381,21 @@ pub fn render_cloud(
     assets: &Assets,
     cloud: &CloudGeometry,
 ) -> Result<RenderOutput> {
-    let (w, h) = check_settings(scene, settings)?;
-    let cam = &scene.camera;
-    let rig =
-        CameraRig::new(cam.position, cam.look_at, cam.up, cam.fov_deg, w, h).ok_or_else(|| {
-            Error::input(
-                &scene.source,
-                "camera",
-                "position, look_at and up give no view frame",
-                "make look_at differ from position and up not parallel to the view",
-            )
-        })?;
-    let lm = LightMapSettings::from_scene(scene)?;
-    let t_maps = std::time::Instant::now();
-    let sun_dir = scene.sun.to_sun();
-    let sun_maps = LightMaps::build_cloud(cloud, sun_dir, &lm)?;
-    let sky_maps = if scene.sky.enabled {
-        Some(LightMaps::build_cloud(cloud, Vec3::Y, &lm)?)
-    } else {
-        None
-    };
-    let ground_maps = if scene.ground_light.enabled {
-        Some(LightMaps::build_cloud(cloud, -Vec3::Y, &lm)?)
-    } else {
-        None
-    };
-    let maps_s = t_maps.elapsed().as_secs_f64();
-    let mut lights = vec![Light {
-        maps: &sun_maps,
-        to_light: sun_dir,
-        irradiance: scene.sun.irradiance,
-        single: true,
-    }];
-    if let Some(m) = &sky_maps {
-        lights.push(Light {
-            maps: m,
-            to_light: Vec3::Y,
-            irradiance: scene.sky.color,
-            single: false,
-        });
-    }
-    if let Some(m) = &ground_maps {
-        lights.push(Light {
-            maps: m,
-            to_light: -Vec3::Y,
-            irradiance: scene.ground_light.color,
-            single: false,
-        });
-    }
-    let atm = &scene.atmosphere;
-    let params = KernelParams {
-        kappa: cloud.extinction,
-        rho0: cloud.iso_level,
-        march_steps: scene.render.march_steps,
-        iterations: scene.render.iterations,
-        tolerance: scene.render.tolerance,
-        sigma0: scene.render.sigma0_m,
-        single_scattering: scene.render.single_scattering,
-        multiple_scattering: scene.render.groups,
-        aerial: atm.aerial_perspective.then_some(post::AerialParams {
-            beta_rayleigh: atm.beta_rayleigh,
-            beta_mie: atm.beta_mie,
-            g_mie: atm.g_mie,
-        }),
-        ground: scene
-            .ground
-            .enabled
-            .then_some((scene.ground.height, scene.ground.albedo)),
-        // A uniform sky of horizontal irradiance E has radiance E/π.
-        background: if scene.sky.enabled {
-            scene.sky.color * std::f32::consts::FRAC_1_PI
-        } else {
-            Vec3::ZERO
-        },
-        sky_irradiance: if scene.sky.enabled {
-            scene.sky.color
-        } else {
-            Vec3::ZERO
-        },
-        camera_inside: cloud.bvh.contains(cam.position),
-        aov_group: settings.aov_group,
-    };
-    let k = Kernel {
-        cloud,
-        model: assets.model.as_ref(),
-        phase: assets.phase.as_ref(),
-        lights: &lights,
-        camera: rig,
-        params,
-    };
+    let frame = Frame::prepare(scene, settings, cloud)?;
+    frame.with_kernel(cloud, assets, |k| {
+        shade_film(scene, settings, assets, &frame, k)
+    })
+}
+
+fn shade_film(
+    scene: &Scene,
+    settings: &RenderSettings,
+    assets: &Assets,
+    frame: &Frame,
+    k: &Kernel,
+) -> Result<RenderOutput> {
+    let (w, h) = (frame.width, frame.height);
+    let maps_s = frame.maps_s;
     let names = ms_group_names();
     let mut film = Film::new(w as usize, h as usize)?;
     let rgba = film.add_layer(DEFAULT_LAYER, &["R", "G", "B", "A"])?;
@@ -342,7 +425,7 @@ pub fn render_cloud(
         let mut buf = [0f32; MS_GROUPS];
         for y in r.y0..r.y0 + r.height {
             for x in r.x0..r.x0 + r.width {
-                let px: PixelOut = kernel::shade_pixel(&k, x as u32, y as u32);
+                let px: PixelOut = kernel::shade_pixel(k, x as u32, y as u32);
                 t.set(rgba, x, y, &[px.rgb.x, px.rgb.y, px.rgb.z, px.alpha]);
                 t.set(single, x, y, &px.single.to_array());
                 for (g, id) in groups.iter().enumerate() {
