@@ -2,6 +2,7 @@
 //! library, and prints.
 
 mod compare;
+mod converge;
 mod fit;
 mod lightmaps;
 mod merge;
@@ -11,6 +12,7 @@ mod precompute;
 mod reference;
 mod render;
 mod slab;
+mod tradeoff;
 
 use clap::{Parser, Subcommand};
 use cloudref::{Error, Result};
@@ -56,6 +58,10 @@ pub enum Command {
     Reference(reference::Args),
     /// Fit the paper's compact transport function to a table; accuracy report.
     Fit(fit::Args),
+    /// Convergence of the collector search per group: histograms, trajectories (CSV + PNG).
+    Converge(converge::Args),
+    /// Speed vs accuracy sweep of the renderer's knobs and the reference's spp; Pareto plot.
+    Tradeoff(Box<tradeoff::Args>),
 }
 
 #[derive(clap::Args, Debug)]
@@ -95,6 +101,8 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Render(a) => render::run(*a),
         Command::Reference(a) => reference::run(a),
         Command::Fit(a) => fit::run(a),
+        Command::Converge(a) => converge::run(a),
+        Command::Tradeoff(a) => tradeoff::run(*a),
     })
 }
 

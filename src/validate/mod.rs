@@ -11,9 +11,11 @@
 //! [`compare`](mod@compare) module documentation and `docs/validation.md`.
 
 pub mod compare;
+pub mod converge;
 mod flip;
 mod output;
 pub mod stats;
+pub mod tradeoff;
 
 pub use compare::{
     compare, ChannelReport, CompareInputs, CompareOptions, CompareReport, Comparison, ErrorMaps,

@@ -1,0 +1,103 @@
+//! `cloudref converge SCENE.toml`: convergence of the collector search per
+//! order group (histograms, raised-cap share, sampled trajectories) as
+//! CSV + PNG + summary.json. Definitions in `docs/validation.md`.
+
+use std::path::PathBuf;
+
+use cloudref::render::RenderSettings;
+use cloudref::scene::Scene;
+use cloudref::validate::converge::{converge, summary_json, write_converge, ConvergeSettings};
+use cloudref::Result;
+
+/// Convergence of the sun's collector searches of a scene's frame: per
+/// group, lookups-to-converge and final step/σ histograms, the share
+/// converged within the cap and within a raised cap, and the residual
+/// trajectories of sampled pixels.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Scene file (TOML).
+    pub scene: PathBuf,
+    /// Output directory (created if missing).
+    #[arg(short, long, default_value = "converge")]
+    pub output: PathBuf,
+    /// Image width (default: camera.width).
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Image height (default: camera.height).
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Override a scene value, e.g. --set render.iterations=5 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Pixels whose searches are traced iteration by iteration (fixed stride over the MS pixels).
+    #[arg(long, default_value_t = 16)]
+    pub samples: usize,
+    /// The raised cap is this many times render.iterations.
+    #[arg(long, default_value_t = 3)]
+    pub cap_factor: u32,
+    /// Transport model file (default: the shipped table, or fit with render.transport = "fit").
+    #[arg(long)]
+    pub table: Option<PathBuf>,
+    /// Animation time, seconds (default: the scene's `time`).
+    #[arg(long)]
+    pub time: Option<f32>,
+    /// Print summary.json on stdout instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs the command.
+pub fn run(a: Args) -> Result<i32> {
+    let sets = super::parse_sets(&a.set)?;
+    if let Some(t) = a.time {
+        if !t.is_finite() {
+            return Err(cloudref::Error::arg(
+                "--time",
+                "must be finite",
+                "seconds, e.g. 0",
+            ));
+        }
+    }
+    let scene = Scene::load_with_overrides(&a.scene, &sets)?;
+    let settings = ConvergeSettings {
+        render: RenderSettings {
+            width: a.width,
+            height: a.height,
+            table: a.table.clone(),
+            time: a.time,
+            ..Default::default()
+        },
+        samples: a.samples,
+        cap_factor: a.cap_factor,
+    };
+    let out = converge(&scene, &settings)?;
+    let written = write_converge(&a.output, &out)?;
+    if a.json {
+        println!("{}", summary_json(&out));
+        return Ok(0);
+    }
+    println!(
+        "{} ({}x{}): {} MS pixels, cap {}, raised cap {}, tolerance {}, {:.2} s",
+        a.scene.display(),
+        out.width,
+        out.height,
+        out.ms_pixels,
+        out.cap,
+        out.raised_cap,
+        out.tolerance,
+        out.seconds
+    );
+    println!("  group   converged  (raised)   mean lookups  (raised)");
+    for g in &out.groups {
+        println!(
+            "  {:>5}   {:7.2} %  {:7.2} %   {:12.2}  {:8.2}",
+            g.group,
+            100.0 * g.converged_share,
+            100.0 * g.converged_share_raised,
+            g.mean_iterations,
+            g.mean_iterations_raised
+        );
+    }
+    println!("wrote {} files to {}", written.len(), a.output.display());
+    Ok(0)
+}

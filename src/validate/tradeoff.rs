@@ -1,0 +1,756 @@
+//! Speed against accuracy (`cloudref tradeoff`): sweeps the renderer's knobs
+//! one at a time around the scene's settings — the collector-search cap
+//! (`render.iterations`), the eye-ray samples (`render.march_steps`), the
+//! light-map side (`render.lightmap_resolution`), the canonical function
+//! (`render.transport` table or fit), multiple scattering on/off
+//! (`render.groups`; off = single scattering only) — and the Monte-Carlo
+//! reference tracer's samples per pixel, and measures for each the wall
+//! time and the error against a given reference image.
+//!
+//! **What is compared** (like with like): the light the cloud scatters
+//! toward the eye. For the collector renderer that is `single + Σ group.*`
+//! (its main layer without what lies behind the cloud — background sky or
+//! ground — and, because aerial perspective is forced off, without haze);
+//! for a Monte-Carlo image it is `main − direct` (= Σ of its order groups;
+//! `direct` is the ground seen through the cloud, 0 without a ground plane).
+//! The reference has a black background and no aerial perspective, so the
+//! main layers would otherwise differ by the renderer's sky radiance
+//! `sky.color/π · (1 − α)`, which is not an error of the method.
+//!
+//! **Pixels**: those where the reference's opacity `A` (channel A of its
+//! main layer) exceeds `alpha_threshold` (default 0.01): the cloud's pixels,
+//! the same set for every configuration.
+//!
+//! **Errors** over those pixels and R, G, B (through [`compare`]):
+//! `rel_rms = sqrt(Σ (a − b)²) / sqrt(Σ b²)`, `mean_abs = (1/3n) Σ |a − b|`
+//! (radiance units; the mean of the channels' `abs.mean`), and
+//! `bias = Σ a / Σ b − 1`. The reference's own noise adds to every error:
+//! its floor `noise_floor = sqrt(Σ var) / sqrt(Σ b²)` (variance of the mean,
+//! layer `var`) is the expected `rel_rms` of an exact image.
+//!
+//! **Time**: wall seconds on the machine that runs it. For the renderer,
+//! [`render_cloud`] (light maps + per-pixel kernel); for the reference,
+//! [`ReferenceOutput::seconds`](crate::reference::ReferenceOutput) (its
+//! sample loop). The cloud (mesh, BVH, distance field), the transport model
+//! and the Mie optics are built once, outside every timing: they are
+//! per-scene costs shared by all configurations.
+//!
+//! The reference-tracer rows use a seed different from the reference's
+//! (`reference.seed` + 1 by default), its phase choice (`reference.phase`)
+//! and jitter, so their error is that of an independent estimate.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use serde::Serialize;
+
+use crate::atomic::write_bytes_atomic;
+use crate::film::{read_image, Film, Layer, PngDomain, DEFAULT_LAYER};
+use crate::geometry::CloudGeometry;
+use crate::plot::{palette, write_png, Axis, Plot, Series, Style};
+use crate::progress::Progress;
+use crate::reference::{render_reference_with, Media, ReferenceSettings, Stop};
+use crate::render::{
+    ms_group_names, render_cloud, resolve_data, resolve_table, Assets, RenderSettings, DEFAULT_FIT,
+};
+use crate::scene::{Scene, Transport};
+use crate::transport::{CanonicalModel, FitModel, TransportTable};
+use crate::validate::compare::{compare, CompareInputs, CompareOptions, FlipMode};
+use crate::{Error, Result};
+
+/// Which knobs a sweep covers and at which values.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TradeoffSettings {
+    /// `render.iterations` values (empty: not swept).
+    pub iterations: Vec<u32>,
+    /// `render.march_steps` values.
+    pub march_steps: Vec<u32>,
+    /// `render.lightmap_resolution` values.
+    pub lightmap_resolution: Vec<u32>,
+    /// Compare `render.transport` = table and fit.
+    pub transport: bool,
+    /// Compare `render.groups` = true and false (single scattering only).
+    pub groups: bool,
+    /// Samples per pixel of the reference-tracer rows (each ≥ 2; empty: none).
+    pub reference_spp: Vec<u64>,
+    /// Seed of the reference-tracer rows (`None`: the reference's seed + 1).
+    pub reference_seed: Option<u64>,
+    /// Pixels compared: reference opacity A > this.
+    pub alpha_threshold: f32,
+    /// Transport table file (default: the shipped one).
+    pub table: Option<PathBuf>,
+    /// Compact-fit file (default: the shipped one).
+    pub fit: Option<PathBuf>,
+    /// Progress bar on a terminal.
+    pub progress: bool,
+}
+
+impl Default for TradeoffSettings {
+    fn default() -> Self {
+        TradeoffSettings {
+            iterations: vec![1, 2, 3, 5, 10, 20],
+            march_steps: vec![4, 8, 16, 32, 64],
+            lightmap_resolution: vec![128, 256, 512, 1024],
+            transport: true,
+            groups: true,
+            reference_spp: vec![2, 4, 16, 64],
+            reference_seed: None,
+            alpha_threshold: 0.01,
+            table: None,
+            fit: None,
+            progress: false,
+        }
+    }
+}
+
+/// One measured configuration.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TradeoffRow {
+    /// `collector` (the renderer) or `reference` (the Monte-Carlo tracer).
+    pub method: String,
+    /// The knob varied: `baseline`, `iterations`, `march_steps`,
+    /// `lightmap_resolution`, `transport`, `groups`, `spp`.
+    pub knob: String,
+    /// Its value (`table`/`fit`, `on`/`off`, numbers).
+    pub value: String,
+    /// The scene overrides of this configuration (`key=value;…`), or the
+    /// reference settings.
+    pub config: String,
+    /// Wall seconds (see module docs for what is timed).
+    pub seconds: f64,
+    /// sqrt(Σ (a − b)²) / sqrt(Σ b²).
+    pub rel_rms: f64,
+    /// Mean |a − b| over the pixels and R, G, B.
+    pub mean_abs: f64,
+    /// Σ a / Σ b − 1.
+    pub bias: f64,
+    /// On the Pareto front of (seconds, rel_rms) over all rows.
+    pub pareto: bool,
+}
+
+/// What [`tradeoff`] measured.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TradeoffOutput {
+    /// Scene file.
+    pub scene: PathBuf,
+    /// Reference file.
+    pub reference: PathBuf,
+    /// Image size.
+    pub width: u32,
+    /// Image height.
+    pub height: u32,
+    /// Pixels compared.
+    pub pixels: u64,
+    /// The reference's expected rel_rms against the truth (module docs).
+    pub noise_floor: f64,
+    /// The reference's attributes (spp, seed, phase, …).
+    pub reference_info: Vec<(String, String)>,
+    /// The scene's values of the swept knobs.
+    pub baseline: Vec<(String, String)>,
+    /// One row per configuration, in sweep order.
+    pub rows: Vec<TradeoffRow>,
+    /// Seconds spent building the cloud, models and optics (not in any row).
+    pub setup_seconds: f64,
+}
+
+/// The reference image's compared quantity, mask and noise.
+pub struct ReferenceImage {
+    /// Σ of the scattered light (main − direct), R, G, B.
+    pub scattered: Layer,
+    /// 1 where the reference's A > threshold.
+    pub mask: Layer,
+    /// Its variance of the mean (layer `var`), R, G, B, if present.
+    pub var: Option<Layer>,
+    /// EXR attributes.
+    pub attributes: Vec<(String, String)>,
+}
+
+fn rgb_of(film: &Film, name: &str, file: &Path) -> Result<[Vec<f32>; 3]> {
+    let l = film.require_layer(name, file)?;
+    let ch = |c: &str| -> Result<Vec<f32>> {
+        let i = l.channel_index(c).ok_or_else(|| {
+            Error::input(
+                file,
+                format!("layer {name:?}"),
+                format!("has no channel {c}"),
+                "pass an image written by cloudref reference",
+            )
+        })?;
+        Ok(l.plane(i).to_vec())
+    };
+    Ok([ch("R")?, ch("G")?, ch("B")?])
+}
+
+fn rgb_layer(w: usize, h: usize, planes: [Vec<f32>; 3]) -> Result<Layer> {
+    let [r, g, b] = planes;
+    let mut data = r;
+    data.extend_from_slice(&g);
+    data.extend_from_slice(&b);
+    Layer::from_planes(DEFAULT_LAYER, &["R", "G", "B"], w, h, data)
+}
+
+/// `main − direct` of a Monte-Carlo film (`direct` missing: taken as 0).
+pub fn mc_scattered(film: &Film, file: &Path) -> Result<Layer> {
+    let mut main = rgb_of(film, DEFAULT_LAYER, file)?;
+    if film.layer_by_name("direct").is_some() {
+        let d = rgb_of(film, "direct", file)?;
+        for (m, d) in main.iter_mut().zip(&d) {
+            for (a, b) in m.iter_mut().zip(d) {
+                *a -= b;
+            }
+        }
+    }
+    rgb_layer(film.width(), film.height(), main)
+}
+
+/// `single + Σ group.*` of a collector render.
+pub fn render_scattered(film: &Film, file: &Path) -> Result<Layer> {
+    let mut acc = rgb_of(film, "single", file)?;
+    for n in ms_group_names() {
+        let g = rgb_of(film, &format!("group.{n}"), file)?;
+        for (m, d) in acc.iter_mut().zip(&g) {
+            for (a, b) in m.iter_mut().zip(d) {
+                *a += b;
+            }
+        }
+    }
+    rgb_layer(film.width(), film.height(), acc)
+}
+
+impl ReferenceImage {
+    /// Reads a reference EXR (written by `cloudref reference`).
+    pub fn read(path: &Path, alpha_threshold: f32) -> Result<ReferenceImage> {
+        let img = read_image(path, PngDomain::Code)?;
+        let film = img.film;
+        let scattered = mc_scattered(&film, path)?;
+        let main = film.require_layer(DEFAULT_LAYER, path)?;
+        let a = main.channel_index("A").ok_or_else(|| {
+            Error::input(
+                path,
+                "main layer",
+                "has no channel A (opacity)",
+                "pass an image written by cloudref reference",
+            )
+        })?;
+        let m: Vec<f32> = main
+            .plane(a)
+            .iter()
+            .map(|v| if *v > alpha_threshold { 1.0 } else { 0.0 })
+            .collect();
+        let mask = Layer::from_planes(DEFAULT_LAYER, &["Y"], film.width(), film.height(), m)?;
+        let var = match film.layer_by_name("var") {
+            Some(_) => Some(rgb_layer(
+                film.width(),
+                film.height(),
+                rgb_of(&film, "var", path)?,
+            )?),
+            None => None,
+        };
+        let attributes = film
+            .attributes()
+            .iter()
+            .map(|(k, v)| (k.clone(), v.clone()))
+            .collect();
+        Ok(ReferenceImage {
+            scattered,
+            mask,
+            var,
+            attributes,
+        })
+    }
+
+    fn attr(&self, k: &str) -> Option<&str> {
+        self.attributes
+            .iter()
+            .find(|(a, _)| a == k)
+            .map(|(_, v)| v.as_str())
+    }
+}
+
+/// Errors of `a` against the reference over its mask: (rel_rms, mean_abs, bias).
+pub fn errors(a: &Layer, r: &ReferenceImage) -> Result<(f64, f64, f64)> {
+    let opts = CompareOptions {
+        flip: FlipMode::Off,
+        percentiles: vec![],
+        ..Default::default()
+    };
+    let c = compare(&CompareInputs::new(a, &r.scattered).mask(&r.mask), &opts)?;
+    let (mut se, mut sb2, mut sa, mut sb, mut mabs) = (0f64, 0f64, 0f64, 0f64, 0f64);
+    for ch in &c.report.channels {
+        se += ch.mse.unwrap_or(0.0) * ch.finite_pairs as f64;
+        mabs += ch.abs.as_ref().map_or(0.0, |s| s.mean);
+    }
+    let m = r.mask.plane(0);
+    for c in 0..3 {
+        for ((&va, &vb), &k) in a.plane(c).iter().zip(r.scattered.plane(c)).zip(m) {
+            if k > 0.5 {
+                sb2 += vb as f64 * vb as f64;
+                sa += va as f64;
+                sb += vb as f64;
+            }
+        }
+    }
+    let nch = c.report.channels.len().max(1) as f64;
+    let rel = if sb2 > 0.0 { (se / sb2).sqrt() } else { 0.0 };
+    let bias = if sb != 0.0 { sa / sb - 1.0 } else { 0.0 };
+    Ok((rel, mabs / nch, bias))
+}
+
+/// Marks each row on the Pareto front of (seconds, rel_rms): no other row
+/// is at least as fast and at least as accurate, and better in one.
+pub fn mark_pareto(rows: &mut [TradeoffRow]) {
+    let pts: Vec<(f64, f64)> = rows.iter().map(|r| (r.seconds, r.rel_rms)).collect();
+    for (i, r) in rows.iter_mut().enumerate() {
+        let (t, e) = pts[i];
+        r.pareto = !pts
+            .iter()
+            .enumerate()
+            .any(|(j, &(tj, ej))| j != i && tj <= t && ej <= e && (tj < t || ej < e));
+    }
+}
+
+struct Config {
+    knob: &'static str,
+    value: String,
+    sets: Vec<(String, String)>,
+}
+
+fn check(s: &TradeoffSettings) -> Result<()> {
+    if let Some(&n) = s.reference_spp.iter().find(|&&n| n < 2) {
+        return Err(Error::arg(
+            "--ref-spp",
+            format!("every value must be ≥ 2 (the reference needs a variance), got {n}"),
+            "e.g. --ref-spp 2,4,16,64",
+        ));
+    }
+    if s.iterations.contains(&0) || s.march_steps.contains(&0) || s.lightmap_resolution.contains(&0)
+    {
+        return Err(Error::arg(
+            "--iterations/--march-steps/--lightmap-resolution",
+            "values must be ≥ 1",
+            "e.g. --iterations 1,2,5,10",
+        ));
+    }
+    if !(s.alpha_threshold.is_finite() && (0.0..1.0).contains(&s.alpha_threshold)) {
+        return Err(Error::arg(
+            "--alpha-threshold",
+            format!("must lie in [0, 1), got {}", s.alpha_threshold),
+            "e.g. 0.01",
+        ));
+    }
+    Ok(())
+}
+
+/// Runs the sweep: `scene_path` loaded with `overrides` (`--set`, plus
+/// `camera.width`/`camera.height` for a size) and
+/// `atmosphere.aerial_perspective = false`, against the reference EXR.
+pub fn tradeoff(
+    scene_path: &Path,
+    overrides: &[(String, String)],
+    reference: &Path,
+    settings: &TradeoffSettings,
+) -> Result<TradeoffOutput> {
+    check(settings)?;
+    let t_setup = std::time::Instant::now();
+    let mut base_sets: Vec<(String, String)> = overrides.to_vec();
+    base_sets.push(("atmosphere.aerial_perspective".into(), "false".into()));
+    let load = |extra: &[(String, String)]| -> Result<Scene> {
+        let all: Vec<(&str, &str)> = base_sets
+            .iter()
+            .chain(extra)
+            .map(|(k, v)| (k.as_str(), v.as_str()))
+            .collect();
+        Scene::load_with_overrides(scene_path, &all)
+    };
+    let base = load(&[])?;
+    let (w, h) = (base.camera.width, base.camera.height);
+    let refimg = ReferenceImage::read(reference, settings.alpha_threshold)?;
+    if (refimg.scattered.width(), refimg.scattered.height()) != (w as usize, h as usize) {
+        return Err(Error::input(
+            reference,
+            "size",
+            format!(
+                "the reference is {}x{} but the scene renders {w}x{h}",
+                refimg.scattered.width(),
+                refimg.scattered.height()
+            ),
+            "pass the same --width/--height (and --set) to tradeoff as to cloudref reference",
+        ));
+    }
+    let pixels = refimg.mask.plane(0).iter().filter(|v| **v > 0.5).count() as u64;
+    if pixels == 0 {
+        return Err(Error::input(
+            reference,
+            "A",
+            format!(
+                "no pixel has opacity above {} (no cloud in view)",
+                settings.alpha_threshold
+            ),
+            "check the reference's scene and size, or lower --alpha-threshold",
+        ));
+    }
+    let noise_floor = match &refimg.var {
+        Some(v) => {
+            let (mut sv, mut sb2) = (0f64, 0f64);
+            let m = refimg.mask.plane(0);
+            for c in 0..3 {
+                for ((&vv, &vb), &k) in v.plane(c).iter().zip(refimg.scattered.plane(c)).zip(m) {
+                    if k > 0.5 {
+                        sv += vv.max(0.0) as f64;
+                        sb2 += vb as f64 * vb as f64;
+                    }
+                }
+            }
+            if sb2 > 0.0 {
+                (sv / sb2).sqrt()
+            } else {
+                0.0
+            }
+        }
+        None => 0.0,
+    };
+    // Configurations, one knob at a time around the scene's values.
+    let r = &base.render;
+    let tname = |t: Transport| match t {
+        Transport::Table => "table",
+        Transport::Fit => "fit",
+    };
+    let onoff = |b: bool| if b { "on" } else { "off" };
+    let baseline = vec![
+        ("iterations".to_string(), r.iterations.to_string()),
+        ("march_steps".to_string(), r.march_steps.to_string()),
+        (
+            "lightmap_resolution".to_string(),
+            r.lightmap_resolution.to_string(),
+        ),
+        ("transport".to_string(), tname(r.transport).to_string()),
+        ("groups".to_string(), onoff(r.groups).to_string()),
+    ];
+    let mut configs = vec![Config {
+        knob: "baseline",
+        value: "scene".into(),
+        sets: vec![],
+    }];
+    let one = |knob: &'static str, key: &str, v: String, shown: String| Config {
+        knob,
+        value: shown,
+        sets: vec![(format!("render.{key}"), v)],
+    };
+    for &v in &settings.iterations {
+        configs.push(one(
+            "iterations",
+            "iterations",
+            v.to_string(),
+            v.to_string(),
+        ));
+    }
+    for &v in &settings.march_steps {
+        configs.push(one(
+            "march_steps",
+            "march_steps",
+            v.to_string(),
+            v.to_string(),
+        ));
+    }
+    for &v in &settings.lightmap_resolution {
+        configs.push(one(
+            "lightmap_resolution",
+            "lightmap_resolution",
+            v.to_string(),
+            v.to_string(),
+        ));
+    }
+    if settings.transport {
+        for t in ["table", "fit"] {
+            configs.push(one("transport", "transport", format!("\"{t}\""), t.into()));
+        }
+    }
+    if settings.groups {
+        for g in [true, false] {
+            configs.push(one("groups", "groups", g.to_string(), onoff(g).into()));
+        }
+    }
+    // Shared, untimed resources.
+    let cloud = CloudGeometry::build_at(&base, base.time)?;
+    let assets = Assets::prepare(&base, settings.table.as_deref())?;
+    let other_model: Option<Arc<dyn CanonicalModel>> = if settings.transport {
+        Some(match base.render.transport {
+            Transport::Table => Arc::new(FitModel::load(&resolve_data(
+                settings.fit.as_deref(),
+                DEFAULT_FIT,
+            ))?),
+            Transport::Fit => Arc::new(TransportTable::load(&resolve_table(
+                settings.table.as_deref(),
+            ))?),
+        })
+    } else {
+        None
+    };
+    let media = if settings.reference_spp.is_empty() {
+        None
+    } else {
+        let truncated = refimg.attr("reference.phase") == Some("mie-truncated-5deg");
+        Some(Media::from_scene(&base, &cloud, truncated)?)
+    };
+    let setup_seconds = t_setup.elapsed().as_secs_f64();
+    let total = configs.len() + settings.reference_spp.len();
+    let bar = if settings.progress {
+        Progress::new(total as u64, "tradeoff")
+    } else {
+        Progress::hidden()
+    };
+    let mut rows: Vec<TradeoffRow> = Vec::with_capacity(total);
+    // Configurations equal to one already measured (the baseline value of a
+    // knob) reuse its measurement: same image, one timing.
+    let mut done: Vec<(String, f64, f64, f64, f64)> = Vec::new();
+    let rs = RenderSettings::default();
+    for c in &configs {
+        let scene = load(&c.sets)?;
+        let key = format!(
+            "{}|{}|{}|{:?}|{}",
+            scene.render.iterations,
+            scene.render.march_steps,
+            scene.render.lightmap_resolution,
+            scene.render.transport,
+            scene.render.groups
+        );
+        let m = match done.iter().find(|d| d.0 == key) {
+            Some(d) => (d.1, d.2, d.3, d.4),
+            None => {
+                let a = if scene.render.transport == base.render.transport {
+                    assets.clone()
+                } else {
+                    Assets {
+                        // Present whenever a transport other than the base's is configured.
+                        model: other_model.clone().ok_or_else(|| {
+                            Error::arg("transport", "no model loaded", "enable the transport knob")
+                        })?,
+                        phase: assets.phase.clone(),
+                    }
+                };
+                let t0 = std::time::Instant::now();
+                let out = render_cloud(&scene, &rs, &a, &cloud)?;
+                let secs = t0.elapsed().as_secs_f64();
+                let img = render_scattered(&out.film, scene_path)?;
+                let (e, ma, b) = errors(&img, &refimg)?;
+                done.push((key, secs, e, ma, b));
+                (secs, e, ma, b)
+            }
+        };
+        rows.push(TradeoffRow {
+            method: "collector".into(),
+            knob: c.knob.into(),
+            value: c.value.clone(),
+            config: c
+                .sets
+                .iter()
+                .map(|(k, v)| format!("{k}={v}"))
+                .collect::<Vec<_>>()
+                .join(";"),
+            seconds: m.0,
+            rel_rms: m.1,
+            mean_abs: m.2,
+            bias: m.3,
+            pareto: false,
+        });
+        bar.inc(1);
+    }
+    if let Some(media) = &media {
+        let ref_seed: u64 = refimg
+            .attr("reference.seed")
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(1);
+        let seed = settings
+            .reference_seed
+            .unwrap_or_else(|| ref_seed.wrapping_add(1));
+        if refimg.attr("reference.seed").is_some() && seed == ref_seed {
+            return Err(Error::arg(
+                "--ref-seed",
+                format!(
+                    "equals the reference's seed {ref_seed}: the estimates would share samples"
+                ),
+                "pick another seed (default: the reference's + 1)",
+            ));
+        }
+        let jitter = refimg.attr("reference.jitter") == Some("true");
+        for &n in &settings.reference_spp {
+            let rset = ReferenceSettings {
+                stop: Stop::Spp(n),
+                seed,
+                truncated: media.truncated,
+                jitter,
+                ..Default::default()
+            };
+            let out = render_reference_with(&base, &cloud, media, &rset)?;
+            let img = mc_scattered(&out.film, scene_path)?;
+            let (e, ma, b) = errors(&img, &refimg)?;
+            rows.push(TradeoffRow {
+                method: "reference".into(),
+                knob: "spp".into(),
+                value: n.to_string(),
+                config: format!(
+                    "spp={n};seed={seed};phase={};jitter={jitter}",
+                    if media.truncated {
+                        "mie-truncated-5deg"
+                    } else {
+                        "mie-full"
+                    }
+                ),
+                seconds: out.seconds,
+                rel_rms: e,
+                mean_abs: ma,
+                bias: b,
+                pareto: false,
+            });
+            bar.inc(1);
+        }
+    }
+    bar.finish();
+    mark_pareto(&mut rows);
+    Ok(TradeoffOutput {
+        scene: scene_path.to_path_buf(),
+        reference: reference.to_path_buf(),
+        width: w,
+        height: h,
+        pixels,
+        noise_floor,
+        reference_info: refimg.attributes.clone(),
+        baseline,
+        rows,
+        setup_seconds,
+    })
+}
+
+/// The CSV: a header and one line per row (`method, knob, value, config,
+/// seconds, rel_rms, mean_abs, bias, pareto`).
+pub fn to_csv(out: &TradeoffOutput) -> String {
+    let mut s = String::from("method,knob,value,config,seconds,rel_rms,mean_abs,bias,pareto\n");
+    for r in &out.rows {
+        s += &format!(
+            "{},{},{},\"{}\",{:.6},{:.6e},{:.6e},{:.6e},{}\n",
+            r.method,
+            r.knob,
+            r.value,
+            r.config.replace('"', "\"\""),
+            r.seconds,
+            r.rel_rms,
+            r.mean_abs,
+            r.bias,
+            r.pareto as u8
+        );
+    }
+    s
+}
+
+/// The Pareto plot: time against relative RMS error, log–log, one curve
+/// per knob (in sweep order) and one for the reference tracer, the front
+/// in black, the reference's noise floor as a grey line.
+pub fn pareto_plot(out: &TradeoffOutput) -> Plot {
+    let mut series = Vec::new();
+    let mut knobs: Vec<(&str, &str)> = Vec::new();
+    for r in &out.rows {
+        if r.knob != "baseline" && !knobs.contains(&(r.method.as_str(), r.knob.as_str())) {
+            knobs.push((r.method.as_str(), r.knob.as_str()));
+        }
+    }
+    for (i, (m, k)) in knobs.iter().enumerate() {
+        let pts: Vec<(f64, f64)> = out
+            .rows
+            .iter()
+            .filter(|r| r.method == *m && r.knob == *k)
+            .map(|r| (r.seconds, r.rel_rms))
+            .collect();
+        let vals: Vec<&str> = out
+            .rows
+            .iter()
+            .filter(|r| r.method == *m && r.knob == *k)
+            .map(|r| r.value.as_str())
+            .collect();
+        series.push(Series {
+            label: if *m == "reference" {
+                format!("reference spp {}", vals.join(","))
+            } else {
+                format!("{k} {}", vals.join(","))
+            },
+            points: pts,
+            color: palette(i),
+            style: Style::LinePoints,
+        });
+    }
+    let mut front: Vec<(f64, f64)> = out
+        .rows
+        .iter()
+        .filter(|r| r.pareto)
+        .map(|r| (r.seconds, r.rel_rms))
+        .collect();
+    front.sort_by(|a, b| a.0.total_cmp(&b.0));
+    front.dedup();
+    series.push(Series {
+        label: "Pareto front".into(),
+        points: front,
+        color: (0, 0, 0),
+        style: Style::Line,
+    });
+    if let Some(b) = out.rows.iter().find(|r| r.knob == "baseline") {
+        series.push(Series {
+            label: "scene settings".into(),
+            points: vec![(b.seconds, b.rel_rms)],
+            color: (0, 0, 0),
+            style: Style::Points,
+        });
+    }
+    if out.noise_floor > 0.0 {
+        let (lo, hi) = out.rows.iter().fold((f64::INFINITY, 0f64), |(l, h), r| {
+            (l.min(r.seconds), h.max(r.seconds))
+        });
+        if lo.is_finite() && hi > 0.0 {
+            series.push(Series {
+                label: "reference noise floor".into(),
+                points: vec![(lo, out.noise_floor), (hi, out.noise_floor)],
+                color: (150, 150, 150),
+                style: Style::Line,
+            });
+        }
+    }
+    let name = out
+        .scene
+        .file_stem()
+        .map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned());
+    Plot {
+        title: format!(
+            "{name} {}x{}: time vs error against {}",
+            out.width,
+            out.height,
+            out.reference
+                .file_name()
+                .map_or_else(String::new, |s| s.to_string_lossy().into_owned())
+        ),
+        x: Axis {
+            label: "wall time, s (this machine)".into(),
+            log: true,
+            range: None,
+        },
+        y: Axis {
+            label: "relative RMS error".into(),
+            log: true,
+            range: None,
+        },
+        series,
+        size: (1000, 700),
+    }
+}
+
+/// Writes `tradeoff.csv`, `tradeoff.png` and `tradeoff.json` into `dir`.
+pub fn write_tradeoff(dir: impl AsRef<Path>, out: &TradeoffOutput) -> Result<Vec<PathBuf>> {
+    let dir = dir.as_ref();
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let csv = dir.join("tradeoff.csv");
+    write_bytes_atomic(&csv, to_csv(out).as_bytes())?;
+    let json = dir.join("tradeoff.json");
+    let text = serde_json::to_string_pretty(out)
+        .map_err(|e| Error::arg("tradeoff.json", e.to_string(), ""))?;
+    write_bytes_atomic(&json, text.as_bytes())?;
+    let png = dir.join("tradeoff.png");
+    write_png(&pareto_plot(out), &png)?;
+    Ok(vec![csv, png, json])
+}

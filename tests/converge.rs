@@ -1,0 +1,281 @@
+//! `cloudref converge` (issue 8): on a tiny cumulus frame, the histograms
+//! count every MS pixel once, their cap part is the render's `iters` AOV,
+//! the converged share and mean lookups equal `RenderStats` exactly, the
+//! raised cap only extends searches stopped by the cap, and every traced
+//! trajectory passes through the render's own search result bit for bit.
+//! The files written hold the same numbers; bad flags exit 2, writing nothing.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+use cloudref::geometry::CloudGeometry;
+use cloudref::render::{kernel, render_cloud, Assets, Frame, RenderOutput, RenderSettings};
+use cloudref::scene::Scene;
+use cloudref::validate::converge::{
+    converge_with, stride_sample, write_converge, ConvergeOutput, ConvergeSettings,
+};
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("cloudref-conv-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+struct Setup {
+    scene: Scene,
+    settings: ConvergeSettings,
+    assets: Assets,
+    cloud: CloudGeometry,
+    out: ConvergeOutput,
+    render: RenderOutput,
+}
+
+/// The cumulus (hypertexture on: searches that take from 1 to the cap
+/// lookups) at 32×24 with a cap of 4, so some searches hit it.
+fn setup() -> &'static Setup {
+    static S: OnceLock<Setup> = OnceLock::new();
+    S.get_or_init(|| {
+        let scene = Scene::load_with_overrides(
+            root().join("scenes/cumulus.toml"),
+            &[
+                ("render.lightmap_resolution", "128"),
+                ("render.distance_field_resolution", "64"),
+                ("render.iterations", "4"),
+            ],
+        )
+        .unwrap();
+        let settings = ConvergeSettings {
+            render: RenderSettings {
+                width: Some(32),
+                height: Some(24),
+                ..Default::default()
+            },
+            samples: 12,
+            cap_factor: 3,
+        };
+        let assets = Assets::prepare(&scene, None).unwrap();
+        let cloud = CloudGeometry::build_at(&scene, scene.time).unwrap();
+        let out = converge_with(&scene, &settings, &assets, &cloud).unwrap();
+        let render = render_cloud(&scene, &settings.render, &assets, &cloud).unwrap();
+        Setup {
+            scene,
+            settings,
+            assets,
+            cloud,
+            out,
+            render,
+        }
+    })
+}
+
+#[test]
+fn histograms_count_every_ms_pixel_and_match_the_render() {
+    let s = setup();
+    let out = &s.out;
+    let st = &s.render.stats;
+    assert_eq!(out.ms_pixels, st.ms_pixels);
+    assert!(
+        out.ms_pixels > 100,
+        "the cloud should cover the frame: {}",
+        out.ms_pixels
+    );
+    assert_eq!((out.cap, out.raised_cap), (4, 12));
+    let iters = s.render.film.layer_by_name("iters").unwrap();
+    let conv = s.render.film.layer_by_name("converged").unwrap();
+    let mut some_capped = false;
+    for (g, gc) in out.groups.iter().enumerate() {
+        assert_eq!(
+            gc.iterations.iter().sum::<u64>(),
+            out.ms_pixels,
+            "{}",
+            gc.group
+        );
+        assert_eq!(gc.iterations_raised.iter().sum::<u64>(), out.ms_pixels);
+        assert_eq!(gc.ratio.total(), out.ms_pixels);
+        assert_eq!(gc.ratio_raised.total(), out.ms_pixels);
+        // Exactly the RenderStats numbers (same sums in the same order).
+        assert_eq!(gc.converged_share, st.converged_share[g], "{}", gc.group);
+        assert_eq!(gc.mean_iterations, st.mean_iterations[g], "{}", gc.group);
+        // The cap histogram is the render's `iters` AOV over MS pixels.
+        let ms: Vec<usize> = (0..iters.plane(0).len())
+            .filter(|&i| iters.plane(0)[i] > 0.0)
+            .collect();
+        for k in 0..=out.cap as usize {
+            let n = ms
+                .iter()
+                .filter(|&&i| iters.plane(g)[i] as usize == k)
+                .count() as u64;
+            assert_eq!(gc.iterations[k], n, "group {} k {k}", gc.group);
+        }
+        let c = ms.iter().filter(|&&i| conv.plane(g)[i] > 0.5).count() as u64;
+        assert_eq!(gc.converged, c);
+        // A search that stopped before the cap stops at the same lookup with
+        // the raised cap; only the capped ones go on.
+        for k in 0..out.cap as usize {
+            assert_eq!(gc.iterations_raised[k], gc.iterations[k], "k {k}");
+        }
+        let at_cap = gc.iterations[out.cap as usize];
+        let beyond: u64 = gc.iterations_raised[out.cap as usize..].iter().sum();
+        assert_eq!(beyond, at_cap);
+        assert!(gc.converged_raised >= gc.converged);
+        // A search capped without converging either converges later or not:
+        // the gain is at most the capped unconverged searches.
+        assert!(gc.converged_raised - gc.converged <= at_cap);
+        assert!(gc.mean_iterations_raised >= gc.mean_iterations);
+        some_capped |= at_cap > 0 && gc.converged < out.ms_pixels;
+    }
+    assert!(
+        some_capped,
+        "a cap of 4 should stop some searches on the cumulus"
+    );
+}
+
+#[test]
+fn trajectories_pass_through_the_renders_search_bit_for_bit() {
+    let s = setup();
+    let out = &s.out;
+    assert_eq!(out.trajectories.len(), 12);
+    let frame = Frame::prepare(&s.scene, &s.settings.render, &s.cloud).unwrap();
+    frame.with_kernel(&s.cloud, &s.assets, |k| {
+        for t in &out.trajectories {
+            let px = kernel::shade_pixel(k, t.x, t.y);
+            assert!(px.has_ms && px.search[0].iterations > 0);
+            assert_eq!(t.p, px.ms_point.to_array());
+            for (g, pts) in t.groups.iter().enumerate() {
+                let r = px.search[g];
+                let n = r.iterations as usize;
+                assert!(pts.len() >= n, "group {g}: {} < {n}", pts.len());
+                for (i, q) in pts.iter().enumerate() {
+                    assert_eq!(q.iteration as usize, i);
+                    assert_eq!(q.ratio, q.step as f64 / q.sigma as f64);
+                    // Only the last point may satisfy the stopping rule.
+                    assert_eq!(q.converged, q.step < out.tolerance * q.sigma);
+                    if i + 1 < pts.len() {
+                        assert!(!q.converged);
+                    }
+                }
+                let q = &pts[n - 1];
+                assert_eq!(q.t.to_bits(), r.t.to_bits());
+                assert_eq!(q.step.to_bits(), r.step.to_bits());
+                assert_eq!(q.sigma.to_bits(), r.sigma.to_bits());
+                assert_eq!(q.d_tau.to_bits(), r.d_tau.to_bits());
+                assert_eq!(q.t_tau.to_bits(), r.t_tau.to_bits());
+                assert_eq!(q.c, r.c.to_array());
+                assert_eq!(q.converged, r.converged);
+                if r.converged {
+                    assert_eq!(pts.len(), n);
+                } else if n == out.cap as usize {
+                    // Capped: the raised cap may continue, never beyond it.
+                    assert!(pts.len() <= out.raised_cap as usize);
+                }
+            }
+        }
+    });
+    // Deterministic stride over the MS pixels, in row-major order.
+    let idx = stride_sample(out.ms_pixels as usize, 12);
+    let mut ms = Vec::new();
+    let iters = s.render.film.layer_by_name("iters").unwrap();
+    for y in 0..out.height {
+        for x in 0..out.width {
+            if iters.get(x as usize, y as usize, 0) > 0.0 {
+                ms.push((x, y));
+            }
+        }
+    }
+    let picked: Vec<(u32, u32)> = idx.iter().map(|&i| ms[i]).collect();
+    let got: Vec<(u32, u32)> = out.trajectories.iter().map(|t| (t.x, t.y)).collect();
+    assert_eq!(got, picked);
+}
+
+#[test]
+fn stride_sample_is_even_distinct_and_bounded() {
+    assert_eq!(stride_sample(10, 5), vec![1, 3, 5, 7, 9]);
+    assert_eq!(stride_sample(3, 10), vec![0, 1, 2]);
+    assert!(stride_sample(0, 4).is_empty());
+    let v = stride_sample(1_000_003, 16);
+    assert!(v.windows(2).all(|w| w[0] < w[1]) && *v.last().unwrap() < 1_000_003);
+}
+
+#[test]
+fn one_and_two_threads_give_the_same_measurement() {
+    let s = setup();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let one = pool
+        .install(|| converge_with(&s.scene, &s.settings, &s.assets, &s.cloud))
+        .unwrap();
+    assert_eq!(one.groups, s.out.groups);
+    assert_eq!(one.trajectories, s.out.trajectories);
+}
+
+#[test]
+fn files_hold_the_measurement() {
+    let s = setup();
+    let dir = tmp("files");
+    let written = write_converge(&dir, &s.out).unwrap();
+    // 3 CSV + summary + 3 histogram plots + 2 × 8 trajectory plots.
+    assert_eq!(written.len(), 4 + 3 + 16);
+    for p in &written {
+        assert!(std::fs::metadata(p).unwrap().len() > 0, "{}", p.display());
+    }
+    let it = std::fs::read_to_string(dir.join("converge_iterations.csv")).unwrap();
+    let lines: Vec<&str> = it.lines().collect();
+    assert_eq!(lines.len(), 1 + s.out.raised_cap as usize + 1);
+    // Column sums of the CSV = MS pixels.
+    let cols = lines[0].split(',').count();
+    assert_eq!(cols, 1 + 16);
+    for c in 1..cols {
+        let sum: u64 = lines[1..]
+            .iter()
+            .map(|l| l.split(',').nth(c).unwrap().parse::<u64>().unwrap())
+            .sum();
+        assert_eq!(sum, s.out.ms_pixels, "column {c}");
+    }
+    let tr = std::fs::read_to_string(dir.join("converge_trajectories.csv")).unwrap();
+    let points: usize = s
+        .out
+        .trajectories
+        .iter()
+        .map(|t| t.groups.iter().map(|g| g.len()).sum::<usize>())
+        .sum();
+    assert_eq!(tr.lines().count(), 1 + points);
+    assert!(!tr.contains("NaN") && !tr.contains("inf"));
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(j["ms_pixels"].as_u64(), Some(s.out.ms_pixels));
+    assert_eq!(
+        j["groups"][0]["converged_share"].as_f64(),
+        Some(s.out.groups[0].converged_share)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn cli_rejects_bad_flags_and_writes_nothing() {
+    let dir = tmp("cli");
+    for args in [
+        vec!["--cap-factor", "0"],
+        vec!["--set", "render.iterations"],
+        vec!["--width", "0"],
+    ] {
+        let o = Command::new(env!("CARGO_BIN_EXE_cloudref"))
+            .arg("converge")
+            .arg(root().join("scenes/slab.toml"))
+            .arg("-o")
+            .arg(&dir)
+            .args(&args)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("error"), "{err}");
+        assert!(!dir.exists(), "{args:?} wrote {}", dir.display());
+    }
+}
