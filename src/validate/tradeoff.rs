@@ -409,6 +409,21 @@ pub fn tradeoff(
         }
         None => 0.0,
     };
+    // The reference-tracer rows' seed must differ from the reference's.
+    let ref_seed: u64 = refimg
+        .attr("reference.seed")
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1);
+    let seed = settings
+        .reference_seed
+        .unwrap_or_else(|| ref_seed.wrapping_add(1));
+    if !settings.reference_spp.is_empty() && seed == ref_seed {
+        return Err(Error::arg(
+            "--ref-seed",
+            format!("equals the reference's seed {ref_seed}: the estimates would share samples"),
+            "pick another seed (default: the reference's + 1)",
+        ));
+    }
     // Configurations, one knob at a time around the scene's values.
     let r = &base.render;
     let tname = |t: Transport| match t {
@@ -556,22 +571,6 @@ pub fn tradeoff(
         bar.inc(1);
     }
     if let Some(media) = &media {
-        let ref_seed: u64 = refimg
-            .attr("reference.seed")
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(1);
-        let seed = settings
-            .reference_seed
-            .unwrap_or_else(|| ref_seed.wrapping_add(1));
-        if refimg.attr("reference.seed").is_some() && seed == ref_seed {
-            return Err(Error::arg(
-                "--ref-seed",
-                format!(
-                    "equals the reference's seed {ref_seed}: the estimates would share samples"
-                ),
-                "pick another seed (default: the reference's + 1)",
-            ));
-        }
         let jitter = refimg.attr("reference.jitter") == Some("true");
         for &n in &settings.reference_spp {
             let rset = ReferenceSettings {
