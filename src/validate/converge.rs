@@ -99,7 +99,7 @@ impl RatioHistogram {
 
     fn add(&mut self, step: f32, sigma: f32) {
         let r = step as f64 / sigma as f64;
-        if !(r > 0.0) || !r.is_finite() {
+        if r.is_nan() || r <= 0.0 || r.is_infinite() {
             // step = 0 (σ is ≥ 1/κ > 0, so r is never NaN from the kernel);
             // a non-finite r would be a kernel defect: count it with the zeros
             // rather than lose the pixel from the total.
@@ -541,7 +541,6 @@ pub fn write_converge(dir: impl AsRef<Path>, out: &ConvergeOutput) -> Result<Vec
     let json = serde_json::to_string_pretty(&summary_json(out))
         .map_err(|e| Error::arg("summary.json", e.to_string(), ""))?;
     put("summary.json", json.into_bytes())?;
-    drop(put);
     // Plots.
     let step_curve = |counts: &[u64], x0: f64, dx: f64| -> Vec<(f64, f64)> {
         // A histogram as a step line: share of the MS pixels per bin.

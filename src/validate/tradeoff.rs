@@ -644,7 +644,13 @@ pub fn to_csv(out: &TradeoffOutput) -> String {
 /// The Pareto plot: time against relative RMS error, log–log, one curve
 /// per knob (in sweep order) and one for the reference tracer, the front
 /// in black, the reference's noise floor as a grey line.
+///
+/// Rows with `rel_rms` above [`PLOT_MAX_REL_RMS`] (a broken configuration,
+/// e.g. a diverging model) stay in the CSV but are not drawn, so they do not
+/// flatten the other curves; the title says how many were left out.
 pub fn pareto_plot(out: &TradeoffOutput) -> Plot {
+    let drawn = |r: &TradeoffRow| r.rel_rms <= PLOT_MAX_REL_RMS;
+    let off_scale = out.rows.iter().filter(|r| !drawn(r)).count();
     let mut series = Vec::new();
     let mut knobs: Vec<(&str, &str)> = Vec::new();
     for r in &out.rows {
@@ -656,15 +662,18 @@ pub fn pareto_plot(out: &TradeoffOutput) -> Plot {
         let pts: Vec<(f64, f64)> = out
             .rows
             .iter()
-            .filter(|r| r.method == *m && r.knob == *k)
+            .filter(|r| r.method == *m && r.knob == *k && drawn(r))
             .map(|r| (r.seconds, r.rel_rms))
             .collect();
         let vals: Vec<&str> = out
             .rows
             .iter()
-            .filter(|r| r.method == *m && r.knob == *k)
+            .filter(|r| r.method == *m && r.knob == *k && drawn(r))
             .map(|r| r.value.as_str())
             .collect();
+        if pts.is_empty() {
+            continue;
+        }
         series.push(Series {
             label: if *m == "reference" {
                 format!("reference spp {}", vals.join(","))
@@ -717,12 +726,17 @@ pub fn pareto_plot(out: &TradeoffOutput) -> Plot {
         .map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned());
     Plot {
         title: format!(
-            "{name} {}x{}: time vs error against {}",
+            "{name} {}x{}: time vs error against {}{}",
             out.width,
             out.height,
             out.reference
                 .file_name()
-                .map_or_else(String::new, |s| s.to_string_lossy().into_owned())
+                .map_or_else(String::new, |s| s.to_string_lossy().into_owned()),
+            if off_scale > 0 {
+                format!(" ({off_scale} off scale, rel RMS > {PLOT_MAX_REL_RMS})")
+            } else {
+                String::new()
+            }
         ),
         x: Axis {
             label: "wall time, s (this machine)".into(),
@@ -738,6 +752,9 @@ pub fn pareto_plot(out: &TradeoffOutput) -> Plot {
         size: (1000, 700),
     }
 }
+
+/// Rows whose relative RMS error exceeds this are left out of the plot.
+pub const PLOT_MAX_REL_RMS: f64 = 100.0;
 
 /// Writes `tradeoff.csv`, `tradeoff.png` and `tradeoff.json` into `dir`.
 pub fn write_tradeoff(dir: impl AsRef<Path>, out: &TradeoffOutput) -> Result<Vec<PathBuf>> {
