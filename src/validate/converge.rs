@@ -275,6 +275,7 @@ pub fn converge_with(
             .iter()
             .filter(|(_, _, o)| o.search[0].iterations > 0)
             .collect();
+        // Frame::lights always puts the sun first: index 0 exists.
         let sun = &k.lights[0];
         let search_raised = |x: u32, y: u32, p: glam::Vec3, g: usize| -> CollectorResult {
             let u = -kernel::camera_ray(&k.camera, x, y);
