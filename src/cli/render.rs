@@ -42,11 +42,26 @@ pub struct Args {
     /// Print a JSON summary instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Compute the scene droplets' RGB phase texture and write it (with its
+    /// parameters) to this file, e.g. data/phase-rgb-default.lut; renders
+    /// only when -o/--exr are given too.
+    #[arg(long, value_name = "FILE")]
+    pub write_phase_lut: Option<PathBuf>,
 }
 
 /// Runs the command.
 pub fn run(a: Args) -> Result<i32> {
     let sets = super::parse_sets(&a.set)?;
+    if let Some(p) = &a.write_phase_lut {
+        let scene = Scene::load_with_overrides(&a.scene, &sets)?;
+        cloudref::render::phase_cache::write(p, &scene.cloud.droplets())?;
+        if !a.json {
+            println!("wrote {}", p.display());
+        }
+        if a.output.is_none() && a.exr.is_none() {
+            return Ok(0);
+        }
+    }
     if a.output.is_none() && a.exr.is_none() {
         return Err(Error::arg(
             "-o/--exr",

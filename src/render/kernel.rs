@@ -18,7 +18,7 @@ use glam::Vec3;
 
 use crate::geometry::bvh::Ray;
 use crate::geometry::CloudGeometry;
-use crate::lightmaps::LightMaps;
+use crate::lightmaps::{LightMaps, TangentSlab};
 use crate::optics::lut::RgbPhaseLut;
 use crate::render::post::{aerial_perspective, AerialParams};
 use crate::transport::{Canonical, CanonicalModel};
@@ -311,66 +311,182 @@ pub fn collector_search_traced<F: FnMut(&SearchStep)>(
     p: Vec3,
     u: Vec3,
     prm: &KernelParams,
-    mut observe: F,
+    observe: F,
+) -> CollectorResult {
+    let start = SearchStart {
+        iteration: 0,
+        c: p,
+        sigma: prm.sigma0,
+        out: CollectorResult::default(),
+    };
+    continue_search(model, maps, to_light, group, p, u, prm, start, observe)
+}
+
+/// Where a collector search (re)starts: iteration index, c_i, σ_i and the
+/// result so far (returned unchanged when the first slab query finds no cloud).
+#[derive(Clone, Copy, Debug)]
+struct SearchStart {
+    iteration: u32,
+    c: Vec3,
+    sigma: f32,
+    out: CollectorResult,
+}
+
+/// The canonical inputs of one tangent slab (steps 2–3 of the search).
+#[derive(Clone, Copy, Debug)]
+struct SlabInputs {
+    frame: (Vec3, Vec3, Vec3),
+    /// d_N = (c′ − p)·N, m (unclamped: the foot of p on the lit face uses it).
+    depth: f32,
+    mu_v: f32,
+    psi_v: f32,
+    d_tau: f32,
+    t_tau: f32,
+}
+
+#[inline]
+fn slab_inputs(slab: &TangentSlab, to_light: Vec3, p: Vec3, u: Vec3, kappa: f32) -> SlabInputs {
+    let frame = slab_frame(slab.normal, to_light);
+    let depth = slab.depth(p);
+    let t_m = slab.thickness.max(0.0);
+    let d_m = depth.clamp(0.0, t_m);
+    let (mu_v, psi_v) = view_angles(u, frame);
+    SlabInputs {
+        frame,
+        depth,
+        mu_v,
+        psi_v,
+        d_tau: d_m * kappa,
+        t_tau: t_m * kappa,
+    }
+}
+
+/// Steps 4–6 of the search: the next collector from the canonical output
+/// `can` at the slab, the step clamp, and the convergence test.
+#[inline]
+fn advance(
+    slab: &TangentSlab,
+    inp: &SlabInputs,
+    can: &Canonical,
+    p: Vec3,
+    sigma: f32,
+    prm: &KernelParams,
+    i: u32,
 ) -> CollectorResult {
     let kappa = prm.kappa;
-    let mut c = p;
-    let mut sigma = prm.sigma0;
-    let mut out = CollectorResult::default();
-    for i in 0..prm.iterations.max(1) {
+    let foot = p + slab.normal * inp.depth;
+    let target = collector_world(foot, can.cx, can.cz, inp.frame, kappa);
+    // Step clamp ‖c_{i+1} − c′_i‖ < σ_i.
+    let delta = target - slab.point;
+    let len = delta.length();
+    let c_next = if len > sigma && len > 0.0 {
+        slab.point + delta * (sigma / len)
+    } else {
+        target
+    };
+    let sigma_next = (can.sigma / kappa).max(1.0 / kappa);
+    let step = (c_next - slab.point).length();
+    CollectorResult {
+        t: if can.t.is_finite() {
+            can.t.max(0.0)
+        } else {
+            0.0
+        },
+        iterations: i + 1,
+        converged: step < prm.tolerance * sigma_next,
+        step,
+        c: c_next,
+        sigma: sigma_next,
+        d_tau: inp.d_tau,
+        t_tau: inp.t_tau,
+    }
+}
+
+/// The search loop from `start` to convergence or the cap.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn continue_search<F: FnMut(&SearchStep)>(
+    model: &dyn CanonicalModel,
+    maps: &LightMaps,
+    to_light: Vec3,
+    group: usize,
+    p: Vec3,
+    u: Vec3,
+    prm: &KernelParams,
+    start: SearchStart,
+    mut observe: F,
+) -> CollectorResult {
+    let mut c = start.c;
+    let mut sigma = start.sigma;
+    let mut out = start.out;
+    for i in start.iteration..prm.iterations.max(1) {
         // Step 2: project c along the light onto the surface filtered at σ.
         let Some(slab) = maps.tangent_slab(c, sigma) else {
             // No cloud on the light ray at this scale: keep the last result.
             break;
         };
-        let frame = slab_frame(slab.normal, to_light);
-        let d_m = slab.depth(p).clamp(0.0, slab.thickness.max(0.0));
-        let t_m = slab.thickness.max(0.0);
-        let (mu_v, psi_v) = view_angles(u, frame);
-        let (d_tau, t_tau) = (d_m * kappa, t_m * kappa);
+        let inp = slab_inputs(&slab, to_light, p, u, prm.kappa);
         // Step 3: the canonical function.
-        let can: Canonical = model.lookup(group + 1, mu_v, psi_v, slab.mu_l, d_tau, t_tau);
-        let foot = p + slab.normal * slab.depth(p);
-        let target = collector_world(foot, can.cx, can.cz, frame, kappa);
-        // Step clamp ‖c_{i+1} − c′_i‖ < σ_i.
-        let delta = target - slab.point;
-        let len = delta.length();
-        let c_next = if len > sigma && len > 0.0 {
-            slab.point + delta * (sigma / len)
-        } else {
-            target
-        };
-        let sigma_next = (can.sigma / kappa).max(1.0 / kappa);
-        let step = (c_next - slab.point).length();
-        out = CollectorResult {
-            t: if can.t.is_finite() {
-                can.t.max(0.0)
-            } else {
-                0.0
-            },
-            iterations: i + 1,
-            converged: false,
-            step,
-            c: c_next,
-            sigma: sigma_next,
-            d_tau,
-            t_tau,
-        };
-        let converged = step < prm.tolerance * sigma_next;
-        out.converged = converged;
+        let can = model.lookup(
+            group + 1,
+            inp.mu_v,
+            inp.psi_v,
+            slab.mu_l,
+            inp.d_tau,
+            inp.t_tau,
+        );
+        out = advance(&slab, &inp, &can, p, sigma, prm, i);
         observe(&SearchStep {
             iteration: i,
             c_in: c,
             sigma_in: sigma,
             result: out,
         });
-        if converged {
+        if out.converged {
             break;
         }
-        c = c_next;
-        sigma = sigma_next;
+        c = out.c;
+        sigma = out.sigma;
     }
     out
+}
+
+/// The 8 groups' collector searches of one light at `p`, bit-identical to
+/// calling [`collector_search`] for each group: the first iteration starts
+/// from the same c₀ = p and σ₀ for every group, so its tangent slab and its
+/// table addressing are computed once (one `lookup_all`), and each group
+/// continues from its own c₁, σ₁.
+#[inline]
+pub fn collector_search_groups(
+    model: &dyn CanonicalModel,
+    maps: &LightMaps,
+    to_light: Vec3,
+    p: Vec3,
+    u: Vec3,
+    prm: &KernelParams,
+) -> [CollectorResult; MS_GROUPS] {
+    let mut res = [CollectorResult::default(); MS_GROUPS];
+    let sigma0 = prm.sigma0;
+    let Some(slab) = maps.tangent_slab(p, sigma0) else {
+        return res;
+    };
+    let inp = slab_inputs(&slab, to_light, p, u, prm.kappa);
+    let all = model.lookup_all(inp.mu_v, inp.psi_v, slab.mu_l, inp.d_tau, inp.t_tau);
+    for (g, r) in res.iter_mut().enumerate() {
+        let out = advance(&slab, &inp, &all[g + 1], p, sigma0, prm, 0);
+        *r = if out.converged || prm.iterations <= 1 {
+            out
+        } else {
+            let start = SearchStart {
+                iteration: 1,
+                c: out.c,
+                sigma: out.sigma,
+                out,
+            };
+            continue_search(model, maps, to_light, g, p, u, prm, start, |_| {})
+        };
+    }
+    res
 }
 
 /// Ground plane shading: Lambert `albedo/π · (E_sun max(0, s_y) T_cloud + E_sky)`,
@@ -432,9 +548,10 @@ pub fn shade_segment(
         let pm = o + dir * (t0 + 0.5 * (x + x_prev));
         let pe = o + dir * (t0 + x);
         let rho = density(k.cloud, pm);
-        let rho_end = density(k.cloud, pe);
         let dtau = kappa * rho * dx;
         if p_found.is_none() {
+            // ρ at the step's end is needed only while p is being searched.
+            let rho_end = density(k.cloud, pe);
             if rho_end >= prm.rho0 {
                 // Linear interpolation of ρ between the two samples.
                 let f = if rho_end > rho_prev {
@@ -447,6 +564,7 @@ pub fn shade_segment(
             } else if rho_end > best.1 {
                 best = (pe, rho_end);
             }
+            rho_prev = rho_end;
         }
         if prm.single_scattering {
             if let Some(s) = sun {
@@ -458,7 +576,6 @@ pub fn shade_segment(
             }
         }
         tau += dtau;
-        rho_prev = rho_end;
         x_prev = x;
         if *trans * (-tau).exp() < MIN_TRANSMITTANCE {
             break;
@@ -480,11 +597,11 @@ pub fn shade_segment(
             out.has_ms = true;
             out.ms_point = p;
             for (li, light) in k.lights.iter().enumerate() {
-                for g in 0..MS_GROUPS {
-                    let r = collector_search(k.model, light.maps, light.to_light, g, p, u, prm);
+                let rs = collector_search_groups(k.model, light.maps, light.to_light, p, u, prm);
+                for (g, r) in rs.iter().enumerate() {
                     out.groups[g] += light.irradiance * (r.t * w);
                     if li == 0 {
-                        out.search[g] = r;
+                        out.search[g] = *r;
                     }
                 }
             }

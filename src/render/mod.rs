@@ -8,6 +8,7 @@
 //! in a fixed order: the output is bit-identical for any thread count.
 
 pub mod kernel;
+pub mod phase_cache;
 pub mod post;
 
 use std::path::{Path, PathBuf};
@@ -63,8 +64,10 @@ pub fn resolve_data(path: Option<&Path>, default: &str) -> PathBuf {
 }
 
 impl Assets {
-    /// Loads the transport model the scene asks for and computes (or loads,
-    /// with `cloud.optics_table`) the RGB phase texture of its droplets.
+    /// Loads the transport model the scene asks for and the RGB phase texture
+    /// of its droplets: from `cloud.optics_table` when set, else the shipped
+    /// `data/phase-rgb-default.lut` when the droplets match it exactly
+    /// (bit-identical to computing it, [`phase_cache`]), else computed.
     pub fn prepare(scene: &Scene, table: Option<&Path>) -> Result<Assets> {
         let model: Arc<dyn CanonicalModel> = match scene.render.transport {
             Transport::Table => Arc::new(TransportTable::load(&resolve_table(table))?),
@@ -93,9 +96,8 @@ impl Assets {
                 ];
                 RgbPhaseLut::new([&t[0], &t[1], &t[2]], w, LUT_SIZE)?
             }
-            None => {
-                RgbPhaseLut::from_optics(&scene.cloud.droplets().rgb_optics()?, true, LUT_SIZE)?
-            }
+            // The shipped texture when the droplets match it exactly, else computed.
+            None => phase_cache::phase_lut(&scene.cloud.droplets(), None)?.0,
         };
         Ok(Assets {
             model,

@@ -569,9 +569,15 @@ impl TransportTable {
         if group >= N_GROUPS {
             return Canonical::default();
         }
-        let (base, w, flip) = self.locate(mu_v, psi_v, mu_l, d_tau, t_tau);
+        let (corners, flip) = self.corners(mu_v, psi_v, mu_l, d_tau, t_tau);
         let mut acc = [0.0f32; 4];
-        self.blend(&base, &w, group, &mut acc);
+        for k in 0..32 {
+            let (e, wt) = (corners.offset[k] + group * 4, corners.weight[k]);
+            let v = &self.values[e..e + 4];
+            for f in 0..4 {
+                acc[f] += wt * v[f];
+            }
+        }
         Canonical {
             t: acc[0],
             cx: acc[1] * flip,
@@ -580,7 +586,9 @@ impl TransportTable {
         }
     }
 
-    /// All 9 groups at once (shares the texel addressing).
+    /// All 9 groups at once (shares the texel addressing; each group's value
+    /// is bit-identical to [`TransportTable::lookup`]: the same weights, the
+    /// same corner order, the 36 contiguous values of a texel blended at once).
     pub fn lookup_all(
         &self,
         mu_v: f32,
@@ -589,19 +597,66 @@ impl TransportTable {
         d_tau: f32,
         t_tau: f32,
     ) -> [Canonical; N_GROUPS] {
-        let (base, w, flip) = self.locate(mu_v, psi_v, mu_l, d_tau, t_tau);
-        let mut out = [Canonical::default(); N_GROUPS];
-        for (g, o) in out.iter_mut().enumerate() {
-            let mut acc = [0.0f32; 4];
-            self.blend(&base, &w, g, &mut acc);
-            *o = Canonical {
-                t: acc[0],
-                cx: acc[1] * flip,
-                cz: acc[2],
-                sigma: acc[3],
-            };
+        const W: usize = N_GROUPS * 4;
+        let (corners, flip) = self.corners(mu_v, psi_v, mu_l, d_tau, t_tau);
+        let mut acc = [0.0f32; W];
+        for k in 0..32 {
+            let (e, wt) = (corners.offset[k], corners.weight[k]);
+            let v: &[f32; W] = self.values[e..e + W]
+                .try_into()
+                .expect("an entry holds N_GROUPS·4 values (layout invariant)");
+            for f in 0..W {
+                acc[f] += wt * v[f];
+            }
         }
-        out
+        std::array::from_fn(|g| Canonical {
+            t: acc[4 * g],
+            cx: acc[4 * g + 1] * flip,
+            cz: acc[4 * g + 2],
+            sigma: acc[4 * g + 3],
+        })
+    }
+
+    /// The 2⁵ corner texels of a lookup: flat offsets (of group 0's first
+    /// value) and weights Π (1 − w_a or w_a), in the corner order of the
+    /// module docs (bit a of the corner index set = upper sample of axis a;
+    /// the weight product taken over a = 0…4 in that order), plus the sign
+    /// applied to c_x.
+    #[inline]
+    fn corners(&self, mu_v: f32, psi_v: f32, mu_l: f32, d_tau: f32, t_tau: f32) -> (Corners, f32) {
+        let (base, w, flip) = self.locate(mu_v, psi_v, mu_l, d_tau, t_tau);
+        let g = &self.header.grid;
+        let n = [g.n_phi_v, g.n_psi, g.n_phi_l, g.n_d, g.n_t];
+        // Strides of `entry` (φ_V fastest), in values.
+        let mut stride = [0usize; 5];
+        let mut s = N_GROUPS * 4;
+        for a in 0..5 {
+            stride[a] = s;
+            s *= n[a];
+        }
+        // Per axis: offset and weight of the lower and the upper sample.
+        let mut lo = [(0usize, 0.0f32); 5];
+        let mut hi = [(0usize, 0.0f32); 5];
+        for a in 0..5 {
+            lo[a] = (base[a] * stride[a], 1.0 - w[a]);
+            hi[a] = ((base[a] + 1).min(n[a] - 1) * stride[a], w[a]);
+        }
+        let mut c = Corners {
+            offset: [0; 32],
+            weight: [0.0; 32],
+        };
+        for corner in 0..32usize {
+            let mut off = 0usize;
+            let mut wt = 1.0f32;
+            for a in 0..5 {
+                let (o, x) = if (corner >> a) & 1 == 1 { hi[a] } else { lo[a] };
+                off += o;
+                wt *= x;
+            }
+            c.offset[corner] = off;
+            c.weight[corner] = wt;
+        }
+        (c, flip)
     }
 
     #[inline]
@@ -628,30 +683,12 @@ impl TransportTable {
         }
         (base, w, flip)
     }
+}
 
-    #[inline]
-    fn blend(&self, base: &[usize; 5], w: &[f32; 5], group: usize, acc: &mut [f32; 4]) {
-        let n = [
-            self.axes[0].n,
-            self.axes[1].n,
-            self.axes[2].n,
-            self.axes[3].n,
-            self.axes[4].n,
-        ];
-        for corner in 0..32usize {
-            let mut idx = [0usize; 5];
-            let mut wt = 1.0f32;
-            for a in 0..5 {
-                let up = (corner >> a) & 1 == 1;
-                idx[a] = (base[a] + up as usize).min(n[a] - 1);
-                wt *= if up { w[a] } else { 1.0 - w[a] };
-            }
-            let e = self.entry(idx[0], idx[1], idx[2], idx[3], idx[4]) + group * 4;
-            for f in 0..4 {
-                acc[f] += wt * self.values[e + f];
-            }
-        }
-    }
+/// The 32 corner texels of one table lookup (see `TransportTable::corners`).
+struct Corners {
+    offset: [usize; 32],
+    weight: [f32; 32],
 }
 
 /// The f16 stored for a standard error: relative (se/T) for T, whose values
