@@ -457,7 +457,7 @@ impl TangentSlab {
 impl LightMaps {
     /// The tangent slab at the light ray through `c`, surface filtered at
     /// `sigma`; `None` where no cloud lies on that ray at that scale.
-    #[inline]
+    #[inline(always)]
     pub fn tangent_slab(&self, c: Vec3, sigma: f32) -> Option<TangentSlab> {
         let l = self.frame.to_light(c);
         let s = self.sample_uv(self.frame.uv(l), self.lod(sigma));

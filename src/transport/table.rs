@@ -242,7 +242,8 @@ impl TableAxis {
         let nm1 = (self.n - 1) as f32;
         let f = ((x - lo) / span * nm1).clamp(0.0, nm1);
         let f = if f.is_nan() { 0.0 } else { f };
-        let i0 = (f.floor() as usize).min(self.n - 2);
+        // f ≥ 0: truncation is floor (and no libm call on x86-64 without SSE4.1).
+        let i0 = (f as usize).min(self.n - 2);
         (i0, f - i0 as f32)
     }
 }
@@ -624,12 +625,27 @@ impl TransportTable {
     /// applied to c_x.
     #[inline]
     fn corners(&self, mu_v: f32, psi_v: f32, mu_l: f32, d_tau: f32, t_tau: f32) -> (Corners, f32) {
+        self.corners_strided(N_GROUPS * 4, mu_v, psi_v, mu_l, d_tau, t_tau)
+    }
+
+    /// [`TransportTable::corners`] for a layout whose φ_V samples are
+    /// `stride0` values apart (then ψ_V, φ_L, d, t, each axis dense).
+    #[inline]
+    fn corners_strided(
+        &self,
+        stride0: usize,
+        mu_v: f32,
+        psi_v: f32,
+        mu_l: f32,
+        d_tau: f32,
+        t_tau: f32,
+    ) -> (Corners, f32) {
         let (base, w, flip) = self.locate(mu_v, psi_v, mu_l, d_tau, t_tau);
         let g = &self.header.grid;
         let n = [g.n_phi_v, g.n_psi, g.n_phi_l, g.n_d, g.n_t];
-        // Strides of `entry` (φ_V fastest), in values.
+        // Strides (φ_V fastest), in values.
         let mut stride = [0usize; 5];
-        let mut s = N_GROUPS * 4;
+        let mut s = stride0;
         for a in 0..5 {
             stride[a] = s;
             s *= n[a];
@@ -641,20 +657,25 @@ impl TransportTable {
             lo[a] = (base[a] * stride[a], 1.0 - w[a]);
             hi[a] = ((base[a] + 1).min(n[a] - 1) * stride[a], w[a]);
         }
+        // Tensor-product expansion, axis by axis: after axis a, entries
+        // 0..2^(a+1) hold the corners of axes 0..=a, and each weight is the
+        // product 1·x₀·x₁·…·x_a taken left to right — the same f32 product,
+        // in the same order, as multiplying the five factors per corner.
         let mut c = Corners {
             offset: [0; 32],
             weight: [0.0; 32],
         };
-        for corner in 0..32usize {
-            let mut off = 0usize;
-            let mut wt = 1.0f32;
-            for a in 0..5 {
-                let (o, x) = if (corner >> a) & 1 == 1 { hi[a] } else { lo[a] };
-                off += o;
-                wt *= x;
+        c.weight[0] = 1.0;
+        let mut len = 1usize;
+        for a in 0..5 {
+            for k in 0..len {
+                let (o, x) = (c.offset[k], c.weight[k]);
+                c.offset[k + len] = o + hi[a].0;
+                c.weight[k + len] = x * hi[a].1;
+                c.offset[k] = o + lo[a].0;
+                c.weight[k] = x * lo[a].1;
             }
-            c.offset[corner] = off;
-            c.weight[corner] = wt;
+            len *= 2;
         }
         (c, flip)
     }
@@ -669,8 +690,13 @@ impl TransportTable {
         t_tau: f32,
     ) -> ([usize; 5], [f32; 5], f32) {
         let phi_v = mu_v.clamp(-1.0, 1.0).acos();
-        // wrap ψ to (−π, π]; the table holds |ψ|, c_x is odd in ψ
-        let psi = psi_v.sin().atan2(psi_v.cos());
+        // wrap ψ to [−π, π] (an atan2 result already is: no sin/cos/atan2
+        // round trip); the table holds |ψ|, c_x is odd in ψ
+        let psi = if psi_v.abs() <= std::f32::consts::PI {
+            psi_v
+        } else {
+            psi_v.sin().atan2(psi_v.cos())
+        };
         let flip = if psi < 0.0 { -1.0 } else { 1.0 };
         let phi_l = mu_l.clamp(0.0, 1.0).acos();
         let t = t_tau.max(1e-30);
