@@ -4,7 +4,10 @@
 use std::path::PathBuf;
 
 use cloudref::film::{write_exr, write_png_srgb8};
-use cloudref::render::{parse_group, render, tonemapped, RenderSettings};
+use cloudref::render::sequence::{
+    check_fps, frame_time, numbered_path, render_sequence, FrameRange, Shard, DEFAULT_FPS,
+};
+use cloudref::render::{check_settings, parse_group, render, tonemapped, Assets, RenderSettings};
 use cloudref::scene::Scene;
 use cloudref::{Error, Result};
 
@@ -34,8 +37,19 @@ pub struct Args {
     #[arg(long)]
     pub table: Option<PathBuf>,
     /// Animation time, seconds (default: the scene's `time`).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "frames")]
     pub time: Option<f32>,
+    /// Render an animation: frames A..B (inclusive; time = frame / fps) to
+    /// numbered files, out.png → out.0001.png, out.exr → out.0001.exr.
+    #[arg(long, value_name = "A..B")]
+    pub frames: Option<String>,
+    /// Frames per second of --frames (default 24).
+    #[arg(long, requires = "frames")]
+    pub fps: Option<f32>,
+    /// With --frames: render only shard i of N (0 ≤ i < N; frames whose
+    /// position in the range is i mod N), for a cluster job array.
+    #[arg(long, value_name = "i/N", requires = "frames")]
+    pub shard: Option<String>,
     /// Override a scene value, e.g. --set render.iterations=5 (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
@@ -83,6 +97,9 @@ pub fn run(a: Args) -> Result<i32> {
         time: a.time,
         progress: !a.json,
     };
+    if let Some(fr) = &a.frames {
+        return run_sequence(&a, &scene, &settings, fr);
+    }
     let t0 = std::time::Instant::now();
     let out = render(&scene, &settings)?;
     let secs = t0.elapsed().as_secs_f64();
@@ -130,6 +147,86 @@ pub fn run(a: Args) -> Result<i32> {
                 out.stats.mean_iterations[g]
             );
         }
+    }
+    Ok(0)
+}
+
+/// `--frames A..B [--fps F] [--shard i/N]`: the shard's frames, each written
+/// to numbered files; one JSON object (or one text line) per frame, then a summary.
+fn run_sequence(a: &Args, scene: &Scene, settings: &RenderSettings, frames: &str) -> Result<i32> {
+    let range = FrameRange::parse(frames)?;
+    let fps = check_fps(a.fps.unwrap_or(DEFAULT_FPS))?;
+    let shard = match &a.shard {
+        Some(s) => Shard::parse(s)?,
+        None => Shard::ALL,
+    };
+    check_settings(scene, settings)?;
+    let list = range.shard(shard);
+    let t0 = std::time::Instant::now();
+    let assets = Assets::prepare(scene, settings.table.as_deref())?;
+    let mut done = Vec::with_capacity(list.len());
+    let mut last = std::time::Instant::now();
+    render_sequence(scene, settings, &assets, &list, fps, |frame, out| {
+        let png = a.output.as_ref().map(|p| numbered_path(p, frame));
+        let exr = a.exr.as_ref().map(|p| numbered_path(p, frame));
+        if let Some(p) = &exr {
+            write_exr(p, &out.film)?;
+        }
+        if let Some(p) = &png {
+            write_png_srgb8(p, &tonemapped(scene, &out.film)?)?;
+        }
+        let secs = last.elapsed().as_secs_f64();
+        last = std::time::Instant::now();
+        let rec = serde_json::json!({
+            "frame": frame,
+            "time": frame_time(frame, fps),
+            "seconds": secs,
+            "cloud_s": out.stats.cloud_s,
+            "maps_s": out.stats.maps_s,
+            "kernel_s": out.stats.kernel_s,
+            "ms_pixels": out.stats.ms_pixels,
+            "converged_share": out.stats.converged_share,
+            "png": png.as_ref().map(|p| p.display().to_string()),
+            "exr": exr.as_ref().map(|p| p.display().to_string()),
+        });
+        if !a.json {
+            println!(
+                "frame {frame} (t = {:.4} s) in {secs:.2} s: {}",
+                frame_time(frame, fps),
+                png.as_ref()
+                    .or(exr.as_ref())
+                    .map(|p| p.display().to_string())
+                    .unwrap_or_default()
+            );
+        }
+        done.push(rec);
+        Ok(())
+    })?;
+    let secs = t0.elapsed().as_secs_f64();
+    if a.json {
+        println!(
+            "{}",
+            serde_json::json!({
+                "scene": a.scene.display().to_string(),
+                "first": range.first,
+                "last": range.last,
+                "fps": fps,
+                "shard": format!("{}/{}", shard.index, shard.count),
+                "seconds": secs,
+                "groups": cloudref::render::ms_group_names(),
+                "frames": done,
+            })
+        );
+    } else {
+        println!(
+            "rendered {} frame(s) of {} ({}..{}, shard {}/{}) in {secs:.2} s",
+            done.len(),
+            a.scene.display(),
+            range.first,
+            range.last,
+            shard.index,
+            shard.count
+        );
     }
     Ok(0)
 }

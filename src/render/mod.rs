@@ -10,6 +10,7 @@
 pub mod kernel;
 pub mod phase_cache;
 pub mod post;
+pub mod sequence;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
