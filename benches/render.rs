@@ -1,11 +1,15 @@
-//! Criterion bench of the renderer on the shipped cumulus (Hypertexture on,
-//! 8 groups, 10 iterations). The paper's size 800×600 takes tens of seconds on
-//! the 2-core dev VM, so the bench renders 200×150 (1/16 of the pixels) and
-//! the 800×600 figure in docs/performance.md comes from `cloudref render`.
-//! Run: `cargo bench --bench render`.
+//! Criterion bench of the renderer at the paper's 800×600 (issue 7):
+//! the shipped cumulus (Hypertexture on, 8 groups, 10 iterations, sun, sky
+//! and ground lights) and the shipped stratocumulus (no Hypertexture). The
+//! cloud (mesh, BVH, distance field) is built once outside the timing; each
+//! iteration builds the three lights' maps and runs the kernel
+//! ([`render_cloud`]), i.e. one frame of a static cloud. Each sample takes
+//! seconds, so the sample size is criterion's minimum (10).
+//! Run: `cargo bench --bench render` (or `-- cumulus` for one scene).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::path::Path;
+use std::time::Duration;
 
 use cloudref::geometry::CloudGeometry;
 use cloudref::render::{render_cloud, Assets, RenderSettings};
@@ -13,19 +17,23 @@ use cloudref::scene::Scene;
 
 fn bench(c: &mut Criterion) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let scene = Scene::load(root.join("scenes/cumulus.toml")).expect("shipped scene");
-    let assets = Assets::prepare(&scene, None).expect("shipped table");
-    let cloud = CloudGeometry::build(&scene).expect("cloud");
-    let settings = RenderSettings {
-        width: Some(200),
-        height: Some(150),
-        ..RenderSettings::default()
-    };
     let mut g = c.benchmark_group("render");
     g.sample_size(10);
-    g.bench_function("cumulus_200x150_maps_and_kernel", |b| {
-        b.iter(|| render_cloud(&scene, &settings, &assets, &cloud).expect("render"))
-    });
+    g.warm_up_time(Duration::from_secs(1));
+    g.measurement_time(Duration::from_secs(20));
+    for name in ["cumulus", "stratocumulus"] {
+        let scene = Scene::load(root.join(format!("scenes/{name}.toml"))).expect("shipped scene");
+        let assets = Assets::prepare(&scene, None).expect("shipped table");
+        let cloud = CloudGeometry::build(&scene).expect("cloud");
+        let settings = RenderSettings {
+            width: Some(800),
+            height: Some(600),
+            ..RenderSettings::default()
+        };
+        g.bench_function(format!("{name}_800x600_maps_and_kernel"), |b| {
+            b.iter(|| render_cloud(&scene, &settings, &assets, &cloud).expect("render"))
+        });
+    }
     g.finish();
 }
 
