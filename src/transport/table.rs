@@ -30,7 +30,9 @@
 //! w = 0). The value is the multilinear blend of the 2⁵ corner texels with
 //! weights Π (1 − w_a or w_a), computed in f32 in the fixed corner order
 //! given by the bits of the corner index (bit a set = upper sample of axis a).
-//! Inputs beyond an axis end are clamped to it. Hardware texture filtering
+//! Inputs beyond an axis end are clamped to it. ψ_V in [−π, π] is used as
+//! given (its sign picks the sign of c_x); a ψ_V outside is first wrapped with
+//! atan2(sin ψ_V, cos ψ_V). Hardware texture filtering
 //! quantises w to 8 bits on most GPUs; a bit-exact port does the blend in
 //! the shader as written here.
 
