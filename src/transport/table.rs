@@ -30,7 +30,9 @@
 //! w = 0). The value is the multilinear blend of the 2⁵ corner texels with
 //! weights Π (1 − w_a or w_a), computed in f32 in the fixed corner order
 //! given by the bits of the corner index (bit a set = upper sample of axis a).
-//! Inputs beyond an axis end are clamped to it. Hardware texture filtering
+//! Inputs beyond an axis end are clamped to it. ψ_V in [−π, π] is used as
+//! given (its sign picks the sign of c_x); a ψ_V outside is first wrapped with
+//! atan2(sin ψ_V, cos ψ_V). Hardware texture filtering
 //! quantises w to 8 bits on most GPUs; a bit-exact port does the blend in
 //! the shader as written here.
 
@@ -242,7 +244,8 @@ impl TableAxis {
         let nm1 = (self.n - 1) as f32;
         let f = ((x - lo) / span * nm1).clamp(0.0, nm1);
         let f = if f.is_nan() { 0.0 } else { f };
-        let i0 = (f.floor() as usize).min(self.n - 2);
+        // f ≥ 0: truncation is floor (and no libm call on x86-64 without SSE4.1).
+        let i0 = (f as usize).min(self.n - 2);
         (i0, f - i0 as f32)
     }
 }
@@ -569,9 +572,15 @@ impl TransportTable {
         if group >= N_GROUPS {
             return Canonical::default();
         }
-        let (base, w, flip) = self.locate(mu_v, psi_v, mu_l, d_tau, t_tau);
+        let (corners, flip) = self.corners(mu_v, psi_v, mu_l, d_tau, t_tau);
         let mut acc = [0.0f32; 4];
-        self.blend(&base, &w, group, &mut acc);
+        for k in 0..32 {
+            let (e, wt) = (corners.offset[k] + group * 4, corners.weight[k]);
+            let v = &self.values[e..e + 4];
+            for f in 0..4 {
+                acc[f] += wt * v[f];
+            }
+        }
         Canonical {
             t: acc[0],
             cx: acc[1] * flip,
@@ -580,7 +589,9 @@ impl TransportTable {
         }
     }
 
-    /// All 9 groups at once (shares the texel addressing).
+    /// All 9 groups at once (shares the texel addressing; each group's value
+    /// is bit-identical to [`TransportTable::lookup`]: the same weights, the
+    /// same corner order, the 36 contiguous values of a texel blended at once).
     pub fn lookup_all(
         &self,
         mu_v: f32,
@@ -589,19 +600,86 @@ impl TransportTable {
         d_tau: f32,
         t_tau: f32,
     ) -> [Canonical; N_GROUPS] {
-        let (base, w, flip) = self.locate(mu_v, psi_v, mu_l, d_tau, t_tau);
-        let mut out = [Canonical::default(); N_GROUPS];
-        for (g, o) in out.iter_mut().enumerate() {
-            let mut acc = [0.0f32; 4];
-            self.blend(&base, &w, g, &mut acc);
-            *o = Canonical {
-                t: acc[0],
-                cx: acc[1] * flip,
-                cz: acc[2],
-                sigma: acc[3],
-            };
+        const W: usize = N_GROUPS * 4;
+        let (corners, flip) = self.corners(mu_v, psi_v, mu_l, d_tau, t_tau);
+        let mut acc = [0.0f32; W];
+        for k in 0..32 {
+            let (e, wt) = (corners.offset[k], corners.weight[k]);
+            let v: &[f32; W] = self.values[e..e + W]
+                .try_into()
+                .expect("an entry holds N_GROUPS·4 values (layout invariant)");
+            for f in 0..W {
+                acc[f] += wt * v[f];
+            }
         }
-        out
+        std::array::from_fn(|g| Canonical {
+            t: acc[4 * g],
+            cx: acc[4 * g + 1] * flip,
+            cz: acc[4 * g + 2],
+            sigma: acc[4 * g + 3],
+        })
+    }
+
+    /// The 2⁵ corner texels of a lookup: flat offsets (of group 0's first
+    /// value) and weights Π (1 − w_a or w_a), in the corner order of the
+    /// module docs (bit a of the corner index set = upper sample of axis a;
+    /// the weight product taken over a = 0…4 in that order), plus the sign
+    /// applied to c_x.
+    #[inline]
+    fn corners(&self, mu_v: f32, psi_v: f32, mu_l: f32, d_tau: f32, t_tau: f32) -> (Corners, f32) {
+        self.corners_strided(N_GROUPS * 4, mu_v, psi_v, mu_l, d_tau, t_tau)
+    }
+
+    /// [`TransportTable::corners`] for a layout whose φ_V samples are
+    /// `stride0` values apart (then ψ_V, φ_L, d, t, each axis dense).
+    #[inline]
+    fn corners_strided(
+        &self,
+        stride0: usize,
+        mu_v: f32,
+        psi_v: f32,
+        mu_l: f32,
+        d_tau: f32,
+        t_tau: f32,
+    ) -> (Corners, f32) {
+        let (base, w, flip) = self.locate(mu_v, psi_v, mu_l, d_tau, t_tau);
+        let g = &self.header.grid;
+        let n = [g.n_phi_v, g.n_psi, g.n_phi_l, g.n_d, g.n_t];
+        // Strides (φ_V fastest), in values.
+        let mut stride = [0usize; 5];
+        let mut s = stride0;
+        for a in 0..5 {
+            stride[a] = s;
+            s *= n[a];
+        }
+        // Per axis: offset and weight of the lower and the upper sample.
+        let mut lo = [(0usize, 0.0f32); 5];
+        let mut hi = [(0usize, 0.0f32); 5];
+        for a in 0..5 {
+            lo[a] = (base[a] * stride[a], 1.0 - w[a]);
+            hi[a] = ((base[a] + 1).min(n[a] - 1) * stride[a], w[a]);
+        }
+        // Tensor-product expansion, axis by axis: after axis a, entries
+        // 0..2^(a+1) hold the corners of axes 0..=a, and each weight is the
+        // product 1·x₀·x₁·…·x_a taken left to right — the same f32 product,
+        // in the same order, as multiplying the five factors per corner.
+        let mut c = Corners {
+            offset: [0; 32],
+            weight: [0.0; 32],
+        };
+        c.weight[0] = 1.0;
+        let mut len = 1usize;
+        for a in 0..5 {
+            for k in 0..len {
+                let (o, x) = (c.offset[k], c.weight[k]);
+                c.offset[k + len] = o + hi[a].0;
+                c.weight[k + len] = x * hi[a].1;
+                c.offset[k] = o + lo[a].0;
+                c.weight[k] = x * lo[a].1;
+            }
+            len *= 2;
+        }
+        (c, flip)
     }
 
     #[inline]
@@ -614,8 +692,13 @@ impl TransportTable {
         t_tau: f32,
     ) -> ([usize; 5], [f32; 5], f32) {
         let phi_v = mu_v.clamp(-1.0, 1.0).acos();
-        // wrap ψ to (−π, π]; the table holds |ψ|, c_x is odd in ψ
-        let psi = psi_v.sin().atan2(psi_v.cos());
+        // wrap ψ to [−π, π] (an atan2 result already is: no sin/cos/atan2
+        // round trip); the table holds |ψ|, c_x is odd in ψ
+        let psi = if psi_v.abs() <= std::f32::consts::PI {
+            psi_v
+        } else {
+            psi_v.sin().atan2(psi_v.cos())
+        };
         let flip = if psi < 0.0 { -1.0 } else { 1.0 };
         let phi_l = mu_l.clamp(0.0, 1.0).acos();
         let t = t_tau.max(1e-30);
@@ -628,30 +711,12 @@ impl TransportTable {
         }
         (base, w, flip)
     }
+}
 
-    #[inline]
-    fn blend(&self, base: &[usize; 5], w: &[f32; 5], group: usize, acc: &mut [f32; 4]) {
-        let n = [
-            self.axes[0].n,
-            self.axes[1].n,
-            self.axes[2].n,
-            self.axes[3].n,
-            self.axes[4].n,
-        ];
-        for corner in 0..32usize {
-            let mut idx = [0usize; 5];
-            let mut wt = 1.0f32;
-            for a in 0..5 {
-                let up = (corner >> a) & 1 == 1;
-                idx[a] = (base[a] + up as usize).min(n[a] - 1);
-                wt *= if up { w[a] } else { 1.0 - w[a] };
-            }
-            let e = self.entry(idx[0], idx[1], idx[2], idx[3], idx[4]) + group * 4;
-            for f in 0..4 {
-                acc[f] += wt * self.values[e + f];
-            }
-        }
-    }
+/// The 32 corner texels of one table lookup (see `TransportTable::corners`).
+struct Corners {
+    offset: [usize; 32],
+    weight: [f32; 32],
 }
 
 /// The f16 stored for a standard error: relative (se/T) for T, whose values
