@@ -2,7 +2,8 @@
 //! at 512², by rasterisation (the default for meshes) and by one BVH ray per
 //! texel (the reference), the pyramid alone, and the renderer's queries.
 //!
-//! Run: `cargo bench --bench lightmaps` (numbers in docs/performance.md).
+//! Run: `cargo bench --bench lightmaps` (numbers in docs/performance.md);
+//! the Hypertexture builds alone: `cargo bench --bench lightmaps -- cumulus_toml`.
 
 use cloudref::geometry::generate::{cumulus, CumulusParams};
 use cloudref::geometry::Bvh;
@@ -106,6 +107,21 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("build_cumulus_toml_512_hypertexture", |b| {
         b.iter(|| black_box(LightMaps::build_cloud(&cloud, scene.sun.to_sun(), &set).unwrap()))
+    });
+    // The other two lights of a frame (paper §8.1): sky from above, ground
+    // from below, and the whole per-frame set.
+    g.bench_function("build_cumulus_toml_512_sky", |b| {
+        b.iter(|| black_box(LightMaps::build_cloud(&cloud, Vec3::Y, &set).unwrap()))
+    });
+    g.bench_function("build_cumulus_toml_512_ground", |b| {
+        b.iter(|| black_box(LightMaps::build_cloud(&cloud, -Vec3::Y, &set).unwrap()))
+    });
+    g.bench_function("build_cumulus_toml_512_three_lights", |b| {
+        b.iter(|| {
+            black_box(LightMaps::build_cloud(&cloud, scene.sun.to_sun(), &set).unwrap());
+            black_box(LightMaps::build_cloud(&cloud, Vec3::Y, &set).unwrap());
+            black_box(LightMaps::build_cloud(&cloud, -Vec3::Y, &set).unwrap())
+        })
     });
     g.finish();
 }

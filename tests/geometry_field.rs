@@ -216,3 +216,125 @@ fn update_time_moves_only_the_noise_of_a_static_cloud() {
     assert_ne!(g.density(p), before);
     assert!(!CloudGeometry::mesh_is_animated(&s));
 }
+
+/// `DistanceField::sample` (with its one-brick fast path) against the GPU
+/// rule written out over `texel()`: texel centres at i + ½, clamp-to-edge,
+/// trilinear x then y then z, bit for bit, including points that straddle
+/// bricks, the grid's edges and far outside it.
+#[test]
+fn distance_sample_is_the_texel_rule_bit_for_bit() {
+    let df = sphere_field(64);
+    let (o, v, n) = (df.origin(), df.voxel(), df.dims().as_ivec3());
+    let rule = |p: Vec3| -> f32 {
+        let x = ((p - o) / v - Vec3::splat(0.5)).clamp(Vec3::splat(-2.0), n.as_vec3() + 1.0);
+        let i0 = x.floor().as_ivec3();
+        let f = x - i0.as_vec3();
+        let c = |i: glam::IVec3| i.clamp(glam::IVec3::ZERO, n - 1).as_uvec3();
+        let (a, b) = (c(i0), c(i0 + 1));
+        let t = |i: u32, j: u32, k: u32| df.texel(i, j, k);
+        let l = |p: f32, q: f32, w: f32| p + (q - p) * w;
+        let c00 = l(t(a.x, a.y, a.z), t(b.x, a.y, a.z), f.x);
+        let c10 = l(t(a.x, b.y, a.z), t(b.x, b.y, a.z), f.x);
+        let c01 = l(t(a.x, a.y, b.z), t(b.x, a.y, b.z), f.x);
+        let c11 = l(t(a.x, b.y, b.z), t(b.x, b.y, b.z), f.x);
+        l(l(c00, c10, f.y), l(c01, c11, f.y), f.z)
+    };
+    let mut rng = Rng::new(21);
+    let (mut one_brick, mut straddle) = (0, 0);
+    for k in 0..40_000 {
+        let p = if k % 2 == 0 {
+            ball(&mut rng, R + 8.0 * v)
+        } else {
+            // On brick faces (texel centre planes 7.5, 15.5, … voxels from the origin).
+            let q = ball(&mut rng, R + 8.0 * v);
+            let g = ((q - o) / (8.0 * v)).round() * (8.0 * v) + o - Vec3::splat(0.5 * v);
+            Vec3::new(g.x + rng.f32() * 1e-3 * v, q.y, q.z)
+        };
+        let x = (p - o) / v - Vec3::splat(0.5);
+        if (x.floor().as_ivec3() / 8) == ((x.floor().as_ivec3() + 1) / 8) {
+            one_brick += 1;
+        } else {
+            straddle += 1;
+        }
+        assert_eq!(df.sample(p).to_bits(), rule(p).to_bits(), "at {p}");
+    }
+    for p in [
+        Vec3::splat(-1e6),
+        Vec3::splat(1e6),
+        o,
+        o + df.dims().as_vec3() * v,
+    ] {
+        assert_eq!(df.sample(p).to_bits(), rule(p).to_bits(), "at {p}");
+    }
+    assert!(
+        one_brick > 1000 && straddle > 1000,
+        "{one_brick} {straddle}"
+    );
+}
+
+/// The light-map march's cheap test: a `Some` is `density(p)` bit for bit, a
+/// `None` only where `density(p) ≤ ρ0`, for iso-values across [0, 1] and
+/// beyond, several amplitudes and sharpnesses; and it does skip work.
+#[test]
+fn lazy_density_test_is_exact_and_conservative() {
+    let field = sphere_field(48);
+    let mut rng = Rng::new(33);
+    let pts: Vec<Vec3> = (0..4000)
+        .map(|_| {
+            // Mostly in the layer, where the noise is evaluated.
+            let dir = (ball(&mut rng, 1.0) - C).normalize_or(Vec3::X);
+            C + dir * (R + 2.0 - rng.f32() * (H + 6.0))
+        })
+        .collect();
+    for (amplitude, sharpness, octaves) in
+        [(1.0, 6.0, 4), (0.3, 6.0, 4), (2.0, 40.0, 6), (1.0, 0.5, 1)]
+    {
+        let ht = Hypertexture::new(
+            field.clone(),
+            HypertextureParams {
+                depth: H,
+                frequency: 0.05,
+                octaves,
+                amplitude,
+                sharpness,
+                seed: 5,
+                offset: Vec3::new(3.0, -1.0, 2.0),
+            },
+        );
+        for rho0 in [
+            -0.1f32, 0.0, 1e-4, 0.05, 0.3, 0.5, 0.7, 0.95, 0.9999, 1.0, 1.5,
+        ] {
+            let key = ht.iso_bound(rho0);
+            let mut skipped = 0;
+            for &p in &pts {
+                let exact = ht.density(p);
+                match ht.density_if_above(p, key) {
+                    Some(v) => assert_eq!(v.to_bits(), exact.to_bits(), "{p} ρ0 {rho0}"),
+                    None => {
+                        assert!(exact <= rho0, "ρ(p) = {exact} > ρ0 = {rho0} at {p}");
+                        skipped += 1;
+                    }
+                }
+            }
+            if rho0 < 0.0 {
+                assert_eq!(skipped, 0);
+            }
+            if rho0 >= 1.0 {
+                // Every layer point is skipped (no noise evaluated); outside
+                // and core points return their exact 0 or 1.
+                let layer = pts
+                    .iter()
+                    .filter(|&&p| {
+                        let s = ht.field().sample(p) * (1.0 / H);
+                        s > 0.0 && s < 1.0
+                    })
+                    .count();
+                assert!(layer > pts.len() / 2);
+                assert_eq!(skipped, layer);
+            }
+            if amplitude == 1.0 && sharpness == 6.0 && rho0 == 0.5 {
+                assert!(skipped > pts.len() / 5, "skipped {skipped}");
+            }
+        }
+    }
+}

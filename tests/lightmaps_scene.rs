@@ -28,6 +28,26 @@ fn cumulus_scene_hypertexture_zmin_is_the_iso_surface_below_the_mesh() {
     let set = LightMapSettings::from_scene(&scene).unwrap();
     assert_eq!((set.width, set.height), (96, 96));
     let ht = LightMaps::build_cloud(&cloud, to_sun, &set).unwrap();
+    // The build's march skips samples known to be ≤ ρ0; the plain march (a
+    // closure density: every sample evaluated) gives the same bits.
+    let every = |p: Vec3| h.density(p);
+    let naive = cloudref::lightmaps::Hypertexture {
+        density: &every,
+        ..march
+    };
+    let reference =
+        LightMaps::build_mesh(&cloud.mesh, to_sun, &set, NormalMode::Smooth, Some(&naive)).unwrap();
+    assert_eq!(ht.crossings(), reference.crossings());
+    assert_eq!(ht.stats(), reference.stats());
+    let bits = |m: &LightMaps| -> Vec<u32> {
+        m.pyramid()
+            .level(0)
+            .texels
+            .iter()
+            .flat_map(|t| t.map(f32::to_bits))
+            .collect()
+    };
+    assert!(bits(&ht) == bits(&reference), "fast march ≠ plain march");
     let plain = LightMaps::build_mesh(&cloud.mesh, to_sun, &set, NormalMode::Smooth, None).unwrap();
     assert_eq!(ht.frame(), plain.frame());
     let f = *ht.frame();
@@ -130,4 +150,120 @@ fn cumulus_512_hypertexture_march_cost() {
     // Same maps as the uncounted build.
     let plain = LightMaps::build_cloud(&cloud, scene.sun.to_sun(), &set).unwrap();
     assert_eq!(plain.pyramid().level(0), maps.pyramid().level(0));
+}
+
+/// User CPU seconds of this process so far (`/proc/self/stat` field 14, in
+/// clock ticks of 10 ms; 0 where /proc is unavailable).
+fn user_cpu_s() -> f64 {
+    std::fs::read_to_string("/proc/self/stat")
+        .ok()
+        .and_then(|s| {
+            let rest = s.rsplit_once(')')?.1.to_string();
+            rest.split_whitespace().nth(11)?.parse::<f64>().ok()
+        })
+        .map_or(0.0, |ticks| ticks / 100.0)
+}
+
+/// User CPU time of the three per-frame light-map builds of the shipped
+/// scene at 512² (sun, sky toward +y, ground toward −y), the figure quoted in
+/// docs/performance.md. Run on one thread so CPU time is the work:
+/// `RAYON_NUM_THREADS=1 cargo test --release --test lightmaps_scene -- --ignored --nocapture build_cost`.
+#[test]
+#[ignore]
+fn cumulus_512_three_light_build_cost() {
+    let scene = Scene::load(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/cumulus.toml")).unwrap();
+    let cloud = CloudGeometry::build(&scene).unwrap();
+    let set = LightMapSettings::from_scene(&scene).unwrap();
+    let reps = 3;
+    for (name, dir) in [
+        ("sun", scene.sun.to_sun()),
+        ("sky (+y)", Vec3::Y),
+        ("ground (−y)", -Vec3::Y),
+    ] {
+        let plain_t0 = user_cpu_s();
+        for _ in 0..reps {
+            std::hint::black_box(
+                LightMaps::build_mesh(&cloud.mesh, dir, &set, NormalMode::Smooth, None).unwrap(),
+            );
+        }
+        let t0 = user_cpu_s();
+        let mut covered = 0;
+        for _ in 0..reps {
+            covered = LightMaps::build_cloud(&cloud, dir, &set)
+                .unwrap()
+                .stats()
+                .covered;
+        }
+        let t1 = user_cpu_s();
+        println!(
+            "{name}: build_cloud {:.1} ms user CPU per build (mesh raster alone {:.1} ms), {covered} covered texels",
+            (t1 - t0) * 1e3 / reps as f64,
+            (t0 - plain_t0) * 1e3 / reps as f64
+        );
+    }
+}
+
+/// One build of each of the three per-frame light maps of the shipped scene
+/// at 512², on the calling thread (a one-thread pool that uses it), for an
+/// instruction count that the machine's load cannot disturb:
+/// `valgrind --tool=callgrind --callgrind-out-file=cg.out target/release/deps/lightmaps_scene-HASH --ignored build_once`
+/// then `callgrind_annotate --inclusive=yes cg.out | grep build_cloud`.
+#[test]
+#[ignore]
+fn cumulus_512_three_light_build_once() {
+    let scene = Scene::load(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/cumulus.toml")).unwrap();
+    let cloud = CloudGeometry::build(&scene).unwrap();
+    let set = LightMapSettings::from_scene(&scene).unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .use_current_thread()
+        .build()
+        .unwrap();
+    pool.install(|| {
+        for dir in [scene.sun.to_sun(), Vec3::Y, -Vec3::Y] {
+            let m = LightMaps::build_cloud(&cloud, dir, &set).unwrap();
+            assert!(m.stats().covered > 100_000);
+        }
+    });
+}
+
+/// `build_cloud_pair` gives exactly the two `build_cloud` calls of the sky
+/// (+y) and ground (−y) lights: frames, crossings, stats and every pyramid
+/// level bit for bit.
+#[test]
+fn sky_and_ground_pair_is_the_two_single_builds_bit_for_bit() {
+    let scene = Scene::load_with_overrides(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/cumulus.toml"),
+        &[
+            ("render.distance_field_resolution", "64"),
+            ("render.lightmap_resolution", "80"),
+        ],
+    )
+    .unwrap();
+    let cloud = CloudGeometry::build(&scene).unwrap();
+    let set = LightMapSettings::from_scene(&scene).unwrap();
+    let (sky, ground) = LightMaps::build_cloud_pair(&cloud, Vec3::Y, &set).unwrap();
+    for (pair, dir) in [(&sky, Vec3::Y), (&ground, -Vec3::Y)] {
+        let single = LightMaps::build_cloud(&cloud, dir, &set).unwrap();
+        assert_eq!(pair.frame(), single.frame());
+        assert_eq!(pair.frame().to_sun, dir);
+        assert_eq!(pair.crossings(), single.crossings());
+        assert_eq!(pair.stats(), single.stats());
+        assert!(single.stats().covered > 1000, "{:?}", single.stats());
+        assert_eq!(pair.pyramid().len(), single.pyramid().len());
+        for l in 0..single.pyramid().len() {
+            let bits = |m: &LightMaps| -> Vec<u32> {
+                m.pyramid()
+                    .level(l)
+                    .texels
+                    .iter()
+                    .flat_map(|t| t.map(f32::to_bits))
+                    .collect()
+            };
+            assert!(bits(pair) == bits(&single), "level {l} differs");
+        }
+    }
+    // The two maps see the cloud from opposite sides: the sky's first entry
+    // is the top, the ground's the flat base.
+    assert_ne!(sky.frame().z_axis, ground.frame().z_axis);
 }

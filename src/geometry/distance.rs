@@ -418,8 +418,30 @@ impl DistanceField {
         let n = self.dims.as_ivec3() - 1;
         let i0 = i0s.clamp(glam::IVec3::ZERO, n).as_uvec3();
         let i1 = (i0s + 1).clamp(glam::IVec3::ZERO, n).as_uvec3();
-        let t = |a: u32, b: u32, c: u32| self.texel(a, b, c);
         let lerp = |a: f32, b: f32, w: f32| a + (b - a) * w;
+        // Fast path (7 lookups in 8 per axis): all 8 texels in one brick, so
+        // one brick-table read. A constant brick returns its value directly:
+        // the trilinear blend of 8 equal values c is c bit for bit
+        // (c + (c − c)·w = c + 0 = c for finite w and c ≠ 0), so both paths
+        // give the same bits.
+        let (b0, b1) = (i0 / BRICK, i1 / BRICK);
+        if b0 == b1 {
+            let b = b0.x + self.bdims.x * (b0.y + self.bdims.y * b0.z);
+            let slot = match self.table[b as usize] {
+                CORE => return self.depth,
+                OUTSIDE => return self.outside,
+                s => s as usize * BRICK_TEXELS,
+            };
+            let data = &self.data[slot..slot + BRICK_TEXELS];
+            let (l0, l1) = (i0 % BRICK, i1 % BRICK);
+            let t = |a: u32, b: u32, c: u32| data[((c * BRICK + b) * BRICK + a) as usize];
+            let c00 = lerp(t(l0.x, l0.y, l0.z), t(l1.x, l0.y, l0.z), f.x);
+            let c10 = lerp(t(l0.x, l1.y, l0.z), t(l1.x, l1.y, l0.z), f.x);
+            let c01 = lerp(t(l0.x, l0.y, l1.z), t(l1.x, l0.y, l1.z), f.x);
+            let c11 = lerp(t(l0.x, l1.y, l1.z), t(l1.x, l1.y, l1.z), f.x);
+            return lerp(lerp(c00, c10, f.y), lerp(c01, c11, f.y), f.z);
+        }
+        let t = |a: u32, b: u32, c: u32| self.texel(a, b, c);
         let c00 = lerp(t(i0.x, i0.y, i0.z), t(i1.x, i0.y, i0.z), f.x);
         let c10 = lerp(t(i0.x, i1.y, i0.z), t(i1.x, i1.y, i0.z), f.x);
         let c01 = lerp(t(i0.x, i0.y, i1.z), t(i1.x, i0.y, i1.z), f.x);

@@ -27,7 +27,7 @@
 use glam::Vec3;
 
 use super::distance::DistanceField;
-use super::noise::Perlin;
+use super::noise::{fbm_norm, Perlin};
 
 /// Parameters of the density formula (module docs), in the units given there.
 #[derive(Clone, Debug, PartialEq)]
@@ -57,6 +57,8 @@ pub struct Hypertexture {
     inv_depth: f32,
     s_lo: f32,
     inv_range: f32,
+    /// `1 / fbm_norm(octaves)` (1 for no octaves), for the lazy bound.
+    inv_norm: f32,
 }
 
 #[inline(always)]
@@ -75,6 +77,7 @@ impl Hypertexture {
             inv_depth: 1.0 / params.depth,
             s_lo,
             inv_range: 1.0 / (s_hi - s_lo),
+            inv_norm: 1.0 / fbm_norm(params.octaves).max(1.0),
             field,
             params,
         }
@@ -134,4 +137,74 @@ impl Hypertexture {
     pub fn density(&self, p: Vec3) -> f32 {
         self.density_from_distance(p, self.field.sample(p))
     }
+
+    /// The bound `u_b` that [`Hypertexture::density_if_above`] tests against
+    /// for the iso-value `rho0`: every `u < u_b` gives `ρ = S(u) ≤ ρ0`
+    /// (module docs for u and S). Computed once per march.
+    ///
+    /// `u_b = S⁻¹(ρ0) − ISO_MARGIN` with `S⁻¹(ρ) = L⁻¹(L(−k/2) + ρ·(L(k/2) −
+    /// L(−k/2))) / k`, `L⁻¹(y) = ln(y / (1 − y))`, in f64. The margin
+    /// [`ISO_MARGIN`] (10⁻³ in u, the depth fraction: 0.1 m of D for h = 100 m)
+    /// is orders of magnitude above the f32 rounding of u and of S (≲ 10⁻⁶),
+    /// so the test never calls a sample below ρ0 that the f32 evaluation of
+    /// [`Hypertexture::density`] would put above it. `ρ0 ≥ 1` gives +∞
+    /// (ρ ≤ 1 ≤ ρ0 everywhere), `ρ0 < 0`, NaN or a sharpness that is not a
+    /// positive finite number give −∞ (no test: every sample is evaluated).
+    pub fn iso_bound(&self, rho0: f32) -> f32 {
+        let k = self.params.sharpness as f64;
+        if !(rho0 >= 0.0 && k > 0.0 && k.is_finite() && self.params.amplitude.is_finite()) {
+            return f32::NEG_INFINITY;
+        }
+        if rho0 >= 1.0 {
+            return f32::INFINITY;
+        }
+        let l = |x: f64| 1.0 / (1.0 + (-x).exp());
+        let (lo, hi) = (l(-0.5 * k), l(0.5 * k));
+        let y = lo + rho0 as f64 * (hi - lo);
+        let u = (y / (1.0 - y)).ln() / k;
+        if !u.is_finite() {
+            return f32::NEG_INFINITY;
+        }
+        (u - ISO_MARGIN as f64) as f32
+    }
+
+    /// ρ(p) when it may exceed the iso-value whose [`Hypertexture::iso_bound`]
+    /// is `u_bound`; `None` when `ρ(p) ≤ ρ0` is certain. A `Some` value is
+    /// [`Hypertexture::density`]`(p)` bit for bit (it may be ≤ ρ0 too).
+    ///
+    /// Why it is cheaper: the fBm is summed octave by octave
+    /// ([`Perlin::fbm_until`]) and stops as soon as even the largest value the
+    /// remaining octaves could add (each octave is clamped to [−1, 1]) keeps
+    /// u below `u_bound`: with the partial sum `P` and the remaining weight
+    /// `R` (both divided by the fBm norm), `u ≤ s − ½ + c·P + |c|·R`,
+    /// `c = a·(1 − s)`. Near the mesh surface (s small) one or two octaves
+    /// usually settle it. This is the light-map Zmin march's test (it needs
+    /// exact values only at the two samples around the crossing); the
+    /// renderer, which needs ρ itself, calls [`Hypertexture::density`].
+    #[inline]
+    pub fn density_if_above(&self, p: Vec3, u_bound: f32) -> Option<f32> {
+        let d = self.field.sample(p);
+        let s = d * self.inv_depth;
+        if s <= 0.0 {
+            return Some(0.0);
+        }
+        if s >= 1.0 {
+            return Some(1.0);
+        }
+        let base = s - 0.5;
+        let c = self.params.amplitude * (1.0 - s);
+        let c_norm = c * self.inv_norm;
+        let c_abs_norm = c.abs() * self.inv_norm;
+        let n = self.noise.fbm_until(
+            (p - self.params.offset) * self.params.frequency,
+            self.params.octaves,
+            |sum, rest| base + c_norm * sum + c_abs_norm * rest < u_bound,
+        )?;
+        // The expression of `density_from_distance`, operation for operation.
+        let u = s - 0.5 + self.params.amplitude * (1.0 - s) * n;
+        Some(self.sigmoid(u))
+    }
 }
+
+/// The safety margin of [`Hypertexture::iso_bound`], in units of u.
+pub const ISO_MARGIN: f32 = 1e-3;

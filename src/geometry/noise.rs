@@ -26,7 +26,7 @@
 //! The normalisation keeps fbm in [−1, 1]; its standard deviation for 4 octaves
 //! is about 0.2 (measured in the tests).
 
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 
 use crate::rng::Rng;
 
@@ -36,6 +36,37 @@ pub const FBM_GAIN: f32 = 0.5;
 pub const FBM_LACUNARITY: f32 = 2.0;
 /// Offset added to the position of octave k (times k), lattice units.
 pub const FBM_OCTAVE_OFFSET: Vec3 = Vec3::new(19.19, 33.07, 47.13);
+
+/// The 12 cube-edge gradients by component, indexed by `hash & 15` (12..15
+/// repeat four of them): the noise crate's `perlin_3d` table
+/// `[1,1,0], [−1,1,0], [1,−1,0], [−1,−1,0], [1,0,1], [−1,0,1], [1,0,−1],
+/// [−1,0,−1], [0,1,1], [0,−1,1], [0,1,−1], [0,−1,−1], [1,1,0], [−1,1,0],
+/// [0,−1,1], [0,−1,−1]`.
+const GRAD_X: [f32; 16] = [
+    1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 0.0, 0.0, 0.0, 0.0, 1.0, -1.0, 0.0, 0.0,
+];
+const GRAD_Y: [f32; 16] = [
+    1.0, 1.0, -1.0, -1.0, 0.0, 0.0, 0.0, 0.0, 1.0, -1.0, 1.0, -1.0, 1.0, 1.0, -1.0, -1.0,
+];
+const GRAD_Z: [f32; 16] = [
+    0.0, 0.0, 0.0, 0.0, 1.0, 1.0, -1.0, -1.0, 1.0, 1.0, -1.0, -1.0, 0.0, 0.0, 1.0, -1.0,
+];
+
+/// floor without a libm call (the x86-64 baseline has no SSE4.1 round):
+/// truncate, then step down for negative non-integers. Returns the integer
+/// and the fraction `x − floor(x)`.
+#[inline(always)]
+fn floor_i(x: f32) -> (i32, f32) {
+    let t = x as i32;
+    let i = t - ((t as f32) > x) as i32;
+    (i, x - i as f32)
+}
+
+/// The quintic fade `6t⁵ − 15t⁴ + 10t³` in Horner form.
+#[inline(always)]
+fn fade(t: f32) -> f32 {
+    t * t * t * (t * (t * 6.0 - 15.0) + 10.0)
+}
 
 /// Improved Perlin noise with a seeded permutation table.
 #[derive(Clone, Debug)]
@@ -64,36 +95,15 @@ impl Perlin {
     }
 
     /// Noise at `p` (lattice units), in [−1, 1]; 0 at every lattice point.
+    ///
+    /// The eight corner gradients are evaluated four at a time: the lanes of
+    /// a `Vec4` are the (x, y) corners 00, 01, 10, 11, one vector for the
+    /// z0 face and one for z1. Every lane does the scalar operations of the
+    /// reference formula in the same order (`(gx·x + gy·y) + gz·z`, then
+    /// `lerp(a, b, t) = b·t + a·(1 − t)` along z, y, x), so the result is the
+    /// same bits as the one-corner-at-a-time code (tested).
     #[inline]
     pub fn eval(&self, p: Vec3) -> f32 {
-        /// The 12 cube-edge gradients, indexed by `hash & 15` (12..15 repeat four of them),
-        /// the same table as the noise crate's `perlin_3d`.
-        const GRAD: [[f32; 3]; 16] = [
-            [1.0, 1.0, 0.0],
-            [-1.0, 1.0, 0.0],
-            [1.0, -1.0, 0.0],
-            [-1.0, -1.0, 0.0],
-            [1.0, 0.0, 1.0],
-            [-1.0, 0.0, 1.0],
-            [1.0, 0.0, -1.0],
-            [-1.0, 0.0, -1.0],
-            [0.0, 1.0, 1.0],
-            [0.0, -1.0, 1.0],
-            [0.0, 1.0, -1.0],
-            [0.0, -1.0, -1.0],
-            [1.0, 1.0, 0.0],
-            [-1.0, 1.0, 0.0],
-            [0.0, -1.0, 1.0],
-            [0.0, -1.0, -1.0],
-        ];
-        // floor without a libm call (x86-64 baseline has no SSE4.1 round):
-        // truncate, then step down for negative non-integers.
-        #[inline(always)]
-        fn floor_i(x: f32) -> (i32, f32) {
-            let t = x as i32;
-            let i = t - ((t as f32) > x) as i32;
-            (i, x - i as f32)
-        }
         let (ix, dx) = floor_i(p.x);
         let (iy, dy) = floor_i(p.y);
         let (iz, dz) = floor_i(p.z);
@@ -103,31 +113,27 @@ impl Perlin {
         let (z0, z1) = ((iz & 255) as u8, (iz.wrapping_add(1) & 255) as u8);
         // hash(x, y, z) = P[P[P[x] ^ y] ^ z], shared between corners.
         let (hx0, hx1) = (perm[x0], perm[x1]);
-        let h00 = perm[(hx0 ^ y0) as usize];
-        let h01 = perm[(hx0 ^ y1) as usize];
-        let h10 = perm[(hx1 ^ y0) as usize];
-        let h11 = perm[(hx1 ^ y1) as usize];
-        let g = |h: u8, x: f32, y: f32, z: f32| -> f32 {
-            let v = &GRAD[(perm[h as usize] & 15) as usize];
-            v[0] * x + v[1] * y + v[2] * z
-        };
+        let hxy = [
+            perm[(hx0 ^ y0) as usize],
+            perm[(hx0 ^ y1) as usize],
+            perm[(hx1 ^ y0) as usize],
+            perm[(hx1 ^ y1) as usize],
+        ];
         let (ex, ey, ez) = (dx - 1.0, dy - 1.0, dz - 1.0);
-        let g000 = g(h00 ^ z0, dx, dy, dz);
-        let g001 = g(h00 ^ z1, dx, dy, ez);
-        let g010 = g(h01 ^ z0, dx, ey, dz);
-        let g011 = g(h01 ^ z1, dx, ey, ez);
-        let g100 = g(h10 ^ z0, ex, dy, dz);
-        let g101 = g(h10 ^ z1, ex, dy, ez);
-        let g110 = g(h11 ^ z0, ex, ey, dz);
-        let g111 = g(h11 ^ z1, ex, ey, ez);
-        let fade = |t: f32| t * t * t * (t * (t * 6.0 - 15.0) + 10.0);
+        let x = Vec4::new(dx, dx, ex, ex);
+        let y = Vec4::new(dy, ey, dy, ey);
+        let face = |z_hash: u8, z: f32| -> Vec4 {
+            let g = hxy.map(|h| (perm[(h ^ z_hash) as usize] & 15) as usize);
+            let gx = Vec4::new(GRAD_X[g[0]], GRAD_X[g[1]], GRAD_X[g[2]], GRAD_X[g[3]]);
+            let gy = Vec4::new(GRAD_Y[g[0]], GRAD_Y[g[1]], GRAD_Y[g[2]], GRAD_Y[g[3]]);
+            let gz = Vec4::new(GRAD_Z[g[0]], GRAD_Z[g[1]], GRAD_Z[g[2]], GRAD_Z[g[3]]);
+            gx * x + gy * y + gz * Vec4::splat(z)
+        };
+        let (a, b) = (face(z0, dz), face(z1, ez));
         let (u, v, w) = (fade(dx), fade(dy), fade(dz));
+        let lz = b * Vec4::splat(w) + a * Vec4::splat(1.0 - w);
         let lerp = |a: f32, b: f32, t: f32| b * t + a * (1.0 - t);
-        let r = lerp(
-            lerp(lerp(g000, g001, w), lerp(g010, g011, w), v),
-            lerp(lerp(g100, g101, w), lerp(g110, g111, w), v),
-            u,
-        ) * 1.154_700_5;
+        let r = lerp(lerp(lz.x, lz.y, v), lerp(lz.z, lz.w, v), u) * 1.154_700_5;
         r.clamp(-1.0, 1.0)
     }
 
@@ -135,22 +141,56 @@ impl Perlin {
     /// (see the module docs for the formula). `octaves == 0` gives 0.
     #[inline]
     pub fn fbm(&self, p: Vec3, octaves: u32) -> f32 {
+        // `stop` never fires: the full sum.
+        self.fbm_until(p, octaves, |_, _| false).unwrap_or(0.0)
+    }
+
+    /// The fBm of [`Perlin::fbm`], evaluated octave by octave with an early
+    /// exit: before each octave `k`, `stop(sum, rest)` sees the partial sum
+    /// `sum = Σ_{j<k} gain^j · perlin_j` and the total weight of the octaves
+    /// still to come, `rest = Σ_{j≥k} gain^j` (both un-normalised: divide by
+    /// [`fbm_norm`] for fbm units). Each octave is in [−1, 1] (clamped), so
+    /// the final un-normalised sum lies in `[sum − rest, sum + rest]`; a
+    /// caller that can decide from that interval returns `true` and gets
+    /// `None`. Otherwise the result is `Some(fbm(p, octaves))`, **bit for
+    /// bit**: the same additions in the same order ([`Perlin::fbm`] is this
+    /// function with a `stop` that never fires).
+    #[inline(always)]
+    pub fn fbm_until(
+        &self,
+        p: Vec3,
+        octaves: u32,
+        mut stop: impl FnMut(f32, f32) -> bool,
+    ) -> Option<f32> {
         let mut sum = 0.0f32;
         let mut norm = 0.0f32;
         let mut amp = 1.0f32;
+        let mut rest = fbm_norm(octaves);
         let mut q = p;
         for k in 0..octaves {
+            if stop(sum, rest) {
+                return None;
+            }
             sum += amp * self.eval(q + FBM_OCTAVE_OFFSET * k as f32);
             norm += amp;
+            rest -= amp;
             amp *= FBM_GAIN;
             q *= FBM_LACUNARITY;
         }
-        if norm > 0.0 {
-            sum / norm
-        } else {
-            0.0
-        }
+        Some(if norm > 0.0 { sum / norm } else { 0.0 })
     }
+}
+
+/// `Σ_{k<octaves} gain^k`, the fBm normalisation, accumulated in f32 as
+/// [`Perlin::fbm`] does (powers of two: exact for up to 24 octaves).
+#[inline]
+pub fn fbm_norm(octaves: u32) -> f32 {
+    let (mut norm, mut amp) = (0.0f32, 1.0f32);
+    for _ in 0..octaves {
+        norm += amp;
+        amp *= FBM_GAIN;
+    }
+    norm
 }
 
 #[cfg(test)]
@@ -169,6 +209,74 @@ mod tests {
                 .reduce(|a, b| self.0[a] as usize ^ b)
                 .unwrap();
             self.0[index] as usize
+        }
+    }
+
+    /// The one-corner-at-a-time formula (the code before the 4-lane
+    /// version), kept as the bit-exact reference.
+    fn eval_reference(n: &Perlin, p: Vec3) -> f32 {
+        let g3 = |h: usize| [GRAD_X[h], GRAD_Y[h], GRAD_Z[h]];
+        let (ix, dx) = floor_i(p.x);
+        let (iy, dy) = floor_i(p.y);
+        let (iz, dz) = floor_i(p.z);
+        let perm = n.permutation();
+        let (x0, x1) = ((ix & 255) as usize, (ix.wrapping_add(1) & 255) as usize);
+        let (y0, y1) = ((iy & 255) as u8, (iy.wrapping_add(1) & 255) as u8);
+        let (z0, z1) = ((iz & 255) as u8, (iz.wrapping_add(1) & 255) as u8);
+        let (hx0, hx1) = (perm[x0], perm[x1]);
+        let h00 = perm[(hx0 ^ y0) as usize];
+        let h01 = perm[(hx0 ^ y1) as usize];
+        let h10 = perm[(hx1 ^ y0) as usize];
+        let h11 = perm[(hx1 ^ y1) as usize];
+        let g = |h: u8, x: f32, y: f32, z: f32| -> f32 {
+            let v = g3((perm[h as usize] & 15) as usize);
+            v[0] * x + v[1] * y + v[2] * z
+        };
+        let (ex, ey, ez) = (dx - 1.0, dy - 1.0, dz - 1.0);
+        let g000 = g(h00 ^ z0, dx, dy, dz);
+        let g001 = g(h00 ^ z1, dx, dy, ez);
+        let g010 = g(h01 ^ z0, dx, ey, dz);
+        let g011 = g(h01 ^ z1, dx, ey, ez);
+        let g100 = g(h10 ^ z0, ex, dy, dz);
+        let g101 = g(h10 ^ z1, ex, dy, ez);
+        let g110 = g(h11 ^ z0, ex, ey, dz);
+        let g111 = g(h11 ^ z1, ex, ey, ez);
+        let (u, v, w) = (fade(dx), fade(dy), fade(dz));
+        let lerp = |a: f32, b: f32, t: f32| b * t + a * (1.0 - t);
+        let r = lerp(
+            lerp(lerp(g000, g001, w), lerp(g010, g011, w), v),
+            lerp(lerp(g100, g101, w), lerp(g110, g111, w), v),
+            u,
+        ) * 1.154_700_5;
+        r.clamp(-1.0, 1.0)
+    }
+
+    #[test]
+    fn four_lane_eval_is_the_scalar_formula_bit_for_bit() {
+        let n = Perlin::new(9);
+        let mut rng = Rng::new(17);
+        for k in 0..200_000 {
+            let scale = [1.0, 40.0, 3000.0, 1e6][k % 4];
+            let p = Vec3::new(rng.f32() - 0.5, rng.f32() - 0.5, rng.f32() - 0.5) * scale;
+            assert_eq!(
+                n.eval(p).to_bits(),
+                eval_reference(&n, p).to_bits(),
+                "at {p}"
+            );
+        }
+        // Lattice points, half-integers and negative zero.
+        for p in [
+            Vec3::ZERO,
+            Vec3::splat(-0.0),
+            Vec3::new(3.0, -2.0, 5.0),
+            Vec3::splat(0.5),
+            Vec3::splat(-7.5),
+        ] {
+            assert_eq!(
+                n.eval(p).to_bits(),
+                eval_reference(&n, p).to_bits(),
+                "at {p}"
+            );
         }
     }
 

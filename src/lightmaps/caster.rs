@@ -42,6 +42,26 @@ pub trait LightCaster: Sync {
 pub trait Density: Sync {
     /// ρ at world point `p`.
     fn density(&self, p: Vec3) -> f32;
+
+    /// A key for [`Density::density_if_above`] at iso-value `rho0`,
+    /// computed once per march (opaque to the march). The default (−∞)
+    /// means "no cheap test".
+    #[inline]
+    fn iso_bound(&self, rho0: f32) -> f32 {
+        let _ = rho0;
+        f32::NEG_INFINITY
+    }
+
+    /// `ρ(p)` unless it is cheaply known to be `≤ ρ0` (then `None`), where
+    /// `key = self.iso_bound(ρ0)`. A `Some` value must equal
+    /// `self.density(p)` bit for bit, and `None` must imply
+    /// `self.density(p) ≤ ρ0`: the march then gives exactly the depths of
+    /// the plain march. The default always evaluates `density`.
+    #[inline]
+    fn density_if_above(&self, p: Vec3, key: f32) -> Option<f32> {
+        let _ = key;
+        Some(self.density(p))
+    }
 }
 
 impl<F: Fn(Vec3) -> f32 + Sync> Density for F {
@@ -142,28 +162,52 @@ impl Hypertexture<'_> {
     /// The march of the type docs over one interval starting at world point
     /// `entry_p` (depth `entry`), direction `dir`, interval length `len`.
     /// Returns the depth where ρ first exceeds ρ0, or `None`.
+    ///
+    /// Samples go through [`Density::density_if_above`]: a sample known to
+    /// be `≤ ρ0` is not evaluated exactly, and the secant's previous sample
+    /// is evaluated with [`Density::density`] only when the crossing is
+    /// found. Since only the crossing sample and the one before it enter the
+    /// result, the depth is bit-identical to evaluating every sample.
     #[inline]
     pub fn march_interval(&self, entry_p: Vec3, entry: f32, dir: Vec3, len: f32) -> Option<f32> {
+        let key = self.density.iso_bound(self.rho0);
+        self.march_interval_keyed(entry_p, entry, dir, len, key)
+    }
+
+    /// [`Hypertexture::march_interval`] with `key = self.density.iso_bound(self.rho0)`
+    /// computed once by the caller (the builds do it once per map).
+    #[inline]
+    pub fn march_interval_keyed(
+        &self,
+        entry_p: Vec3,
+        entry: f32,
+        dir: Vec3,
+        len: f32,
+        key: f32,
+    ) -> Option<f32> {
         let reach = self.max_distance.min(len);
         let mut k: u32 = 0;
-        let mut prev = 0.0f32;
+        // ρ of the previous sample; `None`: known ≤ ρ0, not evaluated.
+        let mut prev: Option<f32> = None;
         loop {
             let s = k as f32 * self.step;
             if s > reach {
                 break;
             }
-            let rho = self.density.density(entry_p + dir * s);
-            if rho > self.rho0 {
-                if k == 0 {
-                    return Some(entry);
+            match self.density.density_if_above(entry_p + dir * s, key) {
+                Some(rho) if rho > self.rho0 => {
+                    if k == 0 {
+                        return Some(entry);
+                    }
+                    let s_prev = (k - 1) as f32 * self.step;
+                    let prev = prev.unwrap_or_else(|| self.density.density(entry_p + dir * s_prev));
+                    // In [0, 1) for finite ρ; the clamp keeps a NaN density finite.
+                    let frac = (self.rho0 - prev) / (rho - prev);
+                    let frac = if frac >= 0.0 { frac.min(1.0) } else { 0.0 };
+                    return Some(entry + (s_prev + self.step * frac));
                 }
-                let s_prev = (k - 1) as f32 * self.step;
-                // In [0, 1) for finite ρ; the clamp keeps a NaN density finite.
-                let frac = (self.rho0 - prev) / (rho - prev);
-                let frac = if frac >= 0.0 { frac.min(1.0) } else { 0.0 };
-                return Some(entry + (s_prev + self.step * frac));
+                other => prev = other,
             }
-            prev = rho;
             k += 1;
         }
         if len > self.max_distance {

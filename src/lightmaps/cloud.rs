@@ -23,6 +23,17 @@ impl Density for crate::geometry::Hypertexture {
     fn density(&self, p: Vec3) -> f32 {
         crate::geometry::Hypertexture::density(self, p)
     }
+
+    #[inline]
+    fn iso_bound(&self, rho0: f32) -> f32 {
+        crate::geometry::Hypertexture::iso_bound(self, rho0)
+    }
+
+    /// The lazy-octave test ([`crate::geometry::Hypertexture::density_if_above`]).
+    #[inline]
+    fn density_if_above(&self, p: Vec3, key: f32) -> Option<f32> {
+        crate::geometry::Hypertexture::density_if_above(self, p, key)
+    }
 }
 
 /// How far below each mesh entry the Zmin march reaches, in layer depths h.
@@ -86,5 +97,30 @@ impl LightMaps {
             NormalMode::Smooth,
             march.as_ref(),
         )
+    }
+
+    /// The two light sets of one axis, `(build_cloud(axis), build_cloud(−axis))`:
+    /// for the sky (`axis = +y`, light from above) and the ground
+    /// (`−y`, from below) of paper §8.1. Bit-identical to the two calls
+    /// (tested); the two builds run side by side ([`rayon::join`]), which
+    /// fills the cores where one build's parallel bands leave them idle.
+    ///
+    /// Why it does not share more: the two Zmin marches start at opposite
+    /// mesh entries and reach `MARCH_DEPTHS·h` each, so along a vertical ray
+    /// they sample disjoint stretches (and even where a thin part lets them
+    /// overlap, their samples sit at different offsets): no density
+    /// evaluation is common to both. Only the mesh rasterisation could be
+    /// shared (the two frames are mirror images), and it is a small part of
+    /// the build (docs/performance.md, "Light maps").
+    pub fn build_cloud_pair(
+        cloud: &CloudGeometry,
+        axis: Vec3,
+        settings: &LightMapSettings,
+    ) -> crate::Result<(Self, Self)> {
+        let (a, b) = rayon::join(
+            || LightMaps::build_cloud(cloud, axis, settings),
+            || LightMaps::build_cloud(cloud, -axis, settings),
+        );
+        Ok((a?, b?))
     }
 }

@@ -127,7 +127,7 @@ pub(crate) fn resolve_texel(
     dir: Vec3,
     to_sun: Vec3,
     crossings: &[Crossing],
-    hyper: Option<&Hypertexture<'_>>,
+    hyper: Option<(&Hypertexture<'_>, f32)>,
 ) -> Texel {
     let n = crossings.len();
     if n < 2 {
@@ -136,12 +136,12 @@ pub(crate) fn resolve_texel(
     let mut z_min = crossings[0].t;
     let mut normal_raw = crossings[0].normal;
     let z_max = crossings[n - 1].t;
-    if let Some(h) = hyper {
+    if let Some((h, key)) = hyper {
         let mut found = None;
         for pair in crossings.chunks_exact(2) {
             let entry = pair[0].t;
             let len = pair[1].t - entry;
-            if let Some(z) = h.march_interval(origin + dir * entry, entry, dir, len) {
+            if let Some(z) = h.march_interval_keyed(origin + dir * entry, entry, dir, len, key) {
                 found = Some((z, pair[0].normal));
                 break;
             }
@@ -245,6 +245,7 @@ impl LightMaps {
         let (w, h) = (frame.width, frame.height);
         let mut texels = vec![[0.0f32; channel::COUNT]; w * h];
         let mut crossings = vec![0u32; w * h];
+        let hyper = hypertexture.map(|m| (m, m.density.iso_bound(m.rho0)));
         texels
             .par_chunks_mut(w)
             .zip(crossings.par_chunks_mut(w))
@@ -256,13 +257,8 @@ impl LightMaps {
                     caster.cast(origin, frame.z_axis, buf);
                     buf.crossings.retain(|c| c.t.is_finite());
                     buf.crossings.sort_by(|a, b| a.t.total_cmp(&b.t));
-                    row[i] = resolve_texel(
-                        origin,
-                        frame.z_axis,
-                        frame.to_sun,
-                        &buf.crossings,
-                        hypertexture,
-                    );
+                    row[i] =
+                        resolve_texel(origin, frame.z_axis, frame.to_sun, &buf.crossings, hyper);
                     xrow[i] = buf.crossings.len() as u32;
                 }
             });

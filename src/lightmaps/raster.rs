@@ -142,6 +142,7 @@ pub fn rasterize(
             bin.push(t as u32);
         }
     }
+    let hyper = hypertexture.map(|m| (m, m.density.iso_bound(m.rho0)));
     let mut texels = vec![[0.0f32; 8]; w * h];
     let mut crossings = vec![0u32; w * h];
     texels
@@ -296,7 +297,7 @@ pub fn rasterize(
                         frame.z_axis,
                         frame.to_sun,
                         cross,
-                        hypertexture,
+                        hyper,
                     );
                     xrow[texel] = cross.len() as u32;
                 }
