@@ -2,6 +2,7 @@
 //! determinism across thread counts, memory refusal.
 
 use cloudref::geometry::generate::icosphere;
+use cloudref::geometry::noise::FbmCache;
 use cloudref::geometry::{Bvh, CloudGeometry, DistanceField, Hypertexture, HypertextureParams};
 use cloudref::rng::Rng;
 use cloudref::scene::Scene;
@@ -306,9 +307,15 @@ fn lazy_density_test_is_exact_and_conservative() {
         ] {
             let key = ht.iso_bound(rho0);
             let mut skipped = 0;
+            let mut cache = FbmCache::default();
             for &p in &pts {
                 let exact = ht.density(p);
-                match ht.density_if_above(p, key) {
+                let cached = ht.density_if_above_cached(p, key, &mut cache);
+                assert_eq!(
+                    cached.map(f32::to_bits),
+                    ht.density_if_above(p, key).map(f32::to_bits)
+                );
+                match cached {
                     Some(v) => assert_eq!(v.to_bits(), exact.to_bits(), "{p} ρ0 {rho0}"),
                     None => {
                         assert!(exact <= rho0, "ρ(p) = {exact} > ρ0 = {rho0} at {p}");
@@ -337,4 +344,31 @@ fn lazy_density_test_is_exact_and_conservative() {
             }
         }
     }
+}
+
+/// `density_cached` along marches (consecutive points share noise cells, so
+/// the cache hits) and across rays (it misses): the bits of `density`.
+#[test]
+fn cached_density_along_rays_is_density_bit_for_bit() {
+    let ht = hypertexture(1.0);
+    let mut rng = Rng::new(44);
+    let mut cache = FbmCache::default();
+    let mut in_layer = 0;
+    for _ in 0..60 {
+        let dir = (ball(&mut rng, 1.0) - C).normalize_or(Vec3::X);
+        let start = C - dir * (R + 5.0);
+        for k in 0..400 {
+            let p = start + dir * (k as f32 * 0.7);
+            let exact = ht.density(p);
+            if exact > 0.0 && exact < 1.0 {
+                in_layer += 1;
+            }
+            assert_eq!(
+                ht.density_cached(p, &mut cache).to_bits(),
+                exact.to_bits(),
+                "at {p}"
+            );
+        }
+    }
+    assert!(in_layer > 2000, "{in_layer}");
 }

@@ -27,7 +27,7 @@
 use glam::Vec3;
 
 use super::distance::DistanceField;
-use super::noise::{fbm_norm, Perlin};
+use super::noise::{fbm_norm, FbmCache, Perlin};
 
 /// Parameters of the density formula (module docs), in the units given there.
 #[derive(Clone, Debug, PartialEq)]
@@ -183,6 +183,38 @@ impl Hypertexture {
     /// renderer, which needs ρ itself, calls [`Hypertexture::density`].
     #[inline]
     pub fn density_if_above(&self, p: Vec3, u_bound: f32) -> Option<f32> {
+        self.density_test(p, u_bound, None)
+    }
+
+    /// [`Hypertexture::density_if_above`] remembering each octave's lattice
+    /// cell in `cache` ([`FbmCache`]): a march with a step shorter than the
+    /// noise's lattice spacing (the light-map march: 8 m steps, 100 m
+    /// lattice for the first octave) re-reads the cell's gradients instead of
+    /// hashing them again. Same bits; the cache may be reused for any points
+    /// of this Hypertexture (not across Hypertextures with other seeds).
+    #[inline]
+    pub fn density_if_above_cached(
+        &self,
+        p: Vec3,
+        u_bound: f32,
+        cache: &mut FbmCache,
+    ) -> Option<f32> {
+        self.density_test(p, u_bound, Some(cache))
+    }
+
+    /// [`Hypertexture::density`] with the cell cache of
+    /// [`Hypertexture::density_if_above_cached`]: same bits, cheaper when
+    /// consecutive calls fall in the same lattice cells (a march along a
+    /// ray). Keep one cache per ray or per thread and per Hypertexture.
+    #[inline]
+    pub fn density_cached(&self, p: Vec3, cache: &mut FbmCache) -> f32 {
+        // u_bound = −∞: the test never fires, so the result is always Some.
+        self.density_test(p, f32::NEG_INFINITY, Some(cache))
+            .unwrap_or(0.0)
+    }
+
+    #[inline(always)]
+    fn density_test(&self, p: Vec3, u_bound: f32, cache: Option<&mut FbmCache>) -> Option<f32> {
         let d = self.field.sample(p);
         let s = d * self.inv_depth;
         if s <= 0.0 {
@@ -195,11 +227,14 @@ impl Hypertexture {
         let c = self.params.amplitude * (1.0 - s);
         let c_norm = c * self.inv_norm;
         let c_abs_norm = c.abs() * self.inv_norm;
-        let n = self.noise.fbm_until(
-            (p - self.params.offset) * self.params.frequency,
-            self.params.octaves,
-            |sum, rest| base + c_norm * sum + c_abs_norm * rest < u_bound,
-        )?;
+        let q = (p - self.params.offset) * self.params.frequency;
+        let stop = |sum: f32, rest: f32| base + c_norm * sum + c_abs_norm * rest < u_bound;
+        let n = match cache {
+            Some(cache) => self
+                .noise
+                .fbm_until_cached(q, self.params.octaves, stop, cache),
+            None => self.noise.fbm_until(q, self.params.octaves, stop),
+        }?;
         // The expression of `density_from_distance`, operation for operation.
         let u = s - 0.5 + self.params.amplitude * (1.0 - s) * n;
         Some(self.sigmoid(u))

@@ -107,6 +107,29 @@ impl Perlin {
         let (ix, dx) = floor_i(p.x);
         let (iy, dy) = floor_i(p.y);
         let (iz, dz) = floor_i(p.z);
+        self.blend(&self.cell_gradients(ix, iy, iz), dx, dy, dz)
+    }
+
+    /// [`Perlin::eval`] with the lattice cell's gradients remembered in
+    /// `cache`: consecutive points in the same cell (a march whose step is
+    /// shorter than the lattice spacing) skip the 22 table lookups of the
+    /// hash chain. Same bits as `eval(p)`: the gradients are a function of
+    /// the cell alone.
+    #[inline]
+    pub fn eval_cached(&self, p: Vec3, cache: &mut CellCache) -> f32 {
+        let (ix, dx) = floor_i(p.x);
+        let (iy, dy) = floor_i(p.y);
+        let (iz, dz) = floor_i(p.z);
+        if cache.cell != Some([ix, iy, iz]) {
+            cache.grads = self.cell_gradients(ix, iy, iz);
+            cache.cell = Some([ix, iy, iz]);
+        }
+        self.blend(&cache.grads, dx, dy, dz)
+    }
+
+    /// The corner gradients of lattice cell `(ix, iy, iz)`.
+    #[inline(always)]
+    fn cell_gradients(&self, ix: i32, iy: i32, iz: i32) -> CellGradients {
         let perm = &self.perm;
         let (x0, x1) = ((ix & 255) as usize, (ix.wrapping_add(1) & 255) as usize);
         let (y0, y1) = ((iy & 255) as u8, (iy.wrapping_add(1) & 255) as u8);
@@ -119,17 +142,29 @@ impl Perlin {
             perm[(hx1 ^ y0) as usize],
             perm[(hx1 ^ y1) as usize],
         ];
+        let face = |z_hash: u8| -> [Vec4; 3] {
+            let g = hxy.map(|h| (perm[(h ^ z_hash) as usize] & 15) as usize);
+            [
+                Vec4::new(GRAD_X[g[0]], GRAD_X[g[1]], GRAD_X[g[2]], GRAD_X[g[3]]),
+                Vec4::new(GRAD_Y[g[0]], GRAD_Y[g[1]], GRAD_Y[g[2]], GRAD_Y[g[3]]),
+                Vec4::new(GRAD_Z[g[0]], GRAD_Z[g[1]], GRAD_Z[g[2]], GRAD_Z[g[3]]),
+            ]
+        };
+        CellGradients {
+            z0: face(z0),
+            z1: face(z1),
+        }
+    }
+
+    /// The noise inside a cell from its gradients and the fractional
+    /// position `(dx, dy, dz)` ∈ [0, 1)³.
+    #[inline(always)]
+    fn blend(&self, g: &CellGradients, dx: f32, dy: f32, dz: f32) -> f32 {
         let (ex, ey, ez) = (dx - 1.0, dy - 1.0, dz - 1.0);
         let x = Vec4::new(dx, dx, ex, ex);
         let y = Vec4::new(dy, ey, dy, ey);
-        let face = |z_hash: u8, z: f32| -> Vec4 {
-            let g = hxy.map(|h| (perm[(h ^ z_hash) as usize] & 15) as usize);
-            let gx = Vec4::new(GRAD_X[g[0]], GRAD_X[g[1]], GRAD_X[g[2]], GRAD_X[g[3]]);
-            let gy = Vec4::new(GRAD_Y[g[0]], GRAD_Y[g[1]], GRAD_Y[g[2]], GRAD_Y[g[3]]);
-            let gz = Vec4::new(GRAD_Z[g[0]], GRAD_Z[g[1]], GRAD_Z[g[2]], GRAD_Z[g[3]]);
-            gx * x + gy * y + gz * Vec4::splat(z)
-        };
-        let (a, b) = (face(z0, dz), face(z1, ez));
+        let dot = |f: &[Vec4; 3], z: f32| f[0] * x + f[1] * y + f[2] * Vec4::splat(z);
+        let (a, b) = (dot(&g.z0, dz), dot(&g.z1, ez));
         let (u, v, w) = (fade(dx), fade(dy), fade(dz));
         let lz = b * Vec4::splat(w) + a * Vec4::splat(1.0 - w);
         let lerp = |a: f32, b: f32, t: f32| b * t + a * (1.0 - t);
@@ -160,7 +195,31 @@ impl Perlin {
         &self,
         p: Vec3,
         octaves: u32,
+        stop: impl FnMut(f32, f32) -> bool,
+    ) -> Option<f32> {
+        self.fbm_core(p, octaves, stop, None)
+    }
+
+    /// [`Perlin::fbm_until`] with one [`CellCache`] per octave (octaves
+    /// past [`FBM_CACHED_OCTAVES`] are evaluated uncached). Same bits.
+    #[inline(always)]
+    pub fn fbm_until_cached(
+        &self,
+        p: Vec3,
+        octaves: u32,
+        stop: impl FnMut(f32, f32) -> bool,
+        cache: &mut FbmCache,
+    ) -> Option<f32> {
+        self.fbm_core(p, octaves, stop, Some(cache))
+    }
+
+    #[inline(always)]
+    fn fbm_core(
+        &self,
+        p: Vec3,
+        octaves: u32,
         mut stop: impl FnMut(f32, f32) -> bool,
+        mut cache: Option<&mut FbmCache>,
     ) -> Option<f32> {
         let mut sum = 0.0f32;
         let mut norm = 0.0f32;
@@ -171,7 +230,15 @@ impl Perlin {
             if stop(sum, rest) {
                 return None;
             }
-            sum += amp * self.eval(q + FBM_OCTAVE_OFFSET * k as f32);
+            let qk = q + FBM_OCTAVE_OFFSET * k as f32;
+            let e = match cache
+                .as_deref_mut()
+                .and_then(|c| c.octaves.get_mut(k as usize))
+            {
+                Some(c) => self.eval_cached(qk, c),
+                None => self.eval(qk),
+            };
+            sum += amp * e;
             norm += amp;
             rest -= amp;
             amp *= FBM_GAIN;
@@ -179,6 +246,31 @@ impl Perlin {
         }
         Some(if norm > 0.0 { sum / norm } else { 0.0 })
     }
+}
+
+/// The eight corner gradients of one lattice cell, as the two z faces'
+/// (x, y)-corner lanes 00, 01, 10, 11, components x, y, z.
+#[derive(Clone, Copy, Debug, Default)]
+struct CellGradients {
+    z0: [Vec4; 3],
+    z1: [Vec4; 3],
+}
+
+/// The last lattice cell [`Perlin::eval_cached`] visited and its gradients.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CellCache {
+    cell: Option<[i32; 3]>,
+    grads: CellGradients,
+}
+
+/// Octaves of an fBm that [`FbmCache`] remembers cells for.
+pub const FBM_CACHED_OCTAVES: usize = 8;
+
+/// One [`CellCache`] per fBm octave: reuse it along a march (one per ray or
+/// per thread; any reuse gives the same bits, only speed changes).
+#[derive(Clone, Debug, Default)]
+pub struct FbmCache {
+    octaves: [CellCache; FBM_CACHED_OCTAVES],
 }
 
 /// `Σ_{k<octaves} gain^k`, the fBm normalisation, accumulated in f32 as
@@ -263,6 +355,27 @@ mod tests {
                 eval_reference(&n, p).to_bits(),
                 "at {p}"
             );
+        }
+        // The cached evaluation along a fine walk (hits) and random jumps (misses).
+        let mut cache = CellCache::default();
+        let mut p = Vec3::new(-3.3, 7.1, 0.2);
+        for k in 0..20_000 {
+            p += if k % 97 == 0 {
+                Vec3::new(rng.f32() - 0.5, rng.f32() - 0.5, rng.f32() - 0.5) * 50.0
+            } else {
+                Vec3::new(0.031, -0.017, 0.023)
+            };
+            assert_eq!(
+                n.eval_cached(p, &mut cache).to_bits(),
+                n.eval(p).to_bits(),
+                "at {p}"
+            );
+        }
+        let mut fc = FbmCache::default();
+        for k in 0..5_000 {
+            let q = Vec3::new(0.013, 0.007, -0.011) * k as f32;
+            let a = n.fbm_until_cached(q, 4, |_, _| false, &mut fc).unwrap();
+            assert_eq!(a.to_bits(), n.fbm(q, 4).to_bits());
         }
         // Lattice points, half-integers and negative zero.
         for p in [

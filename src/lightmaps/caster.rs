@@ -5,6 +5,7 @@
 //! The build owns these two small traits so that it can be tested against
 //! analytic shapes (spheres, slabs) and run over any BVH.
 
+use crate::geometry::noise::FbmCache;
 use glam::Vec3;
 
 /// One crossing of a light ray with the cloud surface.
@@ -56,10 +57,13 @@ pub trait Density: Sync {
     /// `key = self.iso_bound(ρ0)`. A `Some` value must equal
     /// `self.density(p)` bit for bit, and `None` must imply
     /// `self.density(p) ≤ ρ0`: the march then gives exactly the depths of
-    /// the plain march. The default always evaluates `density`.
+    /// the plain march. `cache` is scratch the implementation may keep
+    /// between the calls of one march (the Hypertexture's noise cells); the
+    /// march starts each interval with a fresh one. The default always
+    /// evaluates `density`.
     #[inline]
-    fn density_if_above(&self, p: Vec3, key: f32) -> Option<f32> {
-        let _ = key;
+    fn density_if_above(&self, p: Vec3, key: f32, cache: &mut FbmCache) -> Option<f32> {
+        let _ = (key, cache);
         Some(self.density(p))
     }
 }
@@ -186,6 +190,7 @@ impl Hypertexture<'_> {
         key: f32,
     ) -> Option<f32> {
         let reach = self.max_distance.min(len);
+        let mut cache = FbmCache::default();
         let mut k: u32 = 0;
         // ρ of the previous sample; `None`: known ≤ ρ0, not evaluated.
         let mut prev: Option<f32> = None;
@@ -194,7 +199,10 @@ impl Hypertexture<'_> {
             if s > reach {
                 break;
             }
-            match self.density.density_if_above(entry_p + dir * s, key) {
+            match self
+                .density
+                .density_if_above(entry_p + dir * s, key, &mut cache)
+            {
                 Some(rho) if rho > self.rho0 => {
                     if k == 0 {
                         return Some(entry);

@@ -29,10 +29,16 @@ impl Density for crate::geometry::Hypertexture {
         crate::geometry::Hypertexture::iso_bound(self, rho0)
     }
 
-    /// The lazy-octave test ([`crate::geometry::Hypertexture::density_if_above`]).
+    /// The lazy-octave test with the noise-cell cache
+    /// ([`crate::geometry::Hypertexture::density_if_above_cached`]).
     #[inline]
-    fn density_if_above(&self, p: Vec3, key: f32) -> Option<f32> {
-        crate::geometry::Hypertexture::density_if_above(self, p, key)
+    fn density_if_above(
+        &self,
+        p: Vec3,
+        key: f32,
+        cache: &mut crate::geometry::noise::FbmCache,
+    ) -> Option<f32> {
+        crate::geometry::Hypertexture::density_if_above_cached(self, p, key, cache)
     }
 }
 
