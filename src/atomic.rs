@@ -20,7 +20,9 @@ where
     let path = path.as_ref();
     let tmp = temp_path(path);
     let result = (|| {
-        let file = fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
+        // Name the destination, not the hidden temporary, in the error: the
+        // user asked for `path` (e.g. its directory does not exist).
+        let file = fs::File::create(&tmp).map_err(|e| Error::io(path, e))?;
         let mut w = BufWriter::new(file);
         fill(&mut w)?;
         let file = w
@@ -34,6 +36,30 @@ where
         let _ = fs::remove_file(&tmp);
     }
     result
+}
+
+/// Checks, before any work is done, that the output file `path` given by
+/// `flag` can be created: its directory exists and `path` is not a
+/// directory. Commands that write several files call this for each of them
+/// first, so a bad second path fails before the first file is written (no
+/// partial output).
+pub fn check_output_path(path: impl AsRef<Path>, flag: &str) -> Result<()> {
+    let path = path.as_ref();
+    if path.is_dir() {
+        return Err(Error::arg(
+            flag,
+            format!("{} is a directory", path.display()),
+            "give a file name",
+        ));
+    }
+    match path.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() && !dir.is_dir() => Err(Error::arg(
+            flag,
+            format!("directory {} does not exist", dir.display()),
+            "create it first or choose another path",
+        )),
+        _ => Ok(()),
+    }
 }
 
 /// Writes `bytes` to `path` atomically.

@@ -166,6 +166,14 @@ pub fn run(a: Args) -> Result<i32> {
         png_domain,
         flip,
     };
+    // Both maps are checked first: a bad second path must not leave the
+    // first map written (no partial output).
+    if let Some(p) = &a.heatmap {
+        cloudref::atomic::check_output_path(p, "--heatmap")?;
+    }
+    if let Some(p) = &a.error_mask {
+        cloudref::atomic::check_output_path(p, "--error-mask")?;
+    }
     let fc = compare_files(&files, &opts)?;
     let mut written = Vec::new();
     if let Some(p) = &a.heatmap {

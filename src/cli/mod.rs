@@ -65,6 +65,10 @@ pub struct InfoArgs {
     pub json: bool,
 }
 
+/// The most worker threads `--threads` accepts: far above any machine's
+/// cores, low enough that spawning them cannot stall the process.
+const MAX_THREADS: usize = 1024;
+
 /// Runs a parsed command line inside a thread pool of the requested size and
 /// returns the process exit code.
 pub fn run(cli: Cli) -> Result<i32> {
@@ -74,6 +78,13 @@ pub fn run(cli: Cli) -> Result<i32> {
             return Err(Error::arg(
                 "--threads",
                 "must be at least 1",
+                "omit it to use all cores",
+            ));
+        }
+        if n > MAX_THREADS {
+            return Err(Error::arg(
+                "--threads",
+                format!("must be at most {MAX_THREADS}, got {n}"),
                 "omit it to use all cores",
             ));
         }

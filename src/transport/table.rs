@@ -86,6 +86,9 @@ pub struct Grid {
     pub target_rel_ci: f64,
 }
 
+/// The most entries (products of the five axis sizes) a [`Grid`] may have.
+pub const MAX_ENTRIES: usize = 1 << 24;
+
 impl Grid {
     /// A named preset: `ci` (a tiny HG grid that CI regenerates bit for bit),
     /// `default` (the table shipped in `data/`, 3.5 MB) or `fine` (a cluster
@@ -123,10 +126,26 @@ impl Grid {
     pub fn from_toml_file(path: &Path) -> Result<Grid> {
         let s = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         let g: Grid = toml::from_str(&s).map_err(|e| {
+            // One line: the message and its line number (toml's Display
+            // draws a multi-line source excerpt).
+            let line = e
+                .span()
+                .map(|r| s[..r.start.min(s.len())].lines().count().max(1));
+            // The key of that line, when it has one (`n_t = "two"`).
+            let key = line
+                .and_then(|l| s.lines().nth(l - 1))
+                .and_then(|t| t.split_once('='))
+                .map(|(k, _)| k.trim().to_string())
+                .filter(|k| !k.is_empty() && !k.starts_with('#'))
+                .filter(|_| !e.message().starts_with("missing field"));
             Error::input(
                 path,
-                "grid",
-                e.to_string(),
+                match (key, line) {
+                    (Some(k), Some(l)) => format!("grid.{k} (line {l})"),
+                    (None, Some(l)) => format!("grid (line {l})"),
+                    _ => "grid".to_string(),
+                },
+                e.message().trim_end().replace('\n', "; "),
                 "see docs/transport.md for the Grid fields",
             )
         })?;
@@ -148,6 +167,20 @@ impl Grid {
             if !(2..=512).contains(&n) {
                 return bad(f, format!("must be in [2, 512], got {n}"));
             }
+        }
+        // Each entry holds 8 groups × 4 values (f32) + their f16 errors: cap
+        // the product so an absurd grid is an error, not an allocation abort
+        // (the `fine` preset has 1.3 M entries).
+        if self.n_entries() > MAX_ENTRIES {
+            return Err(Error::arg(
+                "n_phi_v·n_psi·n_phi_l·n_d·n_t",
+                format!(
+                    "{} table entries, at most {MAX_ENTRIES} (≈ {} GiB) are supported",
+                    self.n_entries(),
+                    (MAX_ENTRIES * 32 * 6) >> 30
+                ),
+                "use fewer samples per axis (the `fine` preset has 1.3 M entries)",
+            ));
         }
         if !(self.t_min > 0.0 && self.t_max > self.t_min && self.t_max <= 1e4) {
             return bad(
