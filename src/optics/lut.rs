@@ -117,6 +117,10 @@ impl RgbPhaseLut {
     /// p(θ) for θ in radians, RGB, sr⁻¹ — the f32 lookup of the module docs.
     pub fn eval_theta(&self, theta: f32) -> [f32; 3] {
         let n = self.texels.len();
+        // NaN (e.g. the angle between a zero vector and the sun) reads the
+        // forward texel, as clamp-to-edge reads any out-of-range angle; it
+        // must not poison the pixel.
+        let theta = if theta.is_nan() { 0.0 } else { theta };
         let u = (theta.clamp(0.0, std::f32::consts::PI) / std::f32::consts::PI).sqrt();
         let s = u * n as f32 - 0.5;
         let i0f = s.floor();
