@@ -261,14 +261,16 @@ fn obj_meshes_malformed_open_nonfinite_degenerate() {
         ),
         (
             "nan vertex",
-            format!("v 0 0 nan\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n")
-                .into_bytes(),
+            "v 0 0 nan\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n"
+                .as_bytes()
+                .to_vec(),
             &["NaN or infinite", "fix:"],
         ),
         (
             "inf vertex",
-            format!("v 0 0 inf\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n")
-                .into_bytes(),
+            "v 0 0 inf\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n"
+                .as_bytes()
+                .to_vec(),
             &["NaN or infinite", "fix:"],
         ),
         (

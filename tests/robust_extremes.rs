@@ -400,7 +400,7 @@ fn segment_inscatter_falling_attenuation_is_finite() {
         (1.0, 0.0, 11.6, 0.0),
     ] {
         let v = segment_inscatter(kr, len, e0, e1);
-        let bound = kr * len * (-(e0.min(e1) as f32)).exp();
+        let bound = kr * len * (-e0.min(e1)).exp();
         assert!(
             v.is_finite() && v >= 0.0 && v <= bound * 1.0001,
             "({kr}, {len}, {e0}, {e1}): {v}"
@@ -597,7 +597,8 @@ fn assert_clean(name: &str, out: &RenderOutput) {
 /// with its sun below the horizon and a camera inside the cloud.
 #[test]
 fn renders_at_extreme_suns_cameras_and_densities_are_finite_and_non_negative() {
-    let cases: &[(&str, &str, &[(&str, &str)])] = &[
+    type Case<'a> = (&'a str, &'a str, &'a [(&'a str, &'a str)]);
+    let cases: &[Case] = &[
         (
             "sphere.toml",
             "sun below the horizon",
