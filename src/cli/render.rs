@@ -69,10 +69,16 @@ pub fn run(a: Args) -> Result<i32> {
     if let Some(p) = &a.write_phase_lut {
         let scene = Scene::load_with_overrides(&a.scene, &sets)?;
         cloudref::render::phase_cache::write(p, &scene.cloud.droplets())?;
+        let render_too = a.output.is_some() || a.exr.is_some();
         if !a.json {
             println!("wrote {}", p.display());
+        } else if !render_too {
+            println!(
+                "{}",
+                serde_json::json!({ "phase_lut": p.display().to_string() })
+            );
         }
-        if a.output.is_none() && a.exr.is_none() {
+        if !render_too {
             return Ok(0);
         }
     }
