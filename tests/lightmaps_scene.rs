@@ -110,7 +110,9 @@ fn cumulus_scene_hypertexture_zmin_is_the_iso_surface_below_the_mesh() {
 }
 
 /// The march's cost on the shipped scene at 512² (full distance field):
-/// density evaluations per covered texel, quoted in docs/performance.md.
+/// density evaluations per covered texel of the plain march (every sample
+/// evaluated), quoted in docs/performance.md, and the build's fast march
+/// against it bit for bit for the three lights of a frame.
 /// `cargo test --release --test lightmaps_scene -- --ignored --nocapture`.
 #[test]
 #[ignore]
@@ -147,9 +149,26 @@ fn cumulus_512_hypertexture_march_cost() {
         m.rho0,
         n as f64 / st.covered as f64
     );
-    // Same maps as the uncounted build.
-    let plain = LightMaps::build_cloud(&cloud, scene.sun.to_sun(), &set).unwrap();
-    assert_eq!(plain.pyramid().level(0), maps.pyramid().level(0));
+    // The build's march (cheap test, cell cache) gives the plain march's
+    // maps bit for bit, for the sun and the sky and ground lights.
+    let fast = LightMaps::build_cloud(&cloud, scene.sun.to_sun(), &set).unwrap();
+    let bits = |m: &LightMaps| -> Vec<u32> {
+        m.pyramid()
+            .level(0)
+            .texels
+            .iter()
+            .flat_map(|t| t.map(f32::to_bits))
+            .collect()
+    };
+    assert!(bits(&fast) == bits(&maps), "sun: fast march ≠ plain march");
+    for dir in [Vec3::Y, -Vec3::Y] {
+        let plain = LightMaps::build_mesh(&cloud.mesh, dir, &set, NormalMode::Smooth, Some(&ht));
+        let fast = LightMaps::build_cloud(&cloud, dir, &set).unwrap();
+        assert!(
+            bits(&fast) == bits(&plain.unwrap()),
+            "{dir}: fast march ≠ plain march"
+        );
+    }
 }
 
 /// User CPU seconds of this process so far (`/proc/self/stat` field 14, in
