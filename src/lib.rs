@@ -14,6 +14,7 @@
 
 pub mod atomic;
 pub mod error;
+pub mod export;
 pub mod film;
 pub mod geometry;
 pub mod lightmaps;

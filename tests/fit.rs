@@ -291,3 +291,91 @@ fn shipped_fit_loads_and_is_finite() {
         }
     }
 }
+
+/// Diagnostic (not an assertion): the worst-fitted entries of each group of
+/// a fit file against the shipped table. Run with
+/// `CLOUDREF_FIT=/tmp/x.ctf cargo test --release --test fit -- --ignored --nocapture worst_entries`.
+#[test]
+#[ignore]
+fn worst_entries() {
+    let table = TransportTable::load(Path::new("data/transport.ctt")).unwrap();
+    let f = std::env::var("CLOUDREF_FIT").unwrap_or("data/transport-fit.ctf".into());
+    let m = FitModel::load(Path::new(&f)).unwrap();
+    let gr = table.grid().clone();
+    for g in 0..N_GROUPS {
+        let mut rows = Vec::new();
+        let mut tmax = 0f64;
+        for it in 0..gr.n_t {
+            for id in 0..gr.n_d {
+                for il in 0..gr.n_phi_l - 1 {
+                    for ip in 0..gr.n_psi {
+                        for iv in 0..gr.n_phi_v {
+                            let s = table.sample_point(iv, ip, il, id, it);
+                            let e = table.entry(iv, ip, il, id, it) + g * 4;
+                            let v = table.values[e] as f64;
+                            tmax = tmax.max(v);
+                            let c = m.lookup(
+                                g,
+                                s[0].cos() as f32,
+                                s[1] as f32,
+                                s[2].cos() as f32,
+                                (s[3] * s[4]) as f32,
+                                s[4] as f32,
+                            );
+                            rows.push((v, c.t as f64, [iv, ip, il, id, it]));
+                        }
+                    }
+                }
+            }
+        }
+        // between the nodes: the largest fit/table ratio on a fine scan
+        let mut worst = (0.0f64, [0f32; 5], 0.0, 0.0);
+        for a in 0..=90 {
+            for dq in 0..=20 {
+                for t in [1.0f32, 3.0, 10.0, 22.6, 60.0] {
+                    for pl in [0.0f32, 30.0, 60.0] {
+                        let mv = (a as f32 * 2.0f32).to_radians().cos();
+                        let d = t * dq as f32 / 20.0;
+                        let ml = pl.to_radians().cos();
+                        let f = m.lookup(g, mv, 0.5, ml, d, t).t as f64;
+                        let tb = table.lookup(g, mv, 0.5, ml, d, t).t as f64;
+                        if f > worst.0 * tb.max(1e-3 * tmax) {
+                            worst = (f / tb.max(1e-3 * tmax), [mv, 0.5, ml, d, t], f, tb);
+                        }
+                    }
+                }
+            }
+        }
+        println!("  worst between nodes: ratio {:.3e} fit {:.3e} table {:.3e} at (mu_v psi mu_l d t) {:?}", worst.0, worst.2, worst.3, worst.1);
+        rows.retain(|r| r.0 > 1e-4 * tmax);
+        rows.sort_by(|a, b| (b.1 / b.0).ln().abs().total_cmp(&(a.1 / a.0).ln().abs()));
+        println!("group {g}: tmax {tmax:.3e}");
+        if let Some(w) = rows.iter().find(|r| r.0 > 1e-2 * tmax) {
+            let [iv, ip, il, _, it] = w.2;
+            print!("  profile at {:?}:", w.2);
+            for id in 0..gr.n_d {
+                let s = table.sample_point(iv, ip, il, id, it);
+                let e = table.entry(iv, ip, il, id, it) + g * 4;
+                let c = m.lookup(
+                    g,
+                    s[0].cos() as f32,
+                    s[1] as f32,
+                    s[2].cos() as f32,
+                    (s[3] * s[4]) as f32,
+                    s[4] as f32,
+                );
+                print!(" d={:.2}: {:.3e}/{:.3e}", s[3] * s[4], table.values[e], c.t);
+            }
+            println!();
+        }
+        for r in rows.iter().take(4) {
+            println!(
+                "  mc {:.3e} fit {:.3e} ratio {:.3e} at [iv ip il id it] {:?}",
+                r.0,
+                r.1,
+                r.1 / r.0,
+                r.2
+            );
+        }
+    }
+}

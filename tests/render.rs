@@ -325,20 +325,27 @@ fn fit_model_renders_through_the_same_kernel() {
 }
 
 /// Acceptance test for the compact fit (issue 4): on the slab, every group's
-/// multiple scattering from the fit is within a factor 2 of the table's.
-/// KNOWN FAILING with the shipped paper-form fit (group 3-4 is ~8000x the
-/// table, 7-8 and 9-12 ~1e-11x; docs/fit.md): run with
-/// `cargo test --release --test render -- --ignored fit_agrees` once the fit is fixed.
+/// multiple scattering (summed green channel) from the shipped fit is within
+/// a factor FIT_FACTOR of the table's. Measured with data/transport-fit.ctf
+/// (docs/fit.md): ratios 1.69 (group 2), 1.05, 1.03, 1.00, 1.01, 1.05, 1.17,
+/// 0.82 (31+), image 1.015; the fit's T-weighted error at the table nodes is
+/// 14–39 % per group and larger between nodes, so a factor 2 is the honest
+/// bound (it caught the previous fit's ×110 and ×10⁻¹¹ groups).
+const FIT_FACTOR: f64 = 2.0;
+
 #[test]
-#[ignore]
 fn fit_agrees_with_the_table_per_group_on_the_slab() {
     let (out_fit, out_table) = fit_and_table_renders();
+    let mut bad = Vec::new();
     for g in ["2", "3-4", "5-6", "7-8", "9-12", "13-18", "19-30", "31+"] {
         let name = format!("group.{g}");
         let (f, t) = (green_sum(&out_fit, &name), green_sum(&out_table, &name));
-        assert!(
-            f / t > 0.5 && f / t < 2.0,
-            "{name}: fit {f:.4e}, table {t:.4e}"
-        );
+        println!("{name}: fit {f:.4e}, table {t:.4e}, ratio {:.3}", f / t);
+        if !(f / t > 1.0 / FIT_FACTOR && f / t < FIT_FACTOR) {
+            bad.push(name);
+        }
     }
+    let (f, t) = (green_sum(&out_fit, ""), green_sum(&out_table, ""));
+    println!("image: fit {f:.4e}, table {t:.4e}, ratio {:.3}", f / t);
+    assert!(bad.is_empty(), "outside a factor {FIT_FACTOR}: {bad:?}");
 }

@@ -27,8 +27,20 @@ pub struct Args {
     #[arg(long)]
     pub plots: Option<PathBuf>,
     /// Levenberg–Marquardt iterations per sub-fit.
-    #[arg(long, default_value_t = 300)]
+    #[arg(long, default_value_t = FitOptions::default().max_iter)]
     pub max_iter: usize,
+    /// T-weighting exponent α of the fit (entries weigh (T/T_max)^α; 0: relative error).
+    #[arg(long, default_value_t = FitOptions::default().t_weight)]
+    pub t_weight: f64,
+    /// Entries below this fraction of a group's largest T are fitted by absolute, not relative, error.
+    #[arg(long, default_value_t = FitOptions::default().rel_floor)]
+    pub rel_floor: f64,
+    /// Smoothness weight between neighbouring (t, phi_V) nodes of the T parameters.
+    #[arg(long, default_value_t = FitOptions::default().smooth)]
+    pub smooth: f64,
+    /// Round every table value to f16 before reporting and writing (the accuracy of half-precision tables).
+    #[arg(long)]
+    pub f16: bool,
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
@@ -50,12 +62,16 @@ pub fn run(a: Args) -> Result<i32> {
             }
             let opt = FitOptions {
                 max_iter: a.max_iter,
+                t_weight: a.t_weight,
+                rel_floor: a.rel_floor,
+                smooth: a.smooth,
                 ..FitOptions::default()
             };
             fit_table(&table, &opt)?
         }
     };
     let secs = start.elapsed().as_secs_f64();
+    let model = if a.f16 { model.quantized_f16() } else { model };
     if let Some(o) = &a.output {
         let src = format!("{} ({})", a.table.display(), table.header.generator);
         model.save(o, &src)?;
@@ -93,11 +109,12 @@ pub fn run(a: Args) -> Result<i32> {
         );
         for s in &stats {
             println!(
-                "  {:>6}: T {} pts, {} it, chi2/pt {:.3}; c {} pts chi2/pt {:.3}; sigma chi2/pt {:.3}",
+                "  {:>6}: T {} pts, {} it, chi2/pt {:.3} (start {:.3}); c {} pts chi2/pt {:.3}; sigma chi2/pt {:.3}",
                 s.group,
                 s.t_points,
                 s.t_iterations,
                 s.t_chi2 / s.t_points.max(1) as f64,
+                s.t_chi2_start / s.t_points.max(1) as f64,
                 s.c_points,
                 s.c_chi2 / (2 * s.c_points.max(1)) as f64,
                 s.sigma_chi2 / s.c_points.max(1) as f64
@@ -108,18 +125,21 @@ pub fn run(a: Args) -> Result<i32> {
         println!("wrote {}", o.display());
     }
     if a.report {
-        println!("| group | entries | T rel RMS | T rel p99 | T rel RMS (T-w) | MC rel se median | MC rel se (T-w) | |Δc|/σ (T-w) | MC se c/σ (T-w) | Δσ/σ (T-w) | MC se σ/σ (T-w) |");
-        println!("|---|---|---|---|---|---|---|---|---|---|---|");
+        println!("| group | entries | T rel RMS | T rel p99 | T rel RMS (T-w) | T rel p99 (T-w) | MC rel se median | MC rel se (T-w) | between nodes: T rel RMS (T-w) | max ratio | |Δc|/σ (T-w) | MC se c/σ (T-w) | Δσ/σ (T-w) | MC se σ/σ (T-w) |");
+        println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
         for r in &acc {
             println!(
-                "| {} | {} | {:.1} % | {:.1} % | {:.1} % | {:.1} % | {:.1} % | {:.3} | {:.3} | {:.1} % | {:.1} % |",
+                "| {} | {} | {:.1} % | {:.1} % | {:.1} % | {:.1} % | {:.1} % | {:.1} % | {:.1} % | {:.3e} | {:.3} | {:.3} | {:.1} % | {:.1} % |",
                 r.group,
                 r.entries,
                 100.0 * r.t_rel_rms,
                 100.0 * r.t_rel_p99,
                 100.0 * r.t_rel_rms_tw,
+                100.0 * r.t_rel_p99_tw,
                 100.0 * r.mc_rel_se_median,
                 100.0 * r.mc_rel_se_tw,
+                100.0 * r.mid_t_rel_rms_tw,
+                r.mid_t_max_ratio,
                 r.c_err_sigma_tw,
                 r.mc_c_se_sigma_tw,
                 100.0 * r.sigma_rel_tw,

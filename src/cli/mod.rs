@@ -2,6 +2,7 @@
 //! library, and prints.
 
 mod compare;
+mod export_tables;
 mod fit;
 mod lightmaps;
 mod merge;
@@ -56,6 +57,8 @@ pub enum Command {
     Reference(reference::Args),
     /// Fit the paper's compact transport function to a table; accuracy report.
     Fit(fit::Args),
+    /// Export every table the per-pixel kernel reads (fit, phase LUT, raw) as EXR + manifest.json.
+    ExportTables(export_tables::Args),
 }
 
 #[derive(clap::Args, Debug)]
@@ -95,6 +98,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Render(a) => render::run(*a),
         Command::Reference(a) => reference::run(a),
         Command::Fit(a) => fit::run(a),
+        Command::ExportTables(a) => export_tables::run(a),
     })
 }
 

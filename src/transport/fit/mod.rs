@@ -242,6 +242,36 @@ impl FitModel {
         Ok(())
     }
 
+    /// The same model with every table value rounded to f16 (round to
+    /// nearest even) and back: what a GPU port holding the tables in half
+    /// precision evaluates. `cloudref fit --fit F --report --f16` reports
+    /// its accuracy.
+    pub fn quantized_f16(&self) -> FitModel {
+        let q = |v: &[f32]| -> Vec<f32> {
+            v.iter().map(|&x| half::f16::from_f32(x).to_f32()).collect()
+        };
+        let groups = self
+            .groups
+            .iter()
+            .map(|g| {
+                let mut o = g.clone();
+                for (name, v, _) in g.tables() {
+                    // set_table only fails on unknown names or a wrong sigma
+                    // length, impossible for names taken from `tables()`
+                    let _ = o.set_table(name, q(v));
+                }
+                o
+            })
+            .collect();
+        FitModel {
+            name: format!("{}-f16", self.name),
+            form: self.form.clone(),
+            axes: self.axes.clone(),
+            groups,
+            t_range: self.t_range,
+        }
+    }
+
     /// Clamps and converts the inputs (see the module docs).
     #[inline]
     pub fn inputs(&self, mu_v: f32, psi_v: f32, mu_l: f32, d_tau: f32, t_tau: f32) -> FitInputs {
@@ -359,6 +389,25 @@ impl GroupFit {
         v.push(("N", &self.n, self.n.len()));
         v.push(("sigma", &self.sigma, 5));
         v
+    }
+
+    /// Replaces the table called `name` (see [`Self::tables`]) by `v`; the
+    /// length is checked by [`FitModel::new`] (sigma must have 5 values).
+    pub fn set_table(&mut self, name: &str, v: Vec<f32>) -> std::result::Result<(), String> {
+        if name == "sigma" {
+            if v.len() != 5 {
+                return Err(format!("sigma has {} constants, need 5", v.len()));
+            }
+            self.sigma.copy_from_slice(&v);
+            return Ok(());
+        }
+        let k = self
+            .tables()
+            .iter()
+            .position(|t| t.0 == name)
+            .ok_or_else(|| format!("unknown fit table {name:?}"))?;
+        *self.table_mut(k) = v;
+        Ok(())
     }
 
     /// Mutable access to table `k` of [`Self::tables`]' order.

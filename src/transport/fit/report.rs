@@ -39,6 +39,16 @@ pub struct GroupAccuracy {
     pub sigma_rel_tw: f64,
     /// Monte-Carlo se of σ relative to σ: T-weighted RMS.
     pub mc_sigma_rel_se_tw: f64,
+    /// T-weighted 99th percentile of |relative error| of T (99 % of the
+    /// light is in entries with a smaller error).
+    pub t_rel_p99_tw: f64,
+    /// Between the nodes (midpoints of every (φ_V, ln t) cell, at the table's
+    /// ψ_V, φ_L, d/t nodes), fit against the table's interpolation: the
+    /// T-weighted relative RMS difference.
+    pub mid_t_rel_rms_tw: f64,
+    /// Between the nodes: the largest fit/table ratio (or its inverse) over
+    /// entries with table T ≥ 10⁻³ of the group's largest: spikes show here.
+    pub mid_t_max_ratio: f64,
 }
 
 /// Compares `model` with `table` at every table node (f32 lookups, the
@@ -103,7 +113,16 @@ pub fn accuracy_report(model: &dyn CanonicalModel, table: &TransportTable) -> Ve
             let w: f64 = l.iter().map(|r| r.0[0]).sum::<f64>().max(1e-300);
             (l.iter().map(|r| r.0[0] * f(r).powi(2)).sum::<f64>() / w).sqrt()
         };
+        let mut twerr: Vec<(f64, f64)> = sel
+            .iter()
+            .map(|r| (((r.2.t as f64 - r.0[0]) / r.0[0]).abs(), r.0[0]))
+            .collect();
+        let t_rel_p99_tw = weighted_quantile(&mut twerr, 0.99);
+        let (mid_t_rel_rms_tw, mid_t_max_ratio) = midpoints(model, table, g, tmax);
         out.push(GroupAccuracy {
+            t_rel_p99_tw,
+            mid_t_rel_rms_tw,
+            mid_t_max_ratio,
             group: label.to_string(),
             entries: sel.len(),
             t_rel_rms,
@@ -121,6 +140,65 @@ pub fn accuracy_report(model: &dyn CanonicalModel, table: &TransportTable) -> Ve
         });
     }
     out
+}
+
+fn weighted_quantile(v: &mut [(f64, f64)], q: f64) -> f64 {
+    v.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let total: f64 = v.iter().map(|x| x.1).sum();
+    let mut acc = 0.0;
+    for x in v.iter() {
+        acc += x.1;
+        if acc >= q * total {
+            return x.0;
+        }
+    }
+    v.last().map_or(0.0, |x| x.0)
+}
+
+fn midpoints(
+    model: &dyn CanonicalModel,
+    table: &TransportTable,
+    g: usize,
+    tmax: f64,
+) -> (f64, f64) {
+    let gr = table.grid();
+    let ax = table.axes();
+    let (mut sw, mut se, mut worst) = (0.0f64, 0.0f64, 1.0f64);
+    for it in 0..gr.n_t.saturating_sub(1) {
+        let t = (0.5 * (ax[4].at(it) + ax[4].at(it + 1))).exp();
+        for iv in 0..gr.n_phi_v.saturating_sub(1) {
+            let pv = 0.5 * (ax[0].at(iv) + ax[0].at(iv + 1));
+            for id in 0..gr.n_d {
+                let d = (1.0 - (std::f64::consts::PI * ax[3].at(id)).cos()) / 2.0 * t;
+                for il in 0..gr.n_phi_l {
+                    let ml = ax[2].at(il).cos();
+                    if ml < 1e-6 {
+                        continue;
+                    }
+                    for ip in 0..gr.n_psi {
+                        let args = (
+                            pv.cos() as f32,
+                            ax[1].at(ip) as f32,
+                            ml as f32,
+                            d as f32,
+                            t as f32,
+                        );
+                        let f = model.lookup(g, args.0, args.1, args.2, args.3, args.4).t as f64;
+                        let r = table.lookup(g, args.0, args.1, args.2, args.3, args.4).t as f64;
+                        if r > 1e-4 * tmax {
+                            sw += r;
+                            se += r * ((f - r) / r).powi(2);
+                        }
+                        if r >= 1e-3 * tmax {
+                            let q = (f / r).max(r / f.max(1e-30 * tmax));
+                            worst = worst.max(q);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    ((se / sw.max(1e-300)).sqrt(), worst)
 }
 
 fn quantile(v: &mut [f64], q: f64) -> f64 {

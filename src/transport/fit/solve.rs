@@ -1,9 +1,16 @@
 //! Fitting the paper's forms to a [`TransportTable`], group by group.
 //!
-//! Residuals are (model − Monte-Carlo)/s with s = max(se, 1 % of the value,
-//! 10⁻³ of the group's largest value) for T and s = max(se, 10⁻³ + 1 % of σ)
-//! for c and σ: the Monte-Carlo standard errors weight the fit, the floors keep
-//! entries whose stored se is zero (or tiny in f16) from dominating it. c and σ
+//! T is fitted in ln T (relative residuals) where the entry is ≥
+//! `rel_floor` of the group's largest T, with s = √((se/T)² + 0.03²) (the
+//! Monte-Carlo error plus a 3 % model floor) and weight (T/T_max)^α
+//! (`t_weight`), and in T itself (s = max(se, rel_floor·T_max)) below. c and
+//! σ residuals are (model − MC)/s with s = max(se, 10⁻³ + 1 % of σ), weighted
+//! by √(T/mean T). Starting values come from the data: per (t, φ_V) node a
+//! grid search over (B, C, D) of the mean depth profile (`init_profiles`).
+//! The log denominator is kept ≥ ln(1 + DEN_MARGIN) by the parameterisation
+//! (not by a clamp), and neighbouring (t, φ_V) nodes are tied by a
+//! first-difference smoothness penalty, because the lookup interpolates the
+//! parameters, not ln T. c and σ
 //! are fitted on the entries that carry light (T ≥ 10⁻³ of the group's
 //! largest); the grazing-sun row (μ_L = 0, T = 0 exactly) carries no
 //! information and is skipped. Positive quantities are fitted through
@@ -29,13 +36,31 @@ pub struct FitOptions {
     pub max_iter: usize,
     /// Samples of P(θ) over [0, π].
     pub n_theta: usize,
+    /// Exponent α of the T-weighting of the residuals: an entry weighs
+    /// (T/T_max)^α (weights normalised to mean 1). 0 fits the relative error
+    /// of every entry equally; 1 fits the T-weighted relative error (the
+    /// light a render sums).
+    pub t_weight: f64,
+    /// Entries with T below this fraction of the group's largest T are
+    /// fitted by their absolute error (in units of max(se, this × T_max))
+    /// instead of their relative error: there the relative error does not
+    /// matter for rendering and the Monte-Carlo noise dominates.
+    pub rel_floor: f64,
+    /// Weight of the first-difference smoothness penalty between neighbouring
+    /// (t, φ_V) nodes of ln A, β1, ln C, δ (per unit difference, against ln T
+    /// residuals of unit weight ~ 3 %): the lookup interpolates these
+    /// parameters, so neighbours must describe similar depth profiles.
+    pub smooth: f64,
 }
 
 impl Default for FitOptions {
     fn default() -> Self {
         FitOptions {
-            max_iter: 300,
+            max_iter: 400,
             n_theta: DEFAULT_N_THETA,
+            t_weight: 1.0,
+            rel_floor: 1e-3,
+            smooth: 1.0,
         }
     }
 }
@@ -51,6 +76,8 @@ pub struct GroupFitStats {
     pub t_iterations: usize,
     /// χ² of T after the fit (sum of squared weighted residuals).
     pub t_chi2: f64,
+    /// χ² of T at the data-driven starting point.
+    pub t_chi2_start: f64,
     /// c: data points (each gives c_x and c_z).
     pub c_points: usize,
     /// χ² of c after the fit.
@@ -61,6 +88,7 @@ pub struct GroupFitStats {
 
 struct Pt {
     iv: usize,
+    id: usize,
     il: usize,
     it: usize,
     psi: f64,
@@ -91,6 +119,7 @@ fn points(table: &TransportTable, g: usize) -> Vec<Pt> {
                         let cos_t = -(mu_l * cv + s[2].sin() * sv * s[1].cos());
                         v.push(Pt {
                             iv,
+                            id,
                             il,
                             it,
                             psi: s[1],
@@ -153,7 +182,7 @@ fn fit_group(
         .map(|p| p.val[0])
         .fold(0.0f64, f64::max)
         .max(1e-30);
-    let (tf, trep) = fit_t(&pts, g, axes, opt, tmax);
+    let (tf, trep) = fit_t(&pts, g, axes, opt, tmax, table.grid().n_d);
     let lit: Vec<&Pt> = pts.iter().filter(|p| p.val[0] >= 1e-3 * tmax).collect();
     let (cfun, n, crep) = fit_c(&lit, axes, opt);
     let (sigma, srep) = fit_sigma(&lit, opt);
@@ -168,6 +197,7 @@ fn fit_group(
         t_points: pts.len(),
         t_iterations: trep.iterations,
         t_chi2: trep.cost,
+        t_chi2_start: trep.initial_cost,
         c_points: lit.len(),
         c_chi2: crep.cost,
         sigma_chi2: srep.cost,
@@ -182,6 +212,137 @@ fn theta_weights(axis_n: usize, theta: f64) -> (usize, f64) {
     (i, f - i as f64)
 }
 
+/// Margin of the log denominator: the parameterisation keeps B + D ≥ 1 + M
+/// at every node, hence (the lookup interpolates B1 + D and B2 linearly) at
+/// every input, so ln(B + D) ≥ ln(1 + M) and the evaluation guard
+/// `max(B + D, 1.001)` never binds.
+pub const DEN_MARGIN: f64 = 0.01;
+
+/// Relative model-error floor of the T residuals: s = √((se/T)² + ε²) in ln T.
+const T_FLOOR: f64 = 0.03;
+
+/// ln T of the paper's form and its derivatives with respect to the
+/// unconstrained parameters (a, β1, γ, δ, ξ, β2, ln P(i), ln P(i+1)).
+///
+/// Parameterisation: A = e^a, B1 = 1 + M − D + e^{β1}, C = e^γ, D = 1 + e^δ,
+/// X = e^ξ, B2 = −e^{β2}, P = (1 − w)e^{π_i} + w e^{π_{i+1}}; so
+/// B + D = 1 + M + e^{β1} + e^{β2} > 1 + M by construction.
+#[derive(Clone, Copy)]
+struct LnT {
+    l: f64,
+    da: f64,
+    db1: f64,
+    dc: f64,
+    dd: f64,
+    db2: f64,
+}
+
+#[inline]
+#[allow(clippy::too_many_arguments)]
+fn ln_t(a: f64, b1: f64, g: f64, de: f64, b2: f64, d: f64, lnrest: f64) -> LnT {
+    let e1 = b1.exp();
+    let e2 = b2.exp();
+    let ed = de.exp();
+    let dd = 1.0 + ed;
+    let bd = 1.0 + DEN_MARGIN + e1 + e2;
+    let b = bd - dd;
+    let c2 = (2.0 * g).exp();
+    let u = d - b;
+    let lnum = (d + dd).ln();
+    let lden = bd.ln();
+    let l = lnrest + a + lnum.ln() - lden.ln() - u * u / (2.0 * c2);
+    let db = u / c2;
+    let dbd = -1.0 / (bd * lden);
+    LnT {
+        l,
+        da: 1.0,
+        db1: e1 * (db + dbd),
+        dc: u * u / c2,
+        dd: ed * (1.0 / ((d + dd) * lnum) - db),
+        db2: e2 * (db + dbd),
+    }
+}
+
+/// Per-(t, φ_V) starting values from the data: the mean depth profile of T/μ_L
+/// over (ψ_V, φ_L) is matched by a grid search over (B, C, D) (A in closed
+/// form, ln residuals), then polished by LM. Returns (a, β1, γ, δ) per node.
+fn init_profiles(pts: &[Pt], axes: &FitAxes, n_d: usize) -> Vec<[f64; 4]> {
+    let (nv, nt) = (axes.phi_v.n, axes.t.n);
+    let mut sum = vec![vec![(0.0f64, 0usize, 0.0f64); n_d]; nv * nt];
+    for q in pts {
+        let s = &mut sum[q.it * nv + q.iv][q.id];
+        s.0 += q.val[0] / q.mu_l;
+        s.1 += 1;
+        s.2 = q.d;
+    }
+    let bs = [
+        -0.5, -0.2, 0.0, 0.05, 0.1, 0.2, 0.35, 0.5, 0.7, 0.9, 1.0, 1.3, 2.0,
+    ];
+    let cs = [
+        0.05, 0.1, 0.2, 0.35, 0.5, 0.75, 1.0, 1.5, 2.5, 5.0, 10.0, 30.0,
+    ];
+    let ds = [
+        1e-4, 1e-3, 0.01, 0.03, 0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0,
+    ];
+    (0..nv * nt)
+        .map(|k| {
+            let t = axes.t.at(k / nv).exp();
+            let prof: Vec<(f64, f64)> = sum[k]
+                .iter()
+                .filter(|s| s.1 > 0)
+                .map(|s| (s.2, s.0 / s.1 as f64))
+                .collect();
+            let tmax = prof.iter().map(|p| p.1).fold(0.0f64, f64::max);
+            let pos: Vec<(f64, f64)> = prof
+                .iter()
+                .filter(|p| p.1 > 1e-12 * tmax && tmax > 0.0)
+                .map(|p| (p.0, p.1.ln()))
+                .collect();
+            let zero: Vec<f64> = prof
+                .iter()
+                .filter(|p| !(p.1 > 1e-12 * tmax && tmax > 0.0))
+                .map(|p| p.0)
+                .collect();
+            let mut best = (
+                f64::INFINITY,
+                [(1e-12f64).ln(), (t / 2.0).ln(), t.ln(), 0.0],
+            );
+            if pos.is_empty() {
+                return best.1;
+            }
+            let ln_max = tmax.ln();
+            for &bf in &bs {
+                for &cf in &cs {
+                    for &dm1 in &ds {
+                        let (b, c, dd) = (bf * t, cf * t, 1.0 + dm1);
+                        let e1 = b + dd - 1.0 - DEN_MARGIN;
+                        if e1 <= 0.0 || e1 > 3.0 * t + 2.0 || c < 0.01 {
+                            continue; // outside the fit's boxes (see fit_t)
+                        }
+                        let (b1, g, de) = (e1.ln(), c.ln(), dm1.ln());
+                        let sh = |d: f64| ln_t(0.0, b1, g, de, f64::NEG_INFINITY, d, 0.0).l;
+                        let a = pos.iter().map(|p| p.1 - sh(p.0)).sum::<f64>() / pos.len() as f64;
+                        // ln residuals where the profile is positive, absolute
+                        // (in units of 3 % of its largest) where it is zero
+                        let cost: f64 =
+                            pos.iter().map(|p| (a + sh(p.0) - p.1).powi(2)).sum::<f64>()
+                                + zero
+                                    .iter()
+                                    .map(|&d| ((a + sh(d) - ln_max).exp() / T_FLOOR).powi(2))
+                                    .sum::<f64>()
+                                    * T_FLOOR
+                                    * T_FLOOR;
+                        if cost < best.0 {
+                            best = (cost, [a, b1, g, de]);
+                        }
+                    }
+                }
+            }
+            best.1
+        })
+        .collect()
+}
+
 const PRIOR: f64 = 0.03;
 
 fn fit_t(
@@ -190,6 +351,7 @@ fn fit_t(
     axes: &FitAxes,
     opt: &FitOptions,
     tmax: f64,
+    n_d: usize,
 ) -> (GroupFit, LmReport) {
     let (nv, nl, nt, nth) = (axes.phi_v.n, axes.phi_l.n, axes.t.n, axes.theta.n);
     let nvt = nv * nt;
@@ -206,83 +368,111 @@ fn fit_t(
     );
     let np = op + if use_p { nth } else { 0 };
     let mut p = vec![0.0; np];
-    // initial guess: a wide Gaussian peaked mid-slab, D = 1.5, then A from the data
     let tk: Vec<f64> = (0..nt).map(|i| axes.t.at(i).exp()).collect();
-    for it in 0..nt {
-        for iv in 0..nv {
-            let k = it * nv + iv;
-            p[ob1 + k] = tk[it] / 2.0;
-            p[oc + k] = tk[it].ln();
-            p[od + k] = 0.5f64.ln();
-        }
-    }
-    let mut acc = vec![(0.0f64, 0usize); nvt];
-    for q in pts {
-        let k = q.it * nv + q.iv;
-        let b = tk[q.it] / 2.0;
-        let shape = q.mu_l * (q.d + 1.5).ln() / (b + 1.5).ln()
-            * (-(q.d - b).powi(2) / (2.0 * tk[q.it].powi(2))).exp();
-        acc[k].0 += q.val[0] / shape.max(1e-30);
-        acc[k].1 += 1;
-    }
+    let init = init_profiles(pts, axes, n_d);
     for k in 0..nvt {
-        p[oa + k] = (acc[k].0 / acc[k].1.max(1) as f64).max(1e-12 * tmax).ln();
+        p[oa + k] = init[k][0];
+        p[ob1 + k] = init[k][1];
+        p[oc + k] = init[k][2];
+        p[od + k] = init[k][3];
     }
-    let sig: Vec<f64> = pts
+    // B2 = −e^{β2} starts at −10⁻³ t (no μ_L shift); its prior is weak
+    let b2_0: Vec<f64> = tk.iter().map(|t| (1e-3 * t).ln()).collect();
+    for k in 0..nlt {
+        p[ob2 + k] = b2_0[k / nl];
+    }
+    // residuals: ln T (relative) where the data are resolved, T itself
+    // (absolute, 10⁻⁴ of the group's largest) where they are zero or noise;
+    // ln residuals weigh (T/T_max)^α, normalised to mean 1 over them
+    let resolved = |q: &Pt| q.val[0] > opt.rel_floor * tmax && q.se[0] < q.val[0];
+    let omega = |q: &Pt| (q.val[0] / tmax).powf(opt.t_weight);
+    let (osum, on) = pts
         .iter()
-        .map(|q| q.se[0].max(0.01 * q.val[0]).max(1e-3 * tmax))
+        .filter(|q| resolved(q))
+        .fold((0.0, 0usize), |a, q| (a.0 + omega(q), a.1 + 1));
+    let omean = (osum / on.max(1) as f64).max(1e-300);
+    let kind: Vec<(bool, f64)> = pts
+        .iter()
+        .map(|q| {
+            let v = q.val[0];
+            if resolved(q) {
+                let s = ((q.se[0] / v).powi(2) + T_FLOOR * T_FLOOR).sqrt();
+                (true, s / (omega(q) / omean).sqrt())
+            } else {
+                (false, q.se[0].max(opt.rel_floor * tmax))
+            }
+        })
         .collect();
     let eval = |p: &[f64], s: &mut System| {
         s.clear();
         let mut jac: Vec<(usize, f64)> = Vec::with_capacity(8);
-        for (q, &w) in pts.iter().zip(&sig) {
+        for (q, &(is_ln, w)) in pts.iter().zip(&kind) {
             let kv = q.it * nv + q.iv;
             let kl = q.it * nl + q.il;
-            let a = p[oa + kv].exp();
-            let b = p[ob1 + kv] - p[ob2 + kl];
-            let c = p[oc + kv].exp();
-            let dd = 1.0 + p[od + kv].exp();
-            let xx = p[ox + kl].exp();
-            let (pp, i0, w0) = if use_p {
+            let (lnp, i0, d0, d1) = if use_p {
                 let (i, wt) = theta_weights(nth, q.theta);
-                (
-                    (1.0 - wt) * p[op + i].exp() + wt * p[op + i + 1].exp(),
-                    i,
-                    wt,
-                )
+                let (e0, e1) = (p[op + i].exp(), p[op + i + 1].exp());
+                let pp = (1.0 - wt) * e0 + wt * e1;
+                (pp.ln(), i, (1.0 - wt) * e0 / pp, wt * e1 / pp)
             } else {
-                (1.0, 0, 0.0)
+                (0.0, 0, 0.0, 0.0)
             };
-            let num = (q.d + dd).ln();
-            let bd = b + dd;
-            let clamped = bd < 1.0 + 1e-3;
-            let den = bd.max(1.0 + 1e-3).ln();
-            let gauss = (-(q.d - b).powi(2) / (2.0 * c * c)).exp();
-            let base = pp * a * xx * q.mu_l * gauss;
-            let t = base * num / den;
-            let ddb = if clamped {
-                0.0
+            let v = ln_t(
+                p[oa + kv],
+                p[ob1 + kv],
+                p[oc + kv],
+                p[od + kv],
+                p[ob2 + kl],
+                q.d,
+                lnp + p[ox + kl] + q.mu_l.ln(),
+            );
+            // residual r(L) and dr/dL
+            let (r, f) = if is_ln {
+                ((v.l - q.val[0].ln()) / w, 1.0 / w)
             } else {
-                -base * num / (den * den * bd)
+                let t = v.l.exp();
+                ((t - q.val[0]) / w, t / w)
             };
-            let dt_db = ddb + t * (q.d - b) / (c * c);
-            let dt_dd = base / ((q.d + dd) * den) + ddb;
             jac.clear();
-            jac.push((oa + kv, t / w));
-            jac.push((ob1 + kv, dt_db / w));
-            jac.push((ob2 + kl, -dt_db / w));
-            jac.push((oc + kv, t * (q.d - b).powi(2) / (c * c) / w));
-            jac.push((od + kv, dt_dd * (dd - 1.0) / w));
-            jac.push((ox + kl, t / w));
-            if use_p && pp > 0.0 {
-                jac.push((op + i0, t / pp * (1.0 - w0) * p[op + i0].exp() / w));
-                jac.push((op + i0 + 1, t / pp * w0 * p[op + i0 + 1].exp() / w));
+            jac.push((oa + kv, f * v.da));
+            jac.push((ob1 + kv, f * v.db1));
+            jac.push((oc + kv, f * v.dc));
+            jac.push((od + kv, f * v.dd));
+            jac.push((ox + kl, f));
+            jac.push((ob2 + kl, f * v.db2));
+            if use_p {
+                jac.push((op + i0, f * d0));
+                jac.push((op + i0 + 1, f * d1));
             }
-            s.push((t - q.val[0]) / w, &jac);
+            s.push(r, &jac);
         }
+        // smoothness of the per-(t, φ_V) parameters between neighbouring
+        // nodes: the lookup interpolates the parameters, not ln T, so
+        // neighbours must describe similar profiles (no spikes between nodes)
+        for it in 0..nt {
+            for iv in 0..nv {
+                let k = it * nv + iv;
+                for o in [oa, ob1, oc, od] {
+                    let wgt = opt.smooth;
+                    if iv + 1 < nv {
+                        s.push(
+                            wgt * (p[o + k] - p[o + k + 1]),
+                            &[(o + k, wgt), (o + k + 1, -wgt)],
+                        );
+                    }
+                    if it + 1 < nt {
+                        s.push(
+                            wgt * (p[o + k] - p[o + k + nv]),
+                            &[(o + k, wgt), (o + k + nv, -wgt)],
+                        );
+                    }
+                }
+            }
+        }
+        // gauges: the A·X·P scale (ln X, ln P → 0) and the B1 − B2 offset
         for k in 0..nlt {
             s.push(PRIOR * p[ox + k], &[(ox + k, PRIOR)]);
-            s.push(PRIOR * p[ob2 + k], &[(ob2 + k, PRIOR)]);
+            s.push(PRIOR * (p[ob2 + k] - b2_0[k / nl]), &[(ob2 + k, PRIOR)]);
         }
         if use_p {
             for k in 0..nth {
@@ -290,34 +480,41 @@ fn fit_t(
             }
         }
     };
+    // boxes: A ≤ 10 T_max (A is the peak value: no far-tail fits with a
+    // huge amplitude), e^{β1} ≤ 3t + 2 (the peak B stays within ~2t of
+    // the slab), D − 1 in [10⁻⁴, 150], C in [10⁻², 50 t]
+    let a_max = (10.0 * tmax).ln();
     let clamp = |p: &mut [f64]| {
         for k in 0..nvt {
-            p[oa + k] = p[oa + k].clamp(-80.0, 20.0);
-            p[ob1 + k] = p[ob1 + k].clamp(-1e3, 1e3);
-            p[oc + k] = p[oc + k].clamp(-7.0, 9.0);
-            p[od + k] = p[od + k].clamp(-12.0, 8.0);
+            let t = tk[k / nv];
+            p[oa + k] = p[oa + k].clamp(-80.0, a_max);
+            p[ob1 + k] = p[ob1 + k].clamp(-20.0, (3.0 * t + 2.0).ln());
+            p[oc + k] = p[oc + k].clamp(-4.6, (50.0 * t).ln());
+            p[od + k] = p[od + k].clamp(-9.2, 5.0);
         }
         for k in 0..nlt {
             p[ox + k] = p[ox + k].clamp(-20.0, 20.0);
-            p[ob2 + k] = p[ob2 + k].clamp(-1e3, 1e3);
+            p[ob2 + k] = p[ob2 + k].clamp(-20.0, (tk[k / nl] + 1.0).ln());
         }
         for v in p.iter_mut().skip(op) {
             *v = v.clamp(-20.0, 20.0);
         }
     };
+    clamp(&mut p);
     let rep = solve(&mut p, opt.max_iter, eval, clamp);
-    let f = |o: usize, n: usize, tr: &dyn Fn(f64) -> f64| {
-        (0..n).map(|k| tr(p[o + k]) as f32).collect::<Vec<f32>>()
+    let f = |o: usize, n: usize, tr: &dyn Fn(usize, f64) -> f64| {
+        (0..n).map(|k| tr(k, p[o + k]) as f32).collect::<Vec<f32>>()
     };
+    let dfun = |k: usize| 1.0 + p[od + k].exp();
     let gf = GroupFit {
-        a: f(oa, nvt, &f64::exp),
-        b1: f(ob1, nvt, &|x| x),
-        c: f(oc, nvt, &f64::exp),
-        d: f(od, nvt, &|x| 1.0 + x.exp()),
-        x: f(ox, nlt, &f64::exp),
-        b2: f(ob2, nlt, &|x| x),
+        a: f(oa, nvt, &|_, x| x.exp()),
+        b1: f(ob1, nvt, &|k, x| 1.0 + DEN_MARGIN - dfun(k) + x.exp()),
+        c: f(oc, nvt, &|_, x| x.exp()),
+        d: f(od, nvt, &|_, x| 1.0 + x.exp()),
+        x: f(ox, nlt, &|_, x| x.exp()),
+        b2: f(ob2, nlt, &|_, x| -x.exp()),
         p: if use_p {
-            f(op, nth, &f64::exp)
+            f(op, nth, &|_, x| x.exp())
         } else {
             vec![1.0; nth]
         },
@@ -327,6 +524,7 @@ fn fit_t(
 }
 
 fn fit_c(pts: &[&Pt], axes: &FitAxes, opt: &FitOptions) -> ([Vec<f32>; 9], Vec<f32>, LmReport) {
+    let tmean = mean_t(pts);
     let nv = axes.phi_v.n;
     let nl = axes.phi_l.n;
     let on = 9 * nv;
@@ -354,8 +552,9 @@ fn fit_c(pts: &[&Pt], axes: &FitAxes, opt: &FitOptions) -> ([Vec<f32>; 9], Vec<f
             let cx = ax * lg + h * sp * sl;
             let az = i + j * (cp * (kk * q.phi_l).sin() + l * q.phi_l);
             let cz = az * lg + m + n * cp;
-            let wx = q.se[1].max(1e-3 + 0.01 * q.val[3]);
-            let wz = q.se[2].max(1e-3 + 0.01 * q.val[3]);
+            let tw = (q.val[0] / tmean).sqrt().max(1e-3);
+            let wx = q.se[1].max(1e-3 + 0.01 * q.val[3]) / tw;
+            let wz = q.se[2].max(1e-3 + 0.01 * q.val[3]) / tw;
             s.push(
                 (cx - q.val[1]) / wx,
                 &[
@@ -425,7 +624,15 @@ fn fit_c(pts: &[&Pt], axes: &FitAxes, opt: &FitOptions) -> ([Vec<f32>; 9], Vec<f
     (cfun, n, rep)
 }
 
+/// Mean T of the lit entries: c and σ residuals weigh √(T/mean), so the
+/// fit minimises the T-weighted error (the collector of the light that is
+/// there matters, not that of entries carrying none).
+fn mean_t(pts: &[&Pt]) -> f64 {
+    (pts.iter().map(|q| q.val[0]).sum::<f64>() / pts.len().max(1) as f64).max(1e-300)
+}
+
 fn fit_sigma(pts: &[&Pt], opt: &FitOptions) -> ([f32; 5], LmReport) {
+    let tmean = mean_t(pts);
     let mut p = vec![0.0, 0.1, 0.0, 1.0, 0.0];
     let eval = |p: &[f64], s: &mut System| {
         s.clear();
@@ -434,7 +641,7 @@ fn fit_sigma(pts: &[&Pt], opt: &FitOptions) -> ([f32; 5], LmReport) {
             let l1 = (r * q.d).ln_1p();
             let l2 = (tt * q.t).ln_1p();
             let v = o + qq * q.t * l1 + ss * l2;
-            let w = q.se[3].max(1e-3 + 0.01 * q.val[3]);
+            let w = q.se[3].max(1e-3 + 0.01 * q.val[3]) / (q.val[0] / tmean).sqrt().max(1e-3);
             s.push(
                 (v - q.val[3]) / w,
                 &[
