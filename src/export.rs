@@ -160,11 +160,14 @@ pub fn describe_file(path: &Path) -> Result<String> {
     Ok(format!("{} fnv1a64={:016x}", path.display(), fnv1a64(&b)))
 }
 
+/// One image layer to write: name, channel names, one plane per channel.
+type LayerPlanes<'a> = (&'a str, Vec<&'a str>, Vec<&'a [f32]>);
+
 fn write_image(
     dir: &Path,
     file: &str,
     (w, h): (usize, usize),
-    layers: &[(&str, Vec<&str>, Vec<&[f32]>)],
+    layers: &[LayerPlanes],
     meta: serde_json::Value,
 ) -> Result<()> {
     let path = dir.join(file);
@@ -314,7 +317,7 @@ fn export_raw(dir: &Path, t: &TransportTable, source: &str) -> Result<RawManifes
                 .collect()
         })
         .collect();
-    let layers: Vec<(&str, Vec<&str>, Vec<&[f32]>)> = ORDER_GROUPS
+    let layers: Vec<LayerPlanes> = ORDER_GROUPS
         .iter()
         .zip(&planes)
         .map(|(name, p)| {
