@@ -3,6 +3,7 @@
 
 mod compare;
 mod converge;
+mod export_tables;
 mod fit;
 mod lightmaps;
 mod merge;
@@ -62,6 +63,8 @@ pub enum Command {
     Converge(converge::Args),
     /// Speed vs accuracy sweep of the renderer's knobs and the reference's spp; Pareto plot.
     Tradeoff(Box<tradeoff::Args>),
+    /// Export every table the per-pixel kernel reads (fit, phase LUT, raw) as EXR + manifest.json.
+    ExportTables(export_tables::Args),
 }
 
 #[derive(clap::Args, Debug)]
@@ -114,6 +117,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Fit(a) => fit::run(a),
         Command::Converge(a) => converge::run(a),
         Command::Tradeoff(a) => tradeoff::run(*a),
+        Command::ExportTables(a) => export_tables::run(a),
     })
 }
 
