@@ -192,9 +192,37 @@ fn split_name(full: &str) -> (&str, &str) {
     }
 }
 
+/// The most samples (pixels × channels, all parts) [`read_exr`] decodes: 4 GiB of f32.
+pub const MAX_SAMPLES: usize = 1 << 30;
+
 /// Reads every layer of an OpenEXR file.
 pub fn read_exr(path: impl AsRef<Path>) -> Result<Film> {
     let path = path.as_ref();
+    // Check the declared sizes before decoding: the decoder allocates what
+    // the header claims (a 3.6 kB fuzzed file asked for 16 GB).
+    let declared =
+        exr::meta::MetaData::read_from_file(path, false).map_err(|e| exr_error(path, e))?;
+    let mut samples = 0usize;
+    for h in declared.headers.iter() {
+        let (w, hh) = (h.layer_size.width(), h.layer_size.height());
+        if w == 0 || hh == 0 || w.saturating_mul(hh) > MAX_PIXELS {
+            return Err(Error::input(
+                path,
+                "dataWindow",
+                format!("image size {w}x{hh} is out of range"),
+                "re-create the file",
+            ));
+        }
+        samples = samples.saturating_add(w * hh * h.channels.list.len().max(1));
+    }
+    if samples > MAX_SAMPLES {
+        return Err(Error::input(
+            path,
+            "channels",
+            format!("{samples} samples in all parts, at most {MAX_SAMPLES} are read"),
+            "re-create the file with fewer layers or pixels",
+        ));
+    }
     let image = x::read()
         .no_deep_data()
         .largest_resolution_level()

@@ -1,3 +1,4 @@
+#![allow(dead_code)] // each target uses only some helpers
 //! Helpers shared by the fuzz targets.
 
 use std::path::PathBuf;
