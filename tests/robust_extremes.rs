@@ -337,9 +337,8 @@ proptest! {
     ) {
         let kr = 10f32.powf(lk);
         let e0 = 10f32.powf(le0);
-        // Attenuation growing along the segment, or falling by at most 60
-        // (a fall of more overflows: see the ignored bug test below).
-        let e1 = (e0 + de).max(0.0).max(e0 - 60.0);
+        // Attenuation growing or falling along the segment, by any amount.
+        let e1 = (e0 + de).max(0.0);
         let v = segment_inscatter(kr, len, e0, e1);
         prop_assert!(v.is_finite() && v >= 0.0, "{v}");
         let bound = kr * len * (-e0.min(e1)).exp();
@@ -384,15 +383,13 @@ fn huge_optical_depths_attenuate_to_exactly_zero_not_nan() {
     }
 }
 
-/// bug: `segment_inscatter` (src/render/kernel.rs) computes
+/// Regression (session 2): `segment_inscatter` used to compute
 /// `e^{−E0} · (−expm1(−ΔE))/ΔE`, which is `0 · ∞ = NaN` (or ∞) when the
 /// attenuation exponent falls by more than ~88 along a segment (E0 = 1e30,
 /// E1 = 0; or E0 = 120, E1 = 0 in a 3 km cumulus seen from its dark side),
-/// and NaN for a zero-length segment with ΔE ≠ 0. Stable form:
-/// `κρΔ e^{−min(E0,E1)} (−expm1(−|ΔE|))/|ΔE|` (reported). Run with
-/// `cargo test --release --test robust_extremes -- --ignored segment_inscatter_falling`.
+/// and NaN for a zero-length segment with ΔE ≠ 0. Fixed with the symmetric
+/// form `κρΔ e^{−min(E0,E1)} (−expm1(−|ΔE|))/|ΔE|`.
 #[test]
-#[ignore]
 fn segment_inscatter_falling_attenuation_is_finite() {
     for (kr, len, e0, e1) in [
         (0.05, 1e4, 1e30, 0.0),

@@ -217,14 +217,22 @@ pub fn march_abscissa(u: f32, len: f32, kappa: f32) -> f32 {
 
 /// ∫₀^Δ κρ e^{−(E0 + (E1 − E0) s/Δ)} ds for a segment whose attenuation
 /// exponent E goes linearly from `e0` to `e1`: κρΔ (e^{−E0} − e^{−E1})/(E1 − E0),
-/// κρΔ e^{−E0} when E1 ≈ E0 (the heterogeneous generalisation of eq. 1).
+/// κρΔ e^{−(E0+E1)/2} when |E1 − E0| < 10⁻⁴ (the heterogeneous
+/// generalisation of eq. 1). Evaluated in the symmetric form
+/// κρΔ e^{−min(E0,E1)} (1 − e^{−|ΔE|})/|ΔE|, which never forms 0·∞: a
+/// falling exponent (a thick cloud seen from its dark side, E0 ≫ E1) stays
+/// finite and within [0, κρΔ e^{−min(E0,E1)}].
 #[inline]
 pub fn segment_inscatter(kappa_rho: f32, len: f32, e0: f32, e1: f32) -> f32 {
-    let de = e1 - e0;
-    if de.abs() < 1e-4 {
+    let ade = (e1 - e0).abs();
+    if ade < 1e-4 {
         kappa_rho * len * (-0.5 * (e0 + e1)).exp()
+    } else if ade.is_finite() {
+        kappa_rho * len * (-e0.min(e1)).exp() * (-(-ade).exp_m1()) / ade
     } else {
-        kappa_rho * len * (-e0).exp() * (-(-de).exp_m1()) / de
+        // One exponent infinite (no light) or both (NaN difference): the
+        // integral is at most κρΔ e^{−min}/|ΔE| → 0.
+        0.0
     }
 }
 
