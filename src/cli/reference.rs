@@ -3,7 +3,10 @@
 
 use std::path::PathBuf;
 
-use cloudref::reference::{render_reference, ReferenceSettings, Stop};
+use cloudref::reference::checkpoint::CheckpointSettings;
+use cloudref::reference::{
+    render_reference, render_reference_checkpointed, ReferenceSettings, Stop,
+};
 use cloudref::scene::Scene;
 use cloudref::Result;
 
@@ -46,6 +49,17 @@ pub struct Args {
     /// Sample each pixel over its square (box filter) instead of at its centre.
     #[arg(long)]
     pub jitter: bool,
+    /// Save the run's state (per-pixel sums) to this file, atomically, after
+    /// passes and at the end, so it can be resumed or extended with --resume.
+    #[arg(long, value_name = "FILE")]
+    pub checkpoint: Option<PathBuf>,
+    /// Minimum seconds between checkpoints during the run.
+    #[arg(long, default_value_t = 60.0, value_name = "S")]
+    pub checkpoint_every_s: f64,
+    /// Start from the --checkpoint file when it exists (same scene and
+    /// settings); the result is bit-identical to an uninterrupted run.
+    #[arg(long, requires = "checkpoint")]
+    pub resume: bool,
     /// Print a JSON summary on stdout.
     #[arg(long)]
     pub json: bool,
@@ -82,7 +96,18 @@ pub fn run(a: Args) -> Result<i32> {
         environment: None,
         progress: true,
     };
-    let out = render_reference(&scene, &settings)?;
+    let out = match &a.checkpoint {
+        Some(path) => render_reference_checkpointed(
+            &scene,
+            &settings,
+            &CheckpointSettings {
+                path: path.clone(),
+                every_s: a.checkpoint_every_s,
+                resume: a.resume,
+            },
+        )?,
+        None => render_reference(&scene, &settings)?,
+    };
     for w in &out.warnings {
         eprintln!("warning: {w}");
     }

@@ -44,6 +44,7 @@
 //! pixel accumulates its samples in order on one thread: same bits for any
 //! thread count and any pass schedule, for a fixed sample count (`Stop::Spp`).
 
+pub mod checkpoint;
 pub mod media;
 pub mod path;
 pub mod tracker;
@@ -265,6 +266,41 @@ pub fn render_reference_with(
     media: &Media,
     settings: &ReferenceSettings,
 ) -> Result<ReferenceOutput> {
+    render_reference_inner(scene, geometry, media, settings, None)
+}
+
+/// [`render_reference`] saving its state to a checkpoint (after passes, at
+/// most every `ckpt.every_s` seconds, and at the end) and, with
+/// `ckpt.resume`, starting from that checkpoint when it exists: the result
+/// is bit-identical to an uninterrupted run of the same total samples
+/// ([`checkpoint`] says why). A checkpoint of more samples than `Stop::Spp`
+/// asks for is an error.
+pub fn render_reference_checkpointed(
+    scene: &Scene,
+    settings: &ReferenceSettings,
+    ckpt: &checkpoint::CheckpointSettings,
+) -> Result<ReferenceOutput> {
+    check_settings(settings)?;
+    if !(ckpt.every_s.is_finite() && ckpt.every_s >= 0.0) {
+        return Err(Error::arg(
+            "--checkpoint-every-s",
+            format!("must be finite and ≥ 0, got {}", ckpt.every_s),
+            "e.g. --checkpoint-every-s 60",
+        ));
+    }
+    crate::atomic::check_output_path(&ckpt.path, "--checkpoint")?;
+    let geometry = CloudGeometry::build(scene)?;
+    let media = Media::from_scene(scene, &geometry, settings.truncated)?;
+    render_reference_inner(scene, &geometry, &media, settings, Some(ckpt))
+}
+
+fn render_reference_inner(
+    scene: &Scene,
+    geometry: &CloudGeometry,
+    media: &Media,
+    settings: &ReferenceSettings,
+    ckpt: Option<&checkpoint::CheckpointSettings>,
+) -> Result<ReferenceOutput> {
     check_settings(settings)?;
     let cam = Camera::from_scene(scene);
     let (w, h) = (cam.width, cam.height);
@@ -302,7 +338,55 @@ pub fn render_reference_with(
     };
     let mut done = 0u64;
     let mut pass = 2u64;
-    let mut rel_err = f64::INFINITY;
+    let fp = checkpoint::fingerprint(scene, settings, w, h, NV);
+    if let Some(c) = ckpt.filter(|c| c.resume) {
+        if let Some(saved) = checkpoint::read(&c.path)? {
+            if saved.fingerprint != fp || saved.sums.len() != sums.len() {
+                return Err(Error::input(
+                    &c.path,
+                    "fingerprint",
+                    "the checkpoint was made with another scene, size, seed, phase, jitter or version",
+                    "resume with the same scene, --set, --width/--height, --seed, --truncated and --jitter, or delete it",
+                ));
+            }
+            if let Stop::Spp(n) = settings.stop {
+                if saved.done > n {
+                    return Err(Error::arg(
+                        "--spp",
+                        format!(
+                            "the checkpoint already holds {} samples per pixel, more than {n}",
+                            saved.done
+                        ),
+                        format!("ask for --spp {} or more", saved.done),
+                    ));
+                }
+            }
+            done = saved.done;
+            pass = saved.pass;
+            sums = saved.sums;
+        }
+    }
+    let save = |sums: &Vec<f64>, done: u64, pass: u64| -> Result<()> {
+        match ckpt {
+            Some(c) => checkpoint::write(
+                &c.path,
+                &checkpoint::Checkpoint {
+                    fingerprint: fp,
+                    done,
+                    pass,
+                    sums: sums.clone(),
+                },
+            ),
+            None => Ok(()),
+        }
+    };
+    let mut last_save = Instant::now();
+    bar.inc(done * h as u64);
+    let mut rel_err = if done >= 2 {
+        relative_error(&sums, done)
+    } else {
+        f64::INFINITY
+    };
     let mut unique = Vec::new();
     for (c, &m) in media.channel.iter().enumerate() {
         if !media.channel[..c].contains(&m) {
@@ -350,8 +434,15 @@ pub fn render_reference_with(
             break;
         }
         pass = (pass * 2).min(64);
+        if let Some(c) = ckpt {
+            if done < target && last_save.elapsed().as_secs_f64() >= c.every_s {
+                save(&sums, done, pass)?;
+                last_save = Instant::now();
+            }
+        }
     }
     bar.finish();
+    save(&sums, done, pass)?;
     let film = make_film(w, h, &sums, done, scene, settings, media)?;
     Ok(ReferenceOutput {
         film,
