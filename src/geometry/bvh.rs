@@ -406,6 +406,12 @@ impl Bvh {
         out.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     }
 
+    /// The corners of the triangle in leaf-order `slot`.
+    #[inline]
+    pub(crate) fn slot_corners(&self, slot: u32) -> &[Vec3; 3] {
+        &self.tris[slot as usize]
+    }
+
     /// Squared distance from `p` to the triangle in leaf-order `slot`.
     #[inline]
     pub(crate) fn slot_d2(&self, p: Vec3, slot: u32) -> f32 {

@@ -31,7 +31,7 @@
 //! `(1 − f, f)`. A shader port stores the same texels in a 3D texture (or a
 //! brick atlas with the same lookup) and gets the same values.
 
-use glam::{UVec3, Vec3};
+use glam::{UVec3, Vec3, Vec4};
 use rayon::prelude::*;
 
 use super::bvh::{Bvh, Ray};
@@ -220,88 +220,95 @@ impl DistanceField {
         }
 
         // 3. Texel values of the candidate bricks (in parallel, collected in order).
+        // The skip margin of the per-texel box test (see `CandidateList`).
+        let skip_margin = BOX_SKIP_MARGIN * voxel;
         let computed: Vec<BrickResult> = candidates
             .par_iter()
-            .map(|&b| {
-                let bx = b % bdims.x;
-                let by = (b / bdims.x) % bdims.y;
-                let bz = b / (bdims.x * bdims.y);
-                // Whole-brick early out: a brick whose centre is farther from
-                // the surface than its half-diagonal plus the band is uniform.
-                let half = 0.5 * bsize * 3f32.sqrt();
-                let bc = origin
-                    + (Vec3::new(bx as f32, by as f32, bz as f32) + Vec3::splat(0.5)) * bsize;
-                let ci = (UVec3::new(bx, by, bz) * BRICK + UVec3::splat(BRICK / 2)).min(dims - 1);
-                let centre_inside = inside(ci.x, ci.y, ci.z);
-                let reach = if centre_inside { depth } else { -outside } + half;
-                let Some((dc, cslot)) = bvh.closest_slot(bc, reach, u32::MAX) else {
-                    return (b, None, centre_inside);
-                };
-                // Every triangle that can be the nearest (within the clamp) to a
-                // texel of this brick lies within min(band, dc + half) + half of
-                // its centre: gather them once, sorted by centre distance e_t.
-                // For a texel at r from the centre, d(p, t) ≥ e_t − r, so the
-                // scan stops as soon as e_t − r reaches the best distance.
-                let mut hint = cslot;
-                let band = depth.max(-outside);
-                let mut cands = Vec::new();
-                bvh.slots_within(bc, band.min(dc + half) + half, &mut cands);
-                let mut vals = vec![0f32; BRICK_TEXELS].into_boxed_slice();
-                for lz in 0..BRICK {
-                    for ly in 0..BRICK {
-                        for lx in 0..BRICK {
-                            let (i, j, k) = (bx * BRICK + lx, by * BRICK + ly, bz * BRICK + lz);
-                            let v = if i >= dims.x || j >= dims.y || k >= dims.z {
-                                outside
-                            } else {
-                                let p = centre(i, j, k);
-                                let ins = inside(i, j, k);
-                                let clamp = if ins { depth } else { -outside };
-                                // Triangle inequality on the unsigned distance:
-                                // dc − r ≤ d(p) ≤ dc + r with r = |p − bc|.
-                                let r = (p - bc).length();
-                                let d = if dc - r >= clamp {
-                                    clamp
-                                } else if cands.len() > MAX_SCAN {
-                                    // Fine mesh (many triangles per brick): a BVH
-                                    // query per texel, seeded with the last answer.
-                                    let bound = clamp.min(dc + r + 1e-3 * voxel);
-                                    match bvh.closest_slot(p, bound, hint) {
-                                        Some((d, slot)) => {
-                                            hint = slot;
-                                            d.min(clamp)
-                                        }
-                                        None => clamp,
-                                    }
+            .map_init(
+                || (Vec::new(), CandidateList::default()),
+                |(cands, list), &b| {
+                    let bx = b % bdims.x;
+                    let by = (b / bdims.x) % bdims.y;
+                    let bz = b / (bdims.x * bdims.y);
+                    // Whole-brick early out: a brick whose centre is farther from
+                    // the surface than its half-diagonal plus the band is uniform.
+                    let half = 0.5 * bsize * 3f32.sqrt();
+                    let bc = origin
+                        + (Vec3::new(bx as f32, by as f32, bz as f32) + Vec3::splat(0.5)) * bsize;
+                    let ci =
+                        (UVec3::new(bx, by, bz) * BRICK + UVec3::splat(BRICK / 2)).min(dims - 1);
+                    let centre_inside = inside(ci.x, ci.y, ci.z);
+                    let reach = if centre_inside { depth } else { -outside } + half;
+                    let Some((dc, cslot)) = bvh.closest_slot(bc, reach, u32::MAX) else {
+                        return (b, None, centre_inside);
+                    };
+                    // Every triangle that can be the nearest (within the clamp) to a
+                    // texel of this brick lies within min(band, dc + half) + half of
+                    // its centre: gather them once, sorted by centre distance e_t.
+                    // For a texel at r from the centre, d(p, t) ≥ e_t − r, so the
+                    // scan stops as soon as e_t − r reaches the best distance.
+                    let mut hint = cslot;
+                    let band = depth.max(-outside);
+                    bvh.slots_within(bc, band.min(dc + half) + half, cands);
+                    let scan = cands.len() <= MAX_SCAN;
+                    if scan {
+                        list.fill(bvh, cands);
+                    }
+                    // The previous texel's nearest triangle (scan order: x
+                    // fastest, so usually the neighbour's), `MAX` for none.
+                    let mut seed = u32::MAX;
+                    let mut vals = vec![0f32; BRICK_TEXELS].into_boxed_slice();
+                    for lz in 0..BRICK {
+                        for ly in 0..BRICK {
+                            for lx in 0..BRICK {
+                                let (i, j, k) = (bx * BRICK + lx, by * BRICK + ly, bz * BRICK + lz);
+                                let v = if i >= dims.x || j >= dims.y || k >= dims.z {
+                                    outside
                                 } else {
-                                    let mut best2 = clamp * clamp;
-                                    for &(e, slot) in &cands {
-                                        let lb = e - r;
-                                        if lb > 0.0 && lb * lb >= best2 {
-                                            break;
+                                    let p = centre(i, j, k);
+                                    let ins = inside(i, j, k);
+                                    let clamp = if ins { depth } else { -outside };
+                                    // Triangle inequality on the unsigned distance:
+                                    // dc − r ≤ d(p) ≤ dc + r with r = |p − bc|.
+                                    let r = (p - bc).length();
+                                    let d = if dc - r >= clamp {
+                                        clamp
+                                    } else if !scan {
+                                        // Fine mesh (many triangles per brick): a BVH
+                                        // query per texel, seeded with the last answer.
+                                        let bound = clamp.min(dc + r + 1e-3 * voxel);
+                                        match bvh.closest_slot(p, bound, hint) {
+                                            Some((d, slot)) => {
+                                                hint = slot;
+                                                d.min(clamp)
+                                            }
+                                            None => clamp,
                                         }
-                                        best2 = best2.min(bvh.slot_d2(p, slot));
+                                    } else {
+                                        let (d2, slot) =
+                                            list.scan(bvh, p, r, clamp * clamp, skip_margin, seed);
+                                        seed = slot;
+                                        d2.sqrt().min(clamp)
+                                    };
+                                    if ins {
+                                        d
+                                    } else {
+                                        -d
                                     }
-                                    best2.sqrt().min(clamp)
                                 };
-                                if ins {
-                                    d
-                                } else {
-                                    -d
-                                }
-                            };
-                            vals[((lz * BRICK + ly) * BRICK + lx) as usize] = v;
+                                vals[((lz * BRICK + ly) * BRICK + lx) as usize] = v;
+                            }
                         }
                     }
-                }
-                if vals.iter().all(|&v| v == depth) {
-                    (b, None, true)
-                } else if vals.iter().all(|&v| v == outside) {
-                    (b, None, false)
-                } else {
-                    (b, Some(vals), false)
-                }
-            })
+                    if vals.iter().all(|&v| v == depth) {
+                        (b, None, true)
+                    } else if vals.iter().all(|&v| v == outside) {
+                        (b, None, false)
+                    } else {
+                        (b, Some(vals), false)
+                    }
+                },
+            )
             .collect();
 
         // 4. The brick table: stored bricks, and constants elsewhere.
@@ -447,6 +454,145 @@ impl DistanceField {
         let c01 = lerp(t(i0.x, i0.y, i1.z), t(i1.x, i0.y, i1.z), f.x);
         let c11 = lerp(t(i0.x, i1.y, i1.z), t(i1.x, i1.y, i1.z), f.x);
         lerp(lerp(c00, c10, f.y), lerp(c01, c11, f.y), f.z)
+    }
+}
+
+/// The box test's safety margin, in voxels: a triangle is skipped only when
+/// the distance from the texel to its bounding box exceeds the best distance
+/// so far by this much (see [`CandidateList::scan`]).
+const BOX_SKIP_MARGIN: f32 = 1e-3;
+
+/// A brick's candidate triangles in scan order (sorted by distance to the
+/// brick centre), with their bounding boxes by component, padded to a
+/// multiple of 4 lanes: the per-texel scan tests 4 boxes at once (SSE2
+/// `Vec4`) and evaluates the exact point–triangle distance only for the
+/// triangles whose box can still beat the best distance.
+#[derive(Default)]
+struct CandidateList {
+    /// Distance of each candidate from the brick centre (+∞ in the padding).
+    e: Vec<f32>,
+    slot: Vec<u32>,
+    lo: [Vec<f32>; 3],
+    hi: [Vec<f32>; 3],
+}
+
+impl CandidateList {
+    fn fill(&mut self, bvh: &Bvh, cands: &[(f32, u32)]) {
+        let n = cands.len().next_multiple_of(4);
+        self.e.clear();
+        self.slot.clear();
+        for a in 0..3 {
+            self.lo[a].clear();
+            self.hi[a].clear();
+        }
+        for &(e, slot) in cands {
+            let [a, b, c] = *bvh.slot_corners(slot);
+            let (lo, hi) = (a.min(b).min(c), a.max(b).max(c));
+            self.e.push(e);
+            self.slot.push(slot);
+            for k in 0..3 {
+                self.lo[k].push(lo[k]);
+                self.hi[k].push(hi[k]);
+            }
+        }
+        // Padding: e = +∞ ends the scan before a padded lane is used.
+        self.e.resize(n, f32::INFINITY);
+        self.slot.resize(n, 0);
+        for k in 0..3 {
+            self.lo[k].resize(n, f32::INFINITY);
+            self.hi[k].resize(n, f32::INFINITY);
+        }
+    }
+
+    /// The smallest squared distance from `p` (at `r` from the brick
+    /// centre) to the candidates, starting from `best2` (the squared clamp),
+    /// and the slot that gave it (`seed` when none beat `best2`): the value
+    /// of the plain scan
+    ///
+    /// ```text
+    /// for (e, t) in candidates (sorted by e):
+    ///     if e − r > 0 and (e − r)² ≥ best2: stop
+    ///     best2 = min(best2, d²(p, t))
+    /// ```
+    ///
+    /// with one saving: a triangle whose bounding box lies farther from `p`
+    /// than `√min(best2, d²(p, seed)) + margin` is not evaluated (`seed`: the
+    /// previous texel's nearest triangle, evaluated first). Its distance is
+    /// at least the box's, so it is farther than the seed and than the
+    /// plain scan's result, and the min does not change; the margin (10⁻³
+    /// voxel) covers the f32 rounding of the two distances (both are
+    /// computed relative to nearby points, errors ≲ 10⁻⁶ of the band).
+    /// Skipping can only delay the stop (best2 stays larger), and a
+    /// triangle past the plain scan's stop is farther than its result by
+    /// the triangle inequality `d(p, t) ≥ e_t − r`, so the result is the
+    /// plain scan's bits wherever that f32 lower bound holds (every texel
+    /// of the shipped scenes: `tests/frame_build.rs` digests them).
+    #[inline]
+    fn scan(
+        &self,
+        bvh: &Bvh,
+        p: Vec3,
+        r: f32,
+        mut best2: f32,
+        margin: f32,
+        seed: u32,
+    ) -> (f32, u32) {
+        let grow = |b2: f32| {
+            let t = b2.sqrt() + margin;
+            t * t
+        };
+        let mut best_slot = seed;
+        let seed_d2 = if seed == u32::MAX {
+            f32::INFINITY
+        } else {
+            bvh.slot_d2(p, seed)
+        };
+        let mut thr = grow(best2.min(seed_d2));
+        let (px, py, pz) = (Vec4::splat(p.x), Vec4::splat(p.y), Vec4::splat(p.z));
+        let rv = Vec4::splat(r);
+        let load = |v: &[f32], k: usize| Vec4::from_slice(&v[k..k + 4]);
+        for k in (0..self.e.len()).step_by(4) {
+            let dx = (load(&self.lo[0], k) - px)
+                .max(px - load(&self.hi[0], k))
+                .max(Vec4::ZERO);
+            let dy = (load(&self.lo[1], k) - py)
+                .max(py - load(&self.hi[1], k))
+                .max(Vec4::ZERO);
+            let dz = (load(&self.lo[2], k) - pz)
+                .max(pz - load(&self.hi[2], k))
+                .max(Vec4::ZERO);
+            let box_d2 = dx * dx + dy * dy + dz * dz;
+            let pass = box_d2.cmple(Vec4::splat(thr)).bitmask();
+            if pass == 0 {
+                // No lane is evaluated, so best2 stays: stop at the first
+                // lane whose lower bound stops the plain scan.
+                let lb = load(&self.e, k) - rv;
+                if (lb.cmpgt(Vec4::ZERO) & (lb * lb).cmpge(Vec4::splat(best2))).any() {
+                    return (best2, best_slot);
+                }
+                continue;
+            }
+            for lane in 0..4 {
+                let lb = self.e[k + lane] - r;
+                if lb > 0.0 && lb * lb >= best2 {
+                    return (best2, best_slot);
+                }
+                if pass & (1 << lane) != 0 {
+                    let slot = self.slot[k + lane];
+                    let d2 = if slot == seed {
+                        seed_d2
+                    } else {
+                        bvh.slot_d2(p, slot)
+                    };
+                    if d2 < best2 {
+                        best2 = d2;
+                        best_slot = slot;
+                        thr = grow(best2.min(seed_d2));
+                    }
+                }
+            }
+        }
+        (best2, best_slot)
     }
 }
 

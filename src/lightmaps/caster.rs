@@ -66,6 +66,44 @@ pub trait Density: Sync {
         let _ = (key, cache);
         Some(self.density(p))
     }
+
+    /// The sample loop of [`Hypertexture::march_interval_keyed`]: the
+    /// samples `entry_p + dir·(k·step)`, `k = 0, 1, …` while `k·step ≤
+    /// reach`, each through [`Density::density_if_above`] (one fresh
+    /// `cache` for the loop). Returns the first `k` with `ρ > rho0`, that
+    /// `ρ`, and the previous sample's `ρ` when it was evaluated (`None`:
+    /// known ≤ ρ0, or `k = 0`); `None` when no sample exceeds `rho0`.
+    ///
+    /// A provided method so that the loop is compiled once per density
+    /// type: the march makes one dynamic call per interval instead of one
+    /// per sample, and the density's code is inlined into the loop. Do not
+    /// override it with a different rule (the march's result depends on it).
+    #[inline]
+    fn first_above(
+        &self,
+        entry_p: Vec3,
+        dir: Vec3,
+        step: f32,
+        reach: f32,
+        rho0: f32,
+        key: f32,
+    ) -> Option<(u32, f32, Option<f32>)> {
+        let mut cache = FbmCache::default();
+        let mut k: u32 = 0;
+        // ρ of the previous sample; `None`: known ≤ ρ0, not evaluated.
+        let mut prev: Option<f32> = None;
+        loop {
+            let s = k as f32 * step;
+            if s > reach {
+                return None;
+            }
+            match self.density_if_above(entry_p + dir * s, key, &mut cache) {
+                Some(rho) if rho > rho0 => return Some((k, rho, prev)),
+                other => prev = other,
+            }
+            k += 1;
+        }
+    }
 }
 
 impl<F: Fn(Vec3) -> f32 + Sync> Density for F {
@@ -190,33 +228,19 @@ impl Hypertexture<'_> {
         key: f32,
     ) -> Option<f32> {
         let reach = self.max_distance.min(len);
-        let mut cache = FbmCache::default();
-        let mut k: u32 = 0;
-        // ρ of the previous sample; `None`: known ≤ ρ0, not evaluated.
-        let mut prev: Option<f32> = None;
-        loop {
-            let s = k as f32 * self.step;
-            if s > reach {
-                break;
+        if let Some((k, rho, prev)) = self
+            .density
+            .first_above(entry_p, dir, self.step, reach, self.rho0, key)
+        {
+            if k == 0 {
+                return Some(entry);
             }
-            match self
-                .density
-                .density_if_above(entry_p + dir * s, key, &mut cache)
-            {
-                Some(rho) if rho > self.rho0 => {
-                    if k == 0 {
-                        return Some(entry);
-                    }
-                    let s_prev = (k - 1) as f32 * self.step;
-                    let prev = prev.unwrap_or_else(|| self.density.density(entry_p + dir * s_prev));
-                    // In [0, 1) for finite ρ; the clamp keeps a NaN density finite.
-                    let frac = (self.rho0 - prev) / (rho - prev);
-                    let frac = if frac >= 0.0 { frac.min(1.0) } else { 0.0 };
-                    return Some(entry + (s_prev + self.step * frac));
-                }
-                other => prev = other,
-            }
-            k += 1;
+            let s_prev = (k - 1) as f32 * self.step;
+            let prev = prev.unwrap_or_else(|| self.density.density(entry_p + dir * s_prev));
+            // In [0, 1) for finite ρ; the clamp keeps a NaN density finite.
+            let frac = (self.rho0 - prev) / (rho - prev);
+            let frac = if frac >= 0.0 { frac.min(1.0) } else { 0.0 };
+            return Some(entry + (s_prev + self.step * frac));
         }
         if len > self.max_distance {
             Some(entry + self.max_distance)
