@@ -98,6 +98,14 @@ fn stratocumulus_frame_build_digest_and_cost() {
     run("stratocumulus.toml");
 }
 
+/// The sphere scene (icosphere), for the digest with the Hypertexture
+/// turned on: `FRAME_BUILD_SET="cloud.hypertexture.enabled=true"`.
+#[test]
+#[ignore]
+fn sphere_frame_build_digest_and_cost() {
+    run("sphere.toml");
+}
+
 /// The cloud stage of the cumulus frame split into its steps (mesh, BVH,
 /// distance field), wall and user CPU per step, mean of 3 runs.
 #[test]

@@ -418,42 +418,73 @@ impl DistanceField {
         // floor by truncation (no libm call), clamped far outside the grid
         // so the integer conversion cannot saturate.
         let x = x.clamp(Vec3::splat(-2.0), self.dims.as_vec3() + 1.0);
-        let t0 = x.as_ivec3();
-        let down = t0.as_vec3().cmpgt(x);
-        let i0s = t0 - glam::IVec3::select(down, glam::IVec3::ONE, glam::IVec3::ZERO);
-        let f = x - i0s.as_vec3();
-        let n = self.dims.as_ivec3() - 1;
-        let i0 = i0s.clamp(glam::IVec3::ZERO, n).as_uvec3();
-        let i1 = (i0s + 1).clamp(glam::IVec3::ZERO, n).as_uvec3();
-        let lerp = |a: f32, b: f32, w: f32| a + (b - a) * w;
+        // Per axis: the two texel indices (clamp-to-edge) and the weight.
+        let axis = |x: f32, n: u32| -> (u32, u32, f32) {
+            let t = x as i32;
+            let i = t - ((t as f32) > x) as i32;
+            let f = x - i as f32;
+            let n = n as i32 - 1;
+            (i.max(0).min(n) as u32, (i + 1).max(0).min(n) as u32, f)
+        };
+        let (x0, x1, fx) = axis(x.x, self.dims.x);
+        let (y0, y1, fy) = axis(x.y, self.dims.y);
+        let (z0, z1, fz) = axis(x.z, self.dims.z);
+        /// The trilinear blend of the texels `t(a, b, c)`, corner (a, b, c)
+        /// ∈ {0, 1}³, x first, then y, then z.
+        #[inline(always)]
+        fn blend(t: impl Fn(usize, usize, usize) -> f32, fx: f32, fy: f32, fz: f32) -> f32 {
+            let lerp = |a: f32, b: f32, w: f32| a + (b - a) * w;
+            let c00 = lerp(t(0, 0, 0), t(1, 0, 0), fx);
+            let c10 = lerp(t(0, 1, 0), t(1, 1, 0), fx);
+            let c01 = lerp(t(0, 0, 1), t(1, 0, 1), fx);
+            let c11 = lerp(t(0, 1, 1), t(1, 1, 1), fx);
+            lerp(lerp(c00, c10, fy), lerp(c01, c11, fy), fz)
+        }
+        // Texel (i, j, k) lives in brick (i/8, j/8, k/8) at local offset
+        // 64·(k%8) + 8·(j%8) + i%8: both split into per-axis terms.
+        let (bdx, bdy) = (self.bdims.x, self.bdims.y);
+        let bt = [
+            [x0 / BRICK, x1 / BRICK],
+            [bdx * (y0 / BRICK), bdx * (y1 / BRICK)],
+            [bdx * bdy * (z0 / BRICK), bdx * bdy * (z1 / BRICK)],
+        ];
+        let lt = [
+            [x0 % BRICK, x1 % BRICK],
+            [BRICK * (y0 % BRICK), BRICK * (y1 % BRICK)],
+            [BRICK * BRICK * (z0 % BRICK), BRICK * BRICK * (z1 % BRICK)],
+        ];
         // Fast path (7 lookups in 8 per axis): all 8 texels in one brick, so
         // one brick-table read. A constant brick returns its value directly:
         // the trilinear blend of 8 equal values c is c bit for bit
         // (c + (c − c)·w = c + 0 = c for finite w and c ≠ 0), so both paths
         // give the same bits.
-        let (b0, b1) = (i0 / BRICK, i1 / BRICK);
-        if b0 == b1 {
-            let b = b0.x + self.bdims.x * (b0.y + self.bdims.y * b0.z);
+        if bt[0][0] == bt[0][1] && bt[1][0] == bt[1][1] && bt[2][0] == bt[2][1] {
+            let b = bt[0][0] + bt[1][0] + bt[2][0];
             let slot = match self.table[b as usize] {
                 CORE => return self.depth,
                 OUTSIDE => return self.outside,
                 s => s as usize * BRICK_TEXELS,
             };
             let data = &self.data[slot..slot + BRICK_TEXELS];
-            let (l0, l1) = (i0 % BRICK, i1 % BRICK);
-            let t = |a: u32, b: u32, c: u32| data[((c * BRICK + b) * BRICK + a) as usize];
-            let c00 = lerp(t(l0.x, l0.y, l0.z), t(l1.x, l0.y, l0.z), f.x);
-            let c10 = lerp(t(l0.x, l1.y, l0.z), t(l1.x, l1.y, l0.z), f.x);
-            let c01 = lerp(t(l0.x, l0.y, l1.z), t(l1.x, l0.y, l1.z), f.x);
-            let c11 = lerp(t(l0.x, l1.y, l1.z), t(l1.x, l1.y, l1.z), f.x);
-            return lerp(lerp(c00, c10, f.y), lerp(c01, c11, f.y), f.z);
+            return blend(
+                |a, b, c| data[(lt[0][a] + lt[1][b] + lt[2][c]) as usize],
+                fx,
+                fy,
+                fz,
+            );
         }
-        let t = |a: u32, b: u32, c: u32| self.texel(a, b, c);
-        let c00 = lerp(t(i0.x, i0.y, i0.z), t(i1.x, i0.y, i0.z), f.x);
-        let c10 = lerp(t(i0.x, i1.y, i0.z), t(i1.x, i1.y, i0.z), f.x);
-        let c01 = lerp(t(i0.x, i0.y, i1.z), t(i1.x, i0.y, i1.z), f.x);
-        let c11 = lerp(t(i0.x, i1.y, i1.z), t(i1.x, i1.y, i1.z), f.x);
-        lerp(lerp(c00, c10, f.y), lerp(c01, c11, f.y), f.z)
+        blend(
+            |a, b, c| match self.table[(bt[0][a] + bt[1][b] + bt[2][c]) as usize] {
+                CORE => self.depth,
+                OUTSIDE => self.outside,
+                s => {
+                    self.data[s as usize * BRICK_TEXELS + (lt[0][a] + lt[1][b] + lt[2][c]) as usize]
+                }
+            },
+            fx,
+            fy,
+            fz,
+        )
     }
 }
 
