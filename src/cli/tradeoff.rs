@@ -143,6 +143,17 @@ pub fn run(a: Args) -> Result<i32> {
             if r.pareto { "*" } else { "" }
         );
     }
+    if let Some(g) = &out.groups {
+        println!(
+            "  baseline per order group (render / reference, Σ over cloud pixels and R, G, B):"
+        );
+        for e in &g.groups {
+            println!(
+                "  {:>6} {:>12.4} {:>12.4} ± {:<10.4} ratio {:.3}",
+                e.group, e.render, e.reference, e.reference_se, e.ratio
+            );
+        }
+    }
     println!(
         "wrote tradeoff.csv, tradeoff.png, tradeoff.json to {} (seconds: wall time on this machine)",
         a.output.display()

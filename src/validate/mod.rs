@@ -13,6 +13,7 @@
 pub mod compare;
 pub mod converge;
 mod flip;
+pub mod groups;
 mod output;
 pub mod stats;
 pub mod tradeoff;

@@ -56,6 +56,7 @@ use crate::render::{
 use crate::scene::{Scene, Transport};
 use crate::transport::{CanonicalModel, FitModel, TransportTable};
 use crate::validate::compare::{compare, CompareInputs, CompareOptions, FlipMode};
+use crate::validate::groups::{group_bias, GroupReport};
 use crate::{Error, Result};
 
 /// Which knobs a sweep covers and at which values.
@@ -151,6 +152,10 @@ pub struct TradeoffOutput {
     pub rows: Vec<TradeoffRow>,
     /// Seconds spent building the cloud, models and optics (not in any row).
     pub setup_seconds: f64,
+    /// The baseline render's per-order-group sums against the reference's
+    /// order groups ([`crate::validate::groups`]); `None` when the reference
+    /// has no order-group layers.
+    pub groups: Option<GroupReport>,
 }
 
 /// The reference image's compared quantity, mask and noise.
@@ -365,6 +370,9 @@ pub fn tradeoff(
     let base = load(&[])?;
     let (w, h) = (base.camera.width, base.camera.height);
     let refimg = ReferenceImage::read(reference, settings.alpha_threshold)?;
+    // Order groups of the reference (a film without them gives no group report).
+    let ref_film = read_image(reference, PngDomain::Code)?.film;
+    let mut groups: Option<GroupReport> = None;
     if (refimg.scattered.width(), refimg.scattered.height()) != (w as usize, h as usize) {
         return Err(Error::input(
             reference,
@@ -548,6 +556,9 @@ pub fn tradeoff(
                 let secs = t0.elapsed().as_secs_f64();
                 let img = render_scattered(&out.film, scene_path)?;
                 let (e, ma, b) = errors(&img, &refimg)?;
+                if c.knob == "baseline" && ref_film.layer_by_name("group.1").is_some() {
+                    groups = Some(group_bias(&out.film, &ref_film, settings.alpha_threshold)?);
+                }
                 done.push((key, secs, e, ma, b));
                 (secs, e, ma, b)
             }
@@ -617,6 +628,7 @@ pub fn tradeoff(
         baseline,
         rows,
         setup_seconds,
+        groups,
     })
 }
 

@@ -1,0 +1,154 @@
+//! Per-order-group bias of a collector render against a Monte-Carlo
+//! reference: where in the scattering orders the two images differ.
+//!
+//! The collector renderer writes single scattering (`single`) and the 8
+//! multiple-scattering groups (`group.2` … `group.31+`); the reference tracer
+//! (`cloudref reference`) writes every order group `group.1` … `group.31+`
+//! with their variances of the mean (`group.<g>.var`). This module sums each
+//! group over the cloud's pixels (reference opacity `A` > a threshold) and
+//! the R, G, B channels, and reports `ratio = Σ render / Σ reference` with
+//! the reference sum's standard error `√Σ var`.
+//!
+//! **What the groups mean on each side** (why order 1 is special): the
+//! render's `single` is eq. 1 with the **full** Mie phase function and the
+//! full extinction κ — order 1 of the physical medium. Its groups come from
+//! the transport table, computed with the **5°-truncated** phase function
+//! (`docs/transport.md`), so they are orders ≥ 2 of the *truncated* medium.
+//! A reference made with `--truncated` counts orders in the truncated medium
+//! (the right comparison for groups 2 … 31+), one made without it in the
+//! physical medium (the right comparison for `single` against `group.1`).
+//! Light whose only wide-angle event is its last one but which crossed
+//! forward-cone events before (truncated order 1, physical order ≥ 2) is in
+//! neither side of the render: `docs/validation.md`, *Where the bias lives*.
+
+use serde::Serialize;
+
+use crate::film::{Film, DEFAULT_LAYER};
+use crate::render::ms_group_names;
+use crate::{Error, Result};
+
+/// One order group's sums.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GroupBias {
+    /// Group name: `1` (the render's `single`), `2`, `3-4`, …, `31+`, or
+    /// `total` (single + all groups against the reference's Σ groups).
+    pub group: String,
+    /// Σ of the render's layer over the compared pixels and R, G, B.
+    pub render: f64,
+    /// Σ of the reference's layer over the same pixels and channels.
+    pub reference: f64,
+    /// Standard error of `reference` (√ of the summed variances of the mean).
+    pub reference_se: f64,
+    /// `render / reference` (0 when the reference sum is 0).
+    pub ratio: f64,
+}
+
+/// The per-group comparison of a render against a reference.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GroupReport {
+    /// Pixels compared (reference A > threshold).
+    pub pixels: u64,
+    /// Groups `1`, `2`, …, `31+`, then `total`.
+    pub groups: Vec<GroupBias>,
+}
+
+impl GroupReport {
+    /// The entry of group `name` (`"1"`, `"31+"`, `"total"`, …).
+    pub fn group(&self, name: &str) -> Option<&GroupBias> {
+        self.groups.iter().find(|g| g.group == name)
+    }
+}
+
+fn rgb_sum(film: &Film, layer: &str, mask: &[bool]) -> Result<f64> {
+    let l = film.layer_by_name(layer).ok_or_else(|| {
+        Error::arg(
+            "image",
+            format!("has no layer {layer:?}"),
+            "pass a collector render EXR (cloudref render --exr) and a reference EXR (cloudref reference)",
+        )
+    })?;
+    let mut s = 0f64;
+    for c in ["R", "G", "B"] {
+        let i = l.channel_index(c).ok_or_else(|| {
+            Error::arg(
+                "image",
+                format!("layer {layer:?} has no channel {c}"),
+                "pass images written by cloudref",
+            )
+        })?;
+        for (v, &k) in l.plane(i).iter().zip(mask) {
+            if k {
+                s += *v as f64;
+            }
+        }
+    }
+    Ok(s)
+}
+
+/// Per-group sums of `render` (a collector film: `single`, `group.2` …)
+/// against `reference` (a reference film: `group.1` … with `.var` layers)
+/// over the pixels where the reference's opacity A exceeds
+/// `alpha_threshold`. Errors when the sizes differ or a layer is missing.
+pub fn group_bias(render: &Film, reference: &Film, alpha_threshold: f32) -> Result<GroupReport> {
+    if (render.width(), render.height()) != (reference.width(), reference.height()) {
+        return Err(Error::arg(
+            "images",
+            format!(
+                "sizes differ: render {}x{}, reference {}x{}",
+                render.width(),
+                render.height(),
+                reference.width(),
+                reference.height()
+            ),
+            "render and reference the same scene at the same --width/--height",
+        ));
+    }
+    let main = reference.layer_by_name(DEFAULT_LAYER).ok_or_else(|| {
+        Error::arg(
+            "reference",
+            "has no main layer",
+            "pass an EXR written by cloudref reference",
+        )
+    })?;
+    let a = main.channel_index("A").ok_or_else(|| {
+        Error::arg(
+            "reference",
+            "main layer has no channel A (opacity)",
+            "pass an EXR written by cloudref reference",
+        )
+    })?;
+    let mask: Vec<bool> = main.plane(a).iter().map(|v| *v > alpha_threshold).collect();
+    let pixels = mask.iter().filter(|k| **k).count() as u64;
+    let mut pairs: Vec<(String, String, String)> =
+        vec![("1".into(), "single".into(), "group.1".into())];
+    for n in ms_group_names() {
+        pairs.push((n.to_string(), format!("group.{n}"), format!("group.{n}")));
+    }
+    let mut groups = Vec::with_capacity(pairs.len() + 1);
+    let (mut tr, mut tm, mut tv) = (0f64, 0f64, 0f64);
+    for (name, lr, lm) in pairs {
+        let r = rgb_sum(render, &lr, &mask)?;
+        let m = rgb_sum(reference, &lm, &mask)?;
+        let v = rgb_sum(reference, &format!("{lm}.var"), &mask)?.max(0.0);
+        tr += r;
+        tm += m;
+        tv += v;
+        groups.push(GroupBias {
+            group: name,
+            render: r,
+            reference: m,
+            reference_se: v.sqrt(),
+            ratio: if m != 0.0 { r / m } else { 0.0 },
+        });
+    }
+    groups.push(GroupBias {
+        group: "total".into(),
+        render: tr,
+        reference: tm,
+        // Groups of one walk are correlated; the sum of their variances is
+        // an approximation of the total's (the main layer's `var` is exact).
+        reference_se: tv.sqrt(),
+        ratio: if tm != 0.0 { tr / tm } else { 0.0 },
+    });
+    Ok(GroupReport { pixels, groups })
+}
