@@ -152,3 +152,76 @@ pub fn group_bias(render: &Film, reference: &Film, alpha_threshold: f32) -> Resu
     });
     Ok(GroupReport { pixels, groups })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// 2×1 films: pixel 0 is cloud (A = 0.5), pixel 1 is not (A = 0);
+    /// every group layer holds (R, G, B) = (k, 2k, 3k) at pixel 0 and 100 at
+    /// pixel 1, k = 1 + group index, on the render, and twice that on the
+    /// reference, with variance 0.04 per channel.
+    fn films() -> (Film, Film) {
+        let mut r = Film::new(2, 1).unwrap();
+        let mut m = Film::new(2, 1).unwrap();
+        let id = m.add_layer(DEFAULT_LAYER, &["R", "G", "B", "A"]).unwrap();
+        m.layer_mut(id).set_pixel(0, 0, &[0.0, 0.0, 0.0, 0.5]);
+        let names: Vec<String> = std::iter::once("1".to_string())
+            .chain(ms_group_names().iter().map(|n| n.to_string()))
+            .collect();
+        for (k, n) in names.iter().enumerate() {
+            let v = 1.0 + k as f32;
+            let lr = if n == "1" {
+                "single".to_string()
+            } else {
+                format!("group.{n}")
+            };
+            let a = r.add_layer(&lr, &["R", "G", "B"]).unwrap();
+            r.layer_mut(a).set_pixel(0, 0, &[v, 2.0 * v, 3.0 * v]);
+            r.layer_mut(a).set_pixel(1, 0, &[100.0; 3]);
+            let b = m
+                .add_layer(&format!("group.{n}"), &["R", "G", "B"])
+                .unwrap();
+            m.layer_mut(b).set_pixel(0, 0, &[2.0 * v, 4.0 * v, 6.0 * v]);
+            m.layer_mut(b).set_pixel(1, 0, &[100.0; 3]);
+            let bv = m
+                .add_layer(&format!("group.{n}.var"), &["R", "G", "B"])
+                .unwrap();
+            m.layer_mut(bv).set_pixel(0, 0, &[0.04; 3]);
+        }
+        (r, m)
+    }
+
+    #[test]
+    fn sums_ratios_and_errors_over_the_cloud_pixels_only() {
+        let (r, m) = films();
+        let rep = group_bias(&r, &m, 0.01).unwrap();
+        assert_eq!(rep.pixels, 1);
+        assert_eq!(rep.groups.len(), 10);
+        for (k, g) in rep.groups[..9].iter().enumerate() {
+            let v = 1.0 + k as f64;
+            assert_eq!(g.render, 6.0 * v, "group {}", g.group);
+            assert_eq!(g.reference, 12.0 * v);
+            assert_eq!(g.ratio, 0.5);
+            assert!((g.reference_se - 0.12f64.sqrt()).abs() < 1e-6);
+        }
+        let t = rep.group("total").unwrap();
+        assert_eq!((t.render, t.reference, t.ratio), (270.0, 540.0, 0.5));
+        assert!((t.reference_se - (9.0 * 0.12f64).sqrt()).abs() < 1e-6);
+        // Excluding the cloud pixel (threshold above its A) leaves nothing.
+        let none = group_bias(&r, &m, 0.6).unwrap();
+        assert_eq!(none.pixels, 0);
+        assert_eq!(none.group("31+").unwrap().ratio, 0.0);
+    }
+
+    #[test]
+    fn missing_layers_and_size_mismatch_are_errors() {
+        let (_, m) = films();
+        // The reference passed as the render has no `single`.
+        let e = group_bias(&m, &m, 0.01).unwrap_err().to_string();
+        assert!(e.contains("single"), "{e}");
+        let small = Film::new(1, 1).unwrap();
+        let e = group_bias(&small, &m, 0.01).unwrap_err().to_string();
+        assert!(e.contains("sizes differ"), "{e}");
+    }
+}
