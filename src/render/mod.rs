@@ -267,23 +267,29 @@ impl Frame {
         let lm = LightMapSettings::from_scene(scene)?;
         let t_maps = std::time::Instant::now();
         let sun_dir = scene.sun.to_sun();
-        let sun_maps = LightMaps::build_cloud(cloud, sun_dir, &lm)?;
-        let sky = if scene.sky.enabled {
-            Some((
-                LightMaps::build_cloud(cloud, Vec3::Y, &lm)?,
-                scene.sky.color,
-            ))
-        } else {
-            None
+        // The three builds run side by side (rayon::join): each is
+        // parallel over bands internally, and joining them fills the cores
+        // that one build's last bands leave idle. Every build is
+        // deterministic, so the maps are the same bits as built in turn.
+        let build_opt = |on: bool, dir: Vec3| -> Result<Option<LightMaps>> {
+            if on {
+                LightMaps::build_cloud(cloud, dir, &lm).map(Some)
+            } else {
+                Ok(None)
+            }
         };
-        let ground = if scene.ground_light.enabled {
-            Some((
-                LightMaps::build_cloud(cloud, -Vec3::Y, &lm)?,
-                scene.ground_light.color,
-            ))
-        } else {
-            None
-        };
+        let (sun_maps, (sky_maps, ground_maps)) = rayon::join(
+            || LightMaps::build_cloud(cloud, sun_dir, &lm),
+            || {
+                rayon::join(
+                    || build_opt(scene.sky.enabled, Vec3::Y),
+                    || build_opt(scene.ground_light.enabled, -Vec3::Y),
+                )
+            },
+        );
+        let sun_maps = sun_maps?;
+        let sky = sky_maps?.map(|m| (m, scene.sky.color));
+        let ground = ground_maps?.map(|m| (m, scene.ground_light.color));
         let maps_s = t_maps.elapsed().as_secs_f64();
         let atm = &scene.atmosphere;
         let params = KernelParams {
