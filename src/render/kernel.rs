@@ -21,7 +21,8 @@ use crate::geometry::CloudGeometry;
 use crate::lightmaps::{LightMaps, TangentSlab};
 use crate::optics::lut::RgbPhaseLut;
 use crate::render::post::{aerial_perspective, AerialParams};
-use crate::transport::{Canonical, CanonicalModel};
+use crate::transport::table::LookupArgs;
+use crate::transport::{Canonical, CanonicalModel, TransportTable, N_GROUPS};
 
 /// Number of multiple-scattering order groups (table groups 1..=8:
 /// 2, 3-4, 5-6, 7-8, 9-12, 13-18, 19-30, 31+).
@@ -210,9 +211,33 @@ pub fn density(cloud: &CloudGeometry, p: Vec3) -> f32 {
 /// geometrically from ≈ δ ln(1 + L/δ)/N at the entry.
 #[inline]
 pub fn march_abscissa(u: f32, len: f32, kappa: f32) -> f32 {
-    let delta = 1.0 / kappa.max(1e-12);
-    let a = (len / delta).ln_1p();
-    (delta * (u * a).exp_m1()).min(len)
+    MarchScale::new(len, kappa).at(u)
+}
+
+/// The u-independent part of [`march_abscissa`] (δ and ln(1 + L/δ)), computed
+/// once per segment; `at(u)` is `march_abscissa(u, len, kappa)` bit for bit.
+#[derive(Clone, Copy, Debug)]
+struct MarchScale {
+    delta: f32,
+    a: f32,
+    len: f32,
+}
+
+impl MarchScale {
+    #[inline]
+    fn new(len: f32, kappa: f32) -> MarchScale {
+        let delta = 1.0 / kappa.max(1e-12);
+        MarchScale {
+            delta,
+            a: (len / delta).ln_1p(),
+            len,
+        }
+    }
+
+    #[inline]
+    fn at(&self, u: f32) -> f32 {
+        (self.delta * (u * self.a).exp_m1()).min(self.len)
+    }
 }
 
 /// ∫₀^Δ κρ e^{−(E0 + (E1 − E0) s/Δ)} ds for a segment whose attenuation
@@ -341,7 +366,7 @@ struct SearchStart {
 }
 
 /// The canonical inputs of one tangent slab (steps 2–3 of the search).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 struct SlabInputs {
     frame: (Vec3, Vec3, Vec3),
     /// d_N = (c′ − p)·N, m (unclamped: the foot of p on the lit face uses it).
@@ -464,9 +489,71 @@ fn continue_search<F: FnMut(&SearchStep)>(
 /// from the same c₀ = p and σ₀ for every group, so its tangent slab and its
 /// table addressing are computed once (one `lookup_all`), and each group
 /// continues from its own c₁, σ₁.
+///
+/// The groups then run in lockstep (iteration i of every still-active group
+/// before iteration i + 1 of any): first the 8 tangent-slab queries, then the
+/// 8 table lookups. Each group performs exactly the f32 operations of its
+/// own [`collector_search`], in the same order (the groups never mix), so the
+/// bits are those of the scalar search; the interleaving lets the processor
+/// overlap the independent texture and table reads of different groups
+/// instead of waiting on one group's dependent chain.
 #[inline]
 pub fn collector_search_groups(
     model: &dyn CanonicalModel,
+    maps: &LightMaps,
+    to_light: Vec3,
+    p: Vec3,
+    u: Vec3,
+    prm: &KernelParams,
+) -> [CollectorResult; MS_GROUPS] {
+    // The raw table gets a monomorphised search (its lookups inlined and
+    // blended lane-interleaved); any other model goes through the trait
+    // object one lane at a time. Same operations per lane, same bits.
+    match model.as_table() {
+        Some(t) => search_groups_lockstep(t, maps, to_light, p, u, prm),
+        None => search_groups_lockstep(model, maps, to_light, p, u, prm),
+    }
+}
+
+/// How the lockstep search reads the canonical function: all groups at one
+/// input (the shared first iteration), and one lookup per active lane.
+trait LaneModel {
+    fn all(&self, mu_v: f32, psi_v: f32, mu_l: f32, d: f32, t: f32) -> [Canonical; N_GROUPS];
+    fn lanes(&self, args: &[LookupArgs; MS_GROUPS], active: u32) -> [Canonical; MS_GROUPS];
+}
+
+impl LaneModel for TransportTable {
+    #[inline(always)]
+    fn all(&self, mu_v: f32, psi_v: f32, mu_l: f32, d: f32, t: f32) -> [Canonical; N_GROUPS] {
+        TransportTable::lookup_all(self, mu_v, psi_v, mu_l, d, t)
+    }
+    #[inline(always)]
+    fn lanes(&self, args: &[LookupArgs; MS_GROUPS], active: u32) -> [Canonical; MS_GROUPS] {
+        self.lookup_lanes(args, active)
+    }
+}
+
+impl LaneModel for dyn CanonicalModel + '_ {
+    #[inline(always)]
+    fn all(&self, mu_v: f32, psi_v: f32, mu_l: f32, d: f32, t: f32) -> [Canonical; N_GROUPS] {
+        self.lookup_all(mu_v, psi_v, mu_l, d, t)
+    }
+    #[inline(always)]
+    fn lanes(&self, args: &[LookupArgs; MS_GROUPS], active: u32) -> [Canonical; MS_GROUPS] {
+        std::array::from_fn(|l| {
+            let a = &args[l];
+            if active & (1 << l) == 0 {
+                return Canonical::default();
+            }
+            self.lookup(a.group, a.mu_v, a.psi_v, a.mu_l, a.d_tau, a.t_tau)
+        })
+    }
+}
+
+/// [`collector_search_groups`] for one concrete model type.
+#[inline]
+fn search_groups_lockstep<M: LaneModel + ?Sized>(
+    model: &M,
     maps: &LightMaps,
     to_light: Vec3,
     p: Vec3,
@@ -479,20 +566,67 @@ pub fn collector_search_groups(
         return res;
     };
     let inp = slab_inputs(&slab, to_light, p, u, prm.kappa);
-    let all = model.lookup_all(inp.mu_v, inp.psi_v, slab.mu_l, inp.d_tau, inp.t_tau);
-    for (g, r) in res.iter_mut().enumerate() {
+    let all = model.all(inp.mu_v, inp.psi_v, slab.mu_l, inp.d_tau, inp.t_tau);
+    // Lane state: c_i, σ_i of each group still searching (bit g of `active`).
+    let mut c = [Vec3::ZERO; MS_GROUPS];
+    let mut sigma = [0.0f32; MS_GROUPS];
+    let mut active = 0u32;
+    for g in 0..MS_GROUPS {
         let out = advance(&slab, &inp, &all[g + 1], p, sigma0, prm, 0);
-        *r = if out.converged || prm.iterations <= 1 {
-            out
-        } else {
-            let start = SearchStart {
-                iteration: 1,
-                c: out.c,
-                sigma: out.sigma,
-                out,
+        res[g] = out;
+        if !out.converged && prm.iterations > 1 {
+            active |= 1 << g;
+            c[g] = out.c;
+            sigma[g] = out.sigma;
+        }
+    }
+    let mut slabs: [Option<TangentSlab>; MS_GROUPS] = [None; MS_GROUPS];
+    let mut inps = [SlabInputs::default(); MS_GROUPS];
+    let mut args = [LookupArgs::default(); MS_GROUPS];
+    for i in 1..prm.iterations.max(1) {
+        if active == 0 {
+            break;
+        }
+        // Step 2 for every active group: the tangent slabs; a group whose
+        // light ray holds no cloud at its scale stops with its last result.
+        for g in 0..MS_GROUPS {
+            if active & (1 << g) != 0 {
+                slabs[g] = maps.tangent_slab(c[g], sigma[g]);
+                match &slabs[g] {
+                    Some(slab) => {
+                        inps[g] = slab_inputs(slab, to_light, p, u, prm.kappa);
+                        args[g] = LookupArgs {
+                            group: g + 1,
+                            mu_v: inps[g].mu_v,
+                            psi_v: inps[g].psi_v,
+                            mu_l: slab.mu_l,
+                            d_tau: inps[g].d_tau,
+                            t_tau: inps[g].t_tau,
+                        };
+                    }
+                    None => active &= !(1 << g),
+                }
+            }
+        }
+        // Step 3: the canonical function, every active group at once.
+        let can = model.lanes(&args, active);
+        // Steps 4–6: the next collector, the step clamp, convergence.
+        for g in 0..MS_GROUPS {
+            if active & (1 << g) == 0 {
+                continue;
+            }
+            let Some(slab) = &slabs[g] else {
+                continue;
             };
-            continue_search(model, maps, to_light, g, p, u, prm, start, |_| {})
-        };
+            let out = advance(slab, &inps[g], &can[g], p, sigma[g], prm, i);
+            res[g] = out;
+            if out.converged {
+                active &= !(1 << g);
+            } else {
+                c[g] = out.c;
+                sigma[g] = out.sigma;
+            }
+        }
     }
     res
 }
@@ -550,8 +684,9 @@ pub fn shade_segment(
         p_found = Some(o + dir * t0);
     }
     let mut single = 0.0f32;
+    let scale = MarchScale::new(len, kappa);
     for i in 1..=n {
-        let x = march_abscissa(i as f32 / n as f32, len, kappa);
+        let x = scale.at(i as f32 / n as f32);
         let dx = x - x_prev;
         let pm = o + dir * (t0 + 0.5 * (x + x_prev));
         let pe = o + dir * (t0 + x);

@@ -39,6 +39,14 @@ pub trait CanonicalModel: Send + Sync {
 
     /// A short name for reports and file metadata ("table", "fit:paper", ...).
     fn name(&self) -> &str;
+
+    /// The raw table behind this model, when it is one. The renderer uses it
+    /// to call [`TransportTable::lookup`] directly (inlined, no dynamic
+    /// dispatch) in its inner loop; the values are the same as through the
+    /// trait. Models that are not a table keep the default `None`.
+    fn as_table(&self) -> Option<&TransportTable> {
+        None
+    }
 }
 
 impl CanonicalModel for TransportTable {
@@ -67,5 +75,9 @@ impl CanonicalModel for TransportTable {
 
     fn name(&self) -> &str {
         "table"
+    }
+
+    fn as_table(&self) -> Option<&TransportTable> {
+        Some(self)
     }
 }

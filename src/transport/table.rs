@@ -267,7 +267,7 @@ impl TableAxis {
         }
     }
     /// Texel position: lower index and weight (GPU clamp-to-edge rule, f32).
-    #[inline]
+    #[inline(always)]
     pub fn locate(&self, x: f32) -> (usize, f32) {
         if self.n < 2 {
             return (0, 0.0);
@@ -277,8 +277,10 @@ impl TableAxis {
         let nm1 = (self.n - 1) as f32;
         let f = ((x - lo) / span * nm1).clamp(0.0, nm1);
         let f = if f.is_nan() { 0.0 } else { f };
-        // f ≥ 0: truncation is floor (and no libm call on x86-64 without SSE4.1).
-        let i0 = (f as usize).min(self.n - 2);
+        // f ≥ 0: truncation is floor (and no libm call on x86-64 without
+        // SSE4.1); f ≤ n − 1 < 2³² so the u32 conversion is exact (and
+        // vectorises, unlike one to usize).
+        let i0 = (f as u32).min(self.n as u32 - 2) as usize;
         (i0, f - i0 as f32)
     }
 }
@@ -333,6 +335,24 @@ pub struct Canonical {
     pub cz: f32,
     /// Collector size (T-weighted RMS radius of the entry points).
     pub sigma: f32,
+}
+
+/// The arguments of one [`TransportTable::lookup`] (for
+/// [`TransportTable::lookup_lanes`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LookupArgs {
+    /// Group index into [`ORDER_GROUPS`].
+    pub group: usize,
+    /// μ_V = cos φ_V.
+    pub mu_v: f32,
+    /// ψ_V, radians (any sign).
+    pub psi_v: f32,
+    /// μ_L = cos φ_L.
+    pub mu_l: f32,
+    /// d, physical optical depths.
+    pub d_tau: f32,
+    /// t, physical optical depths.
+    pub t_tau: f32,
 }
 
 /// A loaded (or freshly computed) transport table.
@@ -593,6 +613,7 @@ impl TransportTable {
     /// Looks up group `group` (index into [`ORDER_GROUPS`]) at μ_V = cos φ_V,
     /// ψ_V (radians, any sign), μ_L, and d, t in physical optical depths.
     /// Out-of-range inputs clamp to the axis ends; `group ≥ 9` returns zeros.
+    #[inline]
     pub fn lookup(
         &self,
         group: usize,
@@ -620,6 +641,114 @@ impl TransportTable {
             cz: acc[2],
             sigma: acc[3],
         }
+    }
+
+    /// `L` lookups at once, one per lane (e.g. the 8 order groups of one
+    /// collector-search iteration): lane `l` is bit for bit
+    /// [`TransportTable::lookup`] of `args[l]` where bit `l` of `active` is
+    /// set, `Canonical::default()` elsewhere. Each lane computes its corners
+    /// as `lookup` does and blends them in the same corner order; the blends
+    /// of the lanes are interleaved (corner k of every lane before corner
+    /// k + 1), so the lanes' accumulations, each a chain of 32 dependent
+    /// adds, overlap instead of running one after the other.
+    #[inline]
+    pub fn lookup_lanes<const L: usize>(
+        &self,
+        args: &[LookupArgs; L],
+        active: u32,
+    ) -> [Canonical; L] {
+        // Per lane: the axis coordinates (the libm calls).
+        let mut x = [[0.0f32; L]; 5];
+        let mut flip = [1.0f32; L];
+        let mut live = 0u32;
+        for l in 0..L {
+            let a = &args[l];
+            if active & (1 << l) == 0 || a.group >= N_GROUPS {
+                continue;
+            }
+            live |= 1 << l;
+            let (xl, f) = coords(a.mu_v, a.psi_v, a.mu_l, a.d_tau, a.t_tau);
+            for ax in 0..5 {
+                x[ax][l] = xl[ax];
+            }
+            flip[l] = f;
+        }
+        // Per axis, all lanes at once (straight-line f32 code LLVM
+        // vectorises): TableAxis::locate's texel position, its lower sample's
+        // offset and the two weights; dead lanes get offset 0, weights 0.
+        // Offsets count quads (4 values: one group's T, c_x, c_z, σ).
+        let g = &self.header.grid;
+        let n = [g.n_phi_v, g.n_psi, g.n_phi_l, g.n_d, g.n_t];
+        let mut lo_o = [[0u32; L]; 5];
+        let mut hi_o = [[0u32; L]; 5];
+        let mut lo_w = [[0.0f32; L]; 5];
+        let mut hi_w = [[0.0f32; L]; 5];
+        let mut stride = N_GROUPS as u32; // N_GROUPS·4 values = N_GROUPS quads
+        for ax in 0..5 {
+            let axis = &self.axes[ax];
+            let n_a = n[ax];
+            for l in 0..L {
+                let (i0, w) = axis.locate(x[ax][l]);
+                let alive = live & (1 << l) != 0;
+                lo_o[ax][l] = if alive { i0 as u32 * stride } else { 0 };
+                hi_o[ax][l] = if alive {
+                    (i0 + 1).min(n_a - 1) as u32 * stride
+                } else {
+                    0
+                };
+                lo_w[ax][l] = if alive { 1.0 - w } else { 0.0 };
+                hi_w[ax][l] = if alive { w } else { 0.0 };
+            }
+            stride *= n_a as u32;
+        }
+        // The tensor-product expansion of `corners_strided`, lanes inner:
+        // the same left-to-right weight products per lane.
+        let mut off = [[0u32; L]; 32];
+        let mut wt = [[0.0f32; L]; 32];
+        for l in 0..L {
+            off[0][l] = if live & (1 << l) != 0 {
+                args[l].group as u32
+            } else {
+                0
+            };
+            wt[0][l] = 1.0;
+        }
+        let mut len = 1usize;
+        for ax in 0..5 {
+            for k in 0..len {
+                for l in 0..L {
+                    let (o, w) = (off[k][l], wt[k][l]);
+                    off[k + len][l] = o + hi_o[ax][l];
+                    wt[k + len][l] = w * hi_w[ax][l];
+                    off[k][l] = o + lo_o[ax][l];
+                    wt[k][l] = w * lo_w[ax][l];
+                }
+            }
+            len *= 2;
+        }
+        let (quads, _) = self.values.as_chunks::<4>();
+        let mut acc = [[0.0f32; 4]; L];
+        for k in 0..32 {
+            for l in 0..L {
+                // Dead lanes read quad 0 with weight 0 (finite values: 0).
+                let v = &quads[off[k][l] as usize];
+                let w = wt[k][l];
+                for f in 0..4 {
+                    acc[l][f] += w * v[f];
+                }
+            }
+        }
+        std::array::from_fn(|l| {
+            if live & (1 << l) == 0 {
+                return Canonical::default();
+            }
+            Canonical {
+                t: acc[l][0],
+                cx: acc[l][1] * flip[l],
+                cz: acc[l][2],
+                sigma: acc[l][3],
+            }
+        })
     }
 
     /// All 9 groups at once (shares the texel addressing; each group's value
@@ -658,14 +787,14 @@ impl TransportTable {
     /// module docs (bit a of the corner index set = upper sample of axis a;
     /// the weight product taken over a = 0…4 in that order), plus the sign
     /// applied to c_x.
-    #[inline]
+    #[inline(always)]
     fn corners(&self, mu_v: f32, psi_v: f32, mu_l: f32, d_tau: f32, t_tau: f32) -> (Corners, f32) {
         self.corners_strided(N_GROUPS * 4, mu_v, psi_v, mu_l, d_tau, t_tau)
     }
 
     /// [`TransportTable::corners`] for a layout whose φ_V samples are
     /// `stride0` values apart (then ψ_V, φ_L, d, t, each axis dense).
-    #[inline]
+    #[inline(always)]
     fn corners_strided(
         &self,
         stride0: usize,
@@ -715,7 +844,7 @@ impl TransportTable {
         (c, flip)
     }
 
-    #[inline]
+    #[inline(always)]
     fn locate(
         &self,
         mu_v: f32,
@@ -724,19 +853,7 @@ impl TransportTable {
         d_tau: f32,
         t_tau: f32,
     ) -> ([usize; 5], [f32; 5], f32) {
-        let phi_v = mu_v.clamp(-1.0, 1.0).acos();
-        // wrap ψ to [−π, π] (an atan2 result already is: no sin/cos/atan2
-        // round trip); the table holds |ψ|, c_x is odd in ψ
-        let psi = if psi_v.abs() <= std::f32::consts::PI {
-            psi_v
-        } else {
-            psi_v.sin().atan2(psi_v.cos())
-        };
-        let flip = if psi < 0.0 { -1.0 } else { 1.0 };
-        let phi_l = mu_l.clamp(0.0, 1.0).acos();
-        let t = t_tau.max(1e-30);
-        let q = (1.0 - 2.0 * (d_tau / t)).clamp(-1.0, 1.0).acos() * std::f32::consts::FRAC_1_PI;
-        let x = [phi_v, psi.abs(), phi_l, q, t.ln()];
+        let (x, flip) = coords(mu_v, psi_v, mu_l, d_tau, t_tau);
         let mut base = [0usize; 5];
         let mut w = [0.0f32; 5];
         for a in 0..5 {
@@ -744,6 +861,25 @@ impl TransportTable {
         }
         (base, w, flip)
     }
+}
+
+/// The five axis coordinates (φ_V, |ψ_V|, φ_L, q, ln t) of a lookup and the
+/// sign applied to c_x (module docs).
+#[inline(always)]
+fn coords(mu_v: f32, psi_v: f32, mu_l: f32, d_tau: f32, t_tau: f32) -> ([f32; 5], f32) {
+    let phi_v = mu_v.clamp(-1.0, 1.0).acos();
+    // wrap ψ to [−π, π] (an atan2 result already is: no sin/cos/atan2
+    // round trip); the table holds |ψ|, c_x is odd in ψ
+    let psi = if psi_v.abs() <= std::f32::consts::PI {
+        psi_v
+    } else {
+        psi_v.sin().atan2(psi_v.cos())
+    };
+    let flip = if psi < 0.0 { -1.0 } else { 1.0 };
+    let phi_l = mu_l.clamp(0.0, 1.0).acos();
+    let t = t_tau.max(1e-30);
+    let q = (1.0 - 2.0 * (d_tau / t)).clamp(-1.0, 1.0).acos() * std::f32::consts::FRAC_1_PI;
+    ([phi_v, psi.abs(), phi_l, q, t.ln()], flip)
 }
 
 /// The 32 corner texels of one table lookup (see `TransportTable::corners`).
