@@ -284,8 +284,64 @@ pub fn slab_frame(normal: Vec3, to_light: Vec3) -> (Vec3, Vec3, Vec3) {
 pub fn view_angles(u: Vec3, frame: (Vec3, Vec3, Vec3)) -> (f32, f32) {
     let (x, n, z) = frame;
     let mu_v = u.dot(n).clamp(-1.0, 1.0);
-    let psi_v = u.dot(x).atan2(u.dot(z));
+    let psi_v = atan2_f32(u.dot(x), u.dot(z));
     (mu_v, psi_v)
+}
+
+/// Coefficients c0…c3 of [`atan2_f32`]'s odd polynomial on
+/// |t| ≤ tan(π/8) (Cephes `atanf`, S. Moshier), as f32 literals.
+pub const ATAN_COEFFS: [f32; 4] = [-0.333_329_5, 0.199_777_11, -0.138_776_85, 0.080_537_446];
+
+/// `tan(π/8)` in f32, the reduction threshold of [`atan2_f32`].
+const TAN_PI_8: f32 = 0.414_213_57;
+
+/// `atan2(y, x)` in [−π, π], the kernel's (and a shader's) single-precision
+/// two-argument arc tangent, with f32 add/multiply/divide/compare only, in
+/// this order:
+///
+/// ```text
+/// ax = abs(x); ay = abs(y); mx = max(ax, ay); mn = min(ax, ay);
+/// big = mn > TAN_PI_8 * mx;                       // TAN_PI_8 = 0.414213568
+/// num = big ? mn - mx : mn;  den = big ? mn + mx : mx;
+/// t = (den > 0) ? num / den : 0;                  // |t| ≤ tan(π/8); x = y = 0: 0
+/// z = t * t;
+/// p = ((c3 * z + c2) * z + c1) * z + c0;
+/// r = (big ? PI_4 : 0) + ((p * z) * t + t);       // atan(mn / mx)
+/// if (ay > ax) r = PI_2 - r;
+/// if (x < 0)   r = PI - r;
+/// return (y < 0) ? -r : r;
+/// ```
+///
+/// with `c` = [`ATAN_COEFFS`] and PI_4, PI_2, PI the f32 constants
+/// (0.785398185, 1.57079637, 3.14159274). Error against the exact atan2 ≤
+/// 5·10⁻⁷ rad (tests/kernel_math.rs). Signed zeros are not distinguished
+/// (`atan2(−0, −1) = +π`, libm's −π): ψ_V = ±π are the same table column
+/// and c_x is 0 there. Why not libm: `atan2f` differs between libm builds and
+/// GPUs and was the largest libm cost of the search (one call per group and
+/// iteration).
+#[inline(always)]
+pub fn atan2_f32(y: f32, x: f32) -> f32 {
+    use std::f32::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+    let c = &ATAN_COEFFS;
+    let (ax, ay) = (x.abs(), y.abs());
+    let (mx, mn) = (ax.max(ay), ax.min(ay));
+    let big = mn > TAN_PI_8 * mx;
+    let (num, den) = if big { (mn - mx, mn + mx) } else { (mn, mx) };
+    let t = if den > 0.0 { num / den } else { 0.0 };
+    let z = t * t;
+    let p = ((c[3] * z + c[2]) * z + c[1]) * z + c[0];
+    let mut r = if big { FRAC_PI_4 } else { 0.0 } + ((p * z) * t + t);
+    if ay > ax {
+        r = FRAC_PI_2 - r;
+    }
+    if x < 0.0 {
+        r = PI - r;
+    }
+    if y < 0.0 {
+        -r
+    } else {
+        r
+    }
 }
 
 /// World position of a canonical collector (c_x, c_z) in optical depths,

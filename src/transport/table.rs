@@ -32,7 +32,14 @@
 //! given by the bits of the corner index (bit a set = upper sample of axis a).
 //! Inputs beyond an axis end are clamped to it. ψ_V in [−π, π] is used as
 //! given (its sign picks the sign of c_x); a ψ_V outside is first wrapped with
-//! atan2(sin ψ_V, cos ψ_V). Hardware texture filtering
+//! atan2(sin ψ_V, cos ψ_V) (libm; the renderer never passes one). The arc
+//! cosines of φ_V, φ_L and q and the logarithm of t are the f32 shader
+//! functions [`acos_f32`] and [`ln_f32`] (polynomials with documented
+//! coefficients and evaluation order, ≤ 5·10⁻⁷ from the exact values), not
+//! the platform libm, so a GPU port reproduces the texel positions exactly.
+//! [`TransportTable::lookup_lanes`] runs several lookups (the renderer's 8
+//! groups) at once, bit-identical to [`TransportTable::lookup`] per lane.
+//! Hardware texture filtering
 //! quantises w to 8 bits on most GPUs; a bit-exact port does the blend in
 //! the shader as written here.
 
@@ -657,17 +664,26 @@ impl TransportTable {
         args: &[LookupArgs; L],
         active: u32,
     ) -> [Canonical; L] {
-        // Per lane: the axis coordinates (the libm calls).
+        // Per lane: the axis coordinates, every lane (dead lanes compute on
+        // their arguments too and are masked below): straight-line code once
+        // ψ is wrapped (out-of-range ψ, which the kernel never passes, take
+        // the scalar libm path first).
+        let mut live = 0u32;
+        let mut psi = [0.0f32; L];
+        for l in 0..L {
+            if active & (1 << l) != 0 && args[l].group < N_GROUPS {
+                live |= 1 << l;
+            }
+            psi[l] = args[l].psi_v;
+            if psi[l].abs() > std::f32::consts::PI {
+                psi[l] = wrap_psi(psi[l]);
+            }
+        }
         let mut x = [[0.0f32; L]; 5];
         let mut flip = [1.0f32; L];
-        let mut live = 0u32;
         for l in 0..L {
             let a = &args[l];
-            if active & (1 << l) == 0 || a.group >= N_GROUPS {
-                continue;
-            }
-            live |= 1 << l;
-            let (xl, f) = coords(a.mu_v, a.psi_v, a.mu_l, a.d_tau, a.t_tau);
+            let (xl, f) = coords_wrapped(a.mu_v, psi[l], a.mu_l, a.d_tau, a.t_tau);
             for ax in 0..5 {
                 x[ax][l] = xl[ax];
             }
@@ -864,22 +880,122 @@ impl TransportTable {
 }
 
 /// The five axis coordinates (φ_V, |ψ_V|, φ_L, q, ln t) of a lookup and the
-/// sign applied to c_x (module docs).
+/// sign applied to c_x (module docs), with the shader functions [`acos_f32`]
+/// and [`ln_f32`].
 #[inline(always)]
 fn coords(mu_v: f32, psi_v: f32, mu_l: f32, d_tau: f32, t_tau: f32) -> ([f32; 5], f32) {
-    let phi_v = mu_v.clamp(-1.0, 1.0).acos();
-    // wrap ψ to [−π, π] (an atan2 result already is: no sin/cos/atan2
-    // round trip); the table holds |ψ|, c_x is odd in ψ
-    let psi = if psi_v.abs() <= std::f32::consts::PI {
+    coords_wrapped(mu_v, wrap_psi(psi_v), mu_l, d_tau, t_tau)
+}
+
+/// ψ_V wrapped to [−π, π]: as given when it already is (an atan2 result
+/// always is: no sin/cos/atan2 round trip), else `atan2(sin ψ, cos ψ)`.
+#[inline(always)]
+fn wrap_psi(psi_v: f32) -> f32 {
+    if psi_v.abs() <= std::f32::consts::PI {
         psi_v
     } else {
         psi_v.sin().atan2(psi_v.cos())
-    };
+    }
+}
+
+/// [`coords`] for a ψ already in [−π, π] (or NaN): straight-line f32 code,
+/// so a loop of it over lanes vectorises.
+#[inline(always)]
+fn coords_wrapped(mu_v: f32, psi: f32, mu_l: f32, d_tau: f32, t_tau: f32) -> ([f32; 5], f32) {
+    let phi_v = acos_f32(mu_v.clamp(-1.0, 1.0));
+    // the table holds |ψ|, c_x is odd in ψ
     let flip = if psi < 0.0 { -1.0 } else { 1.0 };
-    let phi_l = mu_l.clamp(0.0, 1.0).acos();
+    let phi_l = acos_f32(mu_l.clamp(0.0, 1.0));
     let t = t_tau.max(1e-30);
-    let q = (1.0 - 2.0 * (d_tau / t)).clamp(-1.0, 1.0).acos() * std::f32::consts::FRAC_1_PI;
-    ([phi_v, psi.abs(), phi_l, q, t.ln()], flip)
+    let q = acos_f32((1.0 - 2.0 * (d_tau / t)).clamp(-1.0, 1.0)) * std::f32::consts::FRAC_1_PI;
+    ([phi_v, psi.abs(), phi_l, q, ln_f32(t)], flip)
+}
+
+/// Coefficients a0…a7 of [`acos_f32`] (Abramowitz & Stegun 4.4.46, |ε| ≤ 2·10⁻⁸
+/// on [0, 1] in exact arithmetic), as f32 literals; a0 is π/2 rounded to f32
+/// (A&S: 1.5707963050, which rounds 1 ULP lower) so that `acos_f32(0)` is
+/// exactly the f32 π/2 and a sun in the tangent plane (μ_L = 0) reads the
+/// grazing row T = 0 exactly.
+pub const ACOS_COEFFS: [f32; 8] = [
+    std::f32::consts::FRAC_PI_2,
+    -0.214_598_8,
+    0.088_978_99,
+    -0.050_174_303,
+    0.030_891_88,
+    -0.017_088_126,
+    0.006_670_09,
+    -0.001_262_491_1,
+];
+
+/// `acos(x)` for `x ∈ [−1, 1]`, the table lookup's (and a shader's) single
+/// precision arc cosine, with f32 add/multiply/sqrt only, in this order:
+///
+/// ```text
+/// a = abs(x);
+/// p = a7; p = p*a + a6; p = p*a + a5; … ; p = p*a + a0;   // Horner, 7 steps
+/// r = sqrt(1 - a) * p;
+/// acos = (x < 0) ? PI - r : r;                           // PI = 3.14159274 (f32)
+/// ```
+///
+/// with `a0…a7` = [`ACOS_COEFFS`]. Error against the exact arc cosine
+/// ≤ 5·10⁻⁷ rad over [−1, 1] (tests/kernel_math.rs); exactly 0 at x = 1;
+/// NaN for NaN (the caller clamps x). Why not libm: `acosf` differs between
+/// libm builds and GPUs, costs a call per use (3 per lookup) and blocks
+/// vectorising the 8 groups' lookups.
+#[inline(always)]
+pub fn acos_f32(x: f32) -> f32 {
+    let c = &ACOS_COEFFS;
+    let a = x.abs();
+    let mut p = c[7];
+    p = p * a + c[6];
+    p = p * a + c[5];
+    p = p * a + c[4];
+    p = p * a + c[3];
+    p = p * a + c[2];
+    p = p * a + c[1];
+    p = p * a + c[0];
+    let r = (1.0 - a).sqrt() * p;
+    if x < 0.0 {
+        std::f32::consts::PI - r
+    } else {
+        r
+    }
+}
+
+/// `ln 2` in f32.
+const LN2_F32: f32 = std::f32::consts::LN_2;
+/// `2/(2k + 1)`, k = 0…4, as f32: the atanh series of ln m in [`ln_f32`].
+pub const LN_COEFFS: [f32; 5] = [2.0, 0.666_666_7, 0.4, 0.285_714_3, 0.222_222_22];
+
+/// `ln(x)` for positive normal f32 `x` (and +∞, which gives ≈ 88.7), the
+/// table lookup's natural logarithm of t, with bit operations and f32
+/// add/multiply/divide only:
+///
+/// ```text
+/// e = (bits(x) >> 23) - 127;  m = x with exponent 0, m ∈ [1, 2);
+/// if (m > SQRT2) { m = m * 0.5; e = e + 1; }     // m ∈ [√½, √2], SQRT2 = 1.41421354
+/// s = (m - 1) / (m + 1);  s2 = s * s;            // |s| ≤ 0.1716
+/// ln = e * LN2 + s * (c0 + s2 * (c1 + s2 * (c2 + s2 * (c3 + s2 * c4))));
+/// ```
+///
+/// with `c` = [`LN_COEFFS`] and `LN2` = 0.693147182 (f32); the same
+/// reduction as [`crate::lightmaps::sampler::log2_ge1`]. Error ≤ 2·10⁻⁷ +
+/// 2 ULP of the result for x in [10⁻³⁰, 10³⁰] (tests/kernel_math.rs).
+/// Zero, negative, subnormal and NaN inputs are caller errors (the lookup
+/// passes `max(t, 10⁻³⁰)`).
+#[inline(always)]
+pub fn ln_f32(x: f32) -> f32 {
+    let c = &LN_COEFFS;
+    let bits = x.to_bits();
+    let mut e = ((bits >> 23) & 0xff) as i32 - 127;
+    let mut m = f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000);
+    if m > std::f32::consts::SQRT_2 {
+        m *= 0.5;
+        e += 1;
+    }
+    let s = (m - 1.0) / (m + 1.0);
+    let s2 = s * s;
+    e as f32 * LN2_F32 + s * (c[0] + s2 * (c[1] + s2 * (c[2] + s2 * (c[3] + s2 * c[4]))))
 }
 
 /// The 32 corner texels of one table lookup (see `TransportTable::corners`).
