@@ -14,6 +14,7 @@ use cloudref::lightmaps::{LightMapSettings, LightMaps};
 use cloudref::render::kernel::{
     collector_search, collector_search_groups, CollectorResult, KernelParams,
 };
+use cloudref::render::{Frame, RenderSettings};
 use cloudref::scene::Scene;
 use cloudref::transport::table::LookupArgs;
 use cloudref::transport::{Canonical, CanonicalModel, TransportTable, N_GROUPS};
@@ -144,45 +145,39 @@ fn lookup_lanes_at_axis_ends_and_non_finite_inputs() {
 }
 
 /// The cumulus (Hypertexture: a noisy surface, uncovered texels inside the
-/// mesh's shadow) with maps toward its sun, overhead, grazing and horizontal.
-type Fixture = (Scene, CloudGeometry, Vec<(Vec3, LightMaps)>);
+/// mesh's shadow) with maps toward its sun, overhead, grazing and horizontal,
+/// and the scene's kernel uniforms (taken from `Frame::prepare`, so a field
+/// added to `KernelParams` keeps this file compiling).
+type Fixture = (CloudGeometry, KernelParams, Vec<(Vec3, LightMaps)>);
 
 fn cumulus() -> &'static Fixture {
     static C: OnceLock<Fixture> = OnceLock::new();
     C.get_or_init(|| {
         let s = Scene::load(root().join("scenes/cumulus.toml")).unwrap();
         let cloud = CloudGeometry::build(&s).unwrap();
+        let settings = RenderSettings {
+            width: Some(8),
+            height: Some(6),
+            ..RenderSettings::default()
+        };
+        let frame = Frame::prepare(&s, &settings, &cloud).unwrap();
         let lm = LightMapSettings::from_scene(&s).unwrap();
-        let maps = [
-            s.sun.to_sun(),
-            Vec3::Y,
-            Vec3::new(1.0, 1e-4, 0.0).normalize(),
-            Vec3::X,
-        ]
-        .into_iter()
-        .map(|d| (d, LightMaps::build_cloud(&cloud, d, &lm).unwrap()))
-        .collect();
-        (s, cloud, maps)
+        let mut maps = vec![(frame.sun.1, frame.sun.0.clone())];
+        maps.extend(frame.sky.as_ref().map(|(m, _)| (Vec3::Y, m.clone())));
+        for d in [Vec3::new(1.0, 1e-4, 0.0).normalize(), Vec3::X] {
+            maps.push((d, LightMaps::build_cloud(&cloud, d, &lm).unwrap()));
+        }
+        assert_eq!(maps.len(), 4, "the cumulus has its sky light on");
+        (cloud, frame.params, maps)
     })
 }
 
-fn params(kappa: f32, iterations: u32, sigma0: f32, tolerance: f32) -> KernelParams {
-    KernelParams {
-        kappa,
-        rho0: 0.5,
-        march_steps: 8,
-        iterations,
-        tolerance,
-        sigma0,
-        single_scattering: true,
-        multiple_scattering: true,
-        aerial: None,
-        ground: None,
-        background: Vec3::ZERO,
-        sky_irradiance: Vec3::ZERO,
-        camera_inside: false,
-        aov_group: 0,
-    }
+fn params(iterations: u32, sigma0: f32, tolerance: f32) -> KernelParams {
+    let mut prm = cumulus().1;
+    prm.iterations = iterations;
+    prm.sigma0 = sigma0;
+    prm.tolerance = tolerance;
+    prm
 }
 
 fn check_search(model: &dyn CanonicalModel, k: usize, p: Vec3, u: Vec3, prm: &KernelParams) {
@@ -220,11 +215,10 @@ proptest! {
         sigma0 in prop_oneof![Just(0.0f32), 1.0f32..3000.0],
         tolerance in prop_oneof![Just(0.0f32), Just(0.1f32), 0.01f32..1.0],
     ) {
-        let (_, cloud, _) = cumulus();
-        let b = cloud.bvh.bounds();
+        let b = cumulus().0.bvh.bounds();
         let p = b.0 + (b.1 - b.0) * Vec3::from(f);
         let u = unit(Vec3::from(v));
-        let prm = params(cloud.extinction, iterations, sigma0, tolerance);
+        let prm = params(iterations, sigma0, tolerance);
         check_search(table(), k, p, u, &prm);
         check_search(&Opaque(table()), k, p, u, &prm);
     }
@@ -232,15 +226,10 @@ proptest! {
 
 #[test]
 fn lockstep_search_on_the_surface_and_outside_the_cloud() {
-    let (s, cloud, maps) = cumulus();
+    // The scene's own uniforms (10 iterations, its σ₀ and tolerance).
+    let (cloud, prm, maps) = cumulus();
     let b = cloud.bvh.bounds();
     let centre = (b.0 + b.1) * 0.5;
-    let prm = params(
-        cloud.extinction,
-        s.render.iterations,
-        s.render.sigma0_m,
-        s.render.tolerance,
-    );
     for (k, (to_light, _)) in maps.iter().enumerate() {
         let to_light = *to_light;
         // Points along the light through the centre: above the lit surface,
@@ -254,9 +243,9 @@ fn lockstep_search_on_the_surface_and_outside_the_cloud() {
                 -to_light,
                 unit(Vec3::new(1.0, -0.3, 0.5)),
             ] {
-                check_search(table(), k, p, u, &prm);
+                check_search(table(), k, p, u, prm);
             }
         }
-        check_search(table(), k, b.1 + Vec3::splat(5000.0), Vec3::Z, &prm);
+        check_search(table(), k, b.1 + Vec3::splat(5000.0), Vec3::Z, prm);
     }
 }
