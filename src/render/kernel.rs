@@ -21,7 +21,8 @@ use crate::geometry::CloudGeometry;
 use crate::lightmaps::{LightMaps, TangentSlab};
 use crate::optics::lut::RgbPhaseLut;
 use crate::render::post::{aerial_perspective, AerialParams};
-use crate::transport::{Canonical, CanonicalModel};
+use crate::transport::table::LookupArgs;
+use crate::transport::{Canonical, CanonicalModel, TransportTable, N_GROUPS};
 
 /// Number of multiple-scattering order groups (table groups 1..=8:
 /// 2, 3-4, 5-6, 7-8, 9-12, 13-18, 19-30, 31+).
@@ -210,9 +211,33 @@ pub fn density(cloud: &CloudGeometry, p: Vec3) -> f32 {
 /// geometrically from ≈ δ ln(1 + L/δ)/N at the entry.
 #[inline]
 pub fn march_abscissa(u: f32, len: f32, kappa: f32) -> f32 {
-    let delta = 1.0 / kappa.max(1e-12);
-    let a = (len / delta).ln_1p();
-    (delta * (u * a).exp_m1()).min(len)
+    MarchScale::new(len, kappa).at(u)
+}
+
+/// The u-independent part of [`march_abscissa`] (δ and ln(1 + L/δ)), computed
+/// once per segment; `at(u)` is `march_abscissa(u, len, kappa)` bit for bit.
+#[derive(Clone, Copy, Debug)]
+struct MarchScale {
+    delta: f32,
+    a: f32,
+    len: f32,
+}
+
+impl MarchScale {
+    #[inline]
+    fn new(len: f32, kappa: f32) -> MarchScale {
+        let delta = 1.0 / kappa.max(1e-12);
+        MarchScale {
+            delta,
+            a: (len / delta).ln_1p(),
+            len,
+        }
+    }
+
+    #[inline]
+    fn at(&self, u: f32) -> f32 {
+        (self.delta * (u * self.a).exp_m1()).min(self.len)
+    }
 }
 
 /// ∫₀^Δ κρ e^{−(E0 + (E1 − E0) s/Δ)} ds for a segment whose attenuation
@@ -259,8 +284,64 @@ pub fn slab_frame(normal: Vec3, to_light: Vec3) -> (Vec3, Vec3, Vec3) {
 pub fn view_angles(u: Vec3, frame: (Vec3, Vec3, Vec3)) -> (f32, f32) {
     let (x, n, z) = frame;
     let mu_v = u.dot(n).clamp(-1.0, 1.0);
-    let psi_v = u.dot(x).atan2(u.dot(z));
+    let psi_v = atan2_f32(u.dot(x), u.dot(z));
     (mu_v, psi_v)
+}
+
+/// Coefficients c0…c3 of [`atan2_f32`]'s odd polynomial on
+/// |t| ≤ tan(π/8) (Cephes `atanf`, S. Moshier), as f32 literals.
+pub const ATAN_COEFFS: [f32; 4] = [-0.333_329_5, 0.199_777_11, -0.138_776_85, 0.080_537_446];
+
+/// `tan(π/8)` in f32, the reduction threshold of [`atan2_f32`].
+const TAN_PI_8: f32 = 0.414_213_57;
+
+/// `atan2(y, x)` in [−π, π], the kernel's (and a shader's) single-precision
+/// two-argument arc tangent, with f32 add/multiply/divide/compare only, in
+/// this order:
+///
+/// ```text
+/// ax = abs(x); ay = abs(y); mx = max(ax, ay); mn = min(ax, ay);
+/// big = mn > TAN_PI_8 * mx;                       // TAN_PI_8 = 0.414213568
+/// num = big ? mn - mx : mn;  den = big ? mn + mx : mx;
+/// t = (den > 0) ? num / den : 0;                  // |t| ≤ tan(π/8); x = y = 0: 0
+/// z = t * t;
+/// p = ((c3 * z + c2) * z + c1) * z + c0;
+/// r = (big ? PI_4 : 0) + ((p * z) * t + t);       // atan(mn / mx)
+/// if (ay > ax) r = PI_2 - r;
+/// if (x < 0)   r = PI - r;
+/// return (y < 0) ? -r : r;
+/// ```
+///
+/// with `c` = [`ATAN_COEFFS`] and PI_4, PI_2, PI the f32 constants
+/// (0.785398185, 1.57079637, 3.14159274). Error against the exact atan2 ≤
+/// 5·10⁻⁷ rad (tests/kernel_math.rs). Signed zeros are not distinguished
+/// (`atan2(−0, −1) = +π`, libm's −π): ψ_V = ±π are the same table column
+/// and c_x is 0 there. Why not libm: `atan2f` differs between libm builds and
+/// GPUs and was the largest libm cost of the search (one call per group and
+/// iteration).
+#[inline(always)]
+pub fn atan2_f32(y: f32, x: f32) -> f32 {
+    use std::f32::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+    let c = &ATAN_COEFFS;
+    let (ax, ay) = (x.abs(), y.abs());
+    let (mx, mn) = (ax.max(ay), ax.min(ay));
+    let big = mn > TAN_PI_8 * mx;
+    let (num, den) = if big { (mn - mx, mn + mx) } else { (mn, mx) };
+    let t = if den > 0.0 { num / den } else { 0.0 };
+    let z = t * t;
+    let p = ((c[3] * z + c[2]) * z + c[1]) * z + c[0];
+    let mut r = if big { FRAC_PI_4 } else { 0.0 } + ((p * z) * t + t);
+    if ay > ax {
+        r = FRAC_PI_2 - r;
+    }
+    if x < 0.0 {
+        r = PI - r;
+    }
+    if y < 0.0 {
+        -r
+    } else {
+        r
+    }
 }
 
 /// World position of a canonical collector (c_x, c_z) in optical depths,
@@ -341,7 +422,7 @@ struct SearchStart {
 }
 
 /// The canonical inputs of one tangent slab (steps 2–3 of the search).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 struct SlabInputs {
     frame: (Vec3, Vec3, Vec3),
     /// d_N = (c′ − p)·N, m (unclamped: the foot of p on the lit face uses it).
@@ -464,9 +545,71 @@ fn continue_search<F: FnMut(&SearchStep)>(
 /// from the same c₀ = p and σ₀ for every group, so its tangent slab and its
 /// table addressing are computed once (one `lookup_all`), and each group
 /// continues from its own c₁, σ₁.
+///
+/// The groups then run in lockstep (iteration i of every still-active group
+/// before iteration i + 1 of any): first the 8 tangent-slab queries, then the
+/// 8 table lookups. Each group performs exactly the f32 operations of its
+/// own [`collector_search`], in the same order (the groups never mix), so the
+/// bits are those of the scalar search; the interleaving lets the processor
+/// overlap the independent texture and table reads of different groups
+/// instead of waiting on one group's dependent chain.
 #[inline]
 pub fn collector_search_groups(
     model: &dyn CanonicalModel,
+    maps: &LightMaps,
+    to_light: Vec3,
+    p: Vec3,
+    u: Vec3,
+    prm: &KernelParams,
+) -> [CollectorResult; MS_GROUPS] {
+    // The raw table gets a monomorphised search (its lookups inlined and
+    // blended lane-interleaved); any other model goes through the trait
+    // object one lane at a time. Same operations per lane, same bits.
+    match model.as_table() {
+        Some(t) => search_groups_lockstep(t, maps, to_light, p, u, prm),
+        None => search_groups_lockstep(model, maps, to_light, p, u, prm),
+    }
+}
+
+/// How the lockstep search reads the canonical function: all groups at one
+/// input (the shared first iteration), and one lookup per active lane.
+trait LaneModel {
+    fn all(&self, mu_v: f32, psi_v: f32, mu_l: f32, d: f32, t: f32) -> [Canonical; N_GROUPS];
+    fn lanes(&self, args: &[LookupArgs; MS_GROUPS], active: u32) -> [Canonical; MS_GROUPS];
+}
+
+impl LaneModel for TransportTable {
+    #[inline(always)]
+    fn all(&self, mu_v: f32, psi_v: f32, mu_l: f32, d: f32, t: f32) -> [Canonical; N_GROUPS] {
+        TransportTable::lookup_all(self, mu_v, psi_v, mu_l, d, t)
+    }
+    #[inline(always)]
+    fn lanes(&self, args: &[LookupArgs; MS_GROUPS], active: u32) -> [Canonical; MS_GROUPS] {
+        self.lookup_lanes(args, active)
+    }
+}
+
+impl LaneModel for dyn CanonicalModel + '_ {
+    #[inline(always)]
+    fn all(&self, mu_v: f32, psi_v: f32, mu_l: f32, d: f32, t: f32) -> [Canonical; N_GROUPS] {
+        self.lookup_all(mu_v, psi_v, mu_l, d, t)
+    }
+    #[inline(always)]
+    fn lanes(&self, args: &[LookupArgs; MS_GROUPS], active: u32) -> [Canonical; MS_GROUPS] {
+        std::array::from_fn(|l| {
+            let a = &args[l];
+            if active & (1 << l) == 0 {
+                return Canonical::default();
+            }
+            self.lookup(a.group, a.mu_v, a.psi_v, a.mu_l, a.d_tau, a.t_tau)
+        })
+    }
+}
+
+/// [`collector_search_groups`] for one concrete model type.
+#[inline]
+fn search_groups_lockstep<M: LaneModel + ?Sized>(
+    model: &M,
     maps: &LightMaps,
     to_light: Vec3,
     p: Vec3,
@@ -479,20 +622,67 @@ pub fn collector_search_groups(
         return res;
     };
     let inp = slab_inputs(&slab, to_light, p, u, prm.kappa);
-    let all = model.lookup_all(inp.mu_v, inp.psi_v, slab.mu_l, inp.d_tau, inp.t_tau);
-    for (g, r) in res.iter_mut().enumerate() {
+    let all = model.all(inp.mu_v, inp.psi_v, slab.mu_l, inp.d_tau, inp.t_tau);
+    // Lane state: c_i, σ_i of each group still searching (bit g of `active`).
+    let mut c = [Vec3::ZERO; MS_GROUPS];
+    let mut sigma = [0.0f32; MS_GROUPS];
+    let mut active = 0u32;
+    for g in 0..MS_GROUPS {
         let out = advance(&slab, &inp, &all[g + 1], p, sigma0, prm, 0);
-        *r = if out.converged || prm.iterations <= 1 {
-            out
-        } else {
-            let start = SearchStart {
-                iteration: 1,
-                c: out.c,
-                sigma: out.sigma,
-                out,
+        res[g] = out;
+        if !out.converged && prm.iterations > 1 {
+            active |= 1 << g;
+            c[g] = out.c;
+            sigma[g] = out.sigma;
+        }
+    }
+    let mut slabs: [Option<TangentSlab>; MS_GROUPS] = [None; MS_GROUPS];
+    let mut inps = [SlabInputs::default(); MS_GROUPS];
+    let mut args = [LookupArgs::default(); MS_GROUPS];
+    for i in 1..prm.iterations.max(1) {
+        if active == 0 {
+            break;
+        }
+        // Step 2 for every active group: the tangent slabs; a group whose
+        // light ray holds no cloud at its scale stops with its last result.
+        for g in 0..MS_GROUPS {
+            if active & (1 << g) != 0 {
+                slabs[g] = maps.tangent_slab(c[g], sigma[g]);
+                match &slabs[g] {
+                    Some(slab) => {
+                        inps[g] = slab_inputs(slab, to_light, p, u, prm.kappa);
+                        args[g] = LookupArgs {
+                            group: g + 1,
+                            mu_v: inps[g].mu_v,
+                            psi_v: inps[g].psi_v,
+                            mu_l: slab.mu_l,
+                            d_tau: inps[g].d_tau,
+                            t_tau: inps[g].t_tau,
+                        };
+                    }
+                    None => active &= !(1 << g),
+                }
+            }
+        }
+        // Step 3: the canonical function, every active group at once.
+        let can = model.lanes(&args, active);
+        // Steps 4–6: the next collector, the step clamp, convergence.
+        for g in 0..MS_GROUPS {
+            if active & (1 << g) == 0 {
+                continue;
+            }
+            let Some(slab) = &slabs[g] else {
+                continue;
             };
-            continue_search(model, maps, to_light, g, p, u, prm, start, |_| {})
-        };
+            let out = advance(slab, &inps[g], &can[g], p, sigma[g], prm, i);
+            res[g] = out;
+            if out.converged {
+                active &= !(1 << g);
+            } else {
+                c[g] = out.c;
+                sigma[g] = out.sigma;
+            }
+        }
     }
     res
 }
@@ -550,8 +740,9 @@ pub fn shade_segment(
         p_found = Some(o + dir * t0);
     }
     let mut single = 0.0f32;
+    let scale = MarchScale::new(len, kappa);
     for i in 1..=n {
-        let x = march_abscissa(i as f32 / n as f32, len, kappa);
+        let x = scale.at(i as f32 / n as f32);
         let dx = x - x_prev;
         let pm = o + dir * (t0 + 0.5 * (x + x_prev));
         let pe = o + dir * (t0 + x);
