@@ -197,3 +197,46 @@ fn thick_slab_in_transmission_interpolates_low_orders_badly() {
         low.reference
     );
 }
+
+#[test]
+fn extended_slab_changes_only_points_beyond_the_slab() {
+    // On the infinite slab seen from above p is on the lit face (d = 0):
+    // `render.slab_depth = "extend"` must give the same bits.
+    let a = render_with(&scene(&[]), &RenderSettings::default(), assets()).unwrap();
+    let b = render_with(
+        &scene(&[("render.slab_depth", "\"extend\"")]),
+        &RenderSettings::default(),
+        assets(),
+    )
+    .unwrap();
+    assert_eq!(a.film, b.film, "extend changed the slab seen from above");
+    // A sphere seen with the sun at 90°: the searches of the terminator
+    // reach collectors whose slab is thinner than p is deep, and there
+    // the extended slab (p deeper in a thicker slab) gives less light.
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/sphere.toml");
+    let sets = |extra: &'static str| {
+        let mut v = vec![
+            ("camera.width", "16"),
+            ("camera.height", "12"),
+            ("sun.direction", "[1,0,0]"),
+        ];
+        if !extra.is_empty() {
+            v.push(("render.slab_depth", extra));
+        }
+        Scene::load_with_overrides(&path, &v).unwrap()
+    };
+    let c = render_with(&sets(""), &RenderSettings::default(), assets()).unwrap();
+    let e = render_with(&sets("\"extend\""), &RenderSettings::default(), assets()).unwrap();
+    let sum = |f: &Film| -> f64 {
+        cloudref::render::ms_group_names()
+            .iter()
+            .map(|n| {
+                let l = f.layer_by_name(&format!("group.{n}")).unwrap();
+                l.plane(1).iter().map(|v| *v as f64).sum::<f64>()
+            })
+            .sum()
+    };
+    let (sc, se) = (sum(&c.film), sum(&e.film));
+    println!("sphere, sun at 90°: groups Σ G clamp {sc:.5}, extend {se:.5}");
+    assert!(se <= sc, "extend brightened: {se} > {sc}");
+}

@@ -440,6 +440,7 @@ fn params(kappa: f32) -> KernelParams {
         iterations: 10,
         tolerance: 0.1,
         sigma0: 1.0 / kappa,
+        extend_slab: false,
         single_scattering: true,
         multiple_scattering: true,
         aerial: None,

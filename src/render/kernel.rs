@@ -122,6 +122,10 @@ pub struct KernelParams {
     pub tolerance: f32,
     /// Initial collector size σ0, m.
     pub sigma0: f32,
+    /// `render.slab_depth = "extend"`: a shading point deeper than the
+    /// tangent slab is thick extends the slab (t = max(t_N, d_N)) instead of
+    /// being clamped to its far face (d = t_N).
+    pub extend_slab: bool,
     /// Single scattering on.
     pub single_scattering: bool,
     /// Multiple scattering (8 groups) on.
@@ -434,10 +438,21 @@ struct SlabInputs {
 }
 
 #[inline]
-fn slab_inputs(slab: &TangentSlab, to_light: Vec3, p: Vec3, u: Vec3, kappa: f32) -> SlabInputs {
+fn slab_inputs(
+    slab: &TangentSlab,
+    to_light: Vec3,
+    p: Vec3,
+    u: Vec3,
+    kappa: f32,
+    extend: bool,
+) -> SlabInputs {
     let frame = slab_frame(slab.normal, to_light);
     let depth = slab.depth(p);
-    let t_m = slab.thickness.max(0.0);
+    let t_m = if extend {
+        slab.thickness.max(0.0).max(depth)
+    } else {
+        slab.thickness.max(0.0)
+    };
     let d_m = depth.clamp(0.0, t_m);
     let (mu_v, psi_v) = view_angles(u, frame);
     SlabInputs {
@@ -514,7 +529,7 @@ fn continue_search<F: FnMut(&SearchStep)>(
             // No cloud on the light ray at this scale: keep the last result.
             break;
         };
-        let inp = slab_inputs(&slab, to_light, p, u, prm.kappa);
+        let inp = slab_inputs(&slab, to_light, p, u, prm.kappa, prm.extend_slab);
         // Step 3: the canonical function.
         let can = model.lookup(
             group + 1,
@@ -621,7 +636,7 @@ fn search_groups_lockstep<M: LaneModel + ?Sized>(
     let Some(slab) = maps.tangent_slab(p, sigma0) else {
         return res;
     };
-    let inp = slab_inputs(&slab, to_light, p, u, prm.kappa);
+    let inp = slab_inputs(&slab, to_light, p, u, prm.kappa, prm.extend_slab);
     let all = model.all(inp.mu_v, inp.psi_v, slab.mu_l, inp.d_tau, inp.t_tau);
     // Lane state: c_i, σ_i of each group still searching (bit g of `active`).
     let mut c = [Vec3::ZERO; MS_GROUPS];
@@ -650,7 +665,7 @@ fn search_groups_lockstep<M: LaneModel + ?Sized>(
                 slabs[g] = maps.tangent_slab(c[g], sigma[g]);
                 match &slabs[g] {
                     Some(slab) => {
-                        inps[g] = slab_inputs(slab, to_light, p, u, prm.kappa);
+                        inps[g] = slab_inputs(slab, to_light, p, u, prm.kappa, prm.extend_slab);
                         args[g] = LookupArgs {
                             group: g + 1,
                             mu_v: inps[g].mu_v,

@@ -299,6 +299,7 @@ impl Frame {
             iterations: scene.render.iterations,
             tolerance: scene.render.tolerance,
             sigma0: scene.render.sigma0_m,
+            extend_slab: scene.render.slab_depth == crate::scene::SlabDepth::Extend,
             single_scattering: scene.render.single_scattering,
             multiple_scattering: scene.render.groups,
             aerial: atm.aerial_perspective.then_some(post::AerialParams {

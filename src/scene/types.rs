@@ -605,6 +605,19 @@ pub enum Transport {
     Fit,
 }
 
+/// How the collector search's tangent slab treats a shading point p that lies
+/// deeper below the lit face than the slab is thick (`render.slab_depth`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SlabDepth {
+    /// `d = clamp(d_N, 0, t_N)`: p on the slab's far face (paper §5.1: viewpoints
+    /// outside the slab have d = 0 or d = t). The default.
+    Clamp,
+    /// `t = max(t_N, d_N)`: the slab is extended to contain p (closer to the
+    /// reference on the cumulus's lower silhouette; docs/validation.md).
+    Extend,
+}
+
 /// `[render]`: every setting that trades speed for accuracy.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -630,6 +643,9 @@ pub struct RenderSettings {
     pub single_scattering: bool,
     /// Render tile size, pixels, 1..=1024. Default 16.
     pub tile_size: u32,
+    /// `"clamp"` (the paper's d = t for p beyond the slab) or `"extend"`
+    /// (t = max(t_N, d_N)). Default `"clamp"`.
+    pub slab_depth: SlabDepth,
 }
 
 impl Default for RenderSettings {
@@ -645,6 +661,7 @@ impl Default for RenderSettings {
             groups: true,
             single_scattering: true,
             tile_size: 16,
+            slab_depth: SlabDepth::Clamp,
         }
     }
 }
