@@ -8,7 +8,8 @@
 //! # Layout of `DIR`
 //! ```text
 //! manifest.json                 names, shapes, axes, rules, formulas, checksums
-//! fit/<TABLE>.exr               one image per fit table (A B1 C D X B2 P E..M N sigma);
+//! fit/<TABLE>.exr               one image per fit table (A B1 C D X B2 P E..M N sigma,
+//!                               plus C2 O_v S_v for the extended form);
 //!                               one channel per order group, named by the group ("1", "2", "3-4", ...);
 //!                               x = the fast axis, y = the slow axis (row 0 first)
 //! phase_lut.exr                 N×1, channels R G B: p(θ_i) sr⁻¹, θ_i = π((i + 0.5)/N)²
@@ -26,7 +27,7 @@
 use crate::film::Film;
 use crate::film::{read_exr, write_exr};
 use crate::optics::lut::RgbPhaseLut;
-use crate::transport::fit::{FitAxes, GroupFit};
+use crate::transport::fit::{FitAxes, Form, GroupFit, Interp};
 use crate::transport::table::fnv1a64;
 use crate::transport::{FitModel, Grid, TableAxis, TransportTable, N_GROUPS, ORDER_GROUPS};
 use crate::{Error, Result};
@@ -46,7 +47,8 @@ Raw 5D table: sum over the 32 corners (bit a of the corner index = upper sample 
 axes in the order phi_v, psi_v, phi_l, d, t) of prod_a (w_a or 1 - w_a) * value, accumulated in corner order, f32. \
 Blend in the shader: hardware filtering has 8-bit weights.";
 
-/// The exact formulas of the fit ("paper" form) and their variable names.
+/// The exact formulas of the fit ("paper" form, "params" rule) and their
+/// variable names; [`fit_formulas`] gives those of any fit.
 pub const FIT_FORMULAS: [(&str, &str); 7] = [
     ("inputs", "clamp mu_v to [-1,1], mu_l to [0,1], psi_v = atan2(sin psi_v, cos psi_v), t to t_range, d to [0,t]; NaN: mu = 1, psi = 0, t = t_min, d = 0. phi_v = acos(mu_v), phi_l = acos(mu_l), coordinate of t: ln t"),
     ("theta", "theta = acos(clamp(-(mu_l*mu_v + sqrt(1-mu_l^2)*sqrt(1-mu_v^2)*cos psi_v), -1, 1))  (scattering angle, cos theta = 1 forward)"),
@@ -56,6 +58,35 @@ pub const FIT_FORMULAS: [(&str, &str); 7] = [
     ("sigma", "sigma = max(0, O + Q*t*ln(1 + max(R,0)*d) + S*ln(1 + max(Tsigma,0)*t)); sigma image: x = 0..4 is O, Q, R, S, Tsigma"),
     ("units", "d, t, cx, cz, sigma in optical depths of the physical medium (metres = value / extinction); T in sr^-1 per unit sun irradiance"),
 ];
+
+/// The "nodes" between-node rule ([`Interp::Nodes`]), as the manifest states it.
+pub const NODES_RULE: &str = "interp = nodes: A, B1, C, D are NOT filtered. With (iv, wv) the phi_v texel \
+position and (it, wt) the ln t one (the sampling rule), for each of the 4 nodes (jv, jt) in {iv, iv+1} x {it, it+1}: \
+t_k = t_nodes[jt] (listed in the manifest), d_k = min((d/t)*t_k, t_k), X_k, B2_k (and C2_k) = 1D lerp along phi_l \
+of row jt of X, B2 (C2); prof_k = A*X_k*ln(d_k + D)/ln(B + D)*exp(-(d_k - B)^2/(2 C^2)) with A, B1, C, D of node \
+(jv, jt), B = B1 - B2_k, C = C*C2_k (extended form), guards as in T; \
+profile = (1 - wt)*((1 - wv)*prof(iv,it) + wv*prof(iv+1,it)) + wt*((1 - wv)*prof(iv,it+1) + wv*prof(iv+1,it+1)); \
+T = P(theta)*mu_l*profile, non-finite -> 0, T >= 0. interp = params: the parameters are filtered (sampling rule) \
+and the formula T is evaluated once.";
+
+/// The formulas of `fit` (its form and between-node rule).
+pub fn fit_formulas(fit: &FitModel) -> Vec<(String, String)> {
+    let mut v: Vec<(String, String)> = FIT_FORMULAS
+        .iter()
+        .map(|(a, b)| (a.to_string(), b.to_string()))
+        .collect();
+    if fit.form == Form::Extended {
+        v.push((
+            "extended".into(),
+            "form = extended: C is replaced by C*C2 with C2 of (phi_l, ln t) (bilinear); \
+sigma = max(0, (O + O_v) + Q*t*ln(1 + max(R,0)*d) + (S + S_v)*ln(1 + max(Tsigma,0)*t)) with O_v, S_v of phi_v \
+(1D); the stored constants O and S are 0"
+                .into(),
+        ));
+    }
+    v.push(("interp".into(), NODES_RULE.into()));
+    v
+}
 
 /// One exported image.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -75,8 +106,12 @@ pub struct TableEntry {
 /// The fit part of the manifest.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FitManifest {
-    /// Form name ("paper").
+    /// Form name ("paper" or "extended").
     pub form: String,
+    /// Between-node rule of A, B1, C, D ("params" or "nodes"); absent in
+    /// version-1 manifests (then "params").
+    #[serde(default)]
+    pub interp: Interp,
     /// Where the fit came from (file name and FNV-1a-64 of its bytes).
     pub source: String,
     /// Slab thickness domain [t_min, t_max] (optical depths).
@@ -85,6 +120,9 @@ pub struct FitManifest {
     pub axes: FitAxes,
     /// Formulas and variable names.
     pub formulas: Vec<(String, String)>,
+    /// t at the nodes of the t axis (f32), read by the "nodes" rule.
+    #[serde(default)]
+    pub t_nodes: Vec<f32>,
     /// One entry per table.
     pub tables: Vec<TableEntry>,
 }
@@ -190,7 +228,7 @@ fn fit_shape(axes: &FitAxes, name: &str) -> ([usize; 2], Vec<String>) {
     let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect();
     match name {
         "A" | "B1" | "C" | "D" => ([axes.t.n, axes.phi_v.n], s(&["t", "phi_v"])),
-        "X" | "B2" => ([axes.t.n, axes.phi_l.n], s(&["t", "phi_l"])),
+        "X" | "B2" | "C2" => ([axes.t.n, axes.phi_l.n], s(&["t", "phi_l"])),
         "P" => ([1, axes.theta.n], s(&["theta"])),
         "N" => ([axes.phi_l.n, axes.phi_v.n], s(&["phi_l", "phi_v"])),
         "sigma" => ([1, 5], s(&["index"])),
@@ -276,14 +314,13 @@ single scattering uses the full (untruncated) Mie phase function.";
         groups,
         sampling_rule: SAMPLING_RULE.into(),
         fit: FitManifest {
-            form: fit.form.clone(),
+            form: fit.form.name().into(),
+            interp: fit.interp,
             source: src.fit_source.clone(),
             t_range: fit.t_range,
             axes: fit.axes.clone(),
-            formulas: FIT_FORMULAS
-                .iter()
-                .map(|(a, b)| (a.to_string(), b.to_string()))
-                .collect(),
+            formulas: fit_formulas(fit),
+            t_nodes: fit.t_nodes().to_vec(),
             tables,
         },
         phase_lut: PhaseManifest {
@@ -427,7 +464,21 @@ pub fn read_fit(dir: &Path) -> Result<FitModel> {
             })?;
         }
     }
-    FitModel::new(&m.fit.form, m.fit.axes.clone(), groups, m.fit.t_range)
+    let form = Form::parse(&m.fit.form).ok_or_else(|| {
+        Error::input(
+            dir.join("manifest.json"),
+            "fit.form",
+            format!("unknown form {:?}", m.fit.form),
+            "re-export with `cloudref export-tables`",
+        )
+    })?;
+    FitModel::new(
+        form,
+        m.fit.interp,
+        m.fit.axes.clone(),
+        groups,
+        m.fit.t_range,
+    )
 }
 
 /// Rebuilds the phase texture from an export.

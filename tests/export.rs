@@ -4,11 +4,14 @@
 //! lookups from the export as from the in-memory models, on random and
 //! edge inputs.
 
-use cloudref::export::{read_fit, read_manifest, read_phase_lut, read_raw_table};
+use cloudref::export::{
+    export_tables, read_fit, read_manifest, read_phase_lut, read_raw_table, ExportSources,
+};
 use cloudref::film::read_exr;
 use cloudref::render::Assets;
 use cloudref::rng::Rng;
 use cloudref::scene::{Scene, Transport};
+use cloudref::transport::fit::{fit_table, FitOptions, Form, Interp};
 use cloudref::transport::{CanonicalModel, FitModel, TransportTable, N_GROUPS};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -117,6 +120,11 @@ fn export_rebuilds_every_table_bit_for_bit() {
         .iter()
         .any(|f| f.0 == "T" && f.1.contains("ln(d + D)/ln(B + D)")));
     assert!(m.sampling_rule.contains("clamp-to-edge"));
+    assert!(m
+        .fit
+        .formulas
+        .iter()
+        .any(|f| f.0 == "interp" && f.1.contains("d_k = min((d/t)*t_k, t_k)")));
     assert!(m.fit.source.contains("fnv1a64="));
     assert!(m.raw.as_ref().unwrap().source.contains("fnv1a64="));
     for e in m
@@ -133,6 +141,8 @@ fn export_rebuilds_every_table_bit_for_bit() {
     let fit = FitModel::load(Path::new("data/transport-fit.ctf")).unwrap();
     let back = read_fit(&dir).unwrap();
     assert_eq!(back, fit);
+    assert_eq!(m.fit.interp, fit.interp);
+    assert_eq!(m.fit.t_nodes, fit.t_nodes());
     // and one texel read straight from its image
     let a = read_exr(dir.join("fit/A.exr")).unwrap();
     let l = a.layer_by_name("").unwrap();
@@ -177,6 +187,49 @@ fn export_rebuilds_every_table_bit_for_bit() {
         assert_eq!(p.map(f32::to_bits), q.map(f32::to_bits));
     }
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The extended form's extra tables (C2, O_v, S_v) and both between-node
+/// rules export and read back bit for bit too.
+#[test]
+fn extended_form_exports_bit_for_bit() {
+    let table = TransportTable::load(Path::new("data/transport-ci.ctt")).unwrap();
+    let opt = FitOptions {
+        max_iter: 20,
+        form: Form::Extended,
+        ..FitOptions::default()
+    };
+    let (ext, _) = fit_table(&table, &opt).unwrap();
+    let mut scene = Scene::default();
+    scene.render.transport = Transport::Fit;
+    let assets = Assets::prepare(&scene, Some(Path::new("data/transport-fit.ctf"))).unwrap();
+    for fit in [ext.clone(), ext.with_interp(Interp::Params)] {
+        let dir = export_dir(&format!("ext-{}", fit.interp.name()));
+        let m = export_tables(
+            &dir,
+            &ExportSources {
+                fit: &fit,
+                fit_source: "ci extended".into(),
+                phase: assets.phase.as_ref(),
+                phase_source: "default scene".into(),
+                raw: None,
+            },
+        )
+        .unwrap();
+        assert_eq!(m.fit.form, "extended");
+        assert_eq!(m.fit.tables.len(), 21);
+        assert!(m.fit.formulas.iter().any(|f| f.0 == "extended"));
+        let back = read_fit(&dir).unwrap();
+        assert_eq!(back, fit);
+        for x in inputs(1000) {
+            same(
+                fit.lookup_all(x[0], x[1], x[2], x[3], x[4]),
+                back.lookup_all(x[0], x[1], x[2], x[3], x[4]),
+                &format!("{x:?}"),
+            );
+        }
+        std::fs::remove_dir_all(&dir).ok();
+    }
 }
 
 #[test]

@@ -3,7 +3,8 @@
 //! the whole domain (edges included), the file round-trips bit for bit and
 //! bad files are refused, and the model works behind `&dyn CanonicalModel`.
 
-use cloudref::transport::fit::{accuracy_report, fit_table, FitOptions};
+use cloudref::transport::fit::{accuracy_report, fit_table, FitOptions, Form, Interp};
+use cloudref::transport::table::fnv1a64;
 use cloudref::transport::{CanonicalModel, FitModel, Grid, TransportTable, N_GROUPS};
 use proptest::prelude::*;
 use std::f64::consts::PI;
@@ -76,9 +77,43 @@ fn synthetic_table() -> TransportTable {
 fn fit_recovers_the_paper_form() {
     let table = synthetic_table();
     let (model, stats) = fit_table(&table, &FitOptions::default()).unwrap();
-    let acc = accuracy_report(&model, &table);
-    for (a, s) in acc.iter().zip(&stats) {
+    assert_recovered(&model, &table, &stats);
+    // the fit is deterministic
+    let (again, _) = fit_table(&table, &FitOptions::default()).unwrap();
+    assert_eq!(model, again);
+}
+
+/// The extended form contains the paper's (C2 = 1, O_v, S_v constant): it
+/// recovers paper-form data as well, and its C2 comes out ≈ 1.
+#[test]
+fn extended_form_recovers_the_paper_form() {
+    let table = synthetic_table();
+    let opt = FitOptions {
+        form: Form::Extended,
+        ..FitOptions::default()
+    };
+    let (model, stats) = fit_table(&table, &opt).unwrap();
+    assert_eq!(model.name(), "fit:extended+nodes");
+    assert_recovered(&model, &table, &stats);
+    for g in &model.groups {
+        assert!(g.c2.iter().all(|&c| (c - 1.0).abs() < 0.05), "{:?}", g.c2);
+    }
+}
+
+fn assert_recovered(
+    model: &FitModel,
+    table: &TransportTable,
+    stats: &[cloudref::transport::fit::GroupFitStats],
+) {
+    let acc = accuracy_report(model, table);
+    for (a, s) in acc.iter().zip(stats) {
         println!("{a:?}\n{s:?}");
+        assert!(
+            (a.t_sum_ratio - 1.0).abs() < 0.01,
+            "group {}: bias {}",
+            a.group,
+            a.t_sum_ratio
+        );
         assert!(
             a.t_rel_rms_tw < 0.01,
             "group {}: T-weighted rel RMS {}",
@@ -99,17 +134,19 @@ fn fit_recovers_the_paper_form() {
             a.sigma_rel_tw
         );
     }
-    // the fit is deterministic
-    let (again, _) = fit_table(&table, &FitOptions::default()).unwrap();
-    assert_eq!(model, again);
 }
 
 fn ci_model() -> (FitModel, TransportTable) {
+    ci_model_of(Form::Paper)
+}
+
+fn ci_model_of(form: Form) -> (FitModel, TransportTable) {
     let table = TransportTable::load(Path::new("data/transport-ci.ctt")).unwrap();
     let (m, _) = fit_table(
         &table,
         &FitOptions {
             max_iter: 60,
+            form,
             ..Default::default()
         },
     )
@@ -149,18 +186,114 @@ fn file_round_trip_and_bad_files() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("magic"), "{e}");
-    let mut v2 = bytes.clone();
-    v2[8] = 2;
-    let e = FitModel::from_bytes(&v2, &f).unwrap_err().to_string();
+    let mut v3 = bytes.clone();
+    v3[8] = 3;
+    let e = FitModel::from_bytes(&v3, &f).unwrap_err().to_string();
     assert!(e.contains("version"), "{e}");
+    // the extended form round-trips too (its extra tables included)
+    let (ext, _) = ci_model_of(Form::Extended);
+    let fe = dir.join("ext.ctf");
+    ext.save(&fe, "data/transport-ci.ctt").unwrap();
+    assert_eq!(FitModel::load(&fe).unwrap(), ext);
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Rewrites a version-2 file as version 1 (no `interp` in the header).
+fn as_version_1(b: &[u8]) -> Vec<u8> {
+    let hlen = u32::from_le_bytes(b[12..16].try_into().unwrap()) as usize;
+    let mut h: serde_json::Value = serde_json::from_slice(&b[16..16 + hlen]).unwrap();
+    h.as_object_mut().unwrap().remove("interp");
+    let hj = serde_json::to_vec(&h).unwrap();
+    let mut o = b"CLDREFTF".to_vec();
+    o.extend_from_slice(&1u32.to_le_bytes());
+    o.extend_from_slice(&(hj.len() as u32).to_le_bytes());
+    o.extend_from_slice(&hj);
+    o.extend_from_slice(&b[16 + hlen..b.len() - 8]);
+    let s = fnv1a64(&o);
+    o.extend_from_slice(&s.to_le_bytes());
+    o
+}
+
+/// Version-1 files (session 2's format) are still read, as the paper's
+/// parameter-interpolation rule; a version-1 header cannot claim another rule.
+#[test]
+fn reads_version_1_files() {
+    let (m, _) = ci_model();
+    let p = m.with_interp(Interp::Params);
+    let v1 = as_version_1(&p.to_bytes("ci").unwrap());
+    let f = Path::new("v1.ctf");
+    let back = FitModel::from_bytes(&v1, f).unwrap();
+    assert_eq!(back, p);
+    assert_eq!(back.name(), "fit:paper");
+    // a version-1 file holding the extended form is refused
+    let (ext, _) = ci_model_of(Form::Extended);
+    let bad = as_version_1(&ext.to_bytes("ci").unwrap());
+    let e = FitModel::from_bytes(&bad, f).unwrap_err().to_string();
+    assert!(e.contains("version-1"), "{e}");
+}
+
+/// At the (φ_V, ln t) nodes both rules read the same parameters: T agrees
+/// to f32 rounding; between nodes the "nodes" rule blends the corners'
+/// profiles, so it lies within their range and cannot collapse to 0 where
+/// every corner has light (the failure of the "params" rule, docs/fit.md).
+#[test]
+fn interp_rules_agree_at_nodes_and_nodes_rule_stays_within_corners() {
+    let (m, table) = ci_model();
+    let (mp, mn) = (m.with_interp(Interp::Params), m.with_interp(Interp::Nodes));
+    let ax = table.axes().clone();
+    for g in 1..N_GROUPS {
+        for it in 0..ax[4].n {
+            let t = ax[4].at(it).exp() as f32;
+            for iv in 0..ax[0].n {
+                let mv = ax[0].at(iv).cos() as f32;
+                for (ml, d) in [(0.9f32, 0.0f32), (0.5, 0.5), (0.2, 1.0)] {
+                    let (a, b) = (
+                        mp.lookup(g, mv, 0.3, ml, d * t, t).t,
+                        mn.lookup(g, mv, 0.3, ml, d * t, t).t,
+                    );
+                    assert!(
+                        (a - b).abs() <= 1e-3 * a.max(b) + 1e-30,
+                        "g {g} t {t} mv {mv}: {a} vs {b}"
+                    );
+                }
+            }
+        }
+        // the midpoint of every cell: between the 4 corners' values at the
+        // same relative depth (with the midpoint's P(θ), μ_L)
+        for it in 0..ax[4].n - 1 {
+            let tm = (0.5 * (ax[4].at(it) + ax[4].at(it + 1))).exp() as f32;
+            for iv in 0..ax[0].n - 1 {
+                let pv = 0.5 * (ax[0].at(iv) + ax[0].at(iv + 1));
+                let x = mn.inputs(pv.cos() as f32, 0.0, 0.7, 0.3 * tm, tm);
+                let v = mn.eval(g, &x).t;
+                let mut lo = f32::INFINITY;
+                let mut hi = 0.0f32;
+                for jt in [it, it + 1] {
+                    for jv in [iv, iv + 1] {
+                        let tk = ax[4].at(jt).exp() as f32;
+                        let y = mn.inputs(ax[0].at(jv).cos() as f32, 0.0, 0.7, 0.3 * tk, tk);
+                        // same θ-dependent P as the midpoint: rescale by P ratio
+                        let mut y2 = y;
+                        y2.theta = x.theta;
+                        let c = mn.eval(g, &y2).t;
+                        lo = lo.min(c);
+                        hi = hi.max(c);
+                    }
+                }
+                assert!(
+                    v >= lo * (1.0 - 1e-4) && v <= hi * (1.0 + 1e-4),
+                    "g {g} cell ({iv},{it}): {v} not in [{lo}, {hi}]"
+                );
+            }
+        }
+    }
 }
 
 #[test]
 fn usable_as_dyn_canonical_model() {
     let (m, table) = ci_model();
     let models: [&dyn CanonicalModel; 2] = [&table, &m];
-    assert_eq!(models[1].name(), "fit:paper");
+    assert_eq!(models[1].name(), "fit:paper+nodes");
     // a thick slab seen from the lit face reflects light in every group
     for model in models {
         let all = model.lookup_all(0.8, 0.3, 0.9, 0.0, 8.0);
@@ -208,21 +341,34 @@ proptest! {
     #[test]
     fn finite_and_non_negative_everywhere(mu_v in edge(), psi in edge(), mu_l in edge(),
                                           d in edge(), t in edge(), dt in 0.0f32..1.0) {
-        let m = model_once();
-        // d = t exactly, d = 0, and random d inside [0, t]
-        for dd in [d, t, 0.0, dt * t] {
-            for c in m.lookup_all(mu_v, psi, mu_l, dd, t) {
-                prop_assert!(c.t.is_finite() && c.t >= 0.0, "T {} at {:?}", c.t, (mu_v, psi, mu_l, dd, t));
-                prop_assert!(c.sigma.is_finite() && c.sigma >= 0.0);
-                prop_assert!(c.cx.is_finite() && c.cz.is_finite());
+        // every form and between-node rule, and the shipped fit
+        for m in models_once() {
+            // d = t exactly, d = 0, and random d inside [0, t]
+            for dd in [d, t, 0.0, dt * t] {
+                for c in m.lookup_all(mu_v, psi, mu_l, dd, t) {
+                    prop_assert!(c.t.is_finite() && c.t >= 0.0, "{}: T {} at {:?}", m.name(), c.t, (mu_v, psi, mu_l, dd, t));
+                    prop_assert!(c.sigma.is_finite() && c.sigma >= 0.0);
+                    prop_assert!(c.cx.is_finite() && c.cz.is_finite());
+                }
             }
         }
     }
 }
 
-fn model_once() -> &'static FitModel {
-    static M: std::sync::OnceLock<FitModel> = std::sync::OnceLock::new();
-    M.get_or_init(|| ci_model().0)
+fn models_once() -> &'static [FitModel] {
+    static M: std::sync::OnceLock<Vec<FitModel>> = std::sync::OnceLock::new();
+    M.get_or_init(|| {
+        let mut v = Vec::new();
+        for form in [Form::Paper, Form::Extended] {
+            let m = ci_model_of(form).0;
+            v.push(m.with_interp(Interp::Params));
+            v.push(m);
+        }
+        let shipped = FitModel::load(Path::new("data/transport-fit.ctf")).unwrap();
+        v.push(shipped.with_interp(Interp::Params));
+        v.push(shipped);
+        v
+    })
 }
 
 #[test]
@@ -282,7 +428,7 @@ fn cli_refuses_bad_fit_file_with_exit_2() {
 #[test]
 fn shipped_fit_loads_and_is_finite() {
     let m = FitModel::load(Path::new("data/transport-fit.ctf")).unwrap();
-    assert_eq!(m.name(), "fit:paper");
+    assert_eq!(m.name(), "fit:paper+nodes");
     for g in 0..N_GROUPS {
         for k in 0..=36 {
             let mv = (k as f32 * 5.0f32.to_radians()).cos();

@@ -292,7 +292,7 @@ fn fit_and_table_renders() -> (RenderOutput, RenderOutput) {
         ],
     );
     let fit = Assets::prepare(&s, None).unwrap();
-    assert_eq!(fit.model.name(), "fit:paper");
+    assert!(fit.model.name().starts_with("fit:"), "{}", fit.model.name());
     let assets = Assets {
         model: fit.model.clone(),
         phase: assets().phase.clone(),
@@ -327,11 +327,12 @@ fn fit_model_renders_through_the_same_kernel() {
 /// Acceptance test for the compact fit (issue 4): on the slab, every group's
 /// multiple scattering (summed green channel) from the shipped fit is within
 /// a factor FIT_FACTOR of the table's. Measured with data/transport-fit.ctf
-/// (docs/fit.md): ratios 1.69 (group 2), 1.05, 1.03, 1.00, 1.01, 1.05, 1.17,
-/// 0.82 (31+), image 1.015; the fit's T-weighted error at the table nodes is
-/// 14–39 % per group and larger between nodes, so a factor 2 is the honest
-/// bound (it caught the previous fit's ×110 and ×10⁻¹¹ groups).
-const FIT_FACTOR: f64 = 2.0;
+/// (docs/fit.md, paper form read with the "nodes" rule): ratios 0.97 (group
+/// 2), 1.00, 1.01, 0.96, 0.93, 0.90, 0.92, 0.89 (31+), image 0.93. The
+/// session-2 fit (parameters interpolated between nodes) gave 1.69 … 0.82 and
+/// fails this bound; the fit's T-weighted error is 14–41 % per group between
+/// the nodes, so 1.25 is the honest bound for a refit, not a noise margin.
+const FIT_FACTOR: f64 = 1.25;
 
 #[test]
 fn fit_agrees_with_the_table_per_group_on_the_slab() {

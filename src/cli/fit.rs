@@ -2,7 +2,7 @@
 //! Monte-Carlo table, write it, and report its accuracy.
 
 use clap::Args as ClapArgs;
-use cloudref::transport::fit::{accuracy_report, fit_table, FitOptions};
+use cloudref::transport::fit::{accuracy_report, fit_table, FitOptions, Form, Interp};
 use cloudref::transport::{FitModel, TransportTable};
 use cloudref::{Error, Result};
 use std::path::PathBuf;
@@ -38,6 +38,15 @@ pub struct Args {
     /// Smoothness weight between neighbouring (t, phi_V) nodes of the T parameters.
     #[arg(long, default_value_t = FitOptions::default().smooth)]
     pub smooth: f64,
+    /// Analytic form to fit: paper (the paper's section 5.2) or extended
+    /// (C = C(t,phi_V)*C2(t,phi_L); sigma's O and S functions of phi_V).
+    #[arg(long, default_value = "paper")]
+    pub form: String,
+    /// Between-node rule of A, B1, C, D: params (interpolate the parameters,
+    /// the paper's rule) or nodes (blend the 4 neighbouring nodes' profiles).
+    /// Default when fitting: nodes. With --fit, re-reads that fit's tables with this rule.
+    #[arg(long)]
+    pub interp: Option<String>,
     /// Round every table value to f16 before reporting and writing (the accuracy of half-precision tables).
     #[arg(long)]
     pub f16: bool,
@@ -49,9 +58,32 @@ pub struct Args {
 /// Runs the command.
 pub fn run(a: Args) -> Result<i32> {
     let table = TransportTable::load(&a.table)?;
+    let form = Form::parse(&a.form).ok_or_else(|| {
+        Error::arg(
+            "--form",
+            format!("unknown form {:?}", a.form),
+            "use --form paper or --form extended",
+        )
+    })?;
+    let interp = match &a.interp {
+        None => None,
+        Some(s) => Some(Interp::parse(s).ok_or_else(|| {
+            Error::arg(
+                "--interp",
+                format!("unknown rule {s:?}"),
+                "use --interp params or --interp nodes",
+            )
+        })?),
+    };
     let start = std::time::Instant::now();
     let (model, stats) = match &a.fit {
-        Some(f) => (FitModel::load(f)?, Vec::new()),
+        Some(f) => {
+            let m = FitModel::load(f)?;
+            (
+                interp.map_or_else(|| m.clone(), |i| m.with_interp(i)),
+                Vec::new(),
+            )
+        }
         None => {
             if a.output.is_none() && !a.report {
                 return Err(Error::arg(
@@ -65,6 +97,8 @@ pub fn run(a: Args) -> Result<i32> {
                 t_weight: a.t_weight,
                 rel_floor: a.rel_floor,
                 smooth: a.smooth,
+                form,
+                interp: interp.unwrap_or(FitOptions::default().interp),
                 ..FitOptions::default()
             };
             fit_table(&table, &opt)?
@@ -93,7 +127,8 @@ pub fn run(a: Args) -> Result<i32> {
         let j = serde_json::json!({
             "table": a.table.display().to_string(),
             "output": a.output.as_ref().map(|p| p.display().to_string()),
-            "form": model.form,
+            "form": model.form.name(),
+            "interp": model.interp.name(),
             "seconds": secs,
             "fit": stats,
             "accuracy": acc,
@@ -104,7 +139,7 @@ pub fn run(a: Args) -> Result<i32> {
     if !stats.is_empty() {
         println!(
             "fitted '{}' to {} in {secs:.1} s",
-            model.form,
+            model.form.name(),
             a.table.display()
         );
         for s in &stats {
@@ -125,11 +160,11 @@ pub fn run(a: Args) -> Result<i32> {
         println!("wrote {}", o.display());
     }
     if a.report {
-        println!("| group | entries | T rel RMS | T rel p99 | T rel RMS (T-w) | T rel p99 (T-w) | MC rel se median | MC rel se (T-w) | between nodes: T rel RMS (T-w) | max ratio | |Δc|/σ (T-w) | MC se c/σ (T-w) | Δσ/σ (T-w) | MC se σ/σ (T-w) |");
-        println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+        println!("| group | entries | T rel RMS | T rel p99 | T rel RMS (T-w) | T rel p99 (T-w) | MC rel se median | MC rel se (T-w) | between nodes: T rel RMS | between nodes: T rel RMS (T-w) | max ratio | ΣT fit/table (nodes) | ΣT fit/table (between) | |Δc|/σ (T-w) | MC se c/σ (T-w) | Δσ/σ (T-w) | MC se σ/σ (T-w) |");
+        println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
         for r in &acc {
             println!(
-                "| {} | {} | {:.1} % | {:.1} % | {:.1} % | {:.1} % | {:.1} % | {:.1} % | {:.1} % | {:.3e} | {:.3} | {:.3} | {:.1} % | {:.1} % |",
+                "| {} | {} | {:.1} % | {:.1} % | {:.1} % | {:.1} % | {:.1} % | {:.1} % | {:.1} % | {:.1} % | {:.1e} | {:.3} | {:.3} | {:.3} | {:.3} | {:.1} % | {:.1} % |",
                 r.group,
                 r.entries,
                 100.0 * r.t_rel_rms,
@@ -138,8 +173,11 @@ pub fn run(a: Args) -> Result<i32> {
                 100.0 * r.t_rel_p99_tw,
                 100.0 * r.mc_rel_se_median,
                 100.0 * r.mc_rel_se_tw,
+                100.0 * r.mid_t_rel_rms,
                 100.0 * r.mid_t_rel_rms_tw,
                 r.mid_t_max_ratio,
+                r.t_sum_ratio,
+                r.mid_t_sum_ratio,
                 r.c_err_sigma_tw,
                 r.mc_c_se_sigma_tw,
                 100.0 * r.sigma_rel_tw,

@@ -1,16 +1,16 @@
-//! The fit's file format (`.ctf`, version 1, little-endian):
+//! The fit's file format (`.ctf`, version 2, little-endian):
 //!
 //! | bytes | content |
 //! |---|---|
 //! | 8 | magic `CLDREFTF` |
-//! | 4 | u32 format version (1) |
+//! | 4 | u32 format version (2; version 1 is still read) |
 //! | 4 | u32 header length H |
-//! | H | JSON header: `form`, `axes` (phi_v, phi_l, t, theta), `t_range`, `groups`, `tables` (names and lengths per group, storage order), `source` (the table it was fitted to) |
+//! | H | JSON header: `form` ("paper" or "extended"), `interp` ("params" or "nodes", version 2 only: version 1 files are "params"), `axes` (phi_v, phi_l, t, theta), `t_range`, `groups`, `tables` (names and lengths per group, storage order), `source` (the table it was fitted to) |
 //! | 8 | u64 number of f32 values V |
 //! | 4 V | f32 values: group by group, tables in `tables` order |
 //! | 8 | u64 FNV-1a-64 checksum of everything before |
 
-use super::{FitAxes, FitModel, GroupFit};
+use super::{FitAxes, FitModel, Form, GroupFit, Interp};
 use crate::transport::table::fnv1a64;
 use crate::transport::{N_GROUPS, ORDER_GROUPS};
 use crate::{Error, Result};
@@ -19,12 +19,17 @@ use std::path::Path;
 
 /// File magic of a fit file.
 pub const FIT_MAGIC: [u8; 8] = *b"CLDREFTF";
-/// Format version written and accepted.
-pub const FIT_FORMAT_VERSION: u32 = 1;
+/// Format version written (versions 1 and 2 are read). Version 2 added
+/// the header's `interp` field and the extended form's tables; a version-1
+/// reader would silently evaluate a "nodes" file with the parameter rule,
+/// hence the bump.
+pub const FIT_FORMAT_VERSION: u32 = 2;
 
 #[derive(Serialize, Deserialize)]
 struct Header {
     form: String,
+    #[serde(default)]
+    interp: Interp,
     axes: FitAxes,
     t_range: [f64; 2],
     groups: Vec<String>,
@@ -41,7 +46,8 @@ impl FitModel {
             .map(|(n, _, len)| (n.to_string(), *len))
             .collect();
         let h = Header {
-            form: self.form.clone(),
+            form: self.form.name().into(),
+            interp: self.interp,
             axes: self.axes.clone(),
             t_range: self.t_range,
             groups: ORDER_GROUPS.iter().map(|s| s.to_string()).collect(),
@@ -95,10 +101,10 @@ impl FitModel {
             return Err(err("size", format!("truncated: {} bytes", b.len())));
         }
         let version = u32::from_le_bytes([b[8], b[9], b[10], b[11]]);
-        if version != FIT_FORMAT_VERSION {
+        if version != 1 && version != FIT_FORMAT_VERSION {
             return Err(err(
                 "version",
-                format!("format version {version}, this build reads {FIT_FORMAT_VERSION}"),
+                format!("format version {version}, this build reads 1 and {FIT_FORMAT_VERSION}"),
             ));
         }
         let body = b.len() - 8;
@@ -116,6 +122,21 @@ impl FitModel {
         }
         let h: Header =
             serde_json::from_slice(&b[16..16 + hlen]).map_err(|e| err("header", e.to_string()))?;
+        let form = Form::parse(&h.form).ok_or_else(|| {
+            err(
+                "form",
+                format!(
+                    "unknown form {:?} (this build reads paper, extended)",
+                    h.form
+                ),
+            )
+        })?;
+        if version == 1 && (form != Form::Paper || h.interp != Interp::Params) {
+            return Err(err(
+                "interp",
+                "a version-1 file holds the paper form with interpolated parameters only".into(),
+            ));
+        }
         let p = 16 + hlen;
         let mut nb = [0u8; 8];
         nb.copy_from_slice(&b[p..p + 8]);
@@ -131,7 +152,7 @@ impl FitModel {
                 ),
             ));
         }
-        let want: Vec<&str> = GroupFit::default().tables().iter().map(|t| t.0).collect();
+        let want = GroupFit::table_names(form);
         let got: Vec<&str> = h.tables.iter().map(|t| t.0.as_str()).collect();
         if want != got {
             return Err(err(
@@ -146,22 +167,13 @@ impl FitModel {
         let mut groups = Vec::with_capacity(N_GROUPS);
         for _ in 0..N_GROUPS {
             let mut g = GroupFit::default();
-            for (k, (_, len)) in h.tables.iter().enumerate() {
+            for (name, len) in &h.tables {
                 let v: Vec<f32> = vals.by_ref().take(*len).collect();
-                if k + 1 == h.tables.len() {
-                    if v.len() != 5 {
-                        return Err(err(
-                            "tables",
-                            format!("sigma has {} constants, need 5", v.len()),
-                        ));
-                    }
-                    g.sigma.copy_from_slice(&v);
-                } else {
-                    *g.table_mut(k) = v;
-                }
+                g.set_table(name, v).map_err(|m| err("tables", m))?;
             }
             groups.push(g);
         }
-        FitModel::new(&h.form, h.axes, groups, h.t_range).map_err(|e| err("tables", e.to_string()))
+        FitModel::new(form, h.interp, h.axes, groups, h.t_range)
+            .map_err(|e| err("tables", e.to_string()))
     }
 }

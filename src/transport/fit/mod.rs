@@ -64,6 +64,79 @@ pub const T_TABLES: [&str; 7] = ["A", "B1", "C", "D", "X", "B2", "P"];
 pub const C_TABLES: [&str; 9] = ["E", "F", "G", "H", "I", "J", "K", "L", "M"];
 /// The names of the σ constants, in order.
 pub const SIGMA_CONSTS: [&str; 5] = ["O", "Q", "R", "S", "Tsigma"];
+/// The extra tables of the "extended" form, in storage order (after `N`,
+/// before `sigma`): C2 on (φ_L, t), O_v and S_v on φ_V.
+pub const EXTENDED_TABLES: [&str; 3] = ["C2", "O_v", "S_v"];
+
+/// The analytic form of a fit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Form {
+    /// The paper's forms exactly (section 5.2).
+    #[default]
+    Paper,
+    /// The paper's forms plus the μ_L dependence of the Gaussian width,
+    /// C = C(t, φ_V)·C2(t, φ_L), and σ's O and S as functions of φ_V:
+    /// σ = O + O_v(φ_V) + Q t ln(1 + R d) + (S + S_v(φ_V)) ln(1 + Tσ t).
+    Extended,
+}
+
+impl Form {
+    /// The form's name ("paper", "extended").
+    pub fn name(self) -> &'static str {
+        match self {
+            Form::Paper => "paper",
+            Form::Extended => "extended",
+        }
+    }
+    /// Parses a form name.
+    pub fn parse(s: &str) -> Option<Form> {
+        match s {
+            "paper" => Some(Form::Paper),
+            "extended" => Some(Form::Extended),
+            _ => None,
+        }
+    }
+}
+
+/// How the per-(φ_V, ln t) parameter tables A, B1, C, D are read between
+/// their nodes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Interp {
+    /// The paper's (and fit file version 1's) rule: the parameters are
+    /// bilinearly interpolated (one hardware-filtered texture fetch each),
+    /// then the formula is evaluated once. Between nodes whose depth
+    /// profiles differ, the interpolated Gaussian can collapse to 0 or
+    /// peak in the wrong place (docs/fit.md).
+    #[default]
+    Params,
+    /// The formula's depth profile is evaluated with each of the 4
+    /// surrounding (φ_V, ln t) nodes' parameters (A, B1, C, D at the node,
+    /// X, B2, C2 at φ_L on the node's t row, d at the same relative depth
+    /// d·t_k/t as the table's d axis) and the 4 results are blended with
+    /// the bilinear weights: between nodes the fit follows the table's own
+    /// interpolation, with the node errors. 4 unfiltered fetches per table.
+    Nodes,
+}
+
+impl Interp {
+    /// The rule's name ("params", "nodes").
+    pub fn name(self) -> &'static str {
+        match self {
+            Interp::Params => "params",
+            Interp::Nodes => "nodes",
+        }
+    }
+    /// Parses a rule name.
+    pub fn parse(s: &str) -> Option<Interp> {
+        match s {
+            "params" => Some(Interp::Params),
+            "nodes" => Some(Interp::Nodes),
+            _ => None,
+        }
+    }
+}
 
 /// The fit's sampling axes (shared by all groups).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -99,6 +172,12 @@ pub struct GroupFit {
     pub cfun: [Vec<f32>; 9],
     /// N on (φ_V, φ_L): `[phi_l][phi_v]`.
     pub n: Vec<f32>,
+    /// Extended form only (empty for "paper"): C2 on (φ_L, t), `[t][phi_l]`.
+    pub c2: Vec<f32>,
+    /// Extended form only: O_v on φ_V (added to O).
+    pub o_v: Vec<f32>,
+    /// Extended form only: S_v on φ_V (added to S).
+    pub s_v: Vec<f32>,
     /// O, Q, R, S, Tσ.
     pub sigma: [f32; 5],
 }
@@ -106,8 +185,10 @@ pub struct GroupFit {
 /// The compact canonical transport function: all groups' tables.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FitModel {
-    /// The form ("paper").
-    pub form: String,
+    /// The analytic form.
+    pub form: Form,
+    /// How A, B1, C, D are read between their nodes.
+    pub interp: Interp,
     /// Sampling axes.
     pub axes: FitAxes,
     /// Per group, in [`super::ORDER_GROUPS`] order.
@@ -115,6 +196,8 @@ pub struct FitModel {
     /// Slab thickness domain [t_min, t_max] (optical depths).
     pub t_range: [f64; 2],
     name: String,
+    /// t at the nodes of the t axis (optical depths, f32), for `Interp::Nodes`.
+    t_nodes: Vec<f32>,
 }
 
 /// Default number of θ samples for P (5° steps).
@@ -181,20 +264,48 @@ pub struct FitInputs {
 impl FitModel {
     /// Builds a model from fitted tables (checks shapes; see [`Self::validate`]).
     pub fn new(
-        form: &str,
+        form: Form,
+        interp: Interp,
         axes: FitAxes,
         groups: Vec<GroupFit>,
         t_range: [f64; 2],
     ) -> crate::Result<Self> {
+        let t_nodes = (0..axes.t.n).map(|j| axes.t.at(j).exp() as f32).collect();
         let m = FitModel {
-            name: format!("fit:{form}"),
-            form: form.into(),
+            name: Self::model_name(form, interp),
+            form,
+            interp,
             axes,
             groups,
             t_range,
+            t_nodes,
         };
         m.validate()?;
         Ok(m)
+    }
+
+    /// `fit:paper` (parameters interpolated, the paper's rule), or
+    /// `fit:FORM+nodes` (see [`Interp::Nodes`]).
+    fn model_name(form: Form, interp: Interp) -> String {
+        match interp {
+            Interp::Params => format!("fit:{}", form.name()),
+            Interp::Nodes => format!("fit:{}+nodes", form.name()),
+        }
+    }
+
+    /// The same tables read with another between-node rule.
+    pub fn with_interp(&self, interp: Interp) -> FitModel {
+        FitModel {
+            name: Self::model_name(self.form, interp),
+            interp,
+            ..self.clone()
+        }
+    }
+
+    /// The t of the t axis' nodes (optical depths, f32): t_k = exp(ln t_min +
+    /// (ln t_max − ln t_min)·k/(n − 1)), computed in f64 and rounded.
+    pub fn t_nodes(&self) -> &[f32] {
+        &self.t_nodes
     }
 
     /// Checks table shapes and that every value is finite.
@@ -222,10 +333,17 @@ impl FitModel {
             return bad(format!("bad t range {:?}", self.t_range));
         }
         for (g, gf) in self.groups.iter().enumerate() {
+            let ext = !gf.c2.is_empty() || !gf.o_v.is_empty() || !gf.s_v.is_empty();
+            if ext != (self.form == Form::Extended) {
+                return bad(format!(
+                    "group {g}: the tables C2, O_v, S_v belong to the extended form only (form {})",
+                    self.form.name()
+                ));
+            }
             for (name, v, n) in gf.tables() {
                 let want = match name {
                     "A" | "B1" | "C" | "D" => nv * nt,
-                    "X" | "B2" => nl * nt,
+                    "X" | "B2" | "C2" => nl * nt,
                     "P" => nth,
                     "N" => nv * nl,
                     "sigma" => 5,
@@ -265,10 +383,8 @@ impl FitModel {
             .collect();
         FitModel {
             name: format!("{}-f16", self.name),
-            form: self.form.clone(),
-            axes: self.axes.clone(),
             groups,
-            t_range: self.t_range,
+            ..self.clone()
         }
     }
 
@@ -325,19 +441,12 @@ impl FitModel {
             return Canonical::default();
         };
         let ax = &self.axes;
-        let a = lin2(&ax.phi_v, &ax.t, &gf.a, x.phi_v, x.ln_t).max(0.0);
-        let b1 = lin2(&ax.phi_v, &ax.t, &gf.b1, x.phi_v, x.ln_t);
-        let c = lin2(&ax.phi_v, &ax.t, &gf.c, x.phi_v, x.ln_t);
-        let dd = lin2(&ax.phi_v, &ax.t, &gf.d, x.phi_v, x.ln_t).max(1.0);
-        let xx = lin2(&ax.phi_l, &ax.t, &gf.x, x.phi_l, x.ln_t).max(0.0);
-        let b2 = lin2(&ax.phi_l, &ax.t, &gf.b2, x.phi_l, x.ln_t);
         let p = lin1(&ax.theta, &gf.p, x.theta).max(0.0);
-        let b = b1 - b2;
-        let num = (x.d + dd).ln();
-        let den = (b + dd).max(1.0 + 1e-3).ln();
-        let two_c2 = (2.0 * c * c).max(1e-6);
-        let gauss = (-(x.d - b) * (x.d - b) / two_c2).exp();
-        let t = p * a * xx * x.mu_l * (num / den) * gauss;
+        let profile = match self.interp {
+            Interp::Params => self.profile_params(gf, x),
+            Interp::Nodes => self.profile_nodes(gf, x),
+        };
+        let t = p * x.mu_l * profile;
         let t = if t.is_finite() { t.max(0.0) } else { 0.0 };
 
         let f = |k: usize| lin1(&ax.phi_v, &gf.cfun[k], x.phi_v);
@@ -358,15 +467,80 @@ impl FitModel {
         let cx = ff * sp * (gg * x.phi_l).sin() * lg + h * sp * x.phi_l.sin();
         let cz = (i + j * (cp * (kk * x.phi_l).sin() + l * x.phi_l)) * lg + m + n * cp;
         let s = &gf.sigma;
-        let sigma = s[0]
-            + s[1] * x.t * (s[2].max(0.0) * x.d).ln_1p()
-            + s[3] * (s[4].max(0.0) * x.t).ln_1p();
+        let (o, ss) = if self.form == Form::Extended {
+            (
+                s[0] + lin1(&ax.phi_v, &gf.o_v, x.phi_v),
+                s[3] + lin1(&ax.phi_v, &gf.s_v, x.phi_v),
+            )
+        } else {
+            (s[0], s[3])
+        };
+        let sigma =
+            o + s[1] * x.t * (s[2].max(0.0) * x.d).ln_1p() + ss * (s[4].max(0.0) * x.t).ln_1p();
         Canonical {
             t,
             cx,
             cz,
             sigma: sigma.max(0.0),
         }
+    }
+
+    /// A·X · ln(d + D)/ln(B + D) · exp(−(d − B)²/(2C²)) with the guards of
+    /// the module docs (not yet multiplied by P·μ_L).
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    fn depth_profile(a: f32, b1: f32, c: f32, dd: f32, xx: f32, b2: f32, d: f32) -> f32 {
+        let (a, dd, xx) = (a.max(0.0), dd.max(1.0), xx.max(0.0));
+        let b = b1 - b2;
+        let num = (d + dd).ln();
+        let den = (b + dd).max(1.0 + 1e-3).ln();
+        let two_c2 = (2.0 * c * c).max(1e-6);
+        let gauss = (-(d - b) * (d - b) / two_c2).exp();
+        a * xx * (num / den) * gauss
+    }
+
+    /// [`Interp::Params`]: every parameter interpolated, one profile.
+    #[inline]
+    fn profile_params(&self, gf: &GroupFit, x: &FitInputs) -> f32 {
+        let ax = &self.axes;
+        let a = lin2(&ax.phi_v, &ax.t, &gf.a, x.phi_v, x.ln_t);
+        let b1 = lin2(&ax.phi_v, &ax.t, &gf.b1, x.phi_v, x.ln_t);
+        let mut c = lin2(&ax.phi_v, &ax.t, &gf.c, x.phi_v, x.ln_t);
+        if self.form == Form::Extended {
+            c *= lin2(&ax.phi_l, &ax.t, &gf.c2, x.phi_l, x.ln_t);
+        }
+        let dd = lin2(&ax.phi_v, &ax.t, &gf.d, x.phi_v, x.ln_t);
+        let xx = lin2(&ax.phi_l, &ax.t, &gf.x, x.phi_l, x.ln_t);
+        let b2 = lin2(&ax.phi_l, &ax.t, &gf.b2, x.phi_l, x.ln_t);
+        Self::depth_profile(a, b1, c, dd, xx, b2, x.d)
+    }
+
+    /// [`Interp::Nodes`]: one profile per surrounding (φ_V, ln t) node, at
+    /// the node's t (d scaled to the same d/t), blended bilinearly in the
+    /// order of a 2D lookup: (1−w_t)((1−w_v)P00 + w_v P10) + w_t((1−w_v)P01 + w_v P11).
+    #[inline]
+    fn profile_nodes(&self, gf: &GroupFit, x: &FitInputs) -> f32 {
+        let ax = &self.axes;
+        let (nv, nl) = (ax.phi_v.n, ax.phi_l.n);
+        let (iv, wv) = ax.phi_v.locate(x.phi_v);
+        let (it, wt) = ax.t.locate(x.ln_t);
+        let (il, wl) = ax.phi_l.locate(x.phi_l);
+        let (iv1, it1, il1) = (
+            (iv + 1).min(nv - 1),
+            (it + 1).min(ax.t.n - 1),
+            (il + 1).min(nl - 1),
+        );
+        let rel = x.d / x.t;
+        let ext = self.form == Form::Extended;
+        let node = |jv: usize, jt: usize| {
+            let k = jt * nv + jv;
+            let row = |v: &[f32]| (1.0 - wl) * v[jt * nl + il] + wl * v[jt * nl + il1];
+            let c = if ext { gf.c[k] * row(&gf.c2) } else { gf.c[k] };
+            let d = (rel * self.t_nodes[jt]).min(self.t_nodes[jt]);
+            Self::depth_profile(gf.a[k], gf.b1[k], c, gf.d[k], row(&gf.x), row(&gf.b2), d)
+        };
+        (1.0 - wt) * ((1.0 - wv) * node(iv, it) + wv * node(iv1, it))
+            + wt * ((1.0 - wv) * node(iv, it1) + wv * node(iv1, it1))
     }
 }
 
@@ -387,7 +561,24 @@ impl GroupFit {
             v.push((name, &self.cfun[k], self.cfun[k].len()));
         }
         v.push(("N", &self.n, self.n.len()));
+        if !self.c2.is_empty() || !self.o_v.is_empty() || !self.s_v.is_empty() {
+            v.push(("C2", &self.c2, self.c2.len()));
+            v.push(("O_v", &self.o_v, self.o_v.len()));
+            v.push(("S_v", &self.s_v, self.s_v.len()));
+        }
         v.push(("sigma", &self.sigma, 5));
+        v
+    }
+
+    /// The table names of a form, in storage order.
+    pub fn table_names(form: Form) -> Vec<&'static str> {
+        let mut v: Vec<&'static str> = T_TABLES.to_vec();
+        v.extend_from_slice(&C_TABLES);
+        v.push("N");
+        if form == Form::Extended {
+            v.extend_from_slice(&EXTENDED_TABLES);
+        }
+        v.push("sigma");
         v
     }
 
@@ -401,28 +592,31 @@ impl GroupFit {
             self.sigma.copy_from_slice(&v);
             return Ok(());
         }
-        let k = self
-            .tables()
-            .iter()
-            .position(|t| t.0 == name)
-            .ok_or_else(|| format!("unknown fit table {name:?}"))?;
-        *self.table_mut(k) = v;
+        *self
+            .table_mut(name)
+            .ok_or_else(|| format!("unknown fit table {name:?}"))? = v;
         Ok(())
     }
 
-    /// Mutable access to table `k` of [`Self::tables`]' order.
-    fn table_mut(&mut self, k: usize) -> &mut Vec<f32> {
-        match k {
-            0 => &mut self.a,
-            1 => &mut self.b1,
-            2 => &mut self.c,
-            3 => &mut self.d,
-            4 => &mut self.x,
-            5 => &mut self.b2,
-            6 => &mut self.p,
-            7..=15 => &mut self.cfun[k - 7],
-            _ => &mut self.n,
-        }
+    /// Mutable access to the table called `name` (not `sigma`).
+    fn table_mut(&mut self, name: &str) -> Option<&mut Vec<f32>> {
+        Some(match name {
+            "A" => &mut self.a,
+            "B1" => &mut self.b1,
+            "C" => &mut self.c,
+            "D" => &mut self.d,
+            "X" => &mut self.x,
+            "B2" => &mut self.b2,
+            "P" => &mut self.p,
+            "N" => &mut self.n,
+            "C2" => &mut self.c2,
+            "O_v" => &mut self.o_v,
+            "S_v" => &mut self.s_v,
+            _ => {
+                let k = C_TABLES.iter().position(|c| *c == name)?;
+                &mut self.cfun[k]
+            }
+        })
     }
 }
 

@@ -46,9 +46,17 @@ pub struct GroupAccuracy {
     /// ψ_V, φ_L, d/t nodes), fit against the table's interpolation: the
     /// T-weighted relative RMS difference.
     pub mid_t_rel_rms_tw: f64,
+    /// Between the nodes: the unweighted relative RMS difference (entries
+    /// with table T ≥ 10⁻⁴ of the group's largest).
+    pub mid_t_rel_rms: f64,
     /// Between the nodes: the largest fit/table ratio (or its inverse) over
     /// entries with table T ≥ 10⁻³ of the group's largest: spikes show here.
     pub mid_t_max_ratio: f64,
+    /// Σ T_fit / Σ T_table over the compared node entries (1: no bias in the
+    /// light summed over the domain).
+    pub t_sum_ratio: f64,
+    /// The same between the nodes.
+    pub mid_t_sum_ratio: f64,
 }
 
 /// Compares `model` with `table` at every table node (f32 lookups, the
@@ -118,8 +126,13 @@ pub fn accuracy_report(model: &dyn CanonicalModel, table: &TransportTable) -> Ve
             .map(|r| (((r.2.t as f64 - r.0[0]) / r.0[0]).abs(), r.0[0]))
             .collect();
         let t_rel_p99_tw = weighted_quantile(&mut twerr, 0.99);
-        let (mid_t_rel_rms_tw, mid_t_max_ratio) = midpoints(model, table, g, tmax);
+        let (mid_t_rel_rms_tw, mid_t_rel_rms, mid_t_max_ratio, mid_t_sum_ratio) =
+            midpoints(model, table, g, tmax);
+        let t_sum_ratio = sel.iter().map(|r| r.2.t as f64).sum::<f64>() / wsum;
         out.push(GroupAccuracy {
+            t_sum_ratio,
+            mid_t_sum_ratio,
+            mid_t_rel_rms,
             t_rel_p99_tw,
             mid_t_rel_rms_tw,
             mid_t_max_ratio,
@@ -160,10 +173,11 @@ fn midpoints(
     table: &TransportTable,
     g: usize,
     tmax: f64,
-) -> (f64, f64) {
+) -> (f64, f64, f64, f64) {
     let gr = table.grid();
     let ax = table.axes();
     let (mut sw, mut se, mut worst) = (0.0f64, 0.0f64, 1.0f64);
+    let (mut n, mut su, mut sf) = (0usize, 0.0f64, 0.0f64);
     for it in 0..gr.n_t.saturating_sub(1) {
         let t = (0.5 * (ax[4].at(it) + ax[4].at(it + 1))).exp();
         for iv in 0..gr.n_phi_v.saturating_sub(1) {
@@ -188,6 +202,9 @@ fn midpoints(
                         if r > 1e-4 * tmax {
                             sw += r;
                             se += r * ((f - r) / r).powi(2);
+                            su += ((f - r) / r).powi(2);
+                            sf += f;
+                            n += 1;
                         }
                         if r >= 1e-3 * tmax {
                             let q = (f / r).max(r / f.max(1e-30 * tmax));
@@ -198,7 +215,12 @@ fn midpoints(
             }
         }
     }
-    ((se / sw.max(1e-300)).sqrt(), worst)
+    (
+        (se / sw.max(1e-300)).sqrt(),
+        (su / n.max(1) as f64).sqrt(),
+        worst,
+        sf / sw.max(1e-300),
+    )
 }
 
 fn quantile(v: &mut [f64], q: f64) -> f64 {

@@ -22,7 +22,7 @@
 #![allow(clippy::needless_range_loop)] // node index arithmetic reads clearer with indices
 
 use super::lm::{solve, LmReport, System};
-use super::{FitAxes, FitModel, GroupFit, DEFAULT_N_THETA};
+use super::{FitAxes, FitModel, Form, GroupFit, Interp, DEFAULT_N_THETA};
 use crate::transport::{TransportTable, N_GROUPS};
 use crate::{Error, Result};
 use rayon::prelude::*;
@@ -51,6 +51,12 @@ pub struct FitOptions {
     /// residuals of unit weight ~ 3 %): the lookup interpolates these
     /// parameters, so neighbours must describe similar depth profiles.
     pub smooth: f64,
+    /// The analytic form to fit.
+    pub form: Form,
+    /// The between-node rule the fitted tables are read with (the fit at the
+    /// nodes does not depend on it; the smoothness penalty matters only for
+    /// [`Interp::Params`]).
+    pub interp: Interp,
 }
 
 impl Default for FitOptions {
@@ -61,6 +67,8 @@ impl Default for FitOptions {
             t_weight: 1.0,
             rel_floor: 1e-3,
             smooth: 1.0,
+            form: Form::Paper,
+            interp: Interp::Nodes,
         }
     }
 }
@@ -166,7 +174,7 @@ pub fn fit_table(
         .collect();
     let (groups, stats): (Vec<_>, Vec<_>) = res.into_iter().unzip();
     let gr = table.grid();
-    let model = FitModel::new("paper", axes, groups, [gr.t_min, gr.t_max])?;
+    let model = FitModel::new(opt.form, opt.interp, axes, groups, [gr.t_min, gr.t_max])?;
     Ok((model, stats))
 }
 
@@ -186,10 +194,17 @@ fn fit_group(
     let lit: Vec<&Pt> = pts.iter().filter(|p| p.val[0] >= 1e-3 * tmax).collect();
     let (cfun, n, crep) = fit_c(&lit, axes, opt);
     let (sigma, srep) = fit_sigma(&lit, opt);
+    let (sigma, o_v, s_v, srep) = if opt.form == Form::Extended {
+        fit_sigma_ext(&lit, axes.phi_v.n, sigma, opt)
+    } else {
+        (sigma, Vec::new(), Vec::new(), srep)
+    };
     let gf = GroupFit {
         cfun,
         n,
         sigma,
+        o_v,
+        s_v,
         ..tf
     };
     let stats = GroupFitStats {
@@ -366,7 +381,10 @@ fn fit_t(
         4 * nvt + nlt,
         4 * nvt + 2 * nlt,
     );
-    let np = op + if use_p { nth } else { 0 };
+    let oc2 = op + if use_p { nth } else { 0 };
+    // extended form: ln C2 per (t, φ_L) node (C = C(t,φ_V)·C2(t,φ_L))
+    let ext = opt.form == Form::Extended;
+    let np = oc2 + if ext { nlt } else { 0 };
     let mut p = vec![0.0; np];
     let tk: Vec<f64> = (0..nt).map(|i| axes.t.at(i).exp()).collect();
     let init = init_profiles(pts, axes, n_d);
@@ -420,7 +438,7 @@ fn fit_t(
             let v = ln_t(
                 p[oa + kv],
                 p[ob1 + kv],
-                p[oc + kv],
+                p[oc + kv] + if ext { p[oc2 + kl] } else { 0.0 },
                 p[od + kv],
                 p[ob2 + kl],
                 q.d,
@@ -443,6 +461,9 @@ fn fit_t(
             if use_p {
                 jac.push((op + i0, f * d0));
                 jac.push((op + i0 + 1, f * d1));
+            }
+            if ext {
+                jac.push((oc2 + kl, f * v.dc));
             }
             s.push(r, &jac);
         }
@@ -478,6 +499,30 @@ fn fit_t(
             for k in 0..nth {
                 s.push(PRIOR * p[op + k], &[(op + k, PRIOR)]);
             }
+            // neighbouring θ samples of ln P tied too: the table's nodes
+            // give only a few distinct θ near backscatter, so a sample
+            // between them (e.g. 175°) is otherwise free to spike
+            for k in 0..nth - 1 {
+                let w = opt.smooth;
+                s.push(
+                    w * (p[op + k] - p[op + k + 1]),
+                    &[(op + k, w), (op + k + 1, -w)],
+                );
+            }
+        }
+        // the C·C2 scale gauge: ln C2 → 0; neighbours along φ_L tied (the
+        // grazing node φ_L = 90° has no data and follows its neighbour)
+        if ext {
+            for k in 0..nlt {
+                s.push(PRIOR * p[oc2 + k], &[(oc2 + k, PRIOR)]);
+                if (k + 1) % nl != 0 {
+                    let w = opt.smooth.max(PRIOR);
+                    s.push(
+                        w * (p[oc2 + k] - p[oc2 + k + 1]),
+                        &[(oc2 + k, w), (oc2 + k + 1, -w)],
+                    );
+                }
+            }
         }
     };
     // boxes: A ≤ 10 T_max (A is the peak value: no far-tail fits with a
@@ -496,12 +541,34 @@ fn fit_t(
             p[ox + k] = p[ox + k].clamp(-20.0, 20.0);
             p[ob2 + k] = p[ob2 + k].clamp(-20.0, (tk[k / nl] + 1.0).ln());
         }
-        for v in p.iter_mut().skip(op) {
+        for v in p.iter_mut().skip(op).take(oc2 - op) {
             *v = v.clamp(-20.0, 20.0);
+        }
+        // C2 within [e⁻⁴, e⁴]: a width factor, not a second amplitude
+        for v in p.iter_mut().skip(oc2) {
+            *v = v.clamp(-4.0, 4.0);
         }
     };
     clamp(&mut p);
     let rep = solve(&mut p, opt.max_iter, eval, clamp);
+    if ext {
+        // fix the C·C2 gauge per t row (the smoothness penalty acts on ln C
+        // only and pushes C's t dependence into C2): move the mean of ln C2
+        // over φ_L into ln C; the products C·C2 are unchanged
+        for it in 0..nt {
+            let lit: Vec<usize> = (0..nl)
+                .filter(|&il| axes.phi_l.at(il).cos() >= 1e-6)
+                .collect();
+            let m =
+                lit.iter().map(|il| p[oc2 + it * nl + il]).sum::<f64>() / lit.len().max(1) as f64;
+            for il in 0..nl {
+                p[oc2 + it * nl + il] -= m;
+            }
+            for iv in 0..nv {
+                p[oc + it * nv + iv] += m;
+            }
+        }
+    }
     let f = |o: usize, n: usize, tr: &dyn Fn(usize, f64) -> f64| {
         (0..n).map(|k| tr(k, p[o + k]) as f32).collect::<Vec<f32>>()
     };
@@ -517,6 +584,11 @@ fn fit_t(
             f(op, nth, &|_, x| x.exp())
         } else {
             vec![1.0; nth]
+        },
+        c2: if ext {
+            f(oc2, nlt, &|_, x| x.exp())
+        } else {
+            Vec::new()
         },
         ..GroupFit::default()
     };
@@ -669,4 +741,71 @@ fn fit_sigma(pts: &[&Pt], opt: &FitOptions) -> ([f32; 5], LmReport) {
         ],
         rep,
     )
+}
+
+/// σ of the extended form: O and S become per-φ_V tables (O_v, S_v; the
+/// constants O, S are stored as 0), started from the paper form's constants
+/// `start`, so the fit can only improve on it.
+fn fit_sigma_ext(
+    pts: &[&Pt],
+    nv: usize,
+    start: [f32; 5],
+    opt: &FitOptions,
+) -> ([f32; 5], Vec<f32>, Vec<f32>, LmReport) {
+    let tmean = mean_t(pts);
+    // p: O_v[nv], Q, ln R, S_v[nv], ln Tσ
+    let (oq, or, os, ot) = (nv, nv + 1, nv + 2, 2 * nv + 2);
+    let mut p = vec![0.0; 2 * nv + 3];
+    for iv in 0..nv {
+        p[iv] = start[0] as f64;
+        p[os + iv] = start[3] as f64;
+    }
+    p[oq] = start[1] as f64;
+    p[or] = (start[2] as f64).max(1e-6).ln();
+    p[ot] = (start[4] as f64).max(1e-6).ln();
+    let eval = |p: &[f64], s: &mut System| {
+        s.clear();
+        let (qq, r, tt) = (p[oq], p[or].exp(), p[ot].exp());
+        for q in pts {
+            let (o, ss) = (p[q.iv], p[os + q.iv]);
+            let l1 = (r * q.d).ln_1p();
+            let l2 = (tt * q.t).ln_1p();
+            let v = o + qq * q.t * l1 + ss * l2;
+            let w = q.se[3].max(1e-3 + 0.01 * q.val[3]) / (q.val[0] / tmean).sqrt().max(1e-3);
+            s.push(
+                (v - q.val[3]) / w,
+                &[
+                    (q.iv, 1.0 / w),
+                    (oq, q.t * l1 / w),
+                    (or, qq * q.t * r * q.d / (1.0 + r * q.d) / w),
+                    (os + q.iv, l2 / w),
+                    (ot, ss * tt * q.t / (1.0 + tt * q.t) / w),
+                ],
+            );
+        }
+        // a φ_V node without lit entries keeps its neighbours' values
+        for iv in 0..nv.saturating_sub(1) {
+            for o in [0, os] {
+                s.push(
+                    1e-3 * (p[o + iv] - p[o + iv + 1]),
+                    &[(o + iv, 1e-3), (o + iv + 1, -1e-3)],
+                );
+            }
+        }
+    };
+    let clamp = |p: &mut [f64]| {
+        p[or] = p[or].clamp(-15.0, 8.0);
+        p[ot] = p[ot].clamp(-15.0, 8.0);
+    };
+    let rep = solve(&mut p, opt.max_iter, eval, clamp);
+    let sigma = [
+        0.0,
+        p[oq] as f32,
+        p[or].exp() as f32,
+        0.0,
+        p[ot].exp() as f32,
+    ];
+    let o_v = p[..nv].iter().map(|&x| x as f32).collect();
+    let s_v = p[os..os + nv].iter().map(|&x| x as f32).collect();
+    (sigma, o_v, s_v, rep)
 }
