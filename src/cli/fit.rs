@@ -160,17 +160,18 @@ pub fn run(a: Args) -> Result<i32> {
         println!("wrote {}", o.display());
     }
     if a.report {
-        println!("| group | entries | T rel RMS | T rel p99 | T rel RMS (T-w) | T rel p99 (T-w) | MC rel se median | MC rel se (T-w) | between nodes: T rel RMS | between nodes: T rel RMS (T-w) | max ratio | ΣT fit/table (nodes) | ΣT fit/table (between) | |Δc|/σ (T-w) | MC se c/σ (T-w) | Δσ/σ (T-w) | MC se σ/σ (T-w) |");
-        println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+        println!("| group | entries | T rel RMS | T rel p99 | T rel RMS (T-w) | T rel p99 (T-w) | max ratio (nodes) | MC rel se median | MC rel se (T-w) | between nodes: T rel RMS | between nodes: T rel RMS (T-w) | max ratio | ΣT fit/table (nodes) | ΣT fit/table (between) | |Δc|/σ (T-w) | MC se c/σ (T-w) | Δσ/σ (T-w) | MC se σ/σ (T-w) |");
+        println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
         for r in &acc {
             println!(
-                "| {} | {} | {:.1} % | {:.1} % | {:.1} % | {:.1} % | {:.1} % | {:.1} % | {:.1} % | {:.1} % | {:.1e} | {:.3} | {:.3} | {:.3} | {:.3} | {:.1} % | {:.1} % |",
+                "| {} | {} | {:.1} % | {:.1} % | {:.1} % | {:.1} % | {:.1e} | {:.1} % | {:.1} % | {:.1} % | {:.1} % | {:.1e} | {:.3} | {:.3} | {:.3} | {:.3} | {:.1} % | {:.1} % |",
                 r.group,
                 r.entries,
                 100.0 * r.t_rel_rms,
                 100.0 * r.t_rel_p99,
                 100.0 * r.t_rel_rms_tw,
                 100.0 * r.t_rel_p99_tw,
+                r.t_max_ratio,
                 100.0 * r.mc_rel_se_median,
                 100.0 * r.mc_rel_se_tw,
                 100.0 * r.mid_t_rel_rms,

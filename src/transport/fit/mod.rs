@@ -5,7 +5,7 @@
 //! [`CanonicalModel`] so the renderer reads it through the same code path as
 //! the raw [`TransportTable`].
 //!
-//! # The forms ("paper" model)
+//! # The forms ("paper" model, the default)
 //! ```text
 //! T   = P(θ)·A(t,φ_V)·X(t,φ_L)·μ_L · ln(d + D)/ln(B + D) · exp(−(d − B)²/(2C²))
 //!       B = B1(t,φ_V) − B2(t,φ_L),  C = C(t,φ_V),  D = D(t,φ_V)
@@ -22,6 +22,19 @@
 //! information between them), and P uniformly in θ.
 //!
 //! Lengths are optical depths of the physical medium, as in the tables.
+//!
+//! The "extended" form ([`Form::Extended`]) adds C2(t, φ_L) as a factor of
+//! C and O_v(φ_V), S_v(φ_V) to σ's O and S (docs/fit.md: what the paper's
+//! form misses, measured).
+//!
+//! # Between the nodes ([`Interp`])
+//! The paper's rule filters the parameters A, B1, C, D bilinearly and
+//! evaluates the formula once ([`Interp::Params`]); where neighbouring nodes
+//! describe different depth profiles the interpolated Gaussian collapses or
+//! spikes (up to 10²⁷ off, docs/fit.md). [`Interp::Nodes`] (the fit's
+//! default) evaluates the depth profile with each of the 4 surrounding
+//! (φ_V, ln t) nodes' parameters at the same relative depth d/t and blends
+//! the results, so the fit follows the table's own interpolation.
 //!
 //! # Evaluation (f32, GPU texture rules)
 //! Inputs are clamped to the fitted domain like the table's lookup: μ_V to
@@ -104,7 +117,9 @@ impl Form {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum Interp {
-    /// The paper's (and fit file version 1's) rule: the parameters are
+    /// The paper's (and fit file version 1's) rule, hence the enum's
+    /// `Default` (a version-1 header has no `interp`); [`FitOptions`]'s
+    /// default is [`Interp::Nodes`]. The parameters are
     /// bilinearly interpolated (one hardware-filtered texture fetch each),
     /// then the formula is evaluated once. Between nodes whose depth
     /// profiles differ, the interpolated Gaussian can collapse to 0 or

@@ -52,6 +52,9 @@ pub struct GroupAccuracy {
     /// Between the nodes: the largest fit/table ratio (or its inverse) over
     /// entries with table T ≥ 10⁻³ of the group's largest: spikes show here.
     pub mid_t_max_ratio: f64,
+    /// At the nodes: the largest fit/table ratio (or its inverse) over
+    /// entries with T ≥ 10⁻³ of the group's largest.
+    pub t_max_ratio: f64,
     /// Σ T_fit / Σ T_table over the compared node entries (1: no bias in the
     /// light summed over the domain).
     pub t_sum_ratio: f64,
@@ -129,8 +132,17 @@ pub fn accuracy_report(model: &dyn CanonicalModel, table: &TransportTable) -> Ve
         let (mid_t_rel_rms_tw, mid_t_rel_rms, mid_t_max_ratio, mid_t_sum_ratio) =
             midpoints(model, table, g, tmax);
         let t_sum_ratio = sel.iter().map(|r| r.2.t as f64).sum::<f64>() / wsum;
+        let t_max_ratio = sel
+            .iter()
+            .filter(|r| r.0[0] >= 1e-3 * tmax)
+            .map(|r| {
+                let f = r.2.t as f64;
+                (f / r.0[0]).max(r.0[0] / f.max(1e-30 * tmax))
+            })
+            .fold(1.0f64, f64::max);
         out.push(GroupAccuracy {
             t_sum_ratio,
+            t_max_ratio,
             mid_t_sum_ratio,
             mid_t_rel_rms,
             t_rel_p99_tw,
