@@ -437,3 +437,45 @@ fn shipped_fit_loads_and_is_finite() {
         }
     }
 }
+
+/// The shipped fit between the table's nodes (the midpoints of every
+/// (φ_V, ln t) cell): with its "nodes" rule it follows the table's own
+/// interpolation about as well as it fits the nodes (docs/fit.md: 13–33 %
+/// T-weighted, summed light within 15 % for group 1 and 3 % for the rest);
+/// the same tables read with the paper's parameter rule miss by 25–2500 %,
+/// which this bound catches.
+#[test]
+fn shipped_fit_follows_the_table_between_nodes() {
+    let table = TransportTable::load(Path::new("data/transport.ctt")).unwrap();
+    let fit = FitModel::load(Path::new("data/transport-fit.ctf")).unwrap();
+    assert_eq!(fit.interp, Interp::Nodes);
+    for a in accuracy_report(&fit, &table) {
+        println!(
+            "{}: between nodes T-w {:.3}, ΣT ratio {:.3}; nodes T-w {:.3}",
+            a.group, a.mid_t_rel_rms_tw, a.mid_t_sum_ratio, a.t_rel_rms_tw
+        );
+        assert!(
+            a.mid_t_rel_rms_tw < 0.4,
+            "group {}: {}",
+            a.group,
+            a.mid_t_rel_rms_tw
+        );
+        // not much worse between the nodes than at them
+        assert!(
+            a.mid_t_rel_rms_tw < 1.2 * a.t_rel_rms_tw,
+            "group {}: {} vs {} at the nodes",
+            a.group,
+            a.mid_t_rel_rms_tw,
+            a.t_rel_rms_tw
+        );
+        let tol = if a.group == "1" { 0.2 } else { 0.05 };
+        assert!(
+            (a.mid_t_sum_ratio - 1.0).abs() < tol,
+            "group {}: {}",
+            a.group,
+            a.mid_t_sum_ratio
+        );
+    }
+    let params = accuracy_report(&fit.with_interp(Interp::Params), &table);
+    assert!(params.iter().any(|a| a.mid_t_rel_rms_tw > 1.0));
+}
