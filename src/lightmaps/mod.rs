@@ -37,6 +37,7 @@ pub mod caster;
 pub mod cloud;
 pub mod debug;
 pub mod frame;
+pub mod lanes;
 pub mod maps;
 pub mod mesh_caster;
 pub mod pyramid;

@@ -21,8 +21,7 @@ use crate::geometry::CloudGeometry;
 use crate::lightmaps::{LightMaps, TangentSlab};
 use crate::optics::lut::RgbPhaseLut;
 use crate::render::post::{aerial_perspective, AerialParams};
-use crate::transport::table::LookupArgs;
-use crate::transport::{Canonical, CanonicalModel, TransportTable, N_GROUPS};
+use crate::transport::{Canonical, CanonicalModel};
 
 /// Number of multiple-scattering order groups (table groups 1..=8:
 /// 2, 3-4, 5-6, 7-8, 9-12, 13-18, 19-30, 31+).
@@ -427,18 +426,18 @@ struct SearchStart {
 
 /// The canonical inputs of one tangent slab (steps 2–3 of the search).
 #[derive(Clone, Copy, Debug, Default)]
-struct SlabInputs {
-    frame: (Vec3, Vec3, Vec3),
+pub(super) struct SlabInputs {
+    pub(super) frame: (Vec3, Vec3, Vec3),
     /// d_N = (c′ − p)·N, m (unclamped: the foot of p on the lit face uses it).
-    depth: f32,
-    mu_v: f32,
-    psi_v: f32,
-    d_tau: f32,
-    t_tau: f32,
+    pub(super) depth: f32,
+    pub(super) mu_v: f32,
+    pub(super) psi_v: f32,
+    pub(super) d_tau: f32,
+    pub(super) t_tau: f32,
 }
 
 #[inline]
-fn slab_inputs(
+pub(super) fn slab_inputs(
     slab: &TangentSlab,
     to_light: Vec3,
     p: Vec3,
@@ -581,125 +580,9 @@ pub fn collector_search_groups(
     // blended lane-interleaved); any other model goes through the trait
     // object one lane at a time. Same operations per lane, same bits.
     match model.as_table() {
-        Some(t) => search_groups_lockstep(t, maps, to_light, p, u, prm),
-        None => search_groups_lockstep(model, maps, to_light, p, u, prm),
+        Some(t) => super::lockstep::search_groups_lockstep(t, maps, to_light, p, u, prm),
+        None => super::lockstep::search_groups_lockstep(model, maps, to_light, p, u, prm),
     }
-}
-
-/// How the lockstep search reads the canonical function: all groups at one
-/// input (the shared first iteration), and one lookup per active lane.
-trait LaneModel {
-    fn all(&self, mu_v: f32, psi_v: f32, mu_l: f32, d: f32, t: f32) -> [Canonical; N_GROUPS];
-    fn lanes(&self, args: &[LookupArgs; MS_GROUPS], active: u32) -> [Canonical; MS_GROUPS];
-}
-
-impl LaneModel for TransportTable {
-    #[inline(always)]
-    fn all(&self, mu_v: f32, psi_v: f32, mu_l: f32, d: f32, t: f32) -> [Canonical; N_GROUPS] {
-        TransportTable::lookup_all(self, mu_v, psi_v, mu_l, d, t)
-    }
-    #[inline(always)]
-    fn lanes(&self, args: &[LookupArgs; MS_GROUPS], active: u32) -> [Canonical; MS_GROUPS] {
-        self.lookup_lanes(args, active)
-    }
-}
-
-impl LaneModel for dyn CanonicalModel + '_ {
-    #[inline(always)]
-    fn all(&self, mu_v: f32, psi_v: f32, mu_l: f32, d: f32, t: f32) -> [Canonical; N_GROUPS] {
-        self.lookup_all(mu_v, psi_v, mu_l, d, t)
-    }
-    #[inline(always)]
-    fn lanes(&self, args: &[LookupArgs; MS_GROUPS], active: u32) -> [Canonical; MS_GROUPS] {
-        std::array::from_fn(|l| {
-            let a = &args[l];
-            if active & (1 << l) == 0 {
-                return Canonical::default();
-            }
-            self.lookup(a.group, a.mu_v, a.psi_v, a.mu_l, a.d_tau, a.t_tau)
-        })
-    }
-}
-
-/// [`collector_search_groups`] for one concrete model type.
-#[inline]
-fn search_groups_lockstep<M: LaneModel + ?Sized>(
-    model: &M,
-    maps: &LightMaps,
-    to_light: Vec3,
-    p: Vec3,
-    u: Vec3,
-    prm: &KernelParams,
-) -> [CollectorResult; MS_GROUPS] {
-    let mut res = [CollectorResult::default(); MS_GROUPS];
-    let sigma0 = prm.sigma0;
-    let Some(slab) = maps.tangent_slab(p, sigma0) else {
-        return res;
-    };
-    let inp = slab_inputs(&slab, to_light, p, u, prm.kappa, prm.extend_slab);
-    let all = model.all(inp.mu_v, inp.psi_v, slab.mu_l, inp.d_tau, inp.t_tau);
-    // Lane state: c_i, σ_i of each group still searching (bit g of `active`).
-    let mut c = [Vec3::ZERO; MS_GROUPS];
-    let mut sigma = [0.0f32; MS_GROUPS];
-    let mut active = 0u32;
-    for g in 0..MS_GROUPS {
-        let out = advance(&slab, &inp, &all[g + 1], p, sigma0, prm, 0);
-        res[g] = out;
-        if !out.converged && prm.iterations > 1 {
-            active |= 1 << g;
-            c[g] = out.c;
-            sigma[g] = out.sigma;
-        }
-    }
-    let mut slabs: [Option<TangentSlab>; MS_GROUPS] = [None; MS_GROUPS];
-    let mut inps = [SlabInputs::default(); MS_GROUPS];
-    let mut args = [LookupArgs::default(); MS_GROUPS];
-    for i in 1..prm.iterations.max(1) {
-        if active == 0 {
-            break;
-        }
-        // Step 2 for every active group: the tangent slabs; a group whose
-        // light ray holds no cloud at its scale stops with its last result.
-        for g in 0..MS_GROUPS {
-            if active & (1 << g) != 0 {
-                slabs[g] = maps.tangent_slab(c[g], sigma[g]);
-                match &slabs[g] {
-                    Some(slab) => {
-                        inps[g] = slab_inputs(slab, to_light, p, u, prm.kappa, prm.extend_slab);
-                        args[g] = LookupArgs {
-                            group: g + 1,
-                            mu_v: inps[g].mu_v,
-                            psi_v: inps[g].psi_v,
-                            mu_l: slab.mu_l,
-                            d_tau: inps[g].d_tau,
-                            t_tau: inps[g].t_tau,
-                        };
-                    }
-                    None => active &= !(1 << g),
-                }
-            }
-        }
-        // Step 3: the canonical function, every active group at once.
-        let can = model.lanes(&args, active);
-        // Steps 4–6: the next collector, the step clamp, convergence.
-        for g in 0..MS_GROUPS {
-            if active & (1 << g) == 0 {
-                continue;
-            }
-            let Some(slab) = &slabs[g] else {
-                continue;
-            };
-            let out = advance(slab, &inps[g], &can[g], p, sigma[g], prm, i);
-            res[g] = out;
-            if out.converged {
-                active &= !(1 << g);
-            } else {
-                c[g] = out.c;
-                sigma[g] = out.sigma;
-            }
-        }
-    }
-    res
 }
 
 /// Ground plane shading: Lambert `albedo/π · (E_sun max(0, s_y) T_cloud + E_sky)`,
