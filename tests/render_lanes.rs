@@ -249,3 +249,312 @@ fn lockstep_search_on_the_surface_and_outside_the_cloud() {
         check_search(table(), k, b.1 + Vec3::splat(5000.0), Vec3::Z, prm);
     }
 }
+
+// ---------------------------------------------------------------------------
+// The struct-of-arrays stages of the lockstep search against their scalar
+// references, bit for bit: the 8-lane tangent-slab query (light-space
+// transform, LOD, taps, trilinear gathers, resolve, μ_L, slab), the 8-lane
+// LOD and atan2, on the cumulus maps and on a synthetic map built to hit the
+// edges (no cover, partial cover, normals that cancel, μ_L = 0, clamped
+// texture coordinates, the LOD at 0, at integers and at the top level).
+
+use cloudref::lightmaps::lanes::{lod_lanes, Lanes, TangentSlabLanes, Vec3Lanes};
+use cloudref::lightmaps::{sampler, LightFrame, TangentSlab, Texel};
+use cloudref::render::kernel::{atan2_f32, atan2_lanes};
+
+fn slab_bits(s: &TangentSlab) -> [u32; 8] {
+    [
+        s.point.x,
+        s.point.y,
+        s.point.z,
+        s.normal.x,
+        s.normal.y,
+        s.normal.z,
+        s.mu_l,
+        s.thickness,
+    ]
+    .map(f32::to_bits)
+}
+
+fn lane_bits(s: &TangentSlabLanes, l: usize) -> [u32; 8] {
+    [
+        s.point[0][l],
+        s.point[1][l],
+        s.point[2][l],
+        s.normal[0][l],
+        s.normal[1][l],
+        s.normal[2][l],
+        s.mu_l[l],
+        s.thickness[l],
+    ]
+    .map(f32::to_bits)
+}
+
+/// `tangent_slab_lanes` against `tangent_slab` per lane; returns how many
+/// active lanes were covered (so callers can assert both cases occur).
+fn check_slab_lanes(m: &LightMaps, c: &[Vec3; 8], sigma: &Lanes, active: u32) -> usize {
+    let cl: Vec3Lanes = [c.map(|v| v.x), c.map(|v| v.y), c.map(|v| v.z)];
+    let lanes = m.tangent_slab_lanes(&cl, sigma, active);
+    let mut covered = 0;
+    for l in 0..8 {
+        if active & (1 << l) == 0 {
+            assert_eq!(
+                lanes.covered & (1 << l),
+                0,
+                "inactive lane {l} reported covered"
+            );
+            continue;
+        }
+        let want = m.tangent_slab(c[l], sigma[l]);
+        match want {
+            Some(s) => {
+                covered += 1;
+                assert_ne!(
+                    lanes.covered & (1 << l),
+                    0,
+                    "lane {l}: c {} σ {}",
+                    c[l],
+                    sigma[l]
+                );
+                assert_eq!(
+                    lane_bits(&lanes, l),
+                    slab_bits(&s),
+                    "lane {l}: c {} σ {}: {lanes:?} vs {s:?}",
+                    c[l],
+                    sigma[l]
+                );
+            }
+            None => assert_eq!(
+                lanes.covered & (1 << l),
+                0,
+                "lane {l}: c {} σ {} is uncovered in the scalar query",
+                c[l],
+                sigma[l]
+            ),
+        }
+    }
+    covered
+}
+
+/// σ values spanning every level: 0, tiny, exact powers of two of the texel
+/// (integer LOD: the single-level path), between them, the top level and
+/// beyond, ∞ and NaN (caller errors that must still read a valid level).
+fn sigmas(texel: f32) -> Vec<f32> {
+    let mut v = vec![
+        0.0,
+        -1.0,
+        1e-30,
+        f32::MIN_POSITIVE,
+        1e30,
+        f32::INFINITY,
+        f32::NAN,
+    ];
+    for k in 0..12 {
+        let s = texel * (1u32 << k) as f32;
+        v.extend([s, s * 1.37, s * 0.999_999]);
+    }
+    v
+}
+
+#[test]
+fn tangent_slab_lanes_equal_the_scalar_query_on_the_cumulus_maps() {
+    let (cloud, _, maps) = cumulus();
+    let b = cloud.bvh.bounds();
+    let ext = b.1 - b.0;
+    let mut rng = 0x2545_f491_4f6c_dd1du64;
+    let mut next = move || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng >> 40) as f32 / (1u64 << 24) as f32
+    };
+    let (mut covered, mut total) = (0, 0);
+    for (_, m) in maps {
+        let sig = sigmas(m.frame().texel);
+        for k in 0..160 {
+            // Inside the bounds, and (every 4th batch) far outside: the
+            // texture coordinates clamp to the empty border.
+            let spread = if k % 4 == 3 { 3.0 } else { 1.0 };
+            let c: [Vec3; 8] = std::array::from_fn(|_| {
+                let f = Vec3::new(next(), next(), next()) * (1.0 + 2.0 * spread) - spread;
+                b.0 + ext * f
+            });
+            let sigma: Lanes = std::array::from_fn(|_| sig[(next() * sig.len() as f32) as usize]);
+            let active = if k % 5 == 0 {
+                (next() * 256.0) as u32
+            } else {
+                0xff
+            };
+            covered += check_slab_lanes(m, &c, &sigma, active);
+            total += active.count_ones() as usize;
+        }
+    }
+    assert!(
+        covered > total / 10 && covered < total,
+        "{covered} of {total} covered"
+    );
+}
+
+/// A 16 × 16 map over the unit square seen from straight above (+y), with
+/// texels chosen to hit every branch of the resolve: empty, partially
+/// covered (A = ½ premultiplied), normals along the sun, normals
+/// perpendicular to it (μ_L = 0), normals pointing away (μ_L < 0 → 0),
+/// opposite neighbours whose filtered normal cancels (the `to_sun` fallback),
+/// and Zmax < Zmin (negative thickness).
+fn synthetic_maps(to_sun: Vec3) -> LightMaps {
+    let pts = [Vec3::ZERO, Vec3::new(1.0, 1.0, 1.0)];
+    let frame = LightFrame::fit(&pts, to_sun, 16, 16).unwrap();
+    let texels: Vec<Texel> = (0..256)
+        .map(|k| {
+            let (i, j) = (k % 16, k / 16);
+            let z0 = 0.1 + 0.01 * i as f32;
+            let z1 = z0 + 0.05 * j as f32 - 0.2;
+            let (a, n) = match (i + 3 * j) % 7 {
+                0 => return [0.0; 8],
+                1 => (0.5, Vec3::new(0.3, 0.8, 0.1).normalize()),
+                2 => (1.0, Vec3::X),
+                3 => (1.0, -Vec3::X),
+                4 => (1.0, -to_sun),
+                5 => (1.0, to_sun),
+                _ => (1.0, Vec3::new(-0.2, 0.5, 0.9).normalize()),
+            };
+            [a * z0, a * z1, 2.0 * a, a, a * n.x, a * n.y, a * n.z, a]
+        })
+        .collect();
+    LightMaps::from_level0(frame, texels, Vec::new()).unwrap()
+}
+
+#[test]
+fn tangent_slab_lanes_equal_the_scalar_query_at_the_edges() {
+    for to_sun in [Vec3::Y, Vec3::new(0.3, 0.9, -0.2).normalize(), Vec3::X] {
+        let m = synthetic_maps(to_sun);
+        let f = *m.frame();
+        let sig = sigmas(f.texel);
+        let (mut covered, mut total) = (0, 0);
+        // Light-space points on a grid finer than the texels, from outside
+        // the map on every side (clamped uv) through every texel centre
+        // and edge.
+        let n = 48;
+        for jy in 0..n {
+            for si in 0..sig.len() {
+                let c: [Vec3; 8] = std::array::from_fn(|l| {
+                    let ix = (jy * 8 + l) % n;
+                    let x = (ix as f32 / (n - 1) as f32 * 1.5 - 0.25) * 16.0 * f.texel;
+                    let y = (jy as f32 / (n - 1) as f32 * 1.5 - 0.25) * 16.0 * f.texel;
+                    f.to_world(Vec3::new(x, y, 0.3))
+                });
+                let sigma: Lanes = std::array::from_fn(|l| sig[(si + l) % sig.len()]);
+                let active = if (jy + si) % 3 == 0 {
+                    0b1011_0110
+                } else {
+                    0xff
+                };
+                covered += check_slab_lanes(&m, &c, &sigma, active);
+                total += active.count_ones() as usize;
+            }
+        }
+        assert!(
+            covered > 0 && covered < total,
+            "{covered} of {total} covered"
+        );
+    }
+}
+
+#[test]
+fn lod_lanes_equal_the_scalar_lod() {
+    let inv_texel = 1.0 / 3.7f32;
+    let mut sig = sigmas(3.7);
+    sig.extend([f32::NEG_INFINITY, 3.7 * 512.0, 3.7 * 1024.0, 3.7 * 1e6]);
+    for levels in [1usize, 2, 9, 10] {
+        for chunk in sig.chunks(8) {
+            let mut s = [0.0f32; 8];
+            s[..chunk.len()].copy_from_slice(chunk);
+            let lanes = lod_lanes(&s, inv_texel, levels);
+            for l in 0..8 {
+                let want = sampler::lod(s[l], inv_texel, levels);
+                assert_eq!(
+                    lanes[l].to_bits(),
+                    want.to_bits(),
+                    "σ {} levels {levels}",
+                    s[l]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn atan2_lanes_equal_atan2_f32() {
+    use std::f32::consts::PI;
+    let specials = [
+        0.0f32,
+        -0.0,
+        1.0,
+        -1.0,
+        0.414_213_57,
+        -0.414_213_57,
+        1e-38,
+        -1e-45,
+        1e30,
+        -1e30,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        f32::NAN,
+        PI,
+        0.5,
+        -2.0,
+    ];
+    let mut ys = Vec::new();
+    let mut xs = Vec::new();
+    for &y in &specials {
+        for &x in &specials {
+            ys.push(y);
+            xs.push(x);
+        }
+    }
+    // A dense ring through every octant boundary.
+    for k in 0..4096 {
+        let a = k as f32 * (2.0 * PI / 4096.0) - PI;
+        ys.push(a.sin() * 3.0);
+        xs.push(a.cos() * 3.0);
+    }
+    for (yc, xc) in ys.chunks(8).zip(xs.chunks(8)) {
+        let mut y = [0.0f32; 8];
+        let mut x = [0.0f32; 8];
+        y[..yc.len()].copy_from_slice(yc);
+        x[..xc.len()].copy_from_slice(xc);
+        let lanes = atan2_lanes(&y, &x);
+        for l in 0..8 {
+            let want = atan2_f32(y[l], x[l]);
+            assert!(
+                lanes[l].to_bits() == want.to_bits() || (lanes[l].is_nan() && want.is_nan()),
+                "atan2({}, {}): {} vs {want}",
+                y[l],
+                x[l],
+                lanes[l]
+            );
+        }
+    }
+}
+
+#[test]
+fn lockstep_search_at_extreme_scales_and_tolerances() {
+    let (cloud, prm, maps) = cumulus();
+    let b = cloud.bvh.bounds();
+    let centre = (b.0 + b.1) * 0.5;
+    for k in 0..maps.len() {
+        for sigma0 in [1e-30f32, 0.0, 1e30, f32::INFINITY] {
+            for tolerance in [0.0f32, 1e30] {
+                let mut q = *prm;
+                q.sigma0 = sigma0;
+                q.tolerance = tolerance;
+                for p in [centre, b.0, b.1, centre + Vec3::new(0.0, 1e6, 0.0)] {
+                    for u in [Vec3::Y, unit(Vec3::new(-0.4, 0.2, 0.9))] {
+                        check_search(table(), k, p, u, &q);
+                        check_search(&Opaque(table()), k, p, u, &q);
+                    }
+                }
+            }
+        }
+    }
+}

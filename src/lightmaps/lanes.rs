@@ -10,7 +10,7 @@
 //! `docs/lightmaps.md`); branches become selects that compute both sides and
 //! keep the scalar one. Only the order *between* lanes changes, which cannot
 //! change a bit. The texel gathers stay scalar (one lane at a time, the
-//! 8-channel blends as two 4-wide lerps exactly as [`sampler::bilinear`]).
+//! 8-channel blends as two 4-wide lerps exactly as [`super::sampler::bilinear`]).
 //! `tests/render_lanes.rs` checks every output field bit for bit against the
 //! scalar query, including uncovered texels, clamped texture coordinates and
 //! the LOD at 0 and at the top level.
@@ -19,10 +19,13 @@
 //! 0, so they come back uncovered); all their arithmetic stays finite or
 //! harmlessly NaN and is discarded.
 
+// Lane loops index several `[f32; 8]` arrays in step (`for l in 0..8`): the
+// form LLVM vectorises, and the clearest one here.
+#![allow(clippy::needless_range_loop)]
+
 use super::frame::LightFrame;
 use super::maps::{channel, LightMaps, MIN_COVERAGE};
 use super::pyramid::Level;
-use super::sampler;
 
 /// Number of lanes (the renderer's 8 order groups).
 pub const LANES: usize = 8;
@@ -51,7 +54,7 @@ pub struct TangentSlabLanes {
 }
 
 /// `floor(x)` as an integer for `x ∈ [−1, 2²⁴]` (never NaN): the value of
-/// [`sampler::floor_to_int`], with a plain (non-saturating) truncation that
+/// [`super::sampler::floor_to_int`], with a plain (non-saturating) truncation that
 /// LLVM vectorises (`cvttps2dq`). For such `x` the saturating `as i32` of
 /// the scalar function never saturates, so both truncations give the same
 /// integer, and the correction step is the same expression.
@@ -67,7 +70,7 @@ unsafe fn floor_to_int_in_range(x: f32) -> i32 {
     t - ((t as f32) > x) as i32
 }
 
-/// [`sampler::log2_ge1`] per lane (`r ≥ 1` or `+∞`), same operations: the
+/// [`super::sampler::log2_ge1`] per lane (`r ≥ 1` or `+∞`), same operations: the
 /// exponent and mantissa split by integer bit operations, the `m > √2`
 /// branch and the `r = ∞` early return as selects.
 #[inline(always)]
@@ -98,7 +101,7 @@ pub fn log2_ge1_lanes(r: &Lanes) -> Lanes {
     out
 }
 
-/// [`sampler::lod`] per lane: `min(log2_ge1(max(σ · inv_texel, 1)), levels − 1)`.
+/// [`super::sampler::lod`] per lane: `min(log2_ge1(max(σ · inv_texel, 1)), levels − 1)`.
 #[inline(always)]
 pub fn lod_lanes(sigma: &Lanes, inv_texel: f32, levels: usize) -> Lanes {
     let mut r = [0.0f32; LANES];
@@ -114,7 +117,7 @@ pub fn lod_lanes(sigma: &Lanes, inv_texel: f32, levels: usize) -> Lanes {
     out
 }
 
-/// The taps of [`sampler::axis_taps`] per lane: texel indices `i0`, `i1`
+/// The taps of [`super::sampler::axis_taps`] per lane: texel indices `i0`, `i1`
 /// and the weight of `i1`, on an axis of `n[l]` texels (`n_f = n as f32`,
 /// `last = n − 1`, per lane).
 #[derive(Clone, Copy, Debug, Default)]
@@ -124,7 +127,7 @@ struct TapsLanes {
     f: Lanes,
 }
 
-/// [`sampler::axis_taps`] per lane, same operations.
+/// [`super::sampler::axis_taps`] per lane, same operations.
 #[inline(always)]
 fn axis_taps_lanes(u: &Lanes, n_f: &Lanes, last: &[i32; LANES]) -> TapsLanes {
     let mut t = TapsLanes::default();
@@ -139,8 +142,20 @@ fn axis_taps_lanes(u: &Lanes, n_f: &Lanes, last: &[i32; LANES]) -> TapsLanes {
     t
 }
 
+/// [`super::sampler::lerp_texel`] on the 8-channel texel, `a + f·(b − a)` per
+/// channel, as one 8-wide loop (two SSE2 or one AVX operation each; the same
+/// IEEE operations per channel as the scalar lerp).
+#[inline(always)]
+fn lerp8(a: &[f32; channel::COUNT], b: &[f32; channel::COUNT], f: f32) -> [f32; channel::COUNT] {
+    let mut o = [0.0f32; channel::COUNT];
+    for c in 0..channel::COUNT {
+        o[c] = a[c] + f * (b[c] - a[c]);
+    }
+    o
+}
+
 /// One lane's bilinear fetch from `level` with precomputed taps: exactly
-/// [`sampler::bilinear`]'s three [`sampler::lerp_texel`]s.
+/// [`super::sampler::bilinear`]'s three lerps (top row, bottom row, then rows).
 #[inline(always)]
 fn bilinear_at(
     level: &Level<{ channel::COUNT }>,
@@ -149,13 +164,13 @@ fn bilinear_at(
     l: usize,
 ) -> [f32; channel::COUNT] {
     let w = level.width;
+    let t = &level.texels;
+    // The taps are clamped to [0, n − 1]: the indices are in the level.
     let (i0, i1) = (tx.i0[l] as usize, tx.i1[l] as usize);
-    let (j0, j1) = (ty.i0[l] as usize, ty.i1[l] as usize);
-    let r0 = &level.texels[j0 * w..j0 * w + w];
-    let r1 = &level.texels[j1 * w..j1 * w + w];
-    let top = sampler::lerp_texel(&r0[i0], &r0[i1], tx.f[l]);
-    let bot = sampler::lerp_texel(&r1[i0], &r1[i1], tx.f[l]);
-    sampler::lerp_texel(&top, &bot, ty.f[l])
+    let (r0, r1) = (ty.i0[l] as usize * w, ty.i1[l] as usize * w);
+    let top = lerp8(&t[r0 + i0], &t[r0 + i1], tx.f[l]);
+    let bot = lerp8(&t[r1 + i0], &t[r1 + i1], tx.f[l]);
+    lerp8(&top, &bot, ty.f[l])
 }
 
 /// Light-space transform and texture coordinates per lane
@@ -245,7 +260,7 @@ impl LightMaps {
                 a
             } else {
                 let b = bilinear_at(pyr.level(l1[l]), &tx1, &ty1, l);
-                sampler::lerp_texel(&a, &b, fr[l])
+                lerp8(&a, &b, fr[l])
             };
             ch[0][l] = t[channel::AZ_MIN];
             ch[1][l] = t[channel::AZ_MAX];

@@ -291,6 +291,8 @@ pub fn view_angles(u: Vec3, frame: (Vec3, Vec3, Vec3)) -> (f32, f32) {
     (mu_v, psi_v)
 }
 
+pub use super::lockstep::atan2_lanes;
+
 /// Coefficients c0…c3 of [`atan2_f32`]'s odd polynomial on
 /// |t| ≤ tan(π/8) (Cephes `atanf`, S. Moshier), as f32 literals.
 pub const ATAN_COEFFS: [f32; 4] = [-0.333_329_5, 0.199_777_11, -0.138_776_85, 0.080_537_446];

@@ -23,6 +23,10 @@
 //! Inactive lanes (converged, or no cloud on their light ray) keep their
 //! last state and result; their arithmetic is computed and discarded.
 
+// Lane loops index several `[f32; 8]` arrays in step (`for l in 0..8`): the
+// form LLVM vectorises, and the clearest one here.
+#![allow(clippy::needless_range_loop)]
+
 use glam::Vec3;
 
 use super::kernel::{slab_inputs, CollectorResult, KernelParams, ATAN_COEFFS, MS_GROUPS};
