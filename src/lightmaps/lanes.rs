@@ -1,8 +1,8 @@
 //! Eight light-map queries at once, struct-of-arrays: the tangent-slab query
 //! of the renderer's lockstep collector search ([`LightMaps::tangent_slab`]
 //! for 8 collectors), written as straight-line loops over `[f32; 8]` lanes so
-//! that LLVM compiles them to packed SSE2 (or AVX2, under the caller's
-//! `target_feature`) instructions.
+//! that LLVM compiles them to packed SSE2 instructions on the baseline
+//! x86-64 target.
 //!
 //! **Bit-identical to the scalar query, lane by lane.** Every lane performs
 //! exactly the f32 operations of [`LightMaps::tangent_slab`] in the same
@@ -143,7 +143,7 @@ fn axis_taps_lanes(u: &Lanes, n_f: &Lanes, last: &[i32; LANES]) -> TapsLanes {
 }
 
 /// [`super::sampler::lerp_texel`] on the 8-channel texel, `a + f·(b − a)` per
-/// channel, as one 8-wide loop (two SSE2 or one AVX operation each; the same
+/// channel, as one 8-wide loop (two SSE2 operations each; the same
 /// IEEE operations per channel as the scalar lerp).
 #[inline(always)]
 fn lerp8(a: &[f32; channel::COUNT], b: &[f32; channel::COUNT], f: f32) -> [f32; channel::COUNT] {

@@ -568,7 +568,9 @@ fn continue_search<F: FnMut(&SearchStep)>(
 /// own [`collector_search`], in the same order (the groups never mix), so the
 /// bits are those of the scalar search; the interleaving lets the processor
 /// overlap the independent texture and table reads of different groups
-/// instead of waiting on one group's dependent chain.
+/// instead of waiting on one group's dependent chain. The iteration body
+/// is struct of arrays (`src/render/lockstep.rs`, `src/lightmaps/lanes.rs`):
+/// each stage one loop over the 8 lanes, vectorised, same bits per lane.
 #[inline]
 pub fn collector_search_groups(
     model: &dyn CanonicalModel,

@@ -6,9 +6,10 @@
 //! (tangent slab, slab frame, view angles, d, t, the next collector) — lives
 //! in `[f32; 8]` arrays, and every stage is a straight-line loop over the 8
 //! lanes with selects instead of branches, which LLVM compiles to packed
-//! SSE2 (`mulps`, `divps`, `sqrtps`, `maxps`, `cmpps`, …); with AVX2
-//! detected at run time the same code is compiled a second time for 8-wide
-//! registers ([`search_groups_lockstep`]).
+//! SSE2 (`mulps`, `divps`, `sqrtps`, `maxps`, `cmpps`, …) on the baseline
+//! x86-64 target. (An AVX2 build of the same body behind run-time detection
+//! gave the same bits and no measurable gain, so there is one build:
+//! docs/performance.md, "Session 4: the lockstep search in lanes".)
 //!
 //! **Bit-identical to [`super::kernel::collector_search`] per group.** Each
 //! lane performs exactly the f32 operations of the scalar functions
@@ -16,7 +17,7 @@
 //! `LightMaps::tangent_slab`), in the same order, with glam's evaluation
 //! order written out (`dot = (x·x′ + y·y′) + z·z′`, `length = sqrt(dot)`,
 //! `normalize = v · (1 / length)`, `cross` as glam's); no FMA is ever formed
-//! (Rust never contracts, and the AVX2 path does not enable `fma`). Only the
+//! (Rust never contracts `a * b + c`). Only the
 //! order between lanes differs, which cannot change a bit.
 //! `tests/render_lanes.rs` checks it field by field.
 //!
@@ -282,10 +283,10 @@ fn store(
     }
 }
 
-/// The search body, inlined into both the baseline (SSE2) and the AVX2
-/// entry point.
-#[inline(always)]
-fn search_body<M: LaneModel + ?Sized>(
+/// [`super::kernel::collector_search_groups`] for one concrete model type
+/// (the raw table, inlined, or any model through the trait).
+#[inline]
+pub(crate) fn search_groups_lockstep<M: LaneModel + ?Sized>(
     model: &M,
     maps: &LightMaps,
     to_light: Vec3,
@@ -371,21 +372,4 @@ fn search_body<M: LaneModel + ?Sized>(
         }
     }
     res
-}
-
-/// [`super::kernel::collector_search_groups`] for one concrete model type:
-/// the AVX2 build of the body where the processor has it (detected once),
-/// else the baseline x86-64 (SSE2) build. Same bits either way: IEEE add,
-/// multiply, divide, sqrt, min/max and compares round identically at any
-/// vector width, and `fma` is not enabled.
-#[inline]
-pub(crate) fn search_groups_lockstep<M: LaneModel + ?Sized>(
-    model: &M,
-    maps: &LightMaps,
-    to_light: Vec3,
-    p: Vec3,
-    u: Vec3,
-    prm: &KernelParams,
-) -> [CollectorResult; MS_GROUPS] {
-    search_body(model, maps, to_light, p, u, prm)
 }
