@@ -664,107 +664,145 @@ impl TransportTable {
         args: &[LookupArgs; L],
         active: u32,
     ) -> [Canonical; L] {
-        // Per lane: the axis coordinates, every lane (dead lanes compute on
-        // their arguments too and are masked below): straight-line code once
-        // ψ is wrapped (out-of-range ψ, which the kernel never passes, take
-        // the scalar libm path first).
-        let mut live = 0u32;
-        let mut psi = [0.0f32; L];
-        for l in 0..L {
-            if active & (1 << l) != 0 && args[l].group < N_GROUPS {
-                live |= 1 << l;
+        let mut out = [Canonical::default(); L];
+        // Blocks of 8 lanes (the renderer's 8 groups are one block). In each,
+        // the live lanes (active, a valid group) are packed into slots
+        // 0..n, so that the work, the blend above all, runs only for them;
+        // every step is per slot, so the packing changes no bits.
+        for b in (0..L).step_by(lanes::SLOTS) {
+            let mut lane_of = [0usize; lanes::SLOTS];
+            let mut n = 0usize;
+            for l in b..L.min(b + lanes::SLOTS) {
+                if l < 32 && active & (1 << l) != 0 && args[l].group < N_GROUPS {
+                    lane_of[n] = l;
+                    n += 1;
+                }
             }
-            psi[l] = args[l].psi_v;
-            if psi[l].abs() > std::f32::consts::PI {
-                psi[l] = wrap_psi(psi[l]);
+            if n == 0 {
+                continue;
             }
-        }
-        let mut x = [[0.0f32; L]; 5];
-        let mut flip = [1.0f32; L];
-        for l in 0..L {
-            let a = &args[l];
-            let (xl, f) = coords_wrapped(a.mu_v, psi[l], a.mu_l, a.d_tau, a.t_tau);
-            for ax in 0..5 {
-                x[ax][l] = xl[ax];
-            }
-            flip[l] = f;
-        }
-        // Per axis, all lanes at once (straight-line f32 code LLVM
-        // vectorises): TableAxis::locate's texel position, its lower sample's
-        // offset and the two weights; dead lanes get offset 0, weights 0.
-        // Offsets count quads (4 values: one group's T, c_x, c_z, σ).
-        let g = &self.header.grid;
-        let n = [g.n_phi_v, g.n_psi, g.n_phi_l, g.n_d, g.n_t];
-        let mut lo_o = [[0u32; L]; 5];
-        let mut hi_o = [[0u32; L]; 5];
-        let mut lo_w = [[0.0f32; L]; 5];
-        let mut hi_w = [[0.0f32; L]; 5];
-        let mut stride = N_GROUPS as u32; // N_GROUPS·4 values = N_GROUPS quads
-        for ax in 0..5 {
-            let axis = &self.axes[ax];
-            let n_a = n[ax];
-            for l in 0..L {
-                let (i0, w) = axis.locate(x[ax][l]);
-                let alive = live & (1 << l) != 0;
-                lo_o[ax][l] = if alive { i0 as u32 * stride } else { 0 };
-                hi_o[ax][l] = if alive {
-                    (i0 + 1).min(n_a - 1) as u32 * stride
-                } else {
-                    0
+            let (acc, flip) = self.lookup_slots(args, &lane_of, n);
+            for s in 0..n {
+                out[lane_of[s]] = Canonical {
+                    t: acc[s][0],
+                    cx: acc[s][1] * flip[s],
+                    cz: acc[s][2],
+                    sigma: acc[s][3],
                 };
-                lo_w[ax][l] = if alive { 1.0 - w } else { 0.0 };
-                hi_w[ax][l] = if alive { w } else { 0.0 };
             }
-            stride *= n_a as u32;
         }
-        // The tensor-product expansion of `corners_strided`, lanes inner:
-        // the same left-to-right weight products per lane.
-        let mut off = [[0u32; L]; 32];
-        let mut wt = [[0.0f32; L]; 32];
-        for l in 0..L {
-            off[0][l] = if live & (1 << l) != 0 {
-                args[l].group as u32
-            } else {
-                0
-            };
-            wt[0][l] = 1.0;
-        }
+        out
+    }
+
+    /// The lookups of `args[lane_of[s]]` for the slots s < n (1 ≤ n ≤ 8,
+    /// each lane's group < N_GROUPS): per slot the blended quad (T, c_x,
+    /// c_z, σ) before the c_x sign, and that sign. Slots n..8 are unused.
+    #[inline(always)]
+    fn lookup_slots(
+        &self,
+        args: &[LookupArgs],
+        lane_of: &[usize; lanes::SLOTS],
+        n: usize,
+    ) -> ([[f32; 4]; lanes::SLOTS], [f32; lanes::SLOTS]) {
+        use lanes::F4;
+        let g = &self.header.grid;
+        let n_ax = [g.n_phi_v, g.n_psi, g.n_phi_l, g.n_d, g.n_t];
+        // Strides in quads (4 values: one group's T, c_x, c_z, σ), and the
+        // offset of each corner from the lower one: the upper sample
+        // min(i0 + 1, n − 1) of an axis is i0 + 1 (i0 ≤ n − 2), or i0 = 0
+        // itself on a one-sample axis. Corner k adds the strides of the axes
+        // whose bit is set in k (corner order of the module docs).
+        let mut stride = [0usize; 5];
+        let mut delta = [0usize; 32];
+        let mut s_ax = N_GROUPS;
         let mut len = 1usize;
         for ax in 0..5 {
+            stride[ax] = s_ax;
+            let d = if n_ax[ax] >= 2 { s_ax } else { 0 };
             for k in 0..len {
-                for l in 0..L {
-                    let (o, w) = (off[k][l], wt[k][l]);
-                    off[k + len][l] = o + hi_o[ax][l];
-                    wt[k + len][l] = w * hi_w[ax][l];
-                    off[k][l] = o + lo_o[ax][l];
-                    wt[k][l] = w * lo_w[ax][l];
-                }
+                delta[k + len] = delta[k] + d;
             }
             len *= 2;
+            s_ax *= n_ax[ax];
         }
-        let (quads, _) = self.values.as_chunks::<4>();
-        let mut acc = [[0.0f32; 4]; L];
-        for k in 0..32 {
-            for l in 0..L {
-                // Dead lanes read quad 0 with weight 0 (finite values: 0).
-                let v = &quads[off[k][l] as usize];
-                let w = wt[k][l];
-                for f in 0..4 {
-                    acc[l][f] += w * v[f];
+        // Per chunk of 4 slots, as packed f32 lanes: the coordinates
+        // (`coords_wrapped`), the texel positions (`TableAxis::locate`) and
+        // the 32 corner weights (the tensor-product expansion of
+        // `corners_strided`: the same left-to-right products); per slot the
+        // offset of its lower corner (its group's quad).
+        let mut base = [0usize; lanes::SLOTS];
+        let mut wt = [[[0.0f32; 4]; 32]; lanes::SLOTS / 4];
+        let mut flip = [1.0f32; lanes::SLOTS];
+        for c in 0..n.div_ceil(4) {
+            // Slots past n repeat slot 0's lookup (valid, dropped later).
+            let arg = |j: usize| {
+                let s = 4 * c + j;
+                &args[lane_of[if s < n { s } else { 0 }]]
+            };
+            let get = |f: fn(&LookupArgs) -> f32| F4::load(&std::array::from_fn(|j| f(arg(j))));
+            // ψ wrapped first: out-of-range ψ, which the kernel never passes,
+            // take the scalar libm path.
+            let psi = F4::load(&std::array::from_fn(|j| {
+                let p = arg(j).psi_v;
+                if p.abs() > std::f32::consts::PI {
+                    wrap_psi(p)
+                } else {
+                    p
                 }
+            }));
+            let (x, fl) = lanes::coords(
+                get(|a| a.mu_v),
+                psi,
+                get(|a| a.mu_l),
+                get(|a| a.d_tau),
+                get(|a| a.t_tau),
+            );
+            let fl = fl.store();
+            let mut bs: [usize; 4] = std::array::from_fn(|j| arg(j).group);
+            let mut lo_w = [F4::splat(0.0); 5];
+            let mut hi_w = [F4::splat(0.0); 5];
+            for ax in 0..5 {
+                let (i0, w) = lanes::locate(&self.axes[ax], x[ax]);
+                for j in 0..4 {
+                    bs[j] += i0[j] as usize * stride[ax];
+                }
+                lo_w[ax] = F4::splat(1.0).sub(w);
+                hi_w[ax] = w;
+            }
+            let mut w = [F4::splat(0.0); 32];
+            w[0] = F4::splat(1.0);
+            let mut len = 1usize;
+            for ax in 0..5 {
+                for k in 0..len {
+                    let x = w[k];
+                    w[k + len] = x.mul(hi_w[ax]);
+                    w[k] = x.mul(lo_w[ax]);
+                }
+                len *= 2;
+            }
+            for k in 0..32 {
+                wt[c][k] = w[k].store();
+            }
+            for j in 0..4 {
+                base[4 * c + j] = bs[j];
+                flip[4 * c + j] = fl[j];
             }
         }
-        std::array::from_fn(|l| {
-            if live & (1 << l) == 0 {
-                return Canonical::default();
-            }
-            Canonical {
-                t: acc[l][0],
-                cx: acc[l][1] * flip[l],
-                cz: acc[l][2],
-                sigma: acc[l][3],
-            }
-        })
+        // The blend of the n slots, interleaved (corner k of every slot
+        // before corner k + 1: the slots' chains of 32 dependent adds
+        // overlap), each slot's corners added in the corner order.
+        let (quads, _) = self.values.as_chunks::<4>();
+        let acc = match n {
+            1 => lanes::blend::<1>(quads, &base, &delta, &wt),
+            2 => lanes::blend::<2>(quads, &base, &delta, &wt),
+            3 => lanes::blend::<3>(quads, &base, &delta, &wt),
+            4 => lanes::blend::<4>(quads, &base, &delta, &wt),
+            5 => lanes::blend::<5>(quads, &base, &delta, &wt),
+            6 => lanes::blend::<6>(quads, &base, &delta, &wt),
+            7 => lanes::blend::<7>(quads, &base, &delta, &wt),
+            _ => lanes::blend::<8>(quads, &base, &delta, &wt),
+        };
+        (acc, flip)
     }
 
     /// All 9 groups at once (shares the texel addressing; each group's value
@@ -1026,4 +1064,458 @@ pub fn fnv1a64(b: &[u8]) -> u64 {
         h = h.wrapping_mul(0x0000_0100_0000_01b3);
     }
     h
+}
+
+/// The packed-lane arithmetic of [`TransportTable::lookup_lanes`]: four f32
+/// lanes, each lane computed with exactly the f32 operations, in the same
+/// order, of the scalar path (`coords_wrapped`, `acos_f32`, `ln_f32`,
+/// `TableAxis::locate`, the corner blend), so every lane's bits are the
+/// scalar lookup's (tests/table_lanes.rs). On x86-64 a lane group is an SSE2
+/// register (SSE2 is part of the x86-64 baseline: no runtime detection, and
+/// mulps/addps/divps/sqrtps round each lane as the scalar instructions do;
+/// no fused multiply-add anywhere); elsewhere a plain array.
+mod lanes {
+    use super::TableAxis;
+
+    /// Lanes per block of [`super::TransportTable::lookup_lanes`].
+    pub const SLOTS: usize = 8;
+
+    #[cfg(target_arch = "x86_64")]
+    pub use sse::F4;
+
+    #[cfg(target_arch = "x86_64")]
+    mod sse {
+        use super::super::{ACOS_COEFFS, LN2_F32, LN_COEFFS};
+        use std::arch::x86_64::*;
+
+        /// Four f32 lanes in an SSE register.
+        #[derive(Clone, Copy)]
+        pub struct F4(__m128);
+
+        // SAFETY (every `unsafe` block below): the intrinsics are SSE and
+        // SSE2 ones, enabled on every x86-64 target; the only memory they
+        // touch is through references to [f32; 4] / [i32; 4] (16 valid
+        // bytes; unaligned loads and stores).
+        impl F4 {
+            #[inline(always)]
+            pub fn splat(x: f32) -> F4 {
+                F4(unsafe { _mm_set1_ps(x) })
+            }
+            #[inline(always)]
+            pub fn load(a: &[f32; 4]) -> F4 {
+                F4(unsafe { _mm_loadu_ps(a.as_ptr()) })
+            }
+            #[inline(always)]
+            pub fn store(self) -> [f32; 4] {
+                let mut r = [0.0f32; 4];
+                unsafe { _mm_storeu_ps(r.as_mut_ptr(), self.0) };
+                r
+            }
+            #[inline(always)]
+            pub fn add(self, b: F4) -> F4 {
+                F4(unsafe { _mm_add_ps(self.0, b.0) })
+            }
+            #[inline(always)]
+            pub fn sub(self, b: F4) -> F4 {
+                F4(unsafe { _mm_sub_ps(self.0, b.0) })
+            }
+            #[inline(always)]
+            pub fn mul(self, b: F4) -> F4 {
+                F4(unsafe { _mm_mul_ps(self.0, b.0) })
+            }
+            #[inline(always)]
+            pub fn div(self, b: F4) -> F4 {
+                F4(unsafe { _mm_div_ps(self.0, b.0) })
+            }
+            #[inline(always)]
+            pub fn sqrt(self) -> F4 {
+                F4(unsafe { _mm_sqrt_ps(self.0) })
+            }
+            /// `f32::abs`: the sign bit cleared.
+            #[inline(always)]
+            pub fn abs(self) -> F4 {
+                F4(unsafe { _mm_andnot_ps(_mm_set1_ps(-0.0), self.0) })
+            }
+            /// `f32::clamp(x, lo, hi)`: `x < lo → lo`, then `x > hi → hi`,
+            /// NaN kept (maxps/minps return their second operand when
+            /// unordered, and `max(lo, x)` keeps x on equality).
+            #[inline(always)]
+            pub fn clamp(self, lo: f32, hi: f32) -> F4 {
+                unsafe {
+                    let x = _mm_max_ps(_mm_set1_ps(lo), self.0);
+                    F4(_mm_min_ps(_mm_set1_ps(hi), x))
+                }
+            }
+            /// `f32::max(x, c)` for a positive, non-NaN `c`: NaN → c.
+            #[inline(always)]
+            pub fn max_c(self, c: f32) -> F4 {
+                F4(unsafe { _mm_max_ps(self.0, _mm_set1_ps(c)) })
+            }
+            /// Per lane `if x < 0 { a } else { b }` (false for NaN).
+            #[inline(always)]
+            pub fn if_neg(self, a: F4, b: F4) -> F4 {
+                unsafe {
+                    let m = _mm_cmplt_ps(self.0, _mm_setzero_ps());
+                    F4(_mm_or_ps(_mm_and_ps(m, a.0), _mm_andnot_ps(m, b.0)))
+                }
+            }
+            /// NaN lanes replaced by 0.
+            #[inline(always)]
+            pub fn nan_to_zero(self) -> F4 {
+                unsafe { F4(_mm_andnot_ps(_mm_cmpunord_ps(self.0, self.0), self.0)) }
+            }
+            /// `min(trunc(x), m)` of non-negative, non-NaN lanes below 2³¹
+            /// (truncation is floor there) and an integer m: as integers and
+            /// as f32 (the integers convert exactly).
+            #[inline(always)]
+            pub fn floor_min(self, m: f32) -> ([i32; 4], F4) {
+                unsafe {
+                    let t = _mm_cvtepi32_ps(_mm_cvttps_epi32(self.0));
+                    let t = _mm_min_ps(t, _mm_set1_ps(m));
+                    let mut i = [0i32; 4];
+                    _mm_storeu_si128(i.as_mut_ptr().cast(), _mm_cvttps_epi32(t));
+                    (i, F4(t))
+                }
+            }
+        }
+
+        /// [`super::super::acos_f32`] per lane.
+        #[inline(always)]
+        pub fn acos(x: F4) -> F4 {
+            let c = &ACOS_COEFFS;
+            let a = x.abs();
+            let mut p = F4::splat(c[7]);
+            for k in (0..7).rev() {
+                p = p.mul(a).add(F4::splat(c[k]));
+            }
+            let r = F4::splat(1.0).sub(a).sqrt().mul(p);
+            x.if_neg(F4::splat(std::f32::consts::PI).sub(r), r)
+        }
+
+        /// [`super::super::ln_f32`] per lane.
+        #[inline(always)]
+        pub fn ln(x: F4) -> F4 {
+            let c = &LN_COEFFS;
+            unsafe {
+                let bits = _mm_castps_si128(x.0);
+                let e = _mm_sub_epi32(
+                    _mm_and_si128(_mm_srli_epi32(bits, 23), _mm_set1_epi32(0xff)),
+                    _mm_set1_epi32(127),
+                );
+                let m = _mm_castsi128_ps(_mm_or_si128(
+                    _mm_and_si128(bits, _mm_set1_epi32(0x007f_ffff)),
+                    _mm_set1_epi32(0x3f80_0000),
+                ));
+                let big = _mm_cmpgt_ps(m, _mm_set1_ps(std::f32::consts::SQRT_2));
+                let m = F4(_mm_or_ps(
+                    _mm_and_ps(big, _mm_mul_ps(m, _mm_set1_ps(0.5))),
+                    _mm_andnot_ps(big, m),
+                ));
+                // the mask is −1 where m was halved: e + 1 there
+                let e = F4(_mm_cvtepi32_ps(_mm_sub_epi32(e, _mm_castps_si128(big))));
+                let s = m.sub(F4::splat(1.0)).div(m.add(F4::splat(1.0)));
+                let s2 = s.mul(s);
+                let k = |i: usize| F4::splat(c[i]);
+                let poly =
+                    k(0).add(s2.mul(k(1).add(s2.mul(k(2).add(s2.mul(k(3).add(s2.mul(k(4)))))))));
+                e.mul(F4::splat(LN2_F32)).add(s.mul(poly))
+            }
+        }
+
+        /// One slot's running blend (T, c_x, c_z, σ).
+        #[derive(Clone, Copy)]
+        pub struct Quad(__m128);
+
+        impl Quad {
+            #[inline(always)]
+            pub fn zero() -> Quad {
+                Quad(unsafe { _mm_setzero_ps() })
+            }
+            /// `self + w·v` per lane (mulps then addps: two roundings).
+            #[inline(always)]
+            pub fn add_scaled(self, w: f32, v: &[f32; 4]) -> Quad {
+                unsafe {
+                    let v = _mm_loadu_ps(v.as_ptr());
+                    Quad(_mm_add_ps(self.0, _mm_mul_ps(_mm_set1_ps(w), v)))
+                }
+            }
+            #[inline(always)]
+            pub fn to_array(self) -> [f32; 4] {
+                F4(self.0).store()
+            }
+        }
+    }
+
+    #[cfg(not(target_arch = "x86_64"))]
+    pub use plain::F4;
+
+    #[cfg(not(target_arch = "x86_64"))]
+    mod plain {
+        /// Four f32 lanes.
+        #[derive(Clone, Copy)]
+        pub struct F4(pub [f32; 4]);
+
+        impl F4 {
+            #[inline(always)]
+            fn map(self, f: impl Fn(f32) -> f32) -> F4 {
+                F4(self.0.map(f))
+            }
+            #[inline(always)]
+            fn zip(self, b: F4, f: impl Fn(f32, f32) -> f32) -> F4 {
+                F4(std::array::from_fn(|l| f(self.0[l], b.0[l])))
+            }
+            #[inline(always)]
+            pub fn splat(x: f32) -> F4 {
+                F4([x; 4])
+            }
+            #[inline(always)]
+            pub fn load(a: &[f32; 4]) -> F4 {
+                F4(*a)
+            }
+            #[inline(always)]
+            pub fn store(self) -> [f32; 4] {
+                self.0
+            }
+            #[inline(always)]
+            pub fn sub(self, b: F4) -> F4 {
+                self.zip(b, |x, y| x - y)
+            }
+            #[inline(always)]
+            pub fn mul(self, b: F4) -> F4 {
+                self.zip(b, |x, y| x * y)
+            }
+            #[inline(always)]
+            pub fn div(self, b: F4) -> F4 {
+                self.zip(b, |x, y| x / y)
+            }
+            #[inline(always)]
+            pub fn abs(self) -> F4 {
+                self.map(f32::abs)
+            }
+            #[inline(always)]
+            pub fn clamp(self, lo: f32, hi: f32) -> F4 {
+                self.map(|x| x.clamp(lo, hi))
+            }
+            #[inline(always)]
+            pub fn max_c(self, c: f32) -> F4 {
+                self.map(|x| x.max(c))
+            }
+            #[inline(always)]
+            pub fn if_neg(self, a: F4, b: F4) -> F4 {
+                F4(std::array::from_fn(|l| {
+                    if self.0[l] < 0.0 {
+                        a.0[l]
+                    } else {
+                        b.0[l]
+                    }
+                }))
+            }
+            #[inline(always)]
+            pub fn nan_to_zero(self) -> F4 {
+                self.map(|x| if x.is_nan() { 0.0 } else { x })
+            }
+            #[inline(always)]
+            pub fn floor_min(self, m: f32) -> ([i32; 4], F4) {
+                let i = self.0.map(|x| (x as i32).min(m as i32));
+                (i, F4(i.map(|i| i as f32)))
+            }
+        }
+
+        #[inline(always)]
+        pub fn acos(x: F4) -> F4 {
+            x.map(super::super::acos_f32)
+        }
+
+        #[inline(always)]
+        pub fn ln(x: F4) -> F4 {
+            x.map(super::super::ln_f32)
+        }
+
+        /// One slot's running blend (T, c_x, c_z, σ).
+        #[derive(Clone, Copy)]
+        pub struct Quad([f32; 4]);
+
+        impl Quad {
+            #[inline(always)]
+            pub fn zero() -> Quad {
+                Quad([0.0; 4])
+            }
+            #[inline(always)]
+            pub fn add_scaled(self, w: f32, v: &[f32; 4]) -> Quad {
+                let mut r = self.0;
+                for f in 0..4 {
+                    r[f] += w * v[f];
+                }
+                Quad(r)
+            }
+            #[inline(always)]
+            pub fn to_array(self) -> [f32; 4] {
+                self.0
+            }
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    use sse::{acos, ln, Quad};
+
+    #[cfg(not(target_arch = "x86_64"))]
+    use plain::{acos, ln, Quad};
+
+    /// The packed arc cosine, for the unit tests.
+    #[cfg(test)]
+    pub fn acos_pub(x: F4) -> F4 {
+        acos(x)
+    }
+
+    /// The packed logarithm, for the unit tests.
+    #[cfg(test)]
+    pub fn ln_pub(x: F4) -> F4 {
+        ln(x)
+    }
+
+    /// [`super::coords_wrapped`] per lane (ψ already in [−π, π] or NaN):
+    /// the five axis coordinates and the c_x sign.
+    #[inline(always)]
+    pub fn coords(mu_v: F4, psi: F4, mu_l: F4, d_tau: F4, t_tau: F4) -> ([F4; 5], F4) {
+        let phi_v = acos(mu_v.clamp(-1.0, 1.0));
+        let flip = psi.if_neg(F4::splat(-1.0), F4::splat(1.0));
+        let phi_l = acos(mu_l.clamp(0.0, 1.0));
+        let t = t_tau.max_c(1e-30);
+        let q = acos(
+            F4::splat(1.0)
+                .sub(F4::splat(2.0).mul(d_tau.div(t)))
+                .clamp(-1.0, 1.0),
+        )
+        .mul(F4::splat(std::f32::consts::FRAC_1_PI));
+        ([phi_v, psi.abs(), phi_l, q, ln(t)], flip)
+    }
+
+    /// [`TableAxis::locate`] per lane: the lower sample indices and weights.
+    #[inline(always)]
+    pub fn locate(axis: &TableAxis, x: F4) -> ([i32; 4], F4) {
+        if axis.n < 2 {
+            return ([0; 4], F4::splat(0.0));
+        }
+        let lo = axis.lo as f32;
+        let span = (axis.hi - axis.lo) as f32;
+        let nm1 = (axis.n - 1) as f32;
+        let f = x
+            .sub(F4::splat(lo))
+            .div(F4::splat(span))
+            .mul(F4::splat(nm1))
+            .clamp(0.0, nm1)
+            .nan_to_zero();
+        // f ∈ [0, n − 1] (n ≤ 512: Grid::validate), so its truncation is
+        // the floor, as in `locate`'s u32 conversion; the min with n − 2
+        // is taken on the exact f32 integers.
+        let (i, t) = f.floor_min((axis.n - 2) as f32);
+        (i, f.sub(t))
+    }
+
+    /// `acc[s] = Σ_k wt[s/4][k][s%4] · quads[base[s] + delta[k]]` for the
+    /// slots s < N, corners k = 0…31 in order, per field each product
+    /// rounded then added: the sums of [`super::TransportTable::lookup`];
+    /// the slots interleaved within each corner.
+    #[inline(always)]
+    pub fn blend<const N: usize>(
+        quads: &[[f32; 4]],
+        base: &[usize; SLOTS],
+        delta: &[usize; 32],
+        wt: &[[[f32; 4]; 32]; SLOTS / 4],
+    ) -> [[f32; 4]; SLOTS] {
+        let mut a = [Quad::zero(); N];
+        // Every corner's quad lies in the slot's window base..=base + Δ₃₁
+        // (the deltas are sums of a subset of the non-negative strides,
+        // Δ₃₁ of all of them): one range check per slot, instead of one
+        // per corner, for the whole blend.
+        if (0..N).all(|s| base[s] + delta[31] < quads.len()) {
+            for k in 0..32 {
+                for s in 0..N {
+                    // SAFETY: base[s] + delta[k] ≤ base[s] + delta[31] < quads.len().
+                    let v = unsafe { quads.get_unchecked(base[s] + delta[k]) };
+                    a[s] = a[s].add_scaled(wt[s / 4][k][s % 4], v);
+                }
+            }
+        } else {
+            // Unreachable for a consistent table (`values` sized by its
+            // grid); kept checked so a hand-edited table panics, not reads
+            // out of bounds.
+            for k in 0..32 {
+                for s in 0..N {
+                    a[s] = a[s].add_scaled(wt[s / 4][k][s % 4], &quads[base[s] + delta[k]]);
+                }
+            }
+        }
+        let mut acc = [[0.0f32; 4]; SLOTS];
+        for s in 0..N {
+            acc[s] = a[s].to_array();
+        }
+        acc
+    }
+}
+
+#[cfg(test)]
+mod lane_tests {
+    use super::lanes::{self, F4};
+    use super::*;
+
+    /// Lane by lane against the scalar function, over `xs` in groups of 4.
+    fn same(xs: &[f32], lane: impl Fn(F4) -> F4, scalar: impl Fn(f32) -> f32, what: &str) {
+        for c in xs.chunks_exact(4) {
+            let c: [f32; 4] = c.try_into().unwrap();
+            let got = lane(F4::load(&c)).store();
+            for l in 0..4 {
+                assert_eq!(
+                    got[l].to_bits(),
+                    scalar(c[l]).to_bits(),
+                    "{what}({:e}): {} vs {}",
+                    c[l],
+                    got[l],
+                    scalar(c[l])
+                );
+            }
+        }
+    }
+
+    /// Every 389th f32 bit pattern (both signs) within [lo, hi], plus the specials.
+    fn sweep(lo: f32, hi: f32) -> Vec<f32> {
+        let mut v: Vec<f32> = (0..u32::MAX / 389)
+            .map(|i| f32::from_bits(i * 389))
+            .flat_map(|x| [x, -x])
+            .filter(|x| (lo..=hi).contains(x))
+            .collect();
+        v.extend([0.0, -0.0, 1.0, -1.0, lo, hi, f32::NAN, f32::INFINITY]);
+        v.extend([f32::NEG_INFINITY, f32::MIN_POSITIVE, 1e-30, 0.5]);
+        v.truncate(v.len() / 4 * 4);
+        v
+    }
+
+    #[test]
+    fn packed_acos_ln_and_locate_equal_the_scalar_functions() {
+        same(&sweep(-1.5, 1.5), lanes::acos_pub, acos_f32, "acos");
+        let pos: Vec<f32> = sweep(1e-30, 1e30)
+            .into_iter()
+            .map(|x| x.abs().max(1e-30))
+            .collect();
+        same(&pos, lanes::ln_pub, ln_f32, "ln");
+        let t = TransportTable::empty(&Grid::preset("default").unwrap(), "test", 0.0, 0);
+        let xs = sweep(-8.0, 8.0);
+        for axis in t.axes() {
+            for c in xs.chunks_exact(4) {
+                let c: [f32; 4] = c.try_into().unwrap();
+                let (i, w) = lanes::locate(axis, F4::load(&c));
+                let w = w.store();
+                for l in 0..4 {
+                    let (i0, w0) = axis.locate(c[l]);
+                    assert_eq!(
+                        (i[l] as usize, w[l].to_bits()),
+                        (i0, w0.to_bits()),
+                        "{}: {}",
+                        axis.name,
+                        c[l]
+                    );
+                }
+            }
+        }
+    }
 }
