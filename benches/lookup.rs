@@ -242,6 +242,58 @@ fn old_lookup_lanes<const L: usize>(
     })
 }
 
+/// The session-3 `lookup_all` (corners then a 36-value blend per corner).
+#[allow(clippy::needless_range_loop)]
+#[inline(never)]
+fn old_lookup_all(table: &TransportTable, x: &[f32; 5]) -> [Canonical; N_GROUPS] {
+    const W: usize = N_GROUPS * 4;
+    let psi = if x[1].abs() <= std::f32::consts::PI {
+        x[1]
+    } else {
+        x[1].sin().atan2(x[1].cos())
+    };
+    let (c, flip) = old_coords(x[0], psi, x[2], x[3], x[4]);
+    let g = &table.header.grid;
+    let n = [g.n_phi_v, g.n_psi, g.n_phi_l, g.n_d, g.n_t];
+    let mut stride = [0usize; 5];
+    let mut s = W;
+    for a in 0..5 {
+        stride[a] = s;
+        s *= n[a];
+    }
+    let mut offset = [0usize; 32];
+    let mut weight = [0.0f32; 32];
+    weight[0] = 1.0;
+    let mut len = 1usize;
+    for a in 0..5 {
+        let (i0, w) = table.axes()[a].locate(c[a]);
+        let lo = (i0 * stride[a], 1.0 - w);
+        let hi = ((i0 + 1).min(n[a] - 1) * stride[a], w);
+        for k in 0..len {
+            let (o, x) = (offset[k], weight[k]);
+            offset[k + len] = o + hi.0;
+            weight[k + len] = x * hi.1;
+            offset[k] = o + lo.0;
+            weight[k] = x * lo.1;
+        }
+        len *= 2;
+    }
+    let mut acc = [0.0f32; W];
+    for k in 0..32 {
+        let (e, wt) = (offset[k], weight[k]);
+        let v: &[f32; W] = table.values[e..e + W].try_into().unwrap();
+        for f in 0..W {
+            acc[f] += wt * v[f];
+        }
+    }
+    std::array::from_fn(|g| Canonical {
+        t: acc[4 * g],
+        cx: acc[4 * g + 1] * flip,
+        cz: acc[4 * g + 2],
+        sigma: acc[4 * g + 3],
+    })
+}
+
 /// The session-3 `coords_wrapped`.
 fn old_coords(mu_v: f32, psi: f32, mu_l: f32, d_tau: f32, t_tau: f32) -> ([f32; 5], f32) {
     let phi_v = acos_f32(mu_v.clamp(-1.0, 1.0));
@@ -316,16 +368,46 @@ fn bench(c: &mut Criterion) {
         black_box(s);
         t0.elapsed().as_secs_f64()
     };
-    let (mut best_new, mut best_old) = (f64::MAX, f64::MAX);
+    let pass_all = |new: bool| {
+        let t0 = std::time::Instant::now();
+        let mut s = 0.0f32;
+        for x in &rec.all {
+            let x = black_box(x);
+            let r = if new {
+                table.lookup_all(x[0], x[1], x[2], x[3], x[4])
+            } else {
+                old_lookup_all(&table, x)
+            };
+            s += r.iter().map(|c| c.t + c.sigma).sum::<f32>();
+        }
+        black_box(s);
+        t0.elapsed().as_secs_f64()
+    };
+    for x in &rec.all {
+        let (a, b) = (
+            table.lookup_all(x[0], x[1], x[2], x[3], x[4]),
+            old_lookup_all(&table, x),
+        );
+        for g in 0..N_GROUPS {
+            let b2 = |c: &Canonical| [c.t, c.cx, c.cz, c.sigma].map(f32::to_bits);
+            assert_eq!(b2(&a[g]), b2(&b[g]), "group {g} of lookup_all{x:?}");
+        }
+    }
+    let mut best = [f64::MAX; 4];
     for _ in 0..15 {
-        best_new = best_new.min(pass(true));
-        best_old = best_old.min(pass(false));
+        best[0] = best[0].min(pass(true));
+        best[1] = best[1].min(pass(false));
+        best[2] = best[2].min(pass_all(true));
+        best[3] = best[3].min(pass_all(false));
     }
     eprintln!(
-        "A/B, fastest of 15 alternated passes over the recorded calls: lookup_lanes {:.2} ms, session-3 lookup_lanes {:.2} ms ({:.2}x)",
-        best_new * 1e3,
-        best_old * 1e3,
-        best_old / best_new
+        "A/B, fastest of 15 alternated passes over the recorded calls: lookup_lanes {:.2} ms, session-3 lookup_lanes {:.2} ms ({:.2}x); lookup_all {:.2} ms, session-3 lookup_all {:.2} ms ({:.2}x)",
+        best[0] * 1e3,
+        best[1] * 1e3,
+        best[1] / best[0],
+        best[2] * 1e3,
+        best[3] * 1e3,
+        best[3] / best[2],
     );
     g.bench_function("lanes_hot", |b| {
         b.iter(|| {

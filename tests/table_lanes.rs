@@ -163,3 +163,34 @@ fn invalid_groups_and_other_lane_counts() {
     let none: [LookupArgs; 0] = [];
     check(t, &none, 0xff);
 }
+
+#[test]
+fn lookup_all_equals_the_scalar_lookup_per_group() {
+    use std::f32::consts::PI;
+    for (ti, t) in tables().iter().enumerate() {
+        let mut r = Rng::for_item(9, &[ti as u64]);
+        let mut inputs: Vec<LookupArgs> = (0..2000).map(|_| random_args(&mut r, 0)).collect();
+        for (i, &m) in [-1.0f32, -0.0, 0.0, 1.0, 1.5, f32::NAN].iter().enumerate() {
+            for (j, &tt) in [0.5f32, 128.0, 0.1, 1e4, 0.0, f32::INFINITY]
+                .iter()
+                .enumerate()
+            {
+                inputs.push(LookupArgs {
+                    group: 0,
+                    mu_v: m,
+                    psi_v: [PI, -PI, 0.0, -0.0, 7.0, f32::NAN][(i + j) % 6],
+                    mu_l: [0.0f32, 1.0, -0.0, 0.5, -1.0, f32::NAN][j],
+                    d_tau: [0.0, tt, 2.0 * tt, -1.0, f32::NAN, 0.5 * tt][i],
+                    t_tau: tt,
+                });
+            }
+        }
+        for a in &inputs {
+            let all = t.lookup_all(a.mu_v, a.psi_v, a.mu_l, a.d_tau, a.t_tau);
+            for (g, got) in all.iter().enumerate() {
+                let want = t.lookup(g, a.mu_v, a.psi_v, a.mu_l, a.d_tau, a.t_tau);
+                assert_eq!(bits(got), bits(&want), "group {g} at {a:?}");
+            }
+        }
+    }
+}

@@ -704,6 +704,41 @@ impl TransportTable {
         lane_of: &[usize; lanes::SLOTS],
         n: usize,
     ) -> ([[f32; 4]; lanes::SLOTS], [f32; lanes::SLOTS]) {
+        let (base, delta, wt, flip) = self.address_slots(args, lane_of, n);
+        // The blend of the n slots, interleaved (corner k of every slot
+        // before corner k + 1: the slots' chains of 32 dependent adds
+        // overlap), each slot's corners added in the corner order.
+        let (quads, _) = self.values.as_chunks::<4>();
+        let acc = match n {
+            1 => lanes::blend::<1>(quads, &base, &delta, &wt),
+            2 => lanes::blend::<2>(quads, &base, &delta, &wt),
+            3 => lanes::blend::<3>(quads, &base, &delta, &wt),
+            4 => lanes::blend::<4>(quads, &base, &delta, &wt),
+            5 => lanes::blend::<5>(quads, &base, &delta, &wt),
+            6 => lanes::blend::<6>(quads, &base, &delta, &wt),
+            7 => lanes::blend::<7>(quads, &base, &delta, &wt),
+            _ => lanes::blend::<8>(quads, &base, &delta, &wt),
+        };
+        (acc, flip)
+    }
+
+    /// The texel addressing of [`Self::lookup_slots`]: per slot the quad
+    /// index of its lower corner (its group's quad), the quad offsets Δ_k of
+    /// the 32 corners from it, the corner weights (`[slot / 4][k][slot % 4]`)
+    /// and the c_x sign.
+    #[allow(clippy::type_complexity)]
+    #[inline(always)]
+    fn address_slots(
+        &self,
+        args: &[LookupArgs],
+        lane_of: &[usize; lanes::SLOTS],
+        n: usize,
+    ) -> (
+        [usize; lanes::SLOTS],
+        [usize; 32],
+        [[[f32; 4]; 32]; lanes::SLOTS / 4],
+        [f32; lanes::SLOTS],
+    ) {
         use lanes::F4;
         let g = &self.header.grid;
         let n_ax = [g.n_phi_v, g.n_psi, g.n_phi_l, g.n_d, g.n_t];
@@ -788,26 +823,13 @@ impl TransportTable {
                 flip[4 * c + j] = fl[j];
             }
         }
-        // The blend of the n slots, interleaved (corner k of every slot
-        // before corner k + 1: the slots' chains of 32 dependent adds
-        // overlap), each slot's corners added in the corner order.
-        let (quads, _) = self.values.as_chunks::<4>();
-        let acc = match n {
-            1 => lanes::blend::<1>(quads, &base, &delta, &wt),
-            2 => lanes::blend::<2>(quads, &base, &delta, &wt),
-            3 => lanes::blend::<3>(quads, &base, &delta, &wt),
-            4 => lanes::blend::<4>(quads, &base, &delta, &wt),
-            5 => lanes::blend::<5>(quads, &base, &delta, &wt),
-            6 => lanes::blend::<6>(quads, &base, &delta, &wt),
-            7 => lanes::blend::<7>(quads, &base, &delta, &wt),
-            _ => lanes::blend::<8>(quads, &base, &delta, &wt),
-        };
-        (acc, flip)
+        (base, delta, wt, flip)
     }
 
-    /// All 9 groups at once (shares the texel addressing; each group's value
-    /// is bit-identical to [`TransportTable::lookup`]: the same weights, the
-    /// same corner order, the 36 contiguous values of a texel blended at once).
+    /// All 9 groups at once (shares the texel addressing, computed as one
+    /// packed lane of [`TransportTable::lookup_lanes`]; each group's value is
+    /// bit-identical to [`TransportTable::lookup`]: the same weights, the
+    /// same corner order, the 9 adjacent quads of a texel blended side by side).
     pub fn lookup_all(
         &self,
         mu_v: f32,
@@ -816,23 +838,26 @@ impl TransportTable {
         d_tau: f32,
         t_tau: f32,
     ) -> [Canonical; N_GROUPS] {
-        const W: usize = N_GROUPS * 4;
-        let (corners, flip) = self.corners(mu_v, psi_v, mu_l, d_tau, t_tau);
-        let mut acc = [0.0f32; W];
-        for k in 0..32 {
-            let (e, wt) = (corners.offset[k], corners.weight[k]);
-            let v: &[f32; W] = self.values[e..e + W]
-                .try_into()
-                .expect("an entry holds N_GROUPS·4 values (layout invariant)");
-            for f in 0..W {
-                acc[f] += wt * v[f];
-            }
-        }
-        std::array::from_fn(|g| Canonical {
-            t: acc[4 * g],
-            cx: acc[4 * g + 1] * flip,
-            cz: acc[4 * g + 2],
-            sigma: acc[4 * g + 3],
+        // The addressing of one `lookup_lanes` slot (group 0's quad), then
+        // the 9 groups' quads of each corner, adjacent in memory, blended
+        // side by side in the corner order.
+        let arg = [LookupArgs {
+            group: 0,
+            mu_v,
+            psi_v,
+            mu_l,
+            d_tau,
+            t_tau,
+        }];
+        let (base, delta, wt, flip) = self.address_slots(&arg, &[0; lanes::SLOTS], 1);
+        let (quads, _) = self.values.as_chunks::<4>();
+        let acc = lanes::blend_groups(quads, base[0], &delta, &wt[0]);
+        let flip = flip[0];
+        acc.map(|a| Canonical {
+            t: a[0],
+            cx: a[1] * flip,
+            cz: a[2],
+            sigma: a[3],
         })
     }
 
@@ -1075,7 +1100,7 @@ pub fn fnv1a64(b: &[u8]) -> u64 {
 /// mulps/addps/divps/sqrtps round each lane as the scalar instructions do;
 /// no fused multiply-add anywhere); elsewhere a plain array.
 mod lanes {
-    use super::TableAxis;
+    use super::{TableAxis, N_GROUPS};
 
     /// Lanes per block of [`super::TransportTable::lookup_lanes`].
     pub const SLOTS: usize = 8;
@@ -1410,6 +1435,37 @@ mod lanes {
         // is taken on the exact f32 integers.
         let (i, t) = f.floor_min((axis.n - 2) as f32);
         (i, f.sub(t))
+    }
+
+    /// `acc[g] = Σ_k wt[k][0] · quads[base + g + delta[k]]` for the 9
+    /// groups g, corners k = 0…31 in order (the sums of
+    /// [`super::TransportTable::lookup`] per group).
+    #[inline(always)]
+    pub fn blend_groups(
+        quads: &[[f32; 4]],
+        base: usize,
+        delta: &[usize; 32],
+        wt: &[[f32; 4]; 32],
+    ) -> [[f32; 4]; N_GROUPS] {
+        let mut a = [Quad::zero(); N_GROUPS];
+        if base + delta[31] + N_GROUPS - 1 < quads.len() {
+            for k in 0..32 {
+                let e = base + delta[k];
+                for g in 0..N_GROUPS {
+                    // SAFETY: e + g ≤ base + delta[31] + N_GROUPS − 1 < quads.len().
+                    let v = unsafe { quads.get_unchecked(e + g) };
+                    a[g] = a[g].add_scaled(wt[k][0], v);
+                }
+            }
+        } else {
+            // Unreachable for a consistent table (see `blend`).
+            for k in 0..32 {
+                for g in 0..N_GROUPS {
+                    a[g] = a[g].add_scaled(wt[k][0], &quads[base + delta[k] + g]);
+                }
+            }
+        }
+        a.map(Quad::to_array)
     }
 
     /// `acc[s] = Σ_k wt[s/4][k][s%4] · quads[base[s] + delta[k]]` for the
