@@ -82,6 +82,8 @@ pub struct DistanceField {
     data: Vec<f32>,
     depth: f32,
     outside: f32,
+    /// `dims.as_vec3() + 1`, the upper clamp of [`DistanceField::sample`].
+    clamp_hi: Vec3,
     stats: DistanceFieldStats,
 }
 
@@ -353,6 +355,7 @@ impl DistanceField {
             data,
             depth,
             outside,
+            clamp_hi: dims.as_vec3() + 1.0,
             stats: DistanceFieldStats {
                 dims,
                 bricks: bdims,
@@ -417,7 +420,9 @@ impl DistanceField {
         let x = (p - self.origin) / self.voxel - Vec3::splat(0.5);
         // floor by truncation (no libm call), clamped far outside the grid
         // so the integer conversion cannot saturate.
-        let x = x.clamp(Vec3::splat(-2.0), self.dims.as_vec3() + 1.0);
+        // (glam's max/min return the non-NaN operand, so a NaN coordinate
+        // becomes −2: every component is finite and within [−2, dims + 1].)
+        let x = x.max(Vec3::splat(-2.0)).min(self.clamp_hi);
         // Per axis: the two texel indices (clamp-to-edge) and the weight.
         let axis = |x: f32, n: u32| -> (u32, u32, f32) {
             let t = x as i32;

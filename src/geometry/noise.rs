@@ -62,10 +62,20 @@ fn floor_i(x: f32) -> (i32, f32) {
     (i, x - i as f32)
 }
 
-/// The quintic fade `6t⁵ − 15t⁴ + 10t³` in Horner form.
+/// The quintic fade `6t⁵ − 15t⁴ + 10t³` in Horner form (the scalar
+/// reference of [`fade4`]).
+#[cfg(test)]
 #[inline(always)]
 fn fade(t: f32) -> f32 {
     t * t * t * (t * (t * 6.0 - 15.0) + 10.0)
+}
+
+/// [`fade`] on four lanes at once: each lane does the scalar expression's
+/// operations in the same order (IEEE single mul/sub/add per lane), so
+/// every lane is `fade` of it bit for bit.
+#[inline(always)]
+fn fade4(t: Vec4) -> Vec4 {
+    t * t * t * (t * (t * Vec4::splat(6.0) - Vec4::splat(15.0)) + Vec4::splat(10.0))
 }
 
 /// Improved Perlin noise with a seeded permutation table.
@@ -165,7 +175,8 @@ impl Perlin {
         let y = Vec4::new(dy, ey, dy, ey);
         let dot = |f: &[Vec4; 3], z: f32| f[0] * x + f[1] * y + f[2] * Vec4::splat(z);
         let (a, b) = (dot(&g.z0, dz), dot(&g.z1, ez));
-        let (u, v, w) = (fade(dx), fade(dy), fade(dz));
+        let f = fade4(Vec4::new(dx, dy, dz, 0.0));
+        let (u, v, w) = (f.x, f.y, f.z);
         let lz = b * Vec4::splat(w) + a * Vec4::splat(1.0 - w);
         let lerp = |a: f32, b: f32, t: f32| b * t + a * (1.0 - t);
         let r = lerp(lerp(lz.x, lz.y, v), lerp(lz.z, lz.w, v), u) * 1.154_700_5;

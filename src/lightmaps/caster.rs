@@ -88,7 +88,36 @@ pub trait Density: Sync {
         rho0: f32,
         key: f32,
     ) -> Option<(u32, f32, Option<f32>)> {
-        let mut cache = FbmCache::default();
+        self.first_above_cached(
+            entry_p,
+            dir,
+            step,
+            reach,
+            rho0,
+            key,
+            &mut FbmCache::default(),
+        )
+    }
+
+    /// [`Density::first_above`] with the caller's `cache` instead of a
+    /// fresh one: the light-map builds keep one per worker for all the
+    /// texels of a band, so neighbouring rays (one texel apart, a few metres)
+    /// start in the noise cells the previous ray visited, and no cache is
+    /// cleared per interval. Same result for any cache contents (a cache
+    /// changes only the cost, [`Density::density_if_above`]). Do not
+    /// override it either.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn first_above_cached(
+        &self,
+        entry_p: Vec3,
+        dir: Vec3,
+        step: f32,
+        reach: f32,
+        rho0: f32,
+        key: f32,
+        cache: &mut FbmCache,
+    ) -> Option<(u32, f32, Option<f32>)> {
         let mut k: u32 = 0;
         // ρ of the previous sample; `None`: known ≤ ρ0, not evaluated.
         let mut prev: Option<f32> = None;
@@ -97,7 +126,7 @@ pub trait Density: Sync {
             if s > reach {
                 return None;
             }
-            match self.density_if_above(entry_p + dir * s, key, &mut cache) {
+            match self.density_if_above(entry_p + dir * s, key, cache) {
                 Some(rho) if rho > rho0 => return Some((k, rho, prev)),
                 other => prev = other,
             }
@@ -227,10 +256,26 @@ impl Hypertexture<'_> {
         len: f32,
         key: f32,
     ) -> Option<f32> {
+        self.march_interval_cached(entry_p, entry, dir, len, key, &mut FbmCache::default())
+    }
+
+    /// [`Hypertexture::march_interval_keyed`] with the caller's noise-cell
+    /// `cache` ([`Density::first_above_cached`]): same depth for any cache
+    /// contents; the builds keep one per worker.
+    #[inline]
+    pub fn march_interval_cached(
+        &self,
+        entry_p: Vec3,
+        entry: f32,
+        dir: Vec3,
+        len: f32,
+        key: f32,
+        cache: &mut FbmCache,
+    ) -> Option<f32> {
         let reach = self.max_distance.min(len);
         if let Some((k, rho, prev)) = self
             .density
-            .first_above(entry_p, dir, self.step, reach, self.rho0, key)
+            .first_above_cached(entry_p, dir, self.step, reach, self.rho0, key, cache)
         {
             if k == 0 {
                 return Some(entry);

@@ -6,6 +6,7 @@ use super::frame::{dot3, LightFrame};
 use super::mesh_caster::NormalMode;
 use super::pyramid::{Level, Pyramid};
 use super::sampler;
+use crate::geometry::noise::FbmCache;
 use crate::geometry::Mesh;
 use glam::{Vec2, Vec3};
 
@@ -128,6 +129,7 @@ pub(crate) fn resolve_texel(
     to_sun: Vec3,
     crossings: &[Crossing],
     hyper: Option<(&Hypertexture<'_>, f32)>,
+    cache: &mut FbmCache,
 ) -> Texel {
     let n = crossings.len();
     if n < 2 {
@@ -141,7 +143,9 @@ pub(crate) fn resolve_texel(
         for pair in crossings.chunks_exact(2) {
             let entry = pair[0].t;
             let len = pair[1].t - entry;
-            if let Some(z) = h.march_interval_keyed(origin + dir * entry, entry, dir, len, key) {
+            if let Some(z) =
+                h.march_interval_cached(origin + dir * entry, entry, dir, len, key, cache)
+            {
                 found = Some((z, pair[0].normal));
                 break;
             }
@@ -250,18 +254,27 @@ impl LightMaps {
             .par_chunks_mut(w)
             .zip(crossings.par_chunks_mut(w))
             .enumerate()
-            .for_each_init(CastResult::default, |buf, (j, (row, xrow))| {
-                for i in 0..w {
-                    let origin = frame.texel_ray_origin(i, j);
-                    buf.crossings.clear();
-                    caster.cast(origin, frame.z_axis, buf);
-                    buf.crossings.retain(|c| c.t.is_finite());
-                    buf.crossings.sort_by(|a, b| a.t.total_cmp(&b.t));
-                    row[i] =
-                        resolve_texel(origin, frame.z_axis, frame.to_sun, &buf.crossings, hyper);
-                    xrow[i] = buf.crossings.len() as u32;
-                }
-            });
+            .for_each_init(
+                || (CastResult::default(), FbmCache::default()),
+                |(buf, cache), (j, (row, xrow))| {
+                    for i in 0..w {
+                        let origin = frame.texel_ray_origin(i, j);
+                        buf.crossings.clear();
+                        caster.cast(origin, frame.z_axis, buf);
+                        buf.crossings.retain(|c| c.t.is_finite());
+                        buf.crossings.sort_by(|a, b| a.t.total_cmp(&b.t));
+                        row[i] = resolve_texel(
+                            origin,
+                            frame.z_axis,
+                            frame.to_sun,
+                            &buf.crossings,
+                            hyper,
+                            cache,
+                        );
+                        xrow[i] = buf.crossings.len() as u32;
+                    }
+                },
+            );
         Self::from_level0(frame, texels, crossings)
     }
 
@@ -401,16 +414,34 @@ impl LightMaps {
     /// `p` to the lit surface toward the sun, `max(0, z(p) − Zmin)` read
     /// bilinearly at level 0; 0 when no cloud lies on the light ray.
     /// Non-convex shapes count the gaps as matter (figure 12a).
+    ///
+    /// Only the two channels it needs (`A·Zmin` and `A`) are filtered: the
+    /// bilinear rule is per channel ([`sampler::bilinear`]: the same taps
+    /// and `lerp`s) and the test and division are [`LightMaps::resolve`]'s,
+    /// so the value is the full fetch-and-resolve's bit for bit (tested)
+    /// without the other six channels, the normal's square root and the
+    /// three other divisions (the eye-ray march calls it once per step).
     #[inline]
     pub fn sun_distance(&self, p: Vec3) -> f32 {
         let l = self.frame.to_light(p);
-        let t = sampler::bilinear(self.pyramid.level(0), self.frame.uv(l));
-        let s = self.resolve(&t);
-        if s.covered() {
-            (l.z - s.z_min).max(0.0)
-        } else {
-            0.0
+        let uv = self.frame.uv(l);
+        let level = self.pyramid.level(0);
+        let (i0, i1, fx) = sampler::axis_taps(uv.x, level.width);
+        let (j0, j1, fy) = sampler::axis_taps(uv.y, level.height);
+        let w = level.width;
+        let (t00, t01) = (&level.texels[j0 * w + i0], &level.texels[j0 * w + i1]);
+        let (t10, t11) = (&level.texels[j1 * w + i0], &level.texels[j1 * w + i1]);
+        let filter = |c: usize| {
+            let top = sampler::lerp(t00[c], t01[c], fx);
+            let bot = sampler::lerp(t10[c], t11[c], fx);
+            sampler::lerp(top, bot, fy)
+        };
+        let a = filter(channel::A);
+        // `resolve`'s emptiness test (NaN or below MIN_COVERAGE: empty).
+        if a.is_nan() || a < MIN_COVERAGE {
+            return 0.0;
         }
+        (l.z - filter(channel::AZ_MIN) / a).max(0.0)
     }
 
     /// World position of the filtered surface point on the light ray through

@@ -37,6 +37,7 @@ use super::caster::{Crossing, Hypertexture};
 use super::frame::LightFrame;
 use super::maps::{resolve_texel, Texel};
 use super::mesh_caster::{corner_normals, smooth_normal, NormalMode};
+use crate::geometry::noise::FbmCache;
 use crate::geometry::Mesh;
 use glam::Vec3;
 
@@ -157,9 +158,10 @@ pub fn rasterize(
                     Vec::<u32>::new(),
                     Vec::<Frag>::new(),
                     Vec::<Crossing>::new(),
+                    FbmCache::default(),
                 )
             },
-            |(frags, sorted, starts, run, cross), (b, (trow, xrow))| {
+            |(frags, sorted, starts, run, cross, cells), (b, (trow, xrow))| {
                 let row0 = b * BAND;
                 let rows = trow.len() / w;
                 frags.clear();
@@ -298,6 +300,7 @@ pub fn rasterize(
                         frame.to_sun,
                         cross,
                         hyper,
+                        cells,
                     );
                     xrow[texel] = cross.len() as u32;
                 }

@@ -747,7 +747,18 @@ pub fn shade_segment(
         Some(s) if prm.single_scattering => s.maps.sun_distance(o + dir * t0),
         _ => 0.0,
     };
-    let mut rho_prev = density(k.cloud, o + dir * t0);
+    // ρ along the march with one noise-cell cache per segment: consecutive
+    // samples (steps of a few metres, lattice cells of 12.5–100 m) re-read
+    // their cells' gradients. Same bits as `density` (the cache only skips
+    // the hash chain: `Hypertexture::density_cached`).
+    let mut cells = crate::geometry::noise::FbmCache::default();
+    let mut dens = |p: Vec3| -> f32 {
+        match &k.cloud.hypertexture {
+            Some(h) => h.density_cached(p, &mut cells).clamp(0.0, 1.0),
+            None => 1.0,
+        }
+    };
+    let mut rho_prev = dens(o + dir * t0);
     // Shading point: first point with ρ ≥ ρ0, else the densest point.
     let mut p_found: Option<Vec3> = None;
     let mut best = (o + dir * t0, rho_prev);
@@ -756,16 +767,21 @@ pub fn shade_segment(
     }
     let mut single = 0.0f32;
     let scale = MarchScale::new(len, kappa);
+    // Below this optical depth the cut-off test `trans·e^{−τ} < MIN` cannot
+    // fire, so its exp is skipped: ln(trans/MIN) − 10⁻³ in f64 leaves a
+    // factor e^{10⁻³} over MIN, far above the ≤ 1.5 ULP f32 rounding of
+    // expf and of the product. NaN (never here) skips nothing.
+    let tau_safe = ((*trans as f64 / MIN_TRANSMITTANCE as f64).ln() - 1e-3) as f32;
     for i in 1..=n {
         let x = scale.at(i as f32 / n as f32);
         let dx = x - x_prev;
         let pm = o + dir * (t0 + 0.5 * (x + x_prev));
         let pe = o + dir * (t0 + x);
-        let rho = density(k.cloud, pm);
+        let rho = dens(pm);
         let dtau = kappa * rho * dx;
         if p_found.is_none() {
             // ρ at the step's end is needed only while p is being searched.
-            let rho_end = density(k.cloud, pe);
+            let rho_end = dens(pe);
             if rho_end >= prm.rho0 {
                 // Linear interpolation of ρ between the two samples.
                 let f = if rho_end > rho_prev {
@@ -791,7 +807,7 @@ pub fn shade_segment(
         }
         tau += dtau;
         x_prev = x;
-        if *trans * (-tau).exp() < MIN_TRANSMITTANCE {
+        if !(tau <= tau_safe) && *trans * (-tau).exp() < MIN_TRANSMITTANCE {
             break;
         }
     }
