@@ -21,8 +21,9 @@
 //! ## Sparse bricks
 //! Texels are grouped in bricks of 8³. A brick farther than `h + 2·voxel` from
 //! every triangle, or whose texels all came out equal, is not stored: the
-//! brick table holds a constant (`h` for core, `−2·voxel` for outside). Only
-//! the band bricks hold 8³ f32 (2 KiB). The build also keeps a dense
+//! brick table points at one of two shared constant bricks (all `h` for
+//! core, all `−2·voxel` for outside: data slots 0 and 1). Only the band
+//! bricks hold their own 8³ f32 (2 KiB). The build also keeps a dense
 //! inside/outside bitset while it runs (1 bit per texel: 16 MiB at 512³).
 //!
 //! ## Sampling (GPU texture rules)
@@ -41,11 +42,16 @@ use crate::{Error, Result};
 /// Brick edge, texels.
 pub const BRICK: u32 = 8;
 const BRICK_TEXELS: usize = (BRICK * BRICK * BRICK) as usize;
-const CORE: u32 = u32::MAX - 1;
+/// Brick-table entry (and data slot) of the uniform core: slot 0 of the
+/// data holds a brick of `h` texels, slot 1 one of `−2·voxel`, so a table
+/// entry is always a data slot (the trilinear fetch needs no branch per
+/// corner) and the two constants still mark uniform bricks.
+const CORE: u32 = 0;
 /// Above this many candidate triangles per brick, per-texel BVH queries
 /// beat scanning the brick's sorted candidate list.
 const MAX_SCAN: usize = 96;
-const OUTSIDE: u32 = u32::MAX;
+/// Brick-table entry (and data slot) of the uniform outside (see [`CORE`]).
+const OUTSIDE: u32 = 1;
 
 /// One computed brick: index, texels unless uniform, and whether uniform core.
 type BrickResult = (u32, Option<Box<[f32]>>, bool);
@@ -330,14 +336,16 @@ impl DistanceField {
                 }
             })
             .collect();
-        let mut data = Vec::new();
+        // Slots 0 and 1: the uniform core and outside bricks (CORE, OUTSIDE).
+        let mut data = vec![depth; BRICK_TEXELS];
+        data.extend(std::iter::repeat_n(outside, BRICK_TEXELS));
         let mut stored = 0usize;
         for (b, vals, core) in &computed {
             table[*b as usize] = match vals {
                 Some(v) => {
                     data.extend_from_slice(v);
                     stored += 1;
-                    (stored - 1) as u32
+                    (stored + 1) as u32
                 }
                 None if *core => CORE,
                 None => OUTSIDE,
@@ -402,14 +410,9 @@ impl DistanceField {
     #[inline(always)]
     pub fn texel(&self, i: u32, j: u32, k: u32) -> f32 {
         let b = (i / BRICK) + self.bdims.x * ((j / BRICK) + self.bdims.y * (k / BRICK));
-        match self.table[b as usize] {
-            CORE => self.depth,
-            OUTSIDE => self.outside,
-            s => {
-                let l = ((k % BRICK) * BRICK + (j % BRICK)) * BRICK + (i % BRICK);
-                self.data[s as usize * BRICK_TEXELS + l as usize]
-            }
-        }
+        // The uniform bricks' slots hold their constant: no match needed.
+        let l = ((k % BRICK) * BRICK + (j % BRICK)) * BRICK + (i % BRICK);
+        self.data[self.table[b as usize] as usize * BRICK_TEXELS + l as usize]
     }
 
     /// D(p), m: trilinear with texel centres at (i + ½)·voxel and
@@ -423,17 +426,18 @@ impl DistanceField {
         // (glam's max/min return the non-NaN operand, so a NaN coordinate
         // becomes −2: every component is finite and within [−2, dims + 1].)
         let x = x.max(Vec3::splat(-2.0)).min(self.clamp_hi);
-        // Per axis: the two texel indices (clamp-to-edge) and the weight.
-        let axis = |x: f32, n: u32| -> (u32, u32, f32) {
-            let t = x as i32;
-            let i = t - ((t as f32) > x) as i32;
-            let f = x - i as f32;
+        // floor and fraction of the three axes at once (SSE2 lanes, the
+        // scalar truncate-and-step-down's bits: `noise::floor3`).
+        let ([ix, iy, iz], f) = super::noise::floor3(x);
+        // Per axis: the two texel indices (clamp-to-edge).
+        let axis = |i: i32, n: u32| -> (u32, u32) {
             let n = n as i32 - 1;
-            (i.max(0).min(n) as u32, (i + 1).max(0).min(n) as u32, f)
+            (i.max(0).min(n) as u32, (i + 1).max(0).min(n) as u32)
         };
-        let (x0, x1, fx) = axis(x.x, self.dims.x);
-        let (y0, y1, fy) = axis(x.y, self.dims.y);
-        let (z0, z1, fz) = axis(x.z, self.dims.z);
+        let (x0, x1) = axis(ix, self.dims.x);
+        let (y0, y1) = axis(iy, self.dims.y);
+        let (z0, z1) = axis(iz, self.dims.z);
+        let (fx, fy, fz) = (f.x, f.y, f.z);
         /// The trilinear blend of the texels `t(a, b, c)`, corner (a, b, c)
         /// ∈ {0, 1}³, x first, then y, then z.
         #[inline(always)]
@@ -479,12 +483,11 @@ impl DistanceField {
             );
         }
         blend(
-            |a, b, c| match self.table[(bt[0][a] + bt[1][b] + bt[2][c]) as usize] {
-                CORE => self.depth,
-                OUTSIDE => self.outside,
-                s => {
-                    self.data[s as usize * BRICK_TEXELS + (lt[0][a] + lt[1][b] + lt[2][c]) as usize]
-                }
+            // Every table entry is a data slot (the uniform bricks' slots
+            // hold their constant), so each corner is two plain loads.
+            |a, b, c| {
+                let s = self.table[(bt[0][a] + bt[1][b] + bt[2][c]) as usize];
+                self.data[s as usize * BRICK_TEXELS + (lt[0][a] + lt[1][b] + lt[2][c]) as usize]
             },
             fx,
             fy,

@@ -59,6 +59,8 @@ pub struct Hypertexture {
     inv_range: f32,
     /// `1 / fbm_norm(octaves)` (1 for no octaves), for the lazy bound.
     inv_norm: f32,
+    /// `fbm_norm(octaves)`, the fBm loop's initial remaining weight.
+    norm: f32,
 }
 
 #[inline(always)]
@@ -78,6 +80,7 @@ impl Hypertexture {
             s_lo,
             inv_range: 1.0 / (s_hi - s_lo),
             inv_norm: 1.0 / fbm_norm(params.octaves).max(1.0),
+            norm: fbm_norm(params.octaves),
             field,
             params,
         }
@@ -229,12 +232,9 @@ impl Hypertexture {
         let c_abs_norm = c.abs() * self.inv_norm;
         let q = (p - self.params.offset) * self.params.frequency;
         let stop = |sum: f32, rest: f32| base + c_norm * sum + c_abs_norm * rest < u_bound;
-        let n = match cache {
-            Some(cache) => self
-                .noise
-                .fbm_until_cached(q, self.params.octaves, stop, cache),
-            None => self.noise.fbm_until(q, self.params.octaves, stop),
-        }?;
+        let n = self
+            .noise
+            .fbm_core(q, self.params.octaves, self.norm, stop, cache)?;
         // The expression of `density_from_distance`, operation for operation.
         let u = s - 0.5 + self.params.amplitude * (1.0 - s) * n;
         Some(self.sigmoid(u))

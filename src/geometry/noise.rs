@@ -62,6 +62,50 @@ fn floor_i(x: f32) -> (i32, f32) {
     (i, x - i as f32)
 }
 
+/// [`floor_i`] of the three components at once: the integer parts and the
+/// fractions `(x − floor x, y − floor y, z − floor z, 0)`.
+///
+/// On x86-64 it runs on SSE2 lanes: `cvttps2dq` truncates like `x as i32`
+/// wherever that is in range, `cvtdq2ps` converts back like `t as f32`
+/// (round to nearest), the compare and the add step negative non-integers
+/// down, the subtract forms the fraction — each lane the scalar
+/// operations of [`floor_i`], so the same bits. Where a lane is NaN or
+/// `|x| ≥ 2³¹` (`cvttps2dq` gives `i32::MIN` there, while `as` saturates)
+/// the scalar code runs instead, so every input gives `floor_i`'s result
+/// (tested, edge values included).
+#[inline(always)]
+pub(crate) fn floor3(p: Vec3) -> ([i32; 3], Vec4) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::*;
+        // SAFETY: SSE2 is part of the x86-64 baseline (every x86-64 CPU has
+        // it, and the target enables it), and these intrinsics only read and
+        // write registers (no memory access).
+        unsafe {
+            let v = _mm_set_ps(0.0, p.z, p.y, p.x);
+            let t = _mm_cvttps_epi32(v);
+            let bad = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(
+                t,
+                _mm_set1_epi32(i32::MIN),
+            )));
+            if bad == 0 {
+                // −1 (all bits) where t as f32 > x: i = t − 1 there.
+                let down = _mm_castps_si128(_mm_cmpgt_ps(_mm_cvtepi32_ps(t), v));
+                let i = _mm_add_epi32(t, down);
+                let f = _mm_sub_ps(v, _mm_cvtepi32_ps(i));
+                let ix = _mm_cvtsi128_si32(i);
+                let iy = _mm_cvtsi128_si32(_mm_shuffle_epi32::<0x55>(i));
+                let iz = _mm_cvtsi128_si32(_mm_shuffle_epi32::<0xAA>(i));
+                return ([ix, iy, iz], Vec4::from(f));
+            }
+        }
+    }
+    let (ix, dx) = floor_i(p.x);
+    let (iy, dy) = floor_i(p.y);
+    let (iz, dz) = floor_i(p.z);
+    ([ix, iy, iz], Vec4::new(dx, dy, dz, 0.0))
+}
+
 /// The quintic fade `6t⁵ − 15t⁴ + 10t³` in Horner form (the scalar
 /// reference of [`fade4`]).
 #[cfg(test)]
@@ -114,10 +158,8 @@ impl Perlin {
     /// same bits as the one-corner-at-a-time code (tested).
     #[inline]
     pub fn eval(&self, p: Vec3) -> f32 {
-        let (ix, dx) = floor_i(p.x);
-        let (iy, dy) = floor_i(p.y);
-        let (iz, dz) = floor_i(p.z);
-        self.blend(&self.cell_gradients(ix, iy, iz), dx, dy, dz)
+        let ([ix, iy, iz], d) = floor3(p);
+        self.blend(&self.cell_gradients(ix, iy, iz), d)
     }
 
     /// [`Perlin::eval`] with the lattice cell's gradients remembered in
@@ -127,14 +169,12 @@ impl Perlin {
     /// the cell alone.
     #[inline]
     pub fn eval_cached(&self, p: Vec3, cache: &mut CellCache) -> f32 {
-        let (ix, dx) = floor_i(p.x);
-        let (iy, dy) = floor_i(p.y);
-        let (iz, dz) = floor_i(p.z);
+        let ([ix, iy, iz], d) = floor3(p);
         if cache.cell != Some([ix, iy, iz]) {
             cache.grads = self.cell_gradients(ix, iy, iz);
             cache.cell = Some([ix, iy, iz]);
         }
-        self.blend(&cache.grads, dx, dy, dz)
+        self.blend(&cache.grads, d)
     }
 
     /// The corner gradients of lattice cell `(ix, iy, iz)`.
@@ -167,15 +207,17 @@ impl Perlin {
     }
 
     /// The noise inside a cell from its gradients and the fractional
-    /// position `(dx, dy, dz)` ∈ [0, 1)³.
+    /// position `d = (dx, dy, dz, ·)` ∈ [0, 1)³.
     #[inline(always)]
-    fn blend(&self, g: &CellGradients, dx: f32, dy: f32, dz: f32) -> f32 {
-        let (ex, ey, ez) = (dx - 1.0, dy - 1.0, dz - 1.0);
+    fn blend(&self, g: &CellGradients, d: Vec4) -> f32 {
+        let e = d - Vec4::ONE;
+        let (dx, dy, dz) = (d.x, d.y, d.z);
+        let (ex, ey, ez) = (e.x, e.y, e.z);
         let x = Vec4::new(dx, dx, ex, ex);
         let y = Vec4::new(dy, ey, dy, ey);
         let dot = |f: &[Vec4; 3], z: f32| f[0] * x + f[1] * y + f[2] * Vec4::splat(z);
         let (a, b) = (dot(&g.z0, dz), dot(&g.z1, ez));
-        let f = fade4(Vec4::new(dx, dy, dz, 0.0));
+        let f = fade4(d);
         let (u, v, w) = (f.x, f.y, f.z);
         let lz = b * Vec4::splat(w) + a * Vec4::splat(1.0 - w);
         let lerp = |a: f32, b: f32, t: f32| b * t + a * (1.0 - t);
@@ -208,7 +250,7 @@ impl Perlin {
         octaves: u32,
         stop: impl FnMut(f32, f32) -> bool,
     ) -> Option<f32> {
-        self.fbm_core(p, octaves, stop, None)
+        self.fbm_core(p, octaves, fbm_norm(octaves), stop, None)
     }
 
     /// [`Perlin::fbm_until`] with one [`CellCache`] per octave (octaves
@@ -221,21 +263,24 @@ impl Perlin {
         stop: impl FnMut(f32, f32) -> bool,
         cache: &mut FbmCache,
     ) -> Option<f32> {
-        self.fbm_core(p, octaves, stop, Some(cache))
+        self.fbm_core(p, octaves, fbm_norm(octaves), stop, Some(cache))
     }
 
+    /// The fBm loop; `total` must be [`fbm_norm`]`(octaves)` (a caller that
+    /// evaluates many points with the same octaves computes it once).
     #[inline(always)]
-    fn fbm_core(
+    pub(crate) fn fbm_core(
         &self,
         p: Vec3,
         octaves: u32,
+        total: f32,
         mut stop: impl FnMut(f32, f32) -> bool,
         mut cache: Option<&mut FbmCache>,
     ) -> Option<f32> {
         let mut sum = 0.0f32;
         let mut norm = 0.0f32;
         let mut amp = 1.0f32;
-        let mut rest = fbm_norm(octaves);
+        let mut rest = total;
         let mut q = p;
         for k in 0..octaves {
             if stop(sum, rest) {
@@ -401,6 +446,56 @@ mod tests {
                 eval_reference(&n, p).to_bits(),
                 "at {p}"
             );
+        }
+    }
+
+    /// The SSE2 floor of three lanes against the scalar `floor_i`, bit for
+    /// bit, at random magnitudes and at the edges: ±0, integers, halves,
+    /// the smallest subnormal, ±2³¹ and its neighbours (where `cvttps2dq`
+    /// and `as` part ways), ±∞ and NaN (the scalar fallback).
+    #[test]
+    fn floor3_is_floor_i_bit_for_bit() {
+        let edges = [
+            0.0f32,
+            -0.0,
+            1.0,
+            -1.0,
+            0.5,
+            -0.5,
+            f32::from_bits(1),
+            -f32::from_bits(1),
+            2147483648.0,
+            -2147483648.0,
+            2147483520.0,
+            -2147483520.0,
+            2147483904.0,
+            -2147483904.0,
+            16777217.0,
+            -8388607.5,
+            1e30,
+            -1e30,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+        ];
+        let mut rng = Rng::new(29);
+        let mut check = |p: Vec3| {
+            let ([ix, iy, iz], f) = floor3(p);
+            for (k, (i, fr)) in [(ix, f.x), (iy, f.y), (iz, f.z)].into_iter().enumerate() {
+                let (ri, rf) = floor_i(p[k]);
+                assert_eq!((i, fr.to_bits()), (ri, rf.to_bits()), "axis {k} of {p}");
+            }
+            assert_eq!(f.w.to_bits(), 0);
+        };
+        for &a in &edges {
+            for &b in &edges {
+                check(Vec3::new(a, b, 0.25));
+                check(Vec3::new(-3.5, a, b));
+            }
+        }
+        for k in 0..100_000 {
+            let scale = [1.0, 300.0, 1e5, 3e9][k % 4];
+            check(Vec3::new(rng.f32() - 0.5, rng.f32() - 0.5, rng.f32() - 0.5) * scale);
         }
     }
 
