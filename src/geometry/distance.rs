@@ -418,7 +418,7 @@ impl DistanceField {
     /// D(p), m: trilinear with texel centres at (i + ½)·voxel and
     /// clamp-to-edge (module docs). Positive inside up to h, 0 on the surface,
     /// down to −2 voxels outside.
-    #[inline]
+    #[inline(always)]
     pub fn sample(&self, p: Vec3) -> f32 {
         let x = (p - self.origin) / self.voxel - Vec3::splat(0.5);
         // floor by truncation (no libm call), clamped far outside the grid

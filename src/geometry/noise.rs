@@ -26,7 +26,7 @@
 //! The normalisation keeps fbm in [−1, 1]; its standard deviation for 4 octaves
 //! is about 0.2 (measured in the tests).
 
-use glam::{Vec3, Vec4};
+use glam::{Mat4, Vec3, Vec4};
 
 use crate::rng::Rng;
 
@@ -51,6 +51,17 @@ const GRAD_Y: [f32; 16] = [
 const GRAD_Z: [f32; 16] = [
     0.0, 0.0, 0.0, 0.0, 1.0, 1.0, -1.0, -1.0, 1.0, 1.0, -1.0, -1.0, 0.0, 0.0, 1.0, -1.0,
 ];
+
+/// The gradients as rows `(GRAD_X[h], GRAD_Y[h], GRAD_Z[h], 0)`.
+const GRAD4: [Vec4; 16] = {
+    let mut t = [Vec4::ZERO; 16];
+    let mut h = 0;
+    while h < 16 {
+        t[h] = Vec4::new(GRAD_X[h], GRAD_Y[h], GRAD_Z[h], 0.0);
+        h += 1;
+    }
+    t
+};
 
 /// floor without a libm call (the x86-64 baseline has no SSE4.1 round):
 /// truncate, then step down for negative non-integers. Returns the integer
@@ -192,13 +203,13 @@ impl Perlin {
             perm[(hx1 ^ y0) as usize],
             perm[(hx1 ^ y1) as usize],
         ];
+        // The four corners' gradient rows (x, y, z, 0), transposed into the
+        // x, y and z lanes (data movement only: the same values as
+        // gathering GRAD_X/Y/Z lane by lane).
         let face = |z_hash: u8| -> [Vec4; 3] {
             let g = hxy.map(|h| (perm[(h ^ z_hash) as usize] & 15) as usize);
-            [
-                Vec4::new(GRAD_X[g[0]], GRAD_X[g[1]], GRAD_X[g[2]], GRAD_X[g[3]]),
-                Vec4::new(GRAD_Y[g[0]], GRAD_Y[g[1]], GRAD_Y[g[2]], GRAD_Y[g[3]]),
-                Vec4::new(GRAD_Z[g[0]], GRAD_Z[g[1]], GRAD_Z[g[2]], GRAD_Z[g[3]]),
-            ]
+            let t = Mat4::from_cols(GRAD4[g[0]], GRAD4[g[1]], GRAD4[g[2]], GRAD4[g[3]]).transpose();
+            [t.x_axis, t.y_axis, t.z_axis]
         };
         CellGradients {
             z0: face(z0),

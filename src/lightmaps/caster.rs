@@ -281,7 +281,16 @@ impl Hypertexture<'_> {
                 return Some(entry);
             }
             let s_prev = (k - 1) as f32 * self.step;
-            let prev = prev.unwrap_or_else(|| self.density.density(entry_p + dir * s_prev));
+            // The previous sample exactly: `density_if_above` with a key of
+            // −∞ is `density` bit for bit (its contract) and reuses the
+            // cache's cells (the crossing sample's neighbours).
+            let p_prev = entry_p + dir * s_prev;
+            let prev = prev
+                .or_else(|| {
+                    self.density
+                        .density_if_above(p_prev, f32::NEG_INFINITY, cache)
+                })
+                .unwrap_or_else(|| self.density.density(p_prev));
             // In [0, 1) for finite ρ; the clamp keeps a NaN density finite.
             let frac = (self.rho0 - prev) / (rho - prev);
             let frac = if frac >= 0.0 { frac.min(1.0) } else { 0.0 };
