@@ -490,7 +490,7 @@ mod tests {
             f32::NAN,
         ];
         let mut rng = Rng::new(29);
-        let mut check = |p: Vec3| {
+        let check = |p: Vec3| {
             let ([ix, iy, iz], f) = floor3(p);
             for (k, (i, fr)) in [(ix, f.x), (iy, f.y), (iz, f.z)].into_iter().enumerate() {
                 let (ri, rf) = floor_i(p[k]);

@@ -58,9 +58,11 @@ pub trait Density: Sync {
     /// `self.density(p)` bit for bit, and `None` must imply
     /// `self.density(p) ≤ ρ0`: the march then gives exactly the depths of
     /// the plain march. `cache` is scratch the implementation may keep
-    /// between the calls of one march (the Hypertexture's noise cells); the
-    /// march starts each interval with a fresh one. The default always
-    /// evaluates `density`.
+    /// between calls (the Hypertexture's noise cells); the builds keep one
+    /// per worker across texels, so its contents must never change a
+    /// result, only the cost. With `key = −∞` the result is always
+    /// `Some(density(p))` for the Hypertexture (the march's secant uses
+    /// that). The default always evaluates `density`.
     #[inline]
     fn density_if_above(&self, p: Vec3, key: f32, cache: &mut FbmCache) -> Option<f32> {
         let _ = (key, cache);

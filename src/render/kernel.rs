@@ -772,6 +772,11 @@ pub fn shade_segment(
     // factor e^{10⁻³} over MIN, far above the ≤ 1.5 ULP f32 rounding of
     // expf and of the product. NaN (never here) skips nothing.
     let tau_safe = ((*trans as f64 / MIN_TRANSMITTANCE as f64).ln() - 1e-3) as f32;
+    let tau_safe = if tau_safe.is_nan() {
+        f32::NEG_INFINITY
+    } else {
+        tau_safe
+    };
     for i in 1..=n {
         let x = scale.at(i as f32 / n as f32);
         let dx = x - x_prev;
@@ -807,7 +812,7 @@ pub fn shade_segment(
         }
         tau += dtau;
         x_prev = x;
-        if !(tau <= tau_safe) && *trans * (-tau).exp() < MIN_TRANSMITTANCE {
+        if (tau > tau_safe || tau.is_nan()) && *trans * (-tau).exp() < MIN_TRANSMITTANCE {
             break;
         }
     }
