@@ -26,7 +26,7 @@
 //! The normalisation keeps fbm in [−1, 1]; its standard deviation for 4 octaves
 //! is about 0.2 (measured in the tests).
 
-use glam::{Vec3, Vec4};
+use glam::{Mat4, Vec3, Vec4};
 
 use crate::rng::Rng;
 
@@ -52,6 +52,17 @@ const GRAD_Z: [f32; 16] = [
     0.0, 0.0, 0.0, 0.0, 1.0, 1.0, -1.0, -1.0, 1.0, 1.0, -1.0, -1.0, 0.0, 0.0, 1.0, -1.0,
 ];
 
+/// The gradients as rows `(GRAD_X[h], GRAD_Y[h], GRAD_Z[h], 0)`.
+const GRAD4: [Vec4; 16] = {
+    let mut t = [Vec4::ZERO; 16];
+    let mut h = 0;
+    while h < 16 {
+        t[h] = Vec4::new(GRAD_X[h], GRAD_Y[h], GRAD_Z[h], 0.0);
+        h += 1;
+    }
+    t
+};
+
 /// floor without a libm call (the x86-64 baseline has no SSE4.1 round):
 /// truncate, then step down for negative non-integers. Returns the integer
 /// and the fraction `x − floor(x)`.
@@ -62,10 +73,64 @@ fn floor_i(x: f32) -> (i32, f32) {
     (i, x - i as f32)
 }
 
-/// The quintic fade `6t⁵ − 15t⁴ + 10t³` in Horner form.
+/// [`floor_i`] of the three components at once: the integer parts and the
+/// fractions `(x − floor x, y − floor y, z − floor z, 0)`.
+///
+/// On x86-64 it runs on SSE2 lanes: `cvttps2dq` truncates like `x as i32`
+/// wherever that is in range, `cvtdq2ps` converts back like `t as f32`
+/// (round to nearest), the compare and the add step negative non-integers
+/// down, the subtract forms the fraction — each lane the scalar
+/// operations of [`floor_i`], so the same bits. Where a lane is NaN or
+/// `|x| ≥ 2³¹` (`cvttps2dq` gives `i32::MIN` there, while `as` saturates)
+/// the scalar code runs instead, so every input gives `floor_i`'s result
+/// (tested, edge values included).
+#[inline(always)]
+pub(crate) fn floor3(p: Vec3) -> ([i32; 3], Vec4) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::*;
+        // SAFETY: SSE2 is part of the x86-64 baseline (every x86-64 CPU has
+        // it, and the target enables it), and these intrinsics only read and
+        // write registers (no memory access).
+        unsafe {
+            let v = _mm_set_ps(0.0, p.z, p.y, p.x);
+            let t = _mm_cvttps_epi32(v);
+            let bad = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(
+                t,
+                _mm_set1_epi32(i32::MIN),
+            )));
+            if bad == 0 {
+                // −1 (all bits) where t as f32 > x: i = t − 1 there.
+                let down = _mm_castps_si128(_mm_cmpgt_ps(_mm_cvtepi32_ps(t), v));
+                let i = _mm_add_epi32(t, down);
+                let f = _mm_sub_ps(v, _mm_cvtepi32_ps(i));
+                let ix = _mm_cvtsi128_si32(i);
+                let iy = _mm_cvtsi128_si32(_mm_shuffle_epi32::<0x55>(i));
+                let iz = _mm_cvtsi128_si32(_mm_shuffle_epi32::<0xAA>(i));
+                return ([ix, iy, iz], Vec4::from(f));
+            }
+        }
+    }
+    let (ix, dx) = floor_i(p.x);
+    let (iy, dy) = floor_i(p.y);
+    let (iz, dz) = floor_i(p.z);
+    ([ix, iy, iz], Vec4::new(dx, dy, dz, 0.0))
+}
+
+/// The quintic fade `6t⁵ − 15t⁴ + 10t³` in Horner form (the scalar
+/// reference of [`fade4`]).
+#[cfg(test)]
 #[inline(always)]
 fn fade(t: f32) -> f32 {
     t * t * t * (t * (t * 6.0 - 15.0) + 10.0)
+}
+
+/// [`fade`] on four lanes at once: each lane does the scalar expression's
+/// operations in the same order (IEEE single mul/sub/add per lane), so
+/// every lane is `fade` of it bit for bit.
+#[inline(always)]
+fn fade4(t: Vec4) -> Vec4 {
+    t * t * t * (t * (t * Vec4::splat(6.0) - Vec4::splat(15.0)) + Vec4::splat(10.0))
 }
 
 /// Improved Perlin noise with a seeded permutation table.
@@ -104,10 +169,8 @@ impl Perlin {
     /// same bits as the one-corner-at-a-time code (tested).
     #[inline]
     pub fn eval(&self, p: Vec3) -> f32 {
-        let (ix, dx) = floor_i(p.x);
-        let (iy, dy) = floor_i(p.y);
-        let (iz, dz) = floor_i(p.z);
-        self.blend(&self.cell_gradients(ix, iy, iz), dx, dy, dz)
+        let ([ix, iy, iz], d) = floor3(p);
+        self.blend(&self.cell_gradients(ix, iy, iz), d)
     }
 
     /// [`Perlin::eval`] with the lattice cell's gradients remembered in
@@ -117,14 +180,12 @@ impl Perlin {
     /// the cell alone.
     #[inline]
     pub fn eval_cached(&self, p: Vec3, cache: &mut CellCache) -> f32 {
-        let (ix, dx) = floor_i(p.x);
-        let (iy, dy) = floor_i(p.y);
-        let (iz, dz) = floor_i(p.z);
+        let ([ix, iy, iz], d) = floor3(p);
         if cache.cell != Some([ix, iy, iz]) {
             cache.grads = self.cell_gradients(ix, iy, iz);
             cache.cell = Some([ix, iy, iz]);
         }
-        self.blend(&cache.grads, dx, dy, dz)
+        self.blend(&cache.grads, d)
     }
 
     /// The corner gradients of lattice cell `(ix, iy, iz)`.
@@ -142,13 +203,13 @@ impl Perlin {
             perm[(hx1 ^ y0) as usize],
             perm[(hx1 ^ y1) as usize],
         ];
+        // The four corners' gradient rows (x, y, z, 0), transposed into the
+        // x, y and z lanes (data movement only: the same values as
+        // gathering GRAD_X/Y/Z lane by lane).
         let face = |z_hash: u8| -> [Vec4; 3] {
             let g = hxy.map(|h| (perm[(h ^ z_hash) as usize] & 15) as usize);
-            [
-                Vec4::new(GRAD_X[g[0]], GRAD_X[g[1]], GRAD_X[g[2]], GRAD_X[g[3]]),
-                Vec4::new(GRAD_Y[g[0]], GRAD_Y[g[1]], GRAD_Y[g[2]], GRAD_Y[g[3]]),
-                Vec4::new(GRAD_Z[g[0]], GRAD_Z[g[1]], GRAD_Z[g[2]], GRAD_Z[g[3]]),
-            ]
+            let t = Mat4::from_cols(GRAD4[g[0]], GRAD4[g[1]], GRAD4[g[2]], GRAD4[g[3]]).transpose();
+            [t.x_axis, t.y_axis, t.z_axis]
         };
         CellGradients {
             z0: face(z0),
@@ -157,15 +218,18 @@ impl Perlin {
     }
 
     /// The noise inside a cell from its gradients and the fractional
-    /// position `(dx, dy, dz)` ∈ [0, 1)³.
+    /// position `d = (dx, dy, dz, ·)` ∈ [0, 1)³.
     #[inline(always)]
-    fn blend(&self, g: &CellGradients, dx: f32, dy: f32, dz: f32) -> f32 {
-        let (ex, ey, ez) = (dx - 1.0, dy - 1.0, dz - 1.0);
+    fn blend(&self, g: &CellGradients, d: Vec4) -> f32 {
+        let e = d - Vec4::ONE;
+        let (dx, dy, dz) = (d.x, d.y, d.z);
+        let (ex, ey, ez) = (e.x, e.y, e.z);
         let x = Vec4::new(dx, dx, ex, ex);
         let y = Vec4::new(dy, ey, dy, ey);
         let dot = |f: &[Vec4; 3], z: f32| f[0] * x + f[1] * y + f[2] * Vec4::splat(z);
         let (a, b) = (dot(&g.z0, dz), dot(&g.z1, ez));
-        let (u, v, w) = (fade(dx), fade(dy), fade(dz));
+        let f = fade4(d);
+        let (u, v, w) = (f.x, f.y, f.z);
         let lz = b * Vec4::splat(w) + a * Vec4::splat(1.0 - w);
         let lerp = |a: f32, b: f32, t: f32| b * t + a * (1.0 - t);
         let r = lerp(lerp(lz.x, lz.y, v), lerp(lz.z, lz.w, v), u) * 1.154_700_5;
@@ -197,7 +261,7 @@ impl Perlin {
         octaves: u32,
         stop: impl FnMut(f32, f32) -> bool,
     ) -> Option<f32> {
-        self.fbm_core(p, octaves, stop, None)
+        self.fbm_core(p, octaves, fbm_norm(octaves), stop, None)
     }
 
     /// [`Perlin::fbm_until`] with one [`CellCache`] per octave (octaves
@@ -210,21 +274,24 @@ impl Perlin {
         stop: impl FnMut(f32, f32) -> bool,
         cache: &mut FbmCache,
     ) -> Option<f32> {
-        self.fbm_core(p, octaves, stop, Some(cache))
+        self.fbm_core(p, octaves, fbm_norm(octaves), stop, Some(cache))
     }
 
+    /// The fBm loop; `total` must be [`fbm_norm`]`(octaves)` (a caller that
+    /// evaluates many points with the same octaves computes it once).
     #[inline(always)]
-    fn fbm_core(
+    pub(crate) fn fbm_core(
         &self,
         p: Vec3,
         octaves: u32,
+        total: f32,
         mut stop: impl FnMut(f32, f32) -> bool,
         mut cache: Option<&mut FbmCache>,
     ) -> Option<f32> {
         let mut sum = 0.0f32;
         let mut norm = 0.0f32;
         let mut amp = 1.0f32;
-        let mut rest = fbm_norm(octaves);
+        let mut rest = total;
         let mut q = p;
         for k in 0..octaves {
             if stop(sum, rest) {
@@ -390,6 +457,56 @@ mod tests {
                 eval_reference(&n, p).to_bits(),
                 "at {p}"
             );
+        }
+    }
+
+    /// The SSE2 floor of three lanes against the scalar `floor_i`, bit for
+    /// bit, at random magnitudes and at the edges: ±0, integers, halves,
+    /// the smallest subnormal, ±2³¹ and its neighbours (where `cvttps2dq`
+    /// and `as` part ways), ±∞ and NaN (the scalar fallback).
+    #[test]
+    fn floor3_is_floor_i_bit_for_bit() {
+        let edges = [
+            0.0f32,
+            -0.0,
+            1.0,
+            -1.0,
+            0.5,
+            -0.5,
+            f32::from_bits(1),
+            -f32::from_bits(1),
+            2147483648.0,
+            -2147483648.0,
+            2147483520.0,
+            -2147483520.0,
+            2147483904.0,
+            -2147483904.0,
+            16777217.0,
+            -8388607.5,
+            1e30,
+            -1e30,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+        ];
+        let mut rng = Rng::new(29);
+        let check = |p: Vec3| {
+            let ([ix, iy, iz], f) = floor3(p);
+            for (k, (i, fr)) in [(ix, f.x), (iy, f.y), (iz, f.z)].into_iter().enumerate() {
+                let (ri, rf) = floor_i(p[k]);
+                assert_eq!((i, fr.to_bits()), (ri, rf.to_bits()), "axis {k} of {p}");
+            }
+            assert_eq!(f.w.to_bits(), 0);
+        };
+        for &a in &edges {
+            for &b in &edges {
+                check(Vec3::new(a, b, 0.25));
+                check(Vec3::new(-3.5, a, b));
+            }
+        }
+        for k in 0..100_000 {
+            let scale = [1.0, 300.0, 1e5, 3e9][k % 4];
+            check(Vec3::new(rng.f32() - 0.5, rng.f32() - 0.5, rng.f32() - 0.5) * scale);
         }
     }
 
