@@ -589,9 +589,26 @@ impl Film {
                 t
             })
             .collect();
-        for t in &tiles {
-            self.write_tile(t);
+        // Write-back in parallel over the channel planes (every tile's rows
+        // of one plane by one worker): the planes are disjoint and each
+        // sample is written once, so the film is that of serial `write_tile`s.
+        let mut planes: Vec<(usize, usize, usize, &mut [f32])> = Vec::new();
+        for (li, dst) in self.layers.iter_mut().enumerate() {
+            let (w, n) = (dst.width, dst.width * dst.height);
+            for (c, dp) in dst.data.chunks_mut(n.max(1)).enumerate() {
+                planes.push((li, c, w, dp));
+            }
         }
+        planes.into_par_iter().for_each(|(li, c, w, dp)| {
+            for t in &tiles {
+                let r = t.rect;
+                let sp = t.layers[li].plane(c);
+                for ty in 0..r.height {
+                    let d0 = (r.y0 + ty) * w + r.x0;
+                    dp[d0..d0 + r.width].copy_from_slice(&sp[ty * r.width..(ty + 1) * r.width]);
+                }
+            }
+        });
     }
 }
 
