@@ -507,7 +507,7 @@ fn precompute_grid_files_malformed_and_absurd() {
         (
             "axis too long",
             base.replace("n_d = 2", "n_d = 100000"),
-            &["n_d"],
+            &["grid.n_d", "100000", "fix:"],
         ),
         (
             "missing field",
@@ -517,12 +517,12 @@ fn precompute_grid_files_malformed_and_absurd() {
         (
             "nan range",
             base.replace("t_min = 0.5", "t_min = nan"),
-            &["t_min"],
+            &["grid.t_min", "fix:"],
         ),
         (
             "inf range",
             base.replace("t_max = 8.0", "t_max = inf"),
-            &["t_max"],
+            &["t_min/t_max", "fix:"],
         ),
         (
             "bad phase",

@@ -158,14 +158,18 @@ impl Grid {
                 "see docs/transport.md for the Grid fields",
             )
         })?;
-        g.validate()
-            .map_err(|e| Error::input(path, "grid", e.to_string(), ""))?;
+        g.validate().map_err(|e| match e {
+            Error::Argument { name, message, fix } => {
+                Error::input(path, format!("grid.{name}"), message, fix)
+            }
+            other => other,
+        })?;
         Ok(g)
     }
 
     /// Checks the ranges.
     pub fn validate(&self) -> Result<()> {
-        let bad = |f: &str, m: String| Err(Error::arg(f.to_string(), m, ""));
+        let bad = |f: &str, m: String, fix: &str| Err(Error::arg(f.to_string(), m, fix));
         for (f, n) in [
             ("n_phi_v", self.n_phi_v),
             ("n_psi", self.n_psi),
@@ -174,7 +178,11 @@ impl Grid {
             ("n_t", self.n_t),
         ] {
             if !(2..=512).contains(&n) {
-                return bad(f, format!("must be in [2, 512], got {n}"));
+                return bad(
+                    f,
+                    format!("must be in [2, 512], got {n}"),
+                    "give every axis 2 to 512 samples (the `default` preset has 5 to 13)",
+                );
             }
         }
         // Each entry holds 8 groups × 4 values (f32) + their f16 errors: cap
@@ -198,13 +206,25 @@ impl Grid {
                     "need 0 < t_min < t_max ≤ 10⁴, got {} / {}",
                     self.t_min, self.t_max
                 ),
+                "give optical thicknesses with 0 < t_min < t_max ≤ 10000 (the `default` preset: 0.5 and 128)",
             );
         }
         if self.max_paths < 2 || self.min_paths < 1 {
-            return bad("max_paths", "need max_paths ≥ 2 and min_paths ≥ 1".into());
+            return bad(
+                "max_paths",
+                format!(
+                    "need max_paths ≥ 2 and min_paths ≥ 1, got {} and {}",
+                    self.max_paths, self.min_paths
+                ),
+                "raise max_paths to at least 2 and min_paths to at least 1",
+            );
         }
         if self.target_rel_ci.is_nan() || self.target_rel_ci <= 0.0 {
-            return bad("target_rel_ci", "must be > 0".into());
+            return bad(
+                "target_rel_ci",
+                format!("must be > 0, got {}", self.target_rel_ci),
+                "give a relative 95 % interval target such as 0.05",
+            );
         }
         Ok(())
     }
