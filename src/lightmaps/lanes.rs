@@ -75,12 +75,8 @@ unsafe fn floor_to_int_in_range(x: f32) -> i32 {
 /// branch and the `r = ∞` early return as selects.
 #[inline(always)]
 pub fn log2_ge1_lanes(r: &Lanes) -> Lanes {
-    const SQRT2: f32 = std::f32::consts::SQRT_2;
-    const L1: f32 = 2.885_39;
-    const L3: f32 = 0.961_796_7;
-    const L5: f32 = 0.577_078_04;
-    const L7: f32 = 0.412_198_57;
-    const L9: f32 = 0.320_598_9;
+    // The scalar function's constants, so the two cannot drift apart.
+    use super::sampler::{L1, L3, L5, L7, L9, SQRT2};
     let mut out = [0.0f32; LANES];
     for l in 0..LANES {
         let bits = r[l].to_bits();

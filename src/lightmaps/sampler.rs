@@ -146,14 +146,14 @@ pub fn floor_to_int(x: f32) -> i32 {
 }
 
 /// `√2` in f32 (`0x3FB504F3`), the mantissa split point of [`log2_ge1`].
-const SQRT2: f32 = std::f32::consts::SQRT_2;
+pub(crate) const SQRT2: f32 = std::f32::consts::SQRT_2;
 /// `2/(ln 2 · (2k+1))` rounded to f32 (shortest round-trip decimals), the
 /// series coefficients of [`log2_ge1`].
-const L1: f32 = 2.885_39;
-const L3: f32 = 0.961_796_7;
-const L5: f32 = 0.577_078_04;
-const L7: f32 = 0.412_198_57;
-const L9: f32 = 0.320_598_9;
+pub(crate) const L1: f32 = 2.885_39;
+pub(crate) const L3: f32 = 0.961_796_7;
+pub(crate) const L5: f32 = 0.577_078_04;
+pub(crate) const L7: f32 = 0.412_198_57;
+pub(crate) const L9: f32 = 0.320_598_9;
 
 /// `log2(r)` for `r ≥ 1` (and `+∞`), with add/multiply/divide only, so a
 /// shader can reproduce it exactly (the platform `log2` differs between
