@@ -1,6 +1,7 @@
 //! Single-sphere Mie against published values: Wiscombe's MIEV0 test cases
-//! (NCAR/TN-140, 1979) and Bohren & Huffman's BHMIE example, as collected in
-//! `reference-values.md` §1 (from the miepython test file).
+//! (NCAR/TN-140, 1979) and Bohren & Huffman's BHMIE example (1983), as the
+//! miepython test suite lists them; values and citations in
+//! `docs/references.md` §1.
 
 use cloudref::optics::mie::{mie_coefficients, sphere};
 use cloudref::optics::Complex;
@@ -67,7 +68,7 @@ fn cases() -> Vec<Case> {
     let h = (10.0, -10.0);
     vec![
         case(
-            "MIEV0 #2",
+            "MIEV0 case 2",
             pc,
             0.101,
             Some("0.000348"),
@@ -75,7 +76,7 @@ fn cases() -> Vec<Case> {
             Some("-0.397262"),
         ),
         case(
-            "MIEV0 #3",
+            "MIEV0 case 3",
             pc,
             100.0,
             None,
@@ -83,7 +84,7 @@ fn cases() -> Vec<Case> {
             Some("0.500926"),
         ),
         case(
-            "MIEV0 #4",
+            "MIEV0 case 4",
             pc,
             10000.0,
             None,
@@ -93,7 +94,7 @@ fn cases() -> Vec<Case> {
         Case {
             s1_back: Some(("1.81756e-8", "-1.64810e-4")),
             ..case(
-                "MIEV0 #5",
+                "MIEV0 case 5",
                 (0.75, 0.0),
                 0.099,
                 Some("7e-6"),
@@ -104,7 +105,7 @@ fn cases() -> Vec<Case> {
         Case {
             s1_back: Some(("2.04875e-8", "-1.74965e-4")),
             ..case(
-                "MIEV0 #6",
+                "MIEV0 case 6",
                 (0.75, 0.0),
                 0.101,
                 None,
@@ -115,7 +116,7 @@ fn cases() -> Vec<Case> {
         Case {
             s1_back: Some(("-1.07857", "-3.60881e-2")),
             ..case(
-                "MIEV0 #7",
+                "MIEV0 case 7",
                 (0.75, 0.0),
                 10.0,
                 None,
@@ -126,7 +127,7 @@ fn cases() -> Vec<Case> {
         Case {
             s1_back: Some(("17.0578", "484.251")),
             ..case(
-                "MIEV0 #8",
+                "MIEV0 case 8",
                 (0.75, 0.0),
                 1000.0,
                 None,
@@ -134,9 +135,16 @@ fn cases() -> Vec<Case> {
                 Some("0.844944"),
             )
         },
-        case("MIEV0 #9", w, 1.0, None, Some("0.093923"), Some("0.184517")),
         case(
-            "MIEV0 #10",
+            "MIEV0 case 9",
+            w,
+            1.0,
+            None,
+            Some("0.093923"),
+            Some("0.184517"),
+        ),
+        case(
+            "MIEV0 case 10",
             w,
             100.0,
             None,
@@ -144,7 +152,7 @@ fn cases() -> Vec<Case> {
             Some("0.868959"),
         ),
         case(
-            "MIEV0 #11",
+            "MIEV0 case 11",
             w,
             10000.0,
             None,
@@ -152,7 +160,7 @@ fn cases() -> Vec<Case> {
             Some("0.907840"),
         ),
         case(
-            "MIEV0 #12",
+            "MIEV0 case 12",
             a,
             0.055,
             Some("0.101491"),
@@ -160,7 +168,7 @@ fn cases() -> Vec<Case> {
             Some("0.000491"),
         ),
         case(
-            "MIEV0 #13",
+            "MIEV0 case 13",
             a,
             0.056,
             Some("0.1033467"),
@@ -168,7 +176,7 @@ fn cases() -> Vec<Case> {
             Some("0.000509"),
         ),
         case(
-            "MIEV0 #14",
+            "MIEV0 case 14",
             a,
             1.0,
             Some("2.336321"),
@@ -176,7 +184,7 @@ fn cases() -> Vec<Case> {
             Some("0.192136"),
         ),
         case(
-            "MIEV0 #15",
+            "MIEV0 case 15",
             a,
             100.0,
             Some("2.097502"),
@@ -184,7 +192,7 @@ fn cases() -> Vec<Case> {
             Some("0.850252"),
         ),
         case(
-            "MIEV0 #16",
+            "MIEV0 case 16",
             a,
             10000.0,
             Some("2.004368"),
@@ -192,7 +200,7 @@ fn cases() -> Vec<Case> {
             Some("0.846309"),
         ),
         case(
-            "MIEV0 #17",
+            "MIEV0 case 17",
             h,
             1.0,
             None,
@@ -200,7 +208,7 @@ fn cases() -> Vec<Case> {
             Some("-0.110664"),
         ),
         case(
-            "MIEV0 #18",
+            "MIEV0 case 18",
             h,
             100.0,
             None,
@@ -208,7 +216,7 @@ fn cases() -> Vec<Case> {
             Some("0.556215"),
         ),
         case(
-            "MIEV0 #19",
+            "MIEV0 case 19",
             h,
             10000.0,
             None,

@@ -67,7 +67,7 @@ fn every_table_is_normalised() {
 #[test]
 fn garcia_siewert_cloud_c1_legendre_moments() {
     // (2l+1)χ_l of Deirmendjian's cloud C.1, λ = 0.7 µm, m = 1.33: Garcia & Siewert (1985),
-    // as hard-coded in DISORT's disotest.f (GETMOM) — reference-values.md §2.
+    // as hard-coded in DISORT's disotest.f (GETMOM) — docs/references.md §2.
     let published = [
         2.544, 3.883, 4.568, 5.235, 5.887, 6.457, 7.177, 7.859, 8.494, 9.286, 9.856, 10.615,
         11.229, 11.851, 12.503, 13.058, 13.626, 14.209, 14.660, 15.231,

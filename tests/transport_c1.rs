@@ -1,7 +1,7 @@
 //! Garcia & Siewert cloud C.1 (DISORT test 5A): τ = 64, μ0 = 1, conservative,
 //! the full Mie phase function of the optics module (its Legendre moments
-//! match the DISORT list; `tests/optics_poly.rs`). Reference values from
-//! `/work/shared/reference-values.md` §3. Agreement within 3 se and ≤ 1 %.
+//! match the DISORT list; `tests/optics_poly.rs`). Reference values and
+//! citations: `docs/references.md` §3. Agreement within 3 se and ≤ 1 %.
 
 use cloudref::optics::cloud_c1_phase_0p7um;
 use cloudref::transport::medium::FastTabulated;

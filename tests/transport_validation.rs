@@ -1,6 +1,6 @@
 //! Slab transport against published benchmark values
-//! (`/work/shared/reference-values.md` §3–4: the DISORT test suite answers,
-//! citing van de Hulst 1980 and Garcia & Siewert 1985; Chandrasekhar's H).
+//! (`docs/references.md` §3–4: the DISORT test suite answers, citing van de
+//! Hulst 1980 and Garcia & Siewert 1985; Chandrasekhar's H).
 //!
 //! Each check asserts agreement within 3 Monte-Carlo standard errors; sample
 //! counts are chosen so that 3 se ≤ 1 % of the value (the printed `3se/ref`

@@ -2,8 +2,7 @@
 //!
 //! Source: G. M. Hale and M. R. Querry, "Optical constants of water in the
 //! 200-nm to 200-µm wavelength region", Applied Optics 12(3), 555–563 (1973),
-//! Table I, the entries from 0.445 to 0.700 µm (as listed in
-//! `reference-values.md` §5).
+//! Table I, the entries from 0.445 to 0.700 µm (`docs/references.md` §5).
 //!
 //! Returned in cloudref's convention m = n − ik. Between table wavelengths n
 //! is interpolated linearly in λ and k log-linearly in λ (k varies by
