@@ -195,7 +195,13 @@ pub struct ExportSources<'a> {
 /// `"<path> fnv1a64=<hex>"` of a file's bytes (the checksum the manifest records).
 pub fn describe_file(path: &Path) -> Result<String> {
     let b = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    Ok(format!("{} fnv1a64={:016x}", path.display(), fnv1a64(&b)))
+    Ok(describe_bytes(path, &b))
+}
+
+/// `"<name> fnv1a64=<hex>"` of bytes already read (e.g. embedded data, named
+/// `<embedded data/transport-fit.ctf>`).
+pub fn describe_bytes(name: &Path, b: &[u8]) -> String {
+    format!("{} fnv1a64={:016x}", name.display(), fnv1a64(b))
 }
 
 /// One image layer to write: name, channel names, one plane per channel.

@@ -2,7 +2,7 @@
 //! collector-area method of Bouthors, Neyret, Max, Bruneton and Crassin
 //! (AFIG 2007 / I3D 2008).
 //!
-//! Data flows one way (see `docs/` and `../shared/GUIDE.md`):
+//! Data flows one way (see `docs/`):
 //!
 //! ```text
 //! optics ─┐
@@ -13,6 +13,7 @@
 //! The library is the product; the `cloudref` binary is a thin front over it.
 
 pub mod atomic;
+pub mod data;
 pub mod error;
 pub mod export;
 pub mod film;

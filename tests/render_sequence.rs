@@ -1,4 +1,4 @@
-//! Animations (issue 7): `--frames A..B` numbering, `--shard i/N` partition
+//! Animations: `--frames A..B` numbering, `--shard i/N` partition
 //! (every frame exactly once), a frame of a sequence equals the same frame
 //! rendered alone (bits), the shipped phase texture is exactly what the
 //! optics compute, and the CLI writes the numbered files.
@@ -131,8 +131,8 @@ fn shipped_phase_texture_is_exactly_the_computed_one() {
     let d = scene.cloud.droplets();
     let (lut, src) = phase_cache::phase_lut(&d, None).unwrap();
     assert!(
-        matches!(src, PhaseSource::File(_)),
-        "default droplets use the shipped file"
+        matches!(src, PhaseSource::Embedded(_)),
+        "default droplets use the embedded shipped texture"
     );
     let fresh = phase_cache::compute(&d).unwrap();
     assert_eq!(lut.texels.len(), fresh.texels.len());

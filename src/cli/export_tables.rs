@@ -3,8 +3,8 @@
 //! with `--raw`, the raw 5D tables) as f32 EXR images plus `manifest.json`.
 
 use clap::Args as ClapArgs;
-use cloudref::export::{describe_file, export_tables, ExportSources};
-use cloudref::render::{resolve_data, resolve_table, Assets, DEFAULT_FIT};
+use cloudref::export::{describe_bytes, export_tables, ExportSources};
+use cloudref::render::{resolve_data, resolve_table, Assets};
 use cloudref::scene::{Scene, Transport};
 use cloudref::transport::{FitModel, TransportTable};
 use cloudref::{Error, Result};
@@ -42,9 +42,10 @@ pub fn run(a: Args) -> Result<i32> {
             "give -o DIR (e.g. -o export)",
         ));
     };
-    let fit_path = resolve_data(a.fit.as_deref(), DEFAULT_FIT);
-    let fit = FitModel::load(&fit_path)?;
-    let table_path = resolve_table(a.table.as_deref());
+    let fit_src = resolve_data(a.fit.as_deref(), &cloudref::data::TRANSPORT_FIT);
+    let fit_bytes = fit_src.bytes()?;
+    let fit = FitModel::from_bytes(&fit_bytes, &fit_src.label())?;
+    let table_src = resolve_table(a.table.as_deref());
     let mut scene = match &a.scene {
         Some(p) => Scene::load(p)?,
         None => Scene::default(),
@@ -55,22 +56,22 @@ pub fn run(a: Args) -> Result<i32> {
     };
     // the phase texture exactly as the renderer builds it (Assets::prepare)
     scene.render.transport = Transport::Fit;
-    let assets = Assets::prepare(&scene, Some(&fit_path))?;
-    let table = if a.raw {
-        Some(TransportTable::load(&table_path)?)
+    let assets = Assets::prepare(&scene, a.fit.as_deref())?;
+    let (table, raw_source) = if a.raw {
+        let b = table_src.bytes()?;
+        let label = table_src.label();
+        (
+            Some(TransportTable::from_bytes_complete(&b, &label)?),
+            describe_bytes(&label, &b),
+        )
     } else {
-        None
-    };
-    let raw_source = if a.raw {
-        describe_file(&table_path)?
-    } else {
-        String::new()
+        (None, String::new())
     };
     let m = export_tables(
         &out,
         &ExportSources {
             fit: &fit,
-            fit_source: describe_file(&fit_path)?,
+            fit_source: describe_bytes(&fit_src.label(), &fit_bytes),
             phase: &assets.phase,
             phase_source,
             raw: table.as_ref().map(|t| (t, raw_source)),

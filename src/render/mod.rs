@@ -18,6 +18,7 @@ use std::sync::Arc;
 
 use glam::Vec3;
 
+use crate::data::{self, DataSource, Shipped};
 use crate::film::{Film, DEFAULT_LAYER};
 use crate::geometry::CloudGeometry;
 use crate::lightmaps::{LightMapSettings, LightMaps};
@@ -29,7 +30,8 @@ use crate::transport::{CanonicalModel, FitModel, TransportTable, ORDER_GROUPS};
 use crate::{Error, Result};
 use kernel::{CameraRig, Kernel, KernelParams, Light, PixelOut, MS_GROUPS};
 
-/// The shipped transport table, relative to the repository root.
+/// The shipped transport table, relative to the repository root (embedded:
+/// [`crate::data::TRANSPORT_TABLE`]).
 pub const DEFAULT_TABLE: &str = "data/transport.ctt";
 
 /// The shared, scene-independent (per droplet distribution) resources of a
@@ -43,26 +45,33 @@ pub struct Assets {
     pub phase: Arc<RgbPhaseLut>,
 }
 
-/// Finds the transport table: `path` if given, else `data/transport.ctt` in
-/// the working directory, else in the crate's source tree.
-pub fn resolve_table(path: Option<&Path>) -> PathBuf {
-    resolve_data(path, DEFAULT_TABLE)
+/// Finds the transport table: `path` if given, else `transport.ctt` in the
+/// `CLOUDREF_DATA` directory, else the table built into the binary
+/// ([`crate::data`]; the working directory is not searched).
+pub fn resolve_table(path: Option<&Path>) -> DataSource {
+    resolve_data(path, &data::TRANSPORT_TABLE)
 }
 
-/// The shipped compact fit (`transport = "fit"`), relative to the repository root.
+/// The shipped compact fit (`transport = "fit"`), relative to the repository
+/// root (embedded: [`crate::data::TRANSPORT_FIT`]).
 pub const DEFAULT_FIT: &str = "data/transport-fit.ctf";
 
-/// Finds a shipped data file: `path` if given, else `default` relative to the
-/// working directory, else relative to the crate's source tree.
-pub fn resolve_data(path: Option<&Path>, default: &str) -> PathBuf {
-    if let Some(p) = path {
-        return p.to_path_buf();
-    }
-    let local = PathBuf::from(default);
-    if local.exists() {
-        return local;
-    }
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(default)
+/// Finds a shipped data file: `path` if given, else the file of that name in
+/// the `CLOUDREF_DATA` directory, else the copy built into the binary.
+pub fn resolve_data(path: Option<&Path>, shipped: &'static Shipped) -> DataSource {
+    DataSource::resolve(path, shipped)
+}
+
+/// Loads the complete transport table found by [`resolve_table`].
+pub fn load_table(path: Option<&Path>) -> Result<TransportTable> {
+    let src = resolve_table(path);
+    TransportTable::from_bytes_complete(&src.bytes()?, &src.label())
+}
+
+/// Loads the compact fit found by [`resolve_data`] (default `data/transport-fit.ctf`).
+pub fn load_fit(path: Option<&Path>) -> Result<FitModel> {
+    let src = resolve_data(path, &data::TRANSPORT_FIT);
+    FitModel::from_bytes(&src.bytes()?, &src.label())
 }
 
 impl Assets {
@@ -72,9 +81,9 @@ impl Assets {
     /// (bit-identical to computing it, [`phase_cache`]), else computed.
     pub fn prepare(scene: &Scene, table: Option<&Path>) -> Result<Assets> {
         let model: Arc<dyn CanonicalModel> = match scene.render.transport {
-            Transport::Table => Arc::new(TransportTable::load(&resolve_table(table))?),
+            Transport::Table => Arc::new(load_table(table)?),
             // `table` names the model file whichever model the scene asks for.
-            Transport::Fit => Arc::new(FitModel::load(&resolve_data(table, DEFAULT_FIT))?),
+            Transport::Fit => Arc::new(load_fit(table)?),
         };
         let phase = match &scene.cloud.optics_table {
             Some(p) => {

@@ -1,6 +1,6 @@
 //! The shipped RGB phase texture of the default droplets, so a render does
-//! not recompute three polydisperse Mie phase functions (≈ 3 s of CPU on the
-//! 2-core dev VM) on every run.
+//! not recompute three polydisperse Mie phase functions (a few seconds of
+//! CPU) on every run.
 //!
 //! `data/phase-rgb-default.lut` holds the exact f32 texels of
 //! `RgbPhaseLut::from_optics(&droplets.rgb_optics()?, true, LUT_SIZE)`
@@ -28,13 +28,15 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::data::DataSource;
 use crate::optics::lut::{RgbPhaseLut, LUT_SIZE};
 use crate::optics::poly::DEFAULT_RGB_NM;
 use crate::scene::Droplets;
 use crate::transport::table::fnv1a64;
 use crate::{Error, Result};
 
-/// The shipped texture, relative to the repository root.
+/// The shipped texture, relative to the repository root (embedded:
+/// [`crate::data::PHASE_LUT`]).
 pub const DEFAULT_PHASE_LUT: &str = "data/phase-rgb-default.lut";
 
 /// File magic.
@@ -95,8 +97,10 @@ impl LutHeader {
 /// Where a render's phase texture came from.
 #[derive(Clone, Debug, PartialEq)]
 pub enum PhaseSource {
-    /// Read from this shipped/cached file (its header matched).
+    /// Read from this file (its header matched).
     File(PathBuf),
+    /// The copy built into the binary ([`crate::data::PHASE_LUT`]; its header matched).
+    Embedded(&'static str),
     /// Computed from the droplets (no file, or its header did not match).
     Computed,
 }
@@ -189,16 +193,20 @@ pub fn write(path: &Path, droplets: &Droplets) -> Result<RgbPhaseLut> {
 }
 
 /// The RGB phase texture of `droplets`: read from `file` (default: the
-/// shipped [`DEFAULT_PHASE_LUT`], found like the transport table) when its
-/// header matches exactly, else computed. A file that exists but is corrupt
-/// is an error naming it; a missing file or a different header is not.
+/// shipped [`DEFAULT_PHASE_LUT`], found like the transport table:
+/// `CLOUDREF_DATA`, else the copy built into the binary) when its header
+/// matches exactly, else computed. A file that exists but is corrupt is an
+/// error naming it; a missing file or a different header is not.
 pub fn phase_lut(droplets: &Droplets, file: Option<&Path>) -> Result<(RgbPhaseLut, PhaseSource)> {
-    let path = super::resolve_data(file, DEFAULT_PHASE_LUT);
-    if path.exists() {
-        let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
-        let (header, lut) = from_bytes(&bytes, &path)?;
+    let src = DataSource::resolve(file, &crate::data::PHASE_LUT);
+    if src.exists() {
+        let (header, lut) = from_bytes(&src.bytes()?, &src.label())?;
         if header.matches(&LutHeader::for_droplets(droplets)) {
-            return Ok((lut, PhaseSource::File(path)));
+            let source = match src {
+                DataSource::File { path, .. } => PhaseSource::File(path),
+                DataSource::Embedded(name) => PhaseSource::Embedded(name),
+            };
+            return Ok((lut, source));
         }
     }
     Ok((compute(droplets)?, PhaseSource::Computed))

@@ -621,7 +621,14 @@ impl TransportTable {
 
     /// Loads a complete table (the renderer's entry point).
     pub fn load(path: &Path) -> Result<Self> {
-        let t = Self::load_any(path)?;
+        let b = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        Self::from_bytes_complete(&b, path)
+    }
+
+    /// Parses a complete table (e.g. the one built into the binary);
+    /// `path` names the source in errors.
+    pub fn from_bytes_complete(b: &[u8], path: &Path) -> Result<Self> {
+        let t = Self::from_bytes(b, path)?;
         if !t.is_complete() {
             let missing = t.cells.iter().filter(|c| !c.done).count();
             return Err(Error::input(

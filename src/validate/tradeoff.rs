@@ -50,11 +50,9 @@ use crate::geometry::CloudGeometry;
 use crate::plot::{palette, write_png, Axis, Plot, Series, Style};
 use crate::progress::Progress;
 use crate::reference::{render_reference_with, Media, ReferenceSettings, Stop};
-use crate::render::{
-    ms_group_names, render_cloud, resolve_data, resolve_table, Assets, RenderSettings, DEFAULT_FIT,
-};
+use crate::render::{load_fit, load_table, ms_group_names, render_cloud, Assets, RenderSettings};
 use crate::scene::{Scene, Transport};
-use crate::transport::{CanonicalModel, FitModel, TransportTable};
+use crate::transport::CanonicalModel;
 use crate::validate::compare::{compare, CompareInputs, CompareOptions, FlipMode};
 use crate::validate::groups::{group_bias, GroupReport};
 use crate::{Error, Result};
@@ -498,13 +496,8 @@ pub fn tradeoff(
     let assets = Assets::prepare(&base, settings.table.as_deref())?;
     let other_model: Option<Arc<dyn CanonicalModel>> = if settings.transport {
         Some(match base.render.transport {
-            Transport::Table => Arc::new(FitModel::load(&resolve_data(
-                settings.fit.as_deref(),
-                DEFAULT_FIT,
-            ))?),
-            Transport::Fit => Arc::new(TransportTable::load(&resolve_table(
-                settings.table.as_deref(),
-            ))?),
+            Transport::Table => Arc::new(load_fit(settings.fit.as_deref())?),
+            Transport::Fit => Arc::new(load_table(settings.table.as_deref())?),
         })
     } else {
         None
