@@ -1,4 +1,4 @@
-//! `cloudref converge` (issue 8): on a tiny cumulus frame, the histograms
+//! `cloudref converge`: on a tiny cumulus frame, the histograms
 //! count every MS pixel once, their cap part is the render's `iters` AOV,
 //! the converged share and mean lookups equal `RenderStats` exactly, the
 //! raised cap only extends searches stopped by the cap, and every traced

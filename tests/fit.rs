@@ -214,7 +214,7 @@ fn as_version_1(b: &[u8]) -> Vec<u8> {
     o
 }
 
-/// Version-1 files (session 2's format) are still read, as the paper's
+/// Version-1 files (the first fit format) are still read, as the paper's
 /// parameter-interpolation rule; a version-1 header cannot claim another rule.
 #[test]
 fn reads_version_1_files() {

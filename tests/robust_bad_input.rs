@@ -1,11 +1,11 @@
-//! Bad input through the `cloudref` binary, one test per class of input
-//! (issue 9): scene TOML, OBJ meshes, transport tables (.ctt), fit files
+//! Bad input through the `cloudref` binary, one test per class of input:
+//! scene TOML, OBJ meshes, transport tables (.ctt), fit files
 //! (.ctf), optics tables (.cot), precompute grids, images given to `compare`,
 //! and the flags of every subcommand.
 //!
 //! Every case must: exit with code 2; print one `error:` line naming the
 //! file or flag (and, for file content, the field); never panic; and leave no
-//! output file (nor a hidden temporary) behind. The helper [`fails`] checks
+//! output file (nor a hidden temporary) behind. The function [`fails`] checks
 //! all of that; each case adds the words its message must contain.
 
 use cloudref::film::{write_exr, write_png_srgb8, Film};

@@ -1,4 +1,4 @@
-//! Determinism and durability through the binary (issue 9): `render`,
+//! Determinism and durability through the binary: `render`,
 //! `reference` (fixed spp) and `precompute` write byte-identical files for
 //! 1, 2 and 4 threads (the library tests compare 1 and 2 threads in memory;
 //! these add 4 threads and the file writers), and a precompute killed with

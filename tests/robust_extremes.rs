@@ -1,4 +1,4 @@
-//! Numerical extremes (issue 9): every stage stays finite, non-negative and
+//! Numerical extremes: every stage stays finite, non-negative and
 //! within physical bounds at the edges of its domain — Mie at tiny and huge
 //! x, phase lookups at θ = 0 and π exactly, transport lookups at μ → 0, ±1,
 //! d = 0, d = t, t beyond the table (clamped), NaN inputs; light-map queries
@@ -383,7 +383,7 @@ fn huge_optical_depths_attenuate_to_exactly_zero_not_nan() {
     }
 }
 
-/// Regression (session 2): `segment_inscatter` used to compute
+/// Regression: `segment_inscatter` once computed
 /// `e^{−E0} · (−expm1(−ΔE))/ΔE`, which is `0 · ∞ = NaN` (or ∞) when the
 /// attenuation exponent falls by more than ~88 along a segment (E0 = 1e30,
 /// E1 = 0; or E0 = 120, E1 = 0 in a 3 km cumulus seen from its dark side),

@@ -1,4 +1,4 @@
-//! `cloudref tradeoff` (issue 8) on a tiny sphere (16×12) against a
+//! `cloudref tradeoff` on a tiny sphere (16×12) against a
 //! 64-spp truncated-Mie reference: one row per configuration, repeated
 //! configurations share one measurement, the Monte-Carlo rows' error falls
 //! with spp as the variance predicts, single scattering alone misses most of

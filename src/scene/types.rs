@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-/// serde helpers: glam vectors as TOML arrays `[x, y, z]`.
+/// serde adapters: glam vectors as TOML arrays `[x, y, z]`.
 mod v3 {
     use glam::Vec3;
     use serde::{Deserialize, Deserializer, Serializer};

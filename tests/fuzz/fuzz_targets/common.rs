@@ -1,5 +1,5 @@
-#![allow(dead_code)] // each target uses only some helpers
-//! Helpers shared by the fuzz targets.
+#![allow(dead_code)] // each target uses only some of these functions
+//! Functions shared by the fuzz targets.
 
 use std::path::PathBuf;
 
