@@ -565,7 +565,7 @@ impl CandidateList {
     /// triangle past the plain scan's stop is farther than its result by
     /// the triangle inequality `d(p, t) ≥ e_t − r`, so the result is the
     /// plain scan's bits wherever that f32 lower bound holds (every texel
-    /// of the shipped scenes: `tests/frame_build.rs` digests them).
+    /// of the shipped scenes: `cmp` of their rendered EXRs checks it).
     #[inline]
     fn scan(
         &self,
