@@ -1,5 +1,5 @@
-//! Optics benchmarks: the default RGB polydisperse table (the speed
-//! target: under 60 s on 2 cores), one Mie series, and the per-event costs the
+//! Optics benchmarks: the default RGB polydisperse table (target: under 60 s
+//! on 2 cores), one Mie series, and the per-event costs the
 //! Monte-Carlo and the renderer pay (table sampling, f32 RGB lookup).
 //!
 //! Run: `cargo bench --bench optics` (see docs/performance.md).
