@@ -39,25 +39,14 @@
 //! total variance fall back to the tolerance test (exact by default).
 
 use super::stats::{sidak_level, two_sided_p, ulp_distance, z_critical};
+// FLIP's types live with FLIP (compare depends on flip, never the reverse);
+// they are re-exported here, where they were first defined.
+pub use super::flip::{FlipMode, FlipReport};
 use crate::film::{display_layer_name, Layer};
 use crate::{Error, Result};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::path::PathBuf;
-
-/// Which FLIP variant to report (Andersson et al. 2020; 2021 for HDR).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum FlipMode {
-    /// No FLIP line.
-    Off,
-    /// LDR-FLIP: inputs are sRGB-encoded values in [0, 1] (PNG codes).
-    Ldr,
-    /// HDR-FLIP: inputs are linear; tone-mapped (ACES) over an exposure
-    /// range derived from B, the maximum over exposures reported.
-    #[default]
-    Hdr,
-}
 
 /// Options of [`compare`]. `Default` gives an exact comparison with the
 /// Mitsuba z-test settings (α = 0.01, Šidák, 99.75 %) and HDR-FLIP.
@@ -331,27 +320,6 @@ pub struct ZTestReport {
     pub min_pass_fraction: f64,
     /// `pass_fraction ≥ min_pass_fraction`.
     pub pass: bool,
-}
-
-/// The FLIP report line.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct FlipReport {
-    /// LDR or HDR.
-    pub mode: FlipMode,
-    /// Pixels per degree.
-    pub ppd: f64,
-    /// Mean FLIP error over included pixels (0 = identical, 1 = maximal).
-    pub mean: f64,
-    /// Median (nearest rank).
-    pub p50: f64,
-    /// 95th percentile.
-    pub p95: f64,
-    /// 99th percentile.
-    pub p99: f64,
-    /// Largest.
-    pub max: f64,
-    /// HDR: (start, stop) exposures in stops, and their count.
-    pub exposures: Option<(f64, f64, usize)>,
 }
 
 /// Everything [`compare`] found. Serialises to the `--json` output.
@@ -832,7 +800,7 @@ pub fn compare(inputs: &CompareInputs, opts: &CompareOptions) -> Result<Comparis
     if n_incl == 0 {
         notes.push("the mask excludes every pixel: nothing was compared".to_string());
     }
-    let (flip, flip_map) = match super::flip::flip(a, b, &included, opts) {
+    let (flip, flip_map) = match super::flip::flip(a, b, &included, opts.flip, opts.flip_ppd) {
         Ok(Some((r, m))) => (Some(r), Some(m)),
         Ok(None) => (None, None),
         Err(note) => {

@@ -15,9 +15,44 @@
 //! image (its filters see neighbours), then pooled over the included
 //! pixels. FLIP is a report line: it never decides pass or fail.
 
-use super::compare::{CompareOptions, FlipMode, FlipReport};
 use super::stats::percentile_sorted;
 use crate::film::Layer;
+use serde::Serialize;
+
+/// Which FLIP variant to report (Andersson et al. 2020; 2021 for HDR).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FlipMode {
+    /// No FLIP line.
+    Off,
+    /// LDR-FLIP: inputs are sRGB-encoded values in [0, 1] (PNG codes).
+    Ldr,
+    /// HDR-FLIP: inputs are linear; tone-mapped (ACES) over an exposure
+    /// range derived from B, the maximum over exposures reported.
+    #[default]
+    Hdr,
+}
+
+/// The FLIP report line.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FlipReport {
+    /// LDR or HDR.
+    pub mode: FlipMode,
+    /// Pixels per degree.
+    pub ppd: f64,
+    /// Mean FLIP error over included pixels (0 = identical, 1 = maximal).
+    pub mean: f64,
+    /// Median (nearest rank).
+    pub p50: f64,
+    /// 95th percentile.
+    pub p95: f64,
+    /// 99th percentile.
+    pub p99: f64,
+    /// Largest.
+    pub max: f64,
+    /// HDR: (start, stop) exposures in stops, and their count.
+    pub exposures: Option<(f64, f64, usize)>,
+}
 
 fn rgb(l: &Layer) -> Option<Vec<f32>> {
     let idx: Vec<usize> = match (
@@ -41,15 +76,16 @@ fn rgb(l: &Layer) -> Option<Vec<f32>> {
     Some(out)
 }
 
-/// FLIP of A against B, pooled over `included`; `Ok(None)` when off,
+/// FLIP (`mode`, at `flip_ppd` pixels per degree) of A against B, pooled over `included`; `Ok(None)` when off,
 /// `Err(note)` when it cannot be computed (the note says why).
 pub(crate) fn flip(
     a: &Layer,
     b: &Layer,
     included: &[bool],
-    opts: &CompareOptions,
+    mode: FlipMode,
+    flip_ppd: f64,
 ) -> Result<Option<(FlipReport, Layer)>, String> {
-    if opts.flip == FlipMode::Off {
+    if mode == FlipMode::Off {
         return Ok(None);
     }
     let (w, h) = (b.width(), b.height());
@@ -64,8 +100,8 @@ pub(crate) fn flip(
         (Ok(x), Ok(y)) => (x, y),
         _ => return Err("FLIP skipped: image too large for FLIP".into()),
     };
-    let ppd = opts.flip_ppd as f32;
-    let (map, exposures) = match opts.flip {
+    let ppd = flip_ppd as f32;
+    let (map, exposures) = match mode {
         FlipMode::Ldr => (
             flip_rs::ldr_flip(&tb, &ta, ppd).map_err(|e| format!("FLIP skipped: {e:?}"))?,
             None,
@@ -102,8 +138,8 @@ pub(crate) fn flip(
     v.sort_unstable_by(f64::total_cmp);
     let q = |p: f64| percentile_sorted(&v, p).unwrap_or(0.0);
     let report = FlipReport {
-        mode: opts.flip,
-        ppd: opts.flip_ppd,
+        mode,
+        ppd: flip_ppd,
         mean,
         p50: q(50.0),
         p95: q(95.0),
