@@ -12,7 +12,6 @@
 //!
 //! The library is the product; the `cloudref` binary is a thin front over it.
 
-pub mod atomic;
 pub mod error;
 pub mod export;
 pub mod film;
@@ -26,6 +25,10 @@ pub mod render;
 pub mod rng;
 pub mod scene;
 pub mod transport;
+pub mod util;
 pub mod validate;
 
 pub use error::{Error, Result};
+/// The atomic-file helpers under their first path (`cloudref::atomic`); they
+/// live in [`util::atomic`].
+pub use util::atomic;

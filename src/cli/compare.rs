@@ -169,10 +169,10 @@ pub fn run(a: Args) -> Result<i32> {
     // Both maps are checked first: a bad second path must not leave the
     // first map written (no partial output).
     if let Some(p) = &a.heatmap {
-        cloudref::atomic::check_output_path(p, "--heatmap")?;
+        cloudref::util::atomic::check_output_path(p, "--heatmap")?;
     }
     if let Some(p) = &a.error_mask {
-        cloudref::atomic::check_output_path(p, "--error-mask")?;
+        cloudref::util::atomic::check_output_path(p, "--error-mask")?;
     }
     let fc = compare_files(&files, &opts)?;
     let mut written = Vec::new();

@@ -80,7 +80,7 @@ pub fn run(a: Args) -> Result<i32> {
     let refs: Vec<(&str, &str)> = sets.iter().map(|(k, v)| (k.as_str(), v.as_str())).collect();
     let scene = Scene::load_with_overrides(&a.scene, &refs)?;
     // Fail before the (possibly hours-long) run, not after it.
-    cloudref::atomic::check_output_path(&a.output, "-o")?;
+    cloudref::util::atomic::check_output_path(&a.output, "-o")?;
     let stop = match (a.spp, a.time_s, a.target_rel_err) {
         (Some(n), _, _) => Stop::Spp(n),
         (_, Some(t), _) => Stop::TimeS(t),

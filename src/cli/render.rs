@@ -92,10 +92,10 @@ pub fn run(a: Args) -> Result<i32> {
     // Both outputs are checked before rendering: a bad PNG path must not
     // leave the EXR written (no partial output).
     if let Some(p) = &a.exr {
-        cloudref::atomic::check_output_path(p, "--exr")?;
+        cloudref::util::atomic::check_output_path(p, "--exr")?;
     }
     if let Some(p) = &a.output {
-        cloudref::atomic::check_output_path(p, "-o")?;
+        cloudref::util::atomic::check_output_path(p, "-o")?;
     }
     if let Some(t) = a.time {
         if !t.is_finite() {

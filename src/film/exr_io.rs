@@ -143,7 +143,7 @@ pub fn write_exr_with(
             .to_buffered(&mut bytes)
             .map_err(|e| Error::arg("OpenEXR encoding", e.to_string(), ""))?;
     }
-    crate::atomic::write_atomic(path, |w| {
+    crate::util::atomic::write_atomic(path, |w| {
         w.write_all(bytes.get_ref()).map_err(|e| Error::io(path, e))
     })
 }

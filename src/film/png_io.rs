@@ -136,7 +136,7 @@ fn write_png_codes(
     image::codecs::png::PngEncoder::new(&mut bytes)
         .write_image(codes, wu, hu, ty)
         .map_err(|e| Error::arg("PNG encoding", format!("{}: {e}", path.display()), ""))?;
-    crate::atomic::write_atomic(path, |wr| {
+    crate::util::atomic::write_atomic(path, |wr| {
         wr.write_all(&bytes).map_err(|e| Error::io(path, e))
     })
 }

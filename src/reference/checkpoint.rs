@@ -91,7 +91,7 @@ pub fn write(path: &Path, c: &Checkpoint) -> Result<()> {
     }
     let h = fnv1a64(&b);
     b.extend_from_slice(&h.to_le_bytes());
-    crate::atomic::write_bytes_atomic(path, &b)
+    crate::util::atomic::write_bytes_atomic(path, &b)
 }
 
 /// Reads a checkpoint; `Ok(None)` when `path` does not exist.

@@ -288,7 +288,7 @@ pub fn render_reference_checkpointed(
             "e.g. --checkpoint-every-s 60",
         ));
     }
-    crate::atomic::check_output_path(&ckpt.path, "--checkpoint")?;
+    crate::util::atomic::check_output_path(&ckpt.path, "--checkpoint")?;
     let geometry = CloudGeometry::build(scene)?;
     let media = Media::from_scene(scene, &geometry, settings.truncated)?;
     render_reference_inner(scene, &geometry, &media, settings, Some(ckpt))

@@ -36,12 +36,12 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::atomic::write_bytes_atomic;
 use crate::geometry::CloudGeometry;
 use crate::plot::{palette, write_png, Axis, Plot, Series, Style};
 use crate::render::kernel::{self, CollectorResult, KernelParams, MS_GROUPS};
 use crate::render::{ms_group_names, Assets, Frame, RenderSettings};
 use crate::scene::Scene;
+use crate::util::atomic::write_bytes_atomic;
 use crate::{Error, Result};
 
 /// Lower edge of the step/σ histogram, log10 (values below land in the first bin).

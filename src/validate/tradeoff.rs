@@ -44,7 +44,6 @@ use std::sync::Arc;
 
 use serde::Serialize;
 
-use crate::atomic::write_bytes_atomic;
 use crate::film::{read_image, Film, Layer, PngDomain, DEFAULT_LAYER};
 use crate::geometry::CloudGeometry;
 use crate::plot::{palette, write_png, Axis, Plot, Series, Style};
@@ -55,6 +54,7 @@ use crate::render::{
 };
 use crate::scene::{Scene, Transport};
 use crate::transport::{CanonicalModel, FitModel, TransportTable};
+use crate::util::atomic::write_bytes_atomic;
 use crate::validate::compare::{compare, CompareInputs, CompareOptions, FlipMode};
 use crate::validate::groups::{group_bias, GroupReport};
 use crate::{Error, Result};

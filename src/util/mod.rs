@@ -1,0 +1,3 @@
+//! Shared utilities that are not part of any one stage of the renderer.
+
+pub mod atomic;
