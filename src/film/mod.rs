@@ -59,6 +59,27 @@ pub fn variance_layer_name(layer: &str) -> String {
     }
 }
 
+/// Pairs of layer names that stand for the same image: single scattering is
+/// `single` in the renderer's EXR and `group.1` (order group 1) in a
+/// reference's. [`Film::find_layer`] reads either under the other name (and
+/// their variance layers, `single.var` / `group.1.var`, likewise).
+pub const LAYER_ALIASES: &[(&str, &str)] = &[("single", "group.1")];
+
+/// The other names of layer `name` by [`LAYER_ALIASES`] (empty if none).
+pub fn layer_aliases(name: &str) -> Vec<String> {
+    let mut v = Vec::new();
+    for (a, b) in LAYER_ALIASES {
+        for (x, y) in [(a, b), (b, a)] {
+            if name == *x {
+                v.push(y.to_string());
+            } else if name.strip_suffix(".var") == Some(x) {
+                v.push(format!("{y}.var"));
+            }
+        }
+    }
+    v
+}
+
 /// How a layer is referred to in messages: `"(default)"` for the main layer.
 pub fn display_layer_name(name: &str) -> String {
     if name.is_empty() {
@@ -448,6 +469,15 @@ impl Film {
     pub fn layer_id(&self, name: &str) -> Option<LayerId> {
         self.layers.iter().position(|l| l.name == name).map(LayerId)
     }
+    /// The id of layer `name`, or else of a layer the file holds under one
+    /// of its aliases ([`LAYER_ALIASES`]: `single` ↔ `group.1`).
+    pub fn find_layer(&self, name: &str) -> Option<LayerId> {
+        self.layer_id(name).or_else(|| {
+            layer_aliases(name)
+                .iter()
+                .find_map(|alias| self.layer_id(alias))
+        })
+    }
     /// Layer `id`.
     pub fn layer(&self, id: LayerId) -> &Layer {
         &self.layers[id.0]
@@ -632,9 +662,8 @@ pub struct ImageFile {
     pub film: Film,
 }
 
-/// Reads an OpenEXR or PNG file (recognised by its magic bytes). PNG values
-/// are mapped to floats as `domain` says.
-pub fn read_image(path: impl AsRef<Path>, domain: PngDomain) -> Result<ImageFile> {
+/// The format of an OpenEXR or PNG file, from its magic bytes (not its name).
+pub fn image_format(path: impl AsRef<Path>) -> Result<ImageFormat> {
     let path = path.as_ref();
     let mut head = [0u8; 8];
     {
@@ -658,18 +687,9 @@ pub fn read_image(path: impl AsRef<Path>, domain: PngDomain) -> Result<ImageFile
         }
     }
     if head[..4] == [0x76, 0x2f, 0x31, 0x01] {
-        Ok(ImageFile {
-            format: ImageFormat::Exr,
-            film: read_exr(path)?,
-        })
+        Ok(ImageFormat::Exr)
     } else if head == [0x89, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a] {
-        let layer = read_png(path, domain)?;
-        let mut film = Film::new(layer.width(), layer.height())?;
-        film.push_layer(layer)?;
-        Ok(ImageFile {
-            format: ImageFormat::Png,
-            film,
-        })
+        Ok(ImageFormat::Png)
     } else {
         Err(Error::input(
             path,
@@ -680,8 +700,31 @@ pub fn read_image(path: impl AsRef<Path>, domain: PngDomain) -> Result<ImageFile
     }
 }
 
+/// Reads an OpenEXR or PNG file (recognised by its magic bytes). PNG values
+/// are mapped to floats as `domain` says.
+pub fn read_image(path: impl AsRef<Path>, domain: PngDomain) -> Result<ImageFile> {
+    let path = path.as_ref();
+    match image_format(path)? {
+        ImageFormat::Exr => Ok(ImageFile {
+            format: ImageFormat::Exr,
+            film: read_exr(path)?,
+        }),
+        ImageFormat::Png => {
+            let layer = read_png(path, domain)?;
+            let mut film = Film::new(layer.width(), layer.height())?;
+            film.push_layer(layer)?;
+            Ok(ImageFile {
+                format: ImageFormat::Png,
+                film,
+            })
+        }
+    }
+}
+
 /// Reads layer `name` of an OpenEXR or PNG file (a PNG has only
-/// [`DEFAULT_LAYER`]); returns the layer and the file's format.
+/// [`DEFAULT_LAYER`]), or the layer the file holds under an alias of `name`
+/// ([`LAYER_ALIASES`]), returned under `name`; returns the layer and the
+/// file's format.
 pub fn read_image_layer(
     path: impl AsRef<Path>,
     name: &str,
@@ -689,10 +732,15 @@ pub fn read_image_layer(
 ) -> Result<(Layer, ImageFormat)> {
     let path = path.as_ref();
     let img = read_image(path, domain)?;
-    let Some(id) = img.film.layer_id(name) else {
+    let Some(id) = img.film.find_layer(name) else {
         return Err(img.film.missing_layer(name, path));
     };
     let format = img.format;
     let layer = img.film.into_layers().swap_remove(id.0);
+    let layer = if layer.name() == name {
+        layer
+    } else {
+        layer.renamed(name)?
+    };
     Ok((layer, format))
 }

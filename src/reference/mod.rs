@@ -36,9 +36,10 @@
 //! Layers: main `R, G, B, A` (A = 1 − transmittance of the cloud along the
 //! eye ray, with the physical κ), `direct` (order 0: ground/environment seen
 //! directly or through the cloud), `group.<label>` for the 9 order groups
-//! ([`crate::transport::ORDER_GROUPS`]: `group.1` is single scattering), and
+//! ([`crate::transport::ORDER_GROUPS`]: `group.1` is single scattering),
+//! `single` (a copy of `group.1` under the renderer's name for it), and
 //! the variance of the mean of each in [`variance_layer_name`] (`var`,
-//! `direct.var`, `group.2.var`, …).
+//! `direct.var`, `group.2.var`, `single.var`, …).
 //!
 //! Determinism: sample j of pixel i uses `Rng::for_item(seed, &[i, j])`; each
 //! pixel accumulates its samples in order on one thread: same bits for any
@@ -319,12 +320,7 @@ fn render_reference_inner(
         }
     }
     let world = scene_world(scene, geometry, media, settings.environment);
-    let mut warnings = Vec::new();
-    if scene.atmosphere.aerial_perspective {
-        warnings.push(
-            "atmosphere.aerial_perspective is on: the reference does not model it (compare with --set atmosphere.aerial_perspective=false)".to_string(),
-        );
-    }
+    let warnings = unmodelled(scene);
     let mut sums = vec![0.0f64; npix * NV * 2];
     let t0 = Instant::now();
     let target = match settings.stop {
@@ -515,6 +511,36 @@ fn relative_error(sums: &[f64], n: u64) -> f64 {
     }
 }
 
+/// What the reference tracer ignores in `scene`, one sentence each with the
+/// fix: aerial perspective (a post effect of the renderer), and the
+/// renderer's switches `render.single_scattering` / `render.groups` (the
+/// tracer always sums every scattering order). Empty when the reference
+/// and the renderer see the same scene. `cloudref reference` prints these
+/// before it starts, and [`ReferenceOutput::warnings`] repeats them.
+pub fn unmodelled(scene: &Scene) -> Vec<String> {
+    let mut w = Vec::new();
+    if scene.atmosphere.aerial_perspective {
+        w.push(
+            "atmosphere.aerial_perspective is on: the reference does not model it (compare with --set atmosphere.aerial_perspective=false)".to_string(),
+        );
+    }
+    if !scene.render.single_scattering {
+        w.push(
+            "render.single_scattering is off: the reference ignores it and still writes single scattering (layers `single` and `group.1`, and in RGBA)".to_string(),
+        );
+    }
+    if !scene.render.groups {
+        w.push(
+            "render.groups is off: the reference ignores it and still writes multiple scattering (layers `group.2` … `group.31+`, and in RGBA)".to_string(),
+        );
+    }
+    w
+}
+
+/// The layer name of single scattering, in the renderer's EXR and (as well
+/// as [`group_layer_name`]`(0)`, `group.1`) in the reference's.
+pub const SINGLE_LAYER: &str = "single";
+
 /// The layer name of order group `g` (0..9): `group.<label>`, e.g. `group.1`
 /// (single scattering), `group.3-4`, `group.31+`.
 pub fn group_layer_name(g: usize) -> String {
@@ -540,6 +566,9 @@ fn make_film(
     for g in 0..ORDER_GROUPS.len() {
         names.push((group_layer_name(g), 4 + 3 * (g + 1), 3));
     }
+    // Single scattering under the renderer's name too (the same samples as
+    // `group.1`), so that one name reads it from both files.
+    names.push((SINGLE_LAYER.to_string(), 4 + 3, 3));
     for (name, off, nc) in &names {
         let chans: &[&str] = if *nc == 4 {
             &["R", "G", "B", "A"]

@@ -24,7 +24,9 @@ pub use compare::{
 };
 pub use output::format_text;
 
-use crate::film::{read_image, write_exr, write_png_rgb8, Film, ImageFormat, Layer, PngDomain};
+use crate::film::{
+    read_image, write_exr, write_png_rgb8, Film, ImageFile, ImageFormat, Layer, PngDomain,
+};
 use crate::{Error, Result};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -118,17 +120,87 @@ impl FileComparison {
     }
 }
 
-fn load(path: &Path, layer: &str, domain: PngDomain) -> Result<(Layer, ImageFormat)> {
-    crate::film::read_image_layer(path, layer, domain)
+/// The input files, each read once (for one layer or for all of them).
+struct Loaded {
+    a: ImageFile,
+    b: ImageFile,
+    var: Option<ImageFile>,
+    var_a: Option<ImageFile>,
+    mask: Option<Layer>,
 }
 
-/// Reads the files and compares them (see [`compare::compare`]). Errors name
-/// the file and the field (missing file, unknown format, missing layer or
-/// channel, size mismatch, bad variance).
-pub fn compare_files(files: &CompareFiles, opts: &CompareOptions) -> Result<FileComparison> {
-    opts.validate()?;
-    let (mut a, fa) = load(&files.a, &files.layer, files.png_domain)?;
-    let (mut b, fb) = load(&files.b, &files.layer, files.png_domain)?;
+fn load_all(files: &CompareFiles) -> Result<Loaded> {
+    let read = |p: &Option<PathBuf>| -> Result<Option<ImageFile>> {
+        p.as_ref()
+            .map(|p| read_image(p, files.png_domain))
+            .transpose()
+    };
+    let mask = match &files.mask {
+        Some(p) => {
+            let img = read_image(p, PngDomain::Code)?;
+            let l = img.film.into_layers().into_iter().next().ok_or_else(|| {
+                Error::input(p, "layers", "the mask has no layer", "pass an image")
+            })?;
+            Some(l)
+        }
+        None => None,
+    };
+    Ok(Loaded {
+        a: read_image(&files.a, files.png_domain)?,
+        b: read_image(&files.b, files.png_domain)?,
+        var: read(&files.var)?,
+        var_a: read(&files.var_a)?,
+        mask,
+    })
+}
+
+/// Layer `name` of `img` (read from `path`), or the layer it holds under an
+/// alias of the name ([`crate::film::LAYER_ALIASES`]), returned under `name`.
+fn layer_of(img: &ImageFile, name: &str, path: &Path) -> Result<Layer> {
+    let id = img
+        .film
+        .find_layer(name)
+        .ok_or_else(|| img.film.missing_layer(name, path))?;
+    let l = img.film.layer(id).clone();
+    if l.name() == name {
+        Ok(l)
+    } else {
+        l.renamed(name)
+    }
+}
+
+/// The note [`compare_files`] adds when one image is an EXR and the other a
+/// PNG: an EXR holds linear values, a PNG tone-mapped sRGB codes, so their
+/// differences measure the tone map as much as the images.
+pub fn format_note(a: ImageFormat, b: ImageFormat, domain: PngDomain) -> Option<String> {
+    if a == b {
+        return None;
+    }
+    let (exr, png) = if a == ImageFormat::Exr {
+        ("A", "B")
+    } else {
+        ("B", "A")
+    };
+    Some(match domain {
+        PngDomain::Code => format!(
+            "{exr} is an EXR (linear values) and {png} a PNG read as sRGB codes / 255 (--png-domain code): the values are on different scales; compare an EXR with an EXR (or a PNG with a PNG), or read the PNG with --png-domain linear"
+        ),
+        PngDomain::Linear => format!(
+            "{exr} is an EXR (linear values) and {png} a PNG decoded to linear (--png-domain linear): a PNG written by cloudref render is tone-mapped first, so expect differences from the tone map; compare an EXR with an EXR for the renderer's values"
+        ),
+    })
+}
+
+/// Compares layer `layer` of the loaded files.
+fn compare_loaded(
+    files: &CompareFiles,
+    opts: &CompareOptions,
+    l: &Loaded,
+    layer: &str,
+) -> Result<FileComparison> {
+    let (fa, fb) = (l.a.format, l.b.format);
+    let mut a = layer_of(&l.a, layer, &files.a)?;
+    let mut b = layer_of(&l.b, layer, &files.b)?;
     if let Some(ch) = &files.channels {
         let names: Vec<&str> = ch.iter().map(|s| s.as_str()).collect();
         if names.is_empty() {
@@ -156,40 +228,24 @@ pub fn compare_files(files: &CompareFiles, opts: &CompareOptions) -> Result<File
             "compare images of the same size",
         ));
     }
-    let load_var = |p: &Path| -> Result<Layer> {
-        if let Some(l) = &files.var_layer {
-            return Ok(load(p, l, files.png_domain)?.0);
+    let load_var = |img: &ImageFile, p: &Path| -> Result<Layer> {
+        if let Some(v) = &files.var_layer {
+            return layer_of(img, v, p);
         }
-        let img = read_image(p, files.png_domain)?;
-        let conventional = crate::film::variance_layer_name(&files.layer);
-        let name = if img.film.layer_id(&conventional).is_some() {
-            conventional
+        let conventional = crate::film::variance_layer_name(layer);
+        if img.film.find_layer(&conventional).is_some() {
+            layer_of(img, &conventional, p)
         } else {
-            files.layer.clone()
-        };
-        let id = img
-            .film
-            .layer_id(&name)
-            .ok_or_else(|| img.film.missing_layer(&name, p))?;
-        Ok(img.film.into_layers().swap_remove(id.0))
-    };
-    let var_b = match &files.var {
-        Some(p) => Some(load_var(p)?),
-        None => None,
-    };
-    let var_a = match &files.var_a {
-        Some(p) => Some(load_var(p)?),
-        None => None,
-    };
-    let mask = match &files.mask {
-        Some(p) => {
-            let img = read_image(p, PngDomain::Code)?;
-            let l = img.film.into_layers().into_iter().next().ok_or_else(|| {
-                Error::input(p, "layers", "the mask has no layer", "pass an image")
-            })?;
-            Some(l)
+            layer_of(img, layer, p)
         }
-        None => None,
+    };
+    let var_b = match (&l.var, &files.var) {
+        (Some(img), Some(p)) => Some(load_var(img, p)?),
+        _ => None,
+    };
+    let var_a = match (&l.var_a, &files.var_a) {
+        (Some(img), Some(p)) => Some(load_var(img, p)?),
+        _ => None,
     };
     let mut o = opts.clone();
     o.flip = match files.flip {
@@ -210,7 +266,7 @@ pub fn compare_files(files: &CompareFiles, opts: &CompareOptions) -> Result<File
     let mut inputs = CompareInputs::new(&a, &b);
     inputs.var_b = var_b.as_ref();
     inputs.var_a = var_a.as_ref();
-    inputs.mask = mask.as_ref();
+    inputs.mask = l.mask.as_ref();
     let unnamed = PathBuf::new;
     inputs.names = [
         files.a.clone(),
@@ -219,19 +275,138 @@ pub fn compare_files(files: &CompareFiles, opts: &CompareOptions) -> Result<File
         files.var_a.clone().unwrap_or_else(unnamed),
         files.mask.clone().unwrap_or_else(unnamed),
     ];
-    let comparison = compare(&inputs, &o)?;
+    let mut comparison = compare(&inputs, &o)?;
+    if let Some(n) = format_note(fa, fb, files.png_domain) {
+        comparison.report.notes.insert(0, n);
+    }
     Ok(FileComparison {
-        files: FilesInfo {
-            a: files.a.clone(),
-            a_format: fa,
-            b: files.b.clone(),
-            b_format: fb,
-            var: files.var.clone(),
-            var_a: files.var_a.clone(),
-            mask: files.mask.clone(),
-            png_domain: files.png_domain,
-        },
+        files: files_info(files, fa, fb),
         comparison,
+    })
+}
+
+fn files_info(files: &CompareFiles, fa: ImageFormat, fb: ImageFormat) -> FilesInfo {
+    FilesInfo {
+        a: files.a.clone(),
+        a_format: fa,
+        b: files.b.clone(),
+        b_format: fb,
+        var: files.var.clone(),
+        var_a: files.var_a.clone(),
+        mask: files.mask.clone(),
+        png_domain: files.png_domain,
+    }
+}
+
+/// Reads the files and compares them (see [`compare::compare`]). Errors name
+/// the file and the field (missing file, unknown format, missing layer or
+/// channel, size mismatch, bad variance). When one file is an EXR and the
+/// other a PNG, the report's notes start with [`format_note`].
+pub fn compare_files(files: &CompareFiles, opts: &CompareOptions) -> Result<FileComparison> {
+    opts.validate()?;
+    let l = load_all(files)?;
+    compare_loaded(files, opts, &l, &files.layer)
+}
+
+/// The layers `--all-layers` compares: every layer of B that A holds too
+/// (under its name or an alias, [`crate::film::LAYER_ALIASES`]), in B's
+/// order, except variance layers (`var`, `<layer>.var` of a layer of B):
+/// they are the uncertainty of a layer, not an image to test.
+pub fn shared_layers(a: &Film, b: &Film) -> Vec<String> {
+    let names: Vec<&str> = b.layers().iter().map(|l| l.name()).collect();
+    names
+        .iter()
+        .filter(|n| {
+            !names
+                .iter()
+                .any(|m| crate::film::variance_layer_name(m) == **n)
+        })
+        .filter(|n| a.find_layer(n).is_some())
+        // A layer that A holds only under an alias is compared once, under
+        // the name B gives it first (B's `group.1` is A's `single`: not twice).
+        .filter(|n| {
+            a.layer_id(n).is_some()
+                || !crate::film::layer_aliases(n)
+                    .iter()
+                    .any(|m| a.layer_id(m).is_some() && names.contains(&m.as_str()))
+        })
+        .map(|n| n.to_string())
+        .collect()
+}
+
+/// Every layer both files share ([`shared_layers`]), compared one by one
+/// with the same options.
+#[derive(Clone, Debug)]
+pub struct LayersComparison {
+    /// What was read.
+    pub files: FilesInfo,
+    /// One comparison per shared layer, in B's layer order.
+    pub layers: Vec<FileComparison>,
+    /// Notes on the whole comparison (e.g. [`format_note`]).
+    pub notes: Vec<String>,
+}
+
+impl LayersComparison {
+    /// True when every layer passes (and there is at least one).
+    pub fn pass(&self) -> bool {
+        !self.layers.is_empty() && self.layers.iter().all(|l| l.comparison.report.pass)
+    }
+
+    /// The `--all-layers --json` document: `{"files": {...}, "pass": bool,
+    /// "notes": [...], "layers": [{"layer": name, "pass": bool, <CompareReport
+    /// fields>}, ...]}`.
+    pub fn to_json(&self) -> serde_json::Value {
+        #[derive(Serialize)]
+        struct Out<'a> {
+            files: &'a FilesInfo,
+            pass: bool,
+            notes: &'a [String],
+            layers: Vec<&'a CompareReport>,
+        }
+        serde_json::to_value(Out {
+            files: &self.files,
+            pass: self.pass(),
+            notes: &self.notes,
+            layers: self.layers.iter().map(|l| &l.comparison.report).collect(),
+        })
+        .unwrap_or(serde_json::Value::Null) // plain data: serialisation cannot fail
+    }
+}
+
+/// Compares every layer the two files share ([`shared_layers`]); errors
+/// when they share none. `files.layer` and `files.var_layer` are not used.
+pub fn compare_all_layers(files: &CompareFiles, opts: &CompareOptions) -> Result<LayersComparison> {
+    opts.validate()?;
+    let l = load_all(files)?;
+    let names = shared_layers(&l.a.film, &l.b.film);
+    if names.is_empty() {
+        return Err(Error::input(
+            &files.a,
+            "layers",
+            format!(
+                "shares no layer with {} (A has {}; B has {})",
+                files.b.display(),
+                l.a.film.layer_list(),
+                l.b.film.layer_list()
+            ),
+            "compare files written by the same kind of command, or pick layers with --layer",
+        ));
+    }
+    let mut layers = Vec::with_capacity(names.len());
+    for n in &names {
+        let mut fc = compare_loaded(files, opts, &l, n)?;
+        // The format note belongs to the whole comparison, said once.
+        if format_note(l.a.format, l.b.format, files.png_domain).is_some() {
+            fc.comparison.report.notes.remove(0);
+        }
+        layers.push(fc);
+    }
+    Ok(LayersComparison {
+        files: files_info(files, l.a.format, l.b.format),
+        layers,
+        notes: format_note(l.a.format, l.b.format, files.png_domain)
+            .into_iter()
+            .collect(),
     })
 }
 
