@@ -2,10 +2,11 @@
 //! reference (B); exit 0 on pass, 1 on fail, 2 on error. Definitions in
 //! `docs/validation.md`.
 
-use cloudref::film::PngDomain;
+use cloudref::film::{image_format, PngDomain};
+use cloudref::util::atomic::{check_output_file, OutputFormat};
 use cloudref::validate::{
-    compare_files, format_text, write_error_mask, write_heatmap, CompareFiles, CompareOptions,
-    FlipChoice, HeatmapMetric,
+    compare_all_layers, compare_files, format_note, format_text, write_error_mask, write_heatmap,
+    CompareFiles, CompareOptions, FlipChoice, HeatmapMetric,
 };
 use cloudref::{Error, Result};
 use std::path::PathBuf;
@@ -55,9 +56,15 @@ pub struct Args {
     /// Print the report as JSON on stdout.
     #[arg(long)]
     pub json: bool,
-    /// Layer of A and B to compare (default: the main layer).
+    /// Layer of A and B to compare (default: the main layer). `single` and
+    /// `group.1` (single scattering) name the same layer: a file that has
+    /// only one of them is read under either name.
     #[arg(long, value_name = "NAME", default_value = "")]
     pub layer: String,
+    /// Compare every layer both files share (not their variance layers),
+    /// one verdict each; exit 0 only if every layer passes.
+    #[arg(long, conflicts_with_all = ["layer", "var_layer", "heatmap", "error_mask"])]
+    pub all_layers: bool,
     /// Layer of the variance images (default: "<layer>.var", or "var" for the main
     /// layer, when the file has it; else --layer).
     #[arg(long, value_name = "NAME")]
@@ -166,13 +173,23 @@ pub fn run(a: Args) -> Result<i32> {
         png_domain,
         flip,
     };
+    // Said first, on stderr (the JSON report repeats it in "notes"): it
+    // explains the differences, or the missing channel, that may follow.
+    if let (Ok(fa), Ok(fb)) = (image_format(&files.a), image_format(&files.b)) {
+        if let Some(n) = format_note(fa, fb, png_domain) {
+            eprintln!("note: {n}");
+        }
+    }
+    if a.all_layers {
+        return all_layers(&files, &opts, a.json);
+    }
     // Both maps are checked first: a bad second path must not leave the
     // first map written (no partial output).
     if let Some(p) = &a.heatmap {
-        cloudref::util::atomic::check_output_path(p, "--heatmap")?;
+        check_output_file(p, "--heatmap", OutputFormat::Png)?;
     }
     if let Some(p) = &a.error_mask {
-        cloudref::util::atomic::check_output_path(p, "--error-mask")?;
+        check_output_file(p, "--error-mask", OutputFormat::Exr)?;
     }
     let fc = compare_files(&files, &opts)?;
     let mut written = Vec::new();
@@ -211,4 +228,50 @@ pub fn run(a: Args) -> Result<i32> {
         println!("{last}");
     }
     Ok(if fc.comparison.report.pass { 0 } else { 1 })
+}
+
+/// `--all-layers`: one verdict line per shared layer (or one JSON document),
+/// then the overall result; exit 0 only if every layer passes.
+fn all_layers(files: &CompareFiles, opts: &CompareOptions, json: bool) -> Result<i32> {
+    let lc = compare_all_layers(files, opts)?;
+    if json {
+        println!("{:#}", lc.to_json());
+    } else {
+        println!(
+            "A (test):      {} ({:?})\nB (reference): {} ({:?})",
+            lc.files.a.display(),
+            lc.files.a_format,
+            lc.files.b.display(),
+            lc.files.b_format
+        );
+        for fc in &lc.layers {
+            let r = &fc.comparison.report;
+            let verdict = if r.pass {
+                "PASS".to_string()
+            } else {
+                format!("FAIL ({})", r.reasons.join("; "))
+            };
+            println!(
+                "layer {:<16} {verdict}",
+                cloudref::film::display_layer_name(&r.layer)
+            );
+        }
+        let failed: Vec<String> = lc
+            .layers
+            .iter()
+            .filter(|fc| !fc.comparison.report.pass)
+            .map(|fc| cloudref::film::display_layer_name(&fc.comparison.report.layer))
+            .collect();
+        if failed.is_empty() {
+            println!("result: PASS ({} layers)", lc.layers.len());
+        } else {
+            println!(
+                "result: FAIL ({} of {} layers: {})",
+                failed.len(),
+                lc.layers.len(),
+                failed.join(", ")
+            );
+        }
+    }
+    Ok(if lc.pass() { 0 } else { 1 })
 }

@@ -35,9 +35,15 @@ pub struct Args {
     /// The raised cap is this many times render.iterations.
     #[arg(long, default_value_t = 3)]
     pub cap_factor: u32,
-    /// Transport model file (default: the shipped table, or fit with render.transport = "fit").
-    #[arg(long)]
+    /// Transport table file (`.ctt`; default: the shipped table). With a
+    /// scene whose render.transport = "fit" it names the fit file instead,
+    /// as it always has; prefer --fit for that.
+    #[arg(long, conflicts_with = "fit")]
     pub table: Option<PathBuf>,
+    /// Use the compact transport fit read from this file (`.ctf`): sets
+    /// render.transport = "fit", as `render --fit` does.
+    #[arg(long, value_name = "FILE.ctf")]
+    pub fit: Option<PathBuf>,
     /// Animation time, seconds (default: the scene's `time`).
     #[arg(long)]
     pub time: Option<f32>,
@@ -48,7 +54,10 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(a: Args) -> Result<i32> {
-    let sets = super::parse_sets(&a.set)?;
+    let mut sets = super::parse_sets(&a.set)?;
+    if a.fit.is_some() {
+        sets.push(("render.transport", "fit"));
+    }
     if let Some(t) = a.time {
         if !t.is_finite() {
             return Err(cloudref::Error::arg(
@@ -63,7 +72,7 @@ pub fn run(a: Args) -> Result<i32> {
         render: RenderSettings {
             width: a.width,
             height: a.height,
-            table: a.table.clone(),
+            table: a.fit.clone().or_else(|| a.table.clone()),
             time: a.time,
             ..Default::default()
         },

@@ -4,6 +4,7 @@
 use clap::Args as ClapArgs;
 use cloudref::transport::fit::{accuracy_report, fit_table, FitOptions, Form, Interp};
 use cloudref::transport::{FitModel, TransportTable};
+use cloudref::util::atomic::{check_output_file, OutputFormat};
 use cloudref::{Error, Result};
 use std::path::PathBuf;
 
@@ -23,9 +24,10 @@ pub struct Args {
     /// Print the per-group accuracy table (fit vs table, with the MC error).
     #[arg(long)]
     pub report: bool,
-    /// Write figure-8-style plots of every group into this directory (fig8-fit-GROUP.png).
-    #[arg(long)]
-    pub plots: Option<PathBuf>,
+    /// Write figure-8-style plots of every group into this directory
+    /// (fig8-fit-GROUP.png); `--plots` is accepted too.
+    #[arg(long = "plot", alias = "plots", value_name = "DIR")]
+    pub plot: Option<PathBuf>,
     /// Levenberg–Marquardt iterations per sub-fit.
     #[arg(long, default_value_t = FitOptions::default().max_iter)]
     pub max_iter: usize,
@@ -57,6 +59,9 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(a: Args) -> Result<i32> {
+    if let Some(p) = &a.output {
+        check_output_file(p, "-o", OutputFormat::Fit)?;
+    }
     let table = TransportTable::load(&a.table)?;
     let form = Form::parse(&a.form).ok_or_else(|| {
         Error::arg(
@@ -110,7 +115,7 @@ pub fn run(a: Args) -> Result<i32> {
         let src = format!("{} ({})", a.table.display(), table.header.generator);
         model.save(o, &src)?;
     }
-    if let Some(dir) = &a.plots {
+    if let Some(dir) = &a.plot {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
         for (g, label) in cloudref::transport::ORDER_GROUPS.iter().enumerate() {
             let p = dir.join(format!("fig8-fit-{label}.png"));

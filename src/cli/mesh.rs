@@ -3,6 +3,8 @@
 
 use std::path::PathBuf;
 
+use cloudref::util::atomic::{check_output_file, OutputFormat};
+
 use cloudref::geometry::scene_mesh;
 use cloudref::scene::Scene;
 use cloudref::{Error, Result};
@@ -29,6 +31,9 @@ pub struct Args {
 /// Runs the command.
 pub fn run(a: Args) -> Result<i32> {
     let sets = super::parse_sets(&a.set)?;
+    if let Some(p) = &a.output {
+        check_output_file(p, "-o", OutputFormat::Obj)?;
+    }
     let scene = Scene::load_with_overrides(&a.scene, &sets)?;
     let time = a.time.unwrap_or(scene.time);
     if !time.is_finite() {

@@ -8,6 +8,7 @@ use cloudref::optics::poly::water_cloud_spectrum;
 use cloudref::optics::table_file::PhaseTableFile;
 use cloudref::optics::{Complex, Dsd, PolyOptics, Settings};
 use cloudref::progress::Progress;
+use cloudref::util::atomic::{check_output_file, OutputFormat};
 use cloudref::{Error, Result};
 use serde_json::json;
 use std::path::PathBuf;
@@ -199,6 +200,13 @@ fn mie(a: MieArgs) -> Result<i32> {
 }
 
 fn dsd(a: DsdArgs) -> Result<i32> {
+    // Output names are checked before the (possibly long) Mie computation.
+    if let Some(p) = &a.output {
+        check_output_file(p, "-o", OutputFormat::OpticsTable)?;
+    }
+    if let Some(p) = &a.plot {
+        check_output_file(p, "--plot", OutputFormat::Png)?;
+    }
     let dsd = match a.dsd.as_str() {
         "gamma" => {
             let re = a

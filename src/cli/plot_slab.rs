@@ -11,6 +11,8 @@ use cloudref::transport::{
 use cloudref::{Error, Result};
 use std::path::PathBuf;
 
+use cloudref::util::atomic::{check_output_file, OutputFormat};
+
 /// One colour per group: the 8-colour palette plus grey for the ninth.
 fn color(g: usize) -> (u8, u8, u8) {
     if g < 8 {
@@ -60,9 +62,14 @@ pub struct FluxArgs {
     /// Random seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Output PNG.
-    #[arg(short = 'o', long = "output")]
-    pub output: PathBuf,
+    /// The figure (PNG); `-o` and `--output` are accepted too.
+    #[arg(
+        long = "plot",
+        short_alias = 'o',
+        alias = "output",
+        value_name = "FILE.png"
+    )]
+    pub plot: PathBuf,
 }
 
 /// `plot-slab bsdf`.
@@ -95,9 +102,14 @@ pub struct BsdfArgs {
     /// Random seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Output PNG.
-    #[arg(short = 'o', long = "output")]
-    pub output: PathBuf,
+    /// The figure (PNG); `-o` and `--output` are accepted too.
+    #[arg(
+        long = "plot",
+        short_alias = 'o',
+        alias = "output",
+        value_name = "FILE.png"
+    )]
+    pub plot: PathBuf,
 }
 
 /// Runs the command.
@@ -109,6 +121,7 @@ pub fn run(a: Args) -> Result<i32> {
 }
 
 fn fluxes(a: FluxArgs) -> Result<i32> {
+    check_output_file(&a.plot, "--plot", OutputFormat::Png)?;
     let medium = Medium::from_spec(&PhaseSpec::parse(&a.phase, "--phase")?, "--phase")?;
     if !(a.t_min_m > 0.0 && a.t_max_m > a.t_min_m && a.n >= 2) {
         return Err(Error::arg(
@@ -166,12 +179,13 @@ fn fluxes(a: FluxArgs) -> Result<i32> {
         series,
         size: (1100, 750),
     };
-    write_png(&plot, &a.output)?;
-    println!("wrote {}", a.output.display());
+    write_png(&plot, &a.plot)?;
+    println!("wrote {}", a.plot.display());
     Ok(0)
 }
 
 fn bsdf(a: BsdfArgs) -> Result<i32> {
+    check_output_file(&a.plot, "--plot", OutputFormat::Png)?;
     let medium = Medium::from_spec(&PhaseSpec::parse(&a.phase, "--phase")?, "--phase")?;
     if !(a.t_m > 0.0 && a.d_m >= 0.0 && a.d_m <= a.t_m) {
         return Err(Error::arg("--t-m/--d-m", "need t > 0 and 0 ≤ d ≤ t", ""));
@@ -271,7 +285,7 @@ fn bsdf(a: BsdfArgs) -> Result<i32> {
         series,
         size: (1100, 750),
     };
-    write_png(&plot, &a.output)?;
-    println!("wrote {}", a.output.display());
+    write_png(&plot, &a.plot)?;
+    println!("wrote {}", a.plot.display());
     Ok(0)
 }

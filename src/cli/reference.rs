@@ -11,7 +11,11 @@ use cloudref::scene::Scene;
 use cloudref::Result;
 
 /// Unbiased path-traced reference of a scene: main RGBA, order-group layers
-/// and the variance of the mean of each (for `cloudref compare --var`).
+/// (`group.1` … `group.31+`; single scattering also as `single`, the
+/// renderer's name) and the variance of the mean of each (for `cloudref
+/// compare --var`). What the tracer does not model (aerial perspective; the
+/// renderer's render.groups / render.single_scattering switches) is named on
+/// stderr before the run starts.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Scene file (TOML).
@@ -28,7 +32,7 @@ pub struct Args {
     /// Most samples per pixel with --time-s / --target-rel-err.
     #[arg(long, default_value_t = 1 << 20)]
     pub max_spp: u64,
-    /// Output EXR.
+    /// Output EXR (the name must not end in another format's extension).
     #[arg(short, long, default_value = "reference.exr")]
     pub output: PathBuf,
     /// Image width (overrides camera.width).
@@ -80,7 +84,16 @@ pub fn run(a: Args) -> Result<i32> {
     let refs: Vec<(&str, &str)> = sets.iter().map(|(k, v)| (k.as_str(), v.as_str())).collect();
     let scene = Scene::load_with_overrides(&a.scene, &refs)?;
     // Fail before the (possibly hours-long) run, not after it.
-    cloudref::util::atomic::check_output_path(&a.output, "-o")?;
+    cloudref::util::atomic::check_output_file(
+        &a.output,
+        "-o",
+        cloudref::util::atomic::OutputFormat::Exr,
+    )?;
+    // What the tracer ignores is said before the run, not after it: a
+    // user can stop and fix the scene without waiting for the result.
+    for w in cloudref::reference::unmodelled(&scene) {
+        eprintln!("warning: {w}");
+    }
     let stop = match (a.spp, a.time_s, a.target_rel_err) {
         (Some(n), _, _) => Stop::Spp(n),
         (_, Some(t), _) => Stop::TimeS(t),
@@ -108,9 +121,6 @@ pub fn run(a: Args) -> Result<i32> {
         )?,
         None => render_reference(&scene, &settings)?,
     };
-    for w in &out.warnings {
-        eprintln!("warning: {w}");
-    }
     cloudref::film::write_exr(&a.output, &out.film)?;
     if a.json {
         println!(

@@ -3,12 +3,14 @@
 
 use std::path::PathBuf;
 
+use cloudref::film::Film;
 use cloudref::film::{write_exr, write_png_srgb8};
 use cloudref::render::sequence::{
     check_fps, frame_time, numbered_path, render_sequence, FrameRange, Shard, DEFAULT_FPS,
 };
 use cloudref::render::{check_settings, parse_group, render, tonemapped, Assets, RenderSettings};
 use cloudref::scene::Scene;
+use cloudref::util::atomic::{check_output_path, output_format, OutputFormat};
 use cloudref::{Error, Result};
 
 /// Render a scene (paper §6–8: single scattering, 8 multiple-scattering
@@ -17,10 +19,13 @@ use cloudref::{Error, Result};
 pub struct Args {
     /// Scene file (TOML).
     pub scene: PathBuf,
-    /// Tone-mapped 8-bit sRGB PNG.
+    /// Output image; its extension picks the format: `.png` (tone-mapped
+    /// 8-bit sRGB; also a name without extension) or `.exr` (the linear
+    /// multi-layer EXR, as --exr). Any other image extension is refused (exit 2).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
-    /// Linear multi-layer EXR (RGBA, single, group.*, iters, step, converged, collector).
+    /// Linear multi-layer EXR (RGBA, single, group.*, iters, step, converged,
+    /// collector); the name must not end in another format's extension.
     #[arg(long)]
     pub exr: Option<PathBuf>,
     /// Image width (default: camera.width).
@@ -32,10 +37,16 @@ pub struct Args {
     /// Group whose collector c, σ, d, t go to the `collector` layer: 2, 3-4, 5-6, 7-8, 9-12, 13-18, 19-30, 31+.
     #[arg(long, default_value = "2")]
     pub aov_group: String,
-    /// Transport model file: the table (default data/transport.ctt) or, with
-    /// render.transport = "fit", the compact fit (default data/transport-fit.ctf).
-    #[arg(long)]
+    /// Transport table file (`.ctt`; default: the shipped table). With a
+    /// scene whose render.transport = "fit" it names the fit file instead,
+    /// as it always has; prefer --fit for that.
+    #[arg(long, conflicts_with = "fit")]
     pub table: Option<PathBuf>,
+    /// Render with the compact transport fit read from this file (`.ctf`):
+    /// sets render.transport = "fit" (the same flag as `fit`, `tradeoff`
+    /// and `export-tables` use for a fit file).
+    #[arg(long, value_name = "FILE.ctf")]
+    pub fit: Option<PathBuf>,
     /// Animation time, seconds (default: the scene's `time`).
     #[arg(long, conflicts_with = "frames")]
     pub time: Option<f32>,
@@ -65,8 +76,15 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(a: Args) -> Result<i32> {
-    let sets = super::parse_sets(&a.set)?;
+    let mut sets = super::parse_sets(&a.set)?;
+    if a.fit.is_some() {
+        sets.push(("render.transport", "fit"));
+    }
+    // Every output is checked before anything is written or computed: a bad
+    // image name must not leave the phase texture written (no partial output).
+    let outputs = outputs(&a)?;
     if let Some(p) = &a.write_phase_lut {
+        cloudref::util::atomic::check_output_file(p, "--write-phase-lut", OutputFormat::PhaseLut)?;
         let scene = Scene::load_with_overrides(&a.scene, &sets)?;
         cloudref::render::phase_cache::write(p, &scene.cloud.droplets())?;
         let render_too = a.output.is_some() || a.exr.is_some();
@@ -89,14 +107,6 @@ pub fn run(a: Args) -> Result<i32> {
             "add -o out.png and/or --exr out.exr",
         ));
     }
-    // Both outputs are checked before rendering: a bad PNG path must not
-    // leave the EXR written (no partial output).
-    if let Some(p) = &a.exr {
-        cloudref::util::atomic::check_output_path(p, "--exr")?;
-    }
-    if let Some(p) = &a.output {
-        cloudref::util::atomic::check_output_path(p, "-o")?;
-    }
     if let Some(t) = a.time {
         if !t.is_finite() {
             return Err(Error::arg("--time", "must be finite", "seconds, e.g. 0"));
@@ -106,22 +116,19 @@ pub fn run(a: Args) -> Result<i32> {
     let settings = RenderSettings {
         width: a.width,
         height: a.height,
-        table: a.table.clone(),
+        table: a.fit.clone().or_else(|| a.table.clone()),
         aov_group: parse_group(&a.aov_group)?,
         time: a.time,
         progress: !a.json,
     };
     if let Some(fr) = &a.frames {
-        return run_sequence(&a, &scene, &settings, fr);
+        return run_sequence(&a, &outputs, &scene, &settings, fr);
     }
     let t0 = std::time::Instant::now();
     let out = render(&scene, &settings)?;
     let secs = t0.elapsed().as_secs_f64();
-    if let Some(p) = &a.exr {
-        write_exr(p, &out.film)?;
-    }
-    if let Some(p) = &a.output {
-        write_png_srgb8(p, &tonemapped(&scene, &out.film)?)?;
+    for (p, f) in &outputs {
+        write_image(p, *f, &scene, &out.film)?;
     }
     let names = cloudref::render::ms_group_names();
     if a.json {
@@ -129,6 +136,9 @@ pub fn run(a: Args) -> Result<i32> {
             "{}",
             serde_json::json!({
                 "scene": a.scene.display().to_string(),
+                "version": env!("CARGO_PKG_VERSION"),
+                "threads": rayon::current_num_threads(),
+                "settings": settings_json(&scene, &settings),
                 "width": out.film.width(),
                 "height": out.film.height(),
                 "seconds": secs,
@@ -139,8 +149,9 @@ pub fn run(a: Args) -> Result<i32> {
                 "cloud_s": out.stats.cloud_s,
                 "maps_s": out.stats.maps_s,
                 "kernel_s": out.stats.kernel_s,
-                "png": a.output.as_ref().map(|p| p.display().to_string()),
-                "exr": a.exr.as_ref().map(|p| p.display().to_string()),
+                "png": written(&outputs, OutputFormat::Png),
+                "exr": written(&outputs, OutputFormat::Exr),
+                "outputs": outputs_json(&outputs),
             })
         );
     } else {
@@ -167,7 +178,13 @@ pub fn run(a: Args) -> Result<i32> {
 
 /// `--frames A..B [--fps F] [--shard i/N]`: the shard's frames, each written
 /// to numbered files; one JSON object (or one text line) per frame, then a summary.
-fn run_sequence(a: &Args, scene: &Scene, settings: &RenderSettings, frames: &str) -> Result<i32> {
+fn run_sequence(
+    a: &Args,
+    outputs: &[(PathBuf, OutputFormat)],
+    scene: &Scene,
+    settings: &RenderSettings,
+    frames: &str,
+) -> Result<i32> {
     let range = FrameRange::parse(frames)?;
     let fps = check_fps(a.fps.unwrap_or(DEFAULT_FPS))?;
     let shard = match &a.shard {
@@ -181,14 +198,15 @@ fn run_sequence(a: &Args, scene: &Scene, settings: &RenderSettings, frames: &str
     let mut done = Vec::with_capacity(list.len());
     let mut last = std::time::Instant::now();
     render_sequence(scene, settings, &assets, &list, fps, |frame, out| {
-        let png = a.output.as_ref().map(|p| numbered_path(p, frame));
-        let exr = a.exr.as_ref().map(|p| numbered_path(p, frame));
-        if let Some(p) = &exr {
-            write_exr(p, &out.film)?;
+        let files: Vec<(PathBuf, OutputFormat)> = outputs
+            .iter()
+            .map(|(p, f)| (numbered_path(p, frame), *f))
+            .collect();
+        for (p, f) in &files {
+            write_image(p, *f, scene, &out.film)?;
         }
-        if let Some(p) = &png {
-            write_png_srgb8(p, &tonemapped(scene, &out.film)?)?;
-        }
+        let png = written(&files, OutputFormat::Png);
+        let exr = written(&files, OutputFormat::Exr);
         let secs = last.elapsed().as_secs_f64();
         last = std::time::Instant::now();
         let rec = serde_json::json!({
@@ -200,17 +218,15 @@ fn run_sequence(a: &Args, scene: &Scene, settings: &RenderSettings, frames: &str
             "kernel_s": out.stats.kernel_s,
             "ms_pixels": out.stats.ms_pixels,
             "converged_share": out.stats.converged_share,
-            "png": png.as_ref().map(|p| p.display().to_string()),
-            "exr": exr.as_ref().map(|p| p.display().to_string()),
+            "png": png,
+            "exr": exr,
+            "outputs": outputs_json(&files),
         });
         if !a.json {
             println!(
                 "frame {frame} (t = {:.4} s) in {secs:.2} s: {}",
                 frame_time(frame, fps),
-                png.as_ref()
-                    .or(exr.as_ref())
-                    .map(|p| p.display().to_string())
-                    .unwrap_or_default()
+                png.or(exr).unwrap_or_default()
             );
         }
         done.push(rec);
@@ -222,6 +238,9 @@ fn run_sequence(a: &Args, scene: &Scene, settings: &RenderSettings, frames: &str
             "{}",
             serde_json::json!({
                 "scene": a.scene.display().to_string(),
+                "version": env!("CARGO_PKG_VERSION"),
+                "threads": rayon::current_num_threads(),
+                "settings": settings_json(scene, settings),
                 "first": range.first,
                 "last": range.last,
                 "fps": fps,
@@ -243,4 +262,96 @@ fn run_sequence(a: &Args, scene: &Scene, settings: &RenderSettings, frames: &str
         );
     }
     Ok(0)
+}
+
+/// The image files to write, in order (the `--exr` file first, then `-o`),
+/// with the format of each: `-o` takes its format from its extension
+/// (`.png` or no extension: PNG; `.exr`: EXR), `--exr` is always an EXR.
+/// Checked before any work, so a bad name costs nothing and writes nothing.
+fn outputs(a: &Args) -> Result<Vec<(PathBuf, OutputFormat)>> {
+    let mut v = Vec::new();
+    if let Some(p) = &a.exr {
+        check_output_path(p, "--exr")?;
+        v.push((p.clone(), output_format(p, "--exr", &[OutputFormat::Exr])?));
+    }
+    if let Some(p) = &a.output {
+        check_output_path(p, "-o")?;
+        let f = output_format(p, "-o", &[OutputFormat::Png, OutputFormat::Exr])?;
+        if v.iter().any(|(q, _)| q == p) {
+            return Err(Error::arg(
+                "-o",
+                format!("{} is also the --exr file", p.display()),
+                "give -o and --exr different files (or only one of them)",
+            ));
+        }
+        v.push((p.clone(), f));
+    }
+    Ok(v)
+}
+
+/// Writes the film as `format`: the linear multi-layer EXR, or the
+/// tone-mapped 8-bit sRGB PNG.
+fn write_image(
+    path: &std::path::Path,
+    format: OutputFormat,
+    scene: &Scene,
+    film: &Film,
+) -> Result<()> {
+    match format {
+        OutputFormat::Exr => write_exr(path, film),
+        _ => write_png_srgb8(path, &tonemapped(scene, film)?),
+    }
+}
+
+/// The first written file of `format`, for the JSON fields `png` / `exr`.
+fn written(files: &[(PathBuf, OutputFormat)], format: OutputFormat) -> Option<String> {
+    files
+        .iter()
+        .find(|(_, f)| *f == format)
+        .map(|(p, _)| p.display().to_string())
+}
+
+/// `[{"path": ..., "format": "png" | "exr"}, ...]`.
+fn outputs_json(files: &[(PathBuf, OutputFormat)]) -> serde_json::Value {
+    files
+        .iter()
+        .map(|(p, f)| {
+            serde_json::json!({
+                "path": p.display().to_string(),
+                "format": if *f == OutputFormat::Exr { "exr" } else { "png" },
+            })
+        })
+        .collect()
+}
+
+/// The settings a render ran with, after the scene file, `--set`, and the
+/// flags: image size, time, the `[render]` section (iterations, tolerance,
+/// σ0, march steps, map resolutions, transport model, groups on/off, …),
+/// the Hypertexture and atmosphere sections, the transport model file and
+/// the AOV group. `transport.file` is null for the shipped model.
+fn settings_json(scene: &Scene, settings: &RenderSettings) -> serde_json::Value {
+    let width = settings.width.unwrap_or(scene.camera.width);
+    let height = settings.height.unwrap_or(scene.camera.height);
+    serde_json::json!({
+        "width": width,
+        "height": height,
+        "time": settings.time.unwrap_or(scene.time),
+        "render": shortest(&scene.render),
+        "hypertexture": shortest(&scene.cloud.hypertexture),
+        "atmosphere": shortest(&scene.atmosphere),
+        "transport": {
+            "model": scene.render.transport,
+            "file": settings.table.as_ref().map(|p| p.display().to_string()),
+        },
+        "aov_group": cloudref::render::ms_group_names()[settings.aov_group],
+        "groups": cloudref::render::ms_group_names(),
+    })
+}
+
+/// `value` as JSON with each f32 written as its shortest decimal (`2e-6`,
+/// not the `1.9999999949504854e-6` of the f32 widened to f64).
+fn shortest<T: serde::Serialize>(value: &T) -> serde_json::Value {
+    serde_json::to_string(value)
+        .and_then(|s| serde_json::from_str(&s))
+        .unwrap_or(serde_json::Value::Null)
 }
