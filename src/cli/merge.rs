@@ -1,13 +1,14 @@
 //! `cloudref merge`: join precompute shards into one table.
 
 use clap::Args as ClapArgs;
-use cloudref::transport::precompute::merge;
+use cloudref::transport::precompute::{check_merged, merge_part};
 use cloudref::transport::TransportTable;
-use cloudref::Result;
+use cloudref::{Error, Result};
 use std::path::PathBuf;
 
 /// Merge the shard files of one precompute job (same grid and seed) into one
-/// table, bit-identical to a single run. Written atomically.
+/// table, bit-identical to a single run. Written atomically. The parts are
+/// read one at a time: two tables in memory, whatever their number.
 #[derive(ClapArgs, Debug)]
 pub struct Args {
     /// Shard files.
@@ -23,11 +24,16 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(a: Args) -> Result<i32> {
-    let mut parts = Vec::with_capacity(a.parts.len());
-    for p in &a.parts {
-        parts.push((p.clone(), TransportTable::load_any(p)?));
+    let (first_path, rest) = a
+        .parts
+        .split_first()
+        .ok_or_else(|| Error::arg("PARTS", "no input tables", "pass the shard files"))?;
+    let mut t = TransportTable::load_any(first_path)?;
+    for p in rest {
+        let part = TransportTable::load_any(p)?;
+        merge_part(&mut t, first_path, &part, p)?;
     }
-    let t = merge(&parts, a.allow_partial)?;
+    check_merged(&t, a.allow_partial)?;
     t.save(&a.output)?;
     let done = t.cells.iter().filter(|c| c.done).count();
     println!(
@@ -35,7 +41,7 @@ pub fn run(a: Args) -> Result<i32> {
         a.output.display(),
         done,
         t.cells.len(),
-        parts.len()
+        a.parts.len()
     );
     Ok(0)
 }

@@ -279,6 +279,8 @@ pub fn precompute(
 /// Merges shard tables of one grid and seed into one. Every cell must be done
 /// in at least one part; a cell done in several must have identical values.
 /// With `allow_partial`, missing cells are allowed (the result stays partial).
+/// [`merge_part`] and [`check_merged`] do the same one part at a time, so that
+/// only two tables are in memory whatever the number of parts.
 pub fn merge(
     parts: &[(std::path::PathBuf, TransportTable)],
     allow_partial: bool,
@@ -288,44 +290,65 @@ pub fn merge(
         .ok_or_else(|| Error::arg("PARTS", "no input tables", "pass the shard files"))?;
     let mut out = first.clone();
     for (path, t) in &parts[1..] {
-        if t.header != first.header {
-            return Err(Error::input(
-                path,
-                "header",
-                format!(
-                    "differs from {} (grid, seed, phase or generator)",
-                    first_path.display()
-                ),
-                "merge only shards of one precompute job",
-            ));
-        }
-        for c in 0..t.cells.len() {
-            if !t.cells[c].done {
-                continue;
-            }
-            if out.cells[c].done {
-                if !same_cell(&out, t, c) {
-                    return Err(Error::input(
-                        path,
-                        format!("cell {c}"),
-                        "computed differently in two parts",
-                        "merge only shards of one precompute job",
-                    ));
-                }
-                continue;
-            }
-            copy_cell(&mut out, t, c);
-        }
+        merge_part(&mut out, first_path, t, path)?;
     }
-    let missing = out.cells.iter().filter(|c| !c.done).count();
+    check_merged(&out, allow_partial)?;
+    Ok(out)
+}
+
+/// Adds the done cells of `part` (read from `path`) to `acc`, the merge of the
+/// parts before it (the first of them read from `first_path`, named in the
+/// error when the headers differ). A cell done in both must have identical
+/// values and statistics.
+pub fn merge_part(
+    acc: &mut TransportTable,
+    first_path: &Path,
+    part: &TransportTable,
+    path: &Path,
+) -> Result<()> {
+    if part.header != acc.header {
+        return Err(Error::input(
+            path,
+            "header",
+            format!(
+                "differs from {} (grid, seed, phase or generator)",
+                first_path.display()
+            ),
+            "merge only shards of one precompute job",
+        ));
+    }
+    for c in 0..part.cells.len() {
+        if !part.cells[c].done {
+            continue;
+        }
+        if acc.cells[c].done {
+            if !same_cell(acc, part, c) {
+                return Err(Error::input(
+                    path,
+                    format!("cell {c}"),
+                    "computed differently in two parts",
+                    "merge only shards of one precompute job",
+                ));
+            }
+            continue;
+        }
+        copy_cell(acc, part, c);
+    }
+    Ok(())
+}
+
+/// The end of a merge: fails, naming how many, when cells are in no part
+/// (unless `allow_partial`).
+pub fn check_merged(t: &TransportTable, allow_partial: bool) -> Result<()> {
+    let missing = t.cells.iter().filter(|c| !c.done).count();
     if missing > 0 && !allow_partial {
         return Err(Error::arg(
             "PARTS",
-            format!("{missing} of {} cells are in no part", out.cells.len()),
+            format!("{missing} of {} cells are in no part", t.cells.len()),
             "pass every shard (or finish them with --resume)",
         ));
     }
-    Ok(out)
+    Ok(())
 }
 
 fn cell_entries(t: &TransportTable, c: usize) -> Vec<usize> {
