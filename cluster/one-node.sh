@@ -25,6 +25,7 @@ usage() {
 }
 [ $# -ge 2 ] || usage
 cmd=$1
+[ "$cmd" = stop ] && [ ! -d "$2" ] && exit 0
 mkdir -p "$2"
 dir=$(cd "$2" && pwd)
 conf=$dir/slurm.conf
