@@ -82,6 +82,9 @@ fn slab_lengths_are_metres_with_t_m() {
 
 #[test]
 fn bad_arguments_exit_2_with_a_message() {
+    // An output path that must never be written (every command below fails first).
+    let never = std::env::temp_dir().join(format!("cloudref-never-{}.ctt", std::process::id()));
+    let never = never.to_str().unwrap();
     for args in [
         &[
             "slab", "--phase", "hg:2", "--tau", "1", "--mu-l", "1", "--fluxes",
@@ -96,7 +99,7 @@ fn bad_arguments_exit_2_with_a_message() {
             "slab", "--phase", "iso", "--tau", "1", "--mu-l", "1", "--view", "0.5,30",
         ],
         &["slab", "--phase", "iso", "--tau", "1", "--mu-l", "1"],
-        &["precompute", "--grid", "nosuchpreset", "-o", "/tmp/x.ctt"],
+        &["precompute", "--grid", "nosuchpreset", "-o", never],
         &["precompute", "--grid", "ci", "--shard", "3/2"],
     ] {
         let (code, _, err) = cloudref(args);
@@ -105,7 +108,8 @@ fn bad_arguments_exit_2_with_a_message() {
     }
     let p = std::env::temp_dir().join(format!("cloudref-cli-{}.ctt", std::process::id()));
     std::fs::write(&p, b"not a table").unwrap();
-    let (code, _, err) = cloudref(&["merge", p.to_str().unwrap(), "-o", "/tmp/never.ctt"]);
+    let (code, _, err) = cloudref(&["merge", p.to_str().unwrap(), "-o", never]);
     assert_eq!(code, 2);
     assert!(err.contains("magic"), "{err}");
+    assert!(!std::path::Path::new(never).exists(), "nothing written");
 }
