@@ -36,8 +36,8 @@ pub struct Args {
     #[arg(long, default_value_t = 3)]
     pub cap_factor: u32,
     /// Transport table file (`.ctt`; default: the shipped table). With a
-    /// scene whose render.transport = "fit" it names the fit file instead,
-    /// as it always has; prefer --fit for that.
+    /// scene whose render.transport = "fit" it names the fit file instead
+    /// (--fit says so without the scene's help).
     #[arg(long, conflicts_with = "fit")]
     pub table: Option<PathBuf>,
     /// Use the compact transport fit read from this file (`.ctf`): sets

@@ -38,8 +38,8 @@ pub struct Args {
     #[arg(long, default_value = "2")]
     pub aov_group: String,
     /// Transport table file (`.ctt`; default: the shipped table). With a
-    /// scene whose render.transport = "fit" it names the fit file instead,
-    /// as it always has; prefer --fit for that.
+    /// scene whose render.transport = "fit" it names the fit file instead
+    /// (--fit says so without the scene's help).
     #[arg(long, conflicts_with = "fit")]
     pub table: Option<PathBuf>,
     /// Render with the compact transport fit read from this file (`.ctf`):
@@ -64,7 +64,10 @@ pub struct Args {
     /// Override a scene value, e.g. --set render.iterations=5 (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
-    /// Print a JSON summary instead of text.
+    /// Print a JSON summary instead of text: timings, convergence, the
+    /// files written, `version`, `threads`, and `settings` (the effective
+    /// size, time, [render] section, hypertexture, atmosphere, transport
+    /// model and file, AOV group) after the scene file, --set and flags.
     #[arg(long)]
     pub json: bool,
     /// Compute the scene droplets' RGB phase texture and write it (with its
