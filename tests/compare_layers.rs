@@ -144,6 +144,12 @@ fn all_layers_gives_one_verdict_per_shared_layer_and_fails_if_any_fails() {
         "{}",
         text(&o.stderr)
     );
+    // A misspelt layer: exit 2, and the closest name (strsim) as the fix.
+    let o = run(&[&"compare", &pa, &pb, &"--layer", &"group2"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = text(&o.stderr);
+    assert!(e.contains("layer \"group2\": no such layer"), "{e}");
+    assert!(e.contains("fix: did you mean --layer group.2?"), "{e}");
 }
 
 #[test]

@@ -496,11 +496,25 @@ impl Film {
             .ok_or_else(|| self.missing_layer(name, file))
     }
     pub(crate) fn missing_layer(&self, name: &str, file: &Path) -> Error {
+        // A typo (`group2`, `group.34`) is answered with the closest name.
+        let closest = self
+            .layers
+            .iter()
+            .filter(|l| !l.name.is_empty())
+            .map(|l| (strsim::levenshtein(name, &l.name), l.name.as_str()))
+            .min();
+        let fix = match closest {
+            Some((d, n)) if d <= 2 && !name.is_empty() => {
+                format!("did you mean --layer {n}? (the default layer needs no flag)")
+            }
+            _ => "pick one of the layers present (--layer NAME; the default layer needs no flag)"
+                .to_string(),
+        };
         Error::input(
             file,
             format!("layer {}", display_layer_name(name)),
             format!("no such layer (present: {})", self.layer_list()),
-            "pick one of the layers present (--layer NAME; the default layer needs no flag)",
+            fix,
         )
     }
     /// Names of the layers, for messages: `(default), "single", ...`.
