@@ -173,13 +173,6 @@ pub fn run(a: Args) -> Result<i32> {
         png_domain,
         flip,
     };
-    // Said first, on stderr (the JSON report repeats it in "notes"): it
-    // explains the differences, or the missing channel, that may follow.
-    if let (Ok(fa), Ok(fb)) = (image_format(&files.a), image_format(&files.b)) {
-        if let Some(n) = format_note(fa, fb, png_domain) {
-            eprintln!("note: {n}");
-        }
-    }
     if a.all_layers {
         return all_layers(&files, &opts, a.json);
     }
@@ -192,6 +185,9 @@ pub fn run(a: Args) -> Result<i32> {
         check_output_file(p, "--error-mask", OutputFormat::Exr)?;
     }
     let fc = compare_files(&files, &opts)?;
+    // On stderr too (the JSON report has it in "notes"), before the report:
+    // it explains the differences that follow. An error stays one line.
+    note_formats(&files);
     let mut written = Vec::new();
     if let Some(p) = &a.heatmap {
         let (m, s) = write_heatmap(p, &fc.comparison, metric, a.heatmap_max)?;
@@ -234,6 +230,7 @@ pub fn run(a: Args) -> Result<i32> {
 /// then the overall result; exit 0 only if every layer passes.
 fn all_layers(files: &CompareFiles, opts: &CompareOptions, json: bool) -> Result<i32> {
     let lc = compare_all_layers(files, opts)?;
+    note_formats(files);
     if json {
         println!("{:#}", lc.to_json());
     } else {
@@ -274,4 +271,13 @@ fn all_layers(files: &CompareFiles, opts: &CompareOptions, json: bool) -> Result
         }
     }
     Ok(if lc.pass() { 0 } else { 1 })
+}
+
+/// Prints [`format_note`] on stderr when A and B differ in format.
+fn note_formats(files: &CompareFiles) {
+    if let (Ok(fa), Ok(fb)) = (image_format(&files.a), image_format(&files.b)) {
+        if let Some(n) = format_note(fa, fb, files.png_domain) {
+            eprintln!("note: {n}");
+        }
+    }
 }

@@ -37,8 +37,7 @@ where
     // Name the destination, not the hidden temporary, in the error: the user
     // asked for `path` (e.g. its directory does not exist).
     let tmp = tempfile::Builder::new()
-        .prefix(&format!(".{name}."))
-        .suffix(".tmp")
+        .prefix(&format!(".{name}.tmp"))
         .tempfile_in(dir)
         .map_err(|e| Error::io(path, e))?;
     let mut w = BufWriter::new(tmp);
@@ -68,7 +67,11 @@ pub fn check_output_path(path: impl AsRef<Path>, flag: &str) -> Result<()> {
     match path.parent() {
         Some(dir) if !dir.as_os_str().is_empty() && !dir.is_dir() => Err(Error::arg(
             flag,
-            format!("directory {} does not exist", dir.display()),
+            format!(
+                "directory {} does not exist, so {} cannot be written",
+                dir.display(),
+                path.display()
+            ),
             "create it first or choose another path",
         )),
         _ => Ok(()),
