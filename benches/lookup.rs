@@ -1,4 +1,4 @@
-//! Criterion bench of the canonical transport table's lookups (issue 7) on
+//! Criterion bench of the canonical transport table's lookups on
 //! the inputs of a real render: the shipped cumulus at 200×150 is rendered
 //! once (one thread) through a recording model that logs every lookup the
 //! collector search makes (the `lookup_all` of each search's shared first
@@ -7,7 +7,8 @@
 //! lane g − 1 = group g, a new call when the group does not increase).
 //! Then, over the whole recorded sequence (in render order, so the table's
 //! cache behaviour is that of the render):
-//! - `lanes`: [`TransportTable::lookup_lanes`] per recorded call;
+//! - `lanes`: [`TransportTable::lookup_lanes`] per recorded call (`lanes_hot`:
+//!   the first 64 calls repeated, the table's cache lines hot);
 //! - `lanes_scalar`: the same calls as one [`TransportTable::lookup`] per active lane;
 //! - `all`: [`TransportTable::lookup_all`] per recorded first iteration.
 //!
@@ -21,9 +22,8 @@ use std::time::Duration;
 
 use cloudref::render::{render_with, Assets, RenderSettings};
 use cloudref::scene::Scene;
-use cloudref::transport::table::{acos_f32, ln_f32, LookupArgs};
 use cloudref::transport::{
-    Canonical, CanonicalModel, TransportTable, DEFAULT_TABLE_PATH, N_GROUPS,
+    Canonical, CanonicalModel, LookupArgs, TransportTable, DEFAULT_TABLE_PATH, N_GROUPS,
 };
 
 /// One recorded lookup: `group` = usize::MAX marks a `lookup_all`.
@@ -130,180 +130,6 @@ fn args(group: usize, x: [f32; 5]) -> LookupArgs {
     }
 }
 
-/// The session-3 `lookup_lanes` (before the packed-lane rewrite), kept here
-/// as the bench's baseline, over the table's public API.
-#[allow(clippy::needless_range_loop)]
-#[inline(never)]
-fn old_lookup_lanes<const L: usize>(
-    table: &TransportTable,
-    args: &[LookupArgs; L],
-    active: u32,
-) -> [Canonical; L] {
-    // Per lane: the axis coordinates, every lane (dead lanes compute on
-    // their arguments too and are masked below): straight-line code once
-    // ψ is wrapped (out-of-range ψ, which the kernel never passes, take
-    // the scalar libm path first).
-    let mut live = 0u32;
-    let mut psi = [0.0f32; L];
-    for l in 0..L {
-        if active & (1 << l) != 0 && args[l].group < N_GROUPS {
-            live |= 1 << l;
-        }
-        psi[l] = args[l].psi_v;
-        if psi[l].abs() > std::f32::consts::PI {
-            psi[l] = psi[l].sin().atan2(psi[l].cos());
-        }
-    }
-    let mut x = [[0.0f32; L]; 5];
-    let mut flip = [1.0f32; L];
-    for l in 0..L {
-        let a = &args[l];
-        let (xl, f) = old_coords(a.mu_v, psi[l], a.mu_l, a.d_tau, a.t_tau);
-        for ax in 0..5 {
-            x[ax][l] = xl[ax];
-        }
-        flip[l] = f;
-    }
-    // Per axis, all lanes at once (straight-line f32 code LLVM
-    // vectorises): TableAxis::locate's texel position, its lower sample's
-    // offset and the two weights; dead lanes get offset 0, weights 0.
-    // Offsets count quads (4 values: one group's T, c_x, c_z, σ).
-    let g = &table.header.grid;
-    let n = [g.n_phi_v, g.n_psi, g.n_phi_l, g.n_d, g.n_t];
-    let mut lo_o = [[0u32; L]; 5];
-    let mut hi_o = [[0u32; L]; 5];
-    let mut lo_w = [[0.0f32; L]; 5];
-    let mut hi_w = [[0.0f32; L]; 5];
-    let mut stride = N_GROUPS as u32; // N_GROUPS·4 values = N_GROUPS quads
-    for ax in 0..5 {
-        let axis = &table.axes()[ax];
-        let n_a = n[ax];
-        for l in 0..L {
-            let (i0, w) = axis.locate(x[ax][l]);
-            let alive = live & (1 << l) != 0;
-            lo_o[ax][l] = if alive { i0 as u32 * stride } else { 0 };
-            hi_o[ax][l] = if alive {
-                (i0 + 1).min(n_a - 1) as u32 * stride
-            } else {
-                0
-            };
-            lo_w[ax][l] = if alive { 1.0 - w } else { 0.0 };
-            hi_w[ax][l] = if alive { w } else { 0.0 };
-        }
-        stride *= n_a as u32;
-    }
-    // The tensor-product expansion of `corners_strided`, lanes inner:
-    // the same left-to-right weight products per lane.
-    let mut off = [[0u32; L]; 32];
-    let mut wt = [[0.0f32; L]; 32];
-    for l in 0..L {
-        off[0][l] = if live & (1 << l) != 0 {
-            args[l].group as u32
-        } else {
-            0
-        };
-        wt[0][l] = 1.0;
-    }
-    let mut len = 1usize;
-    for ax in 0..5 {
-        for k in 0..len {
-            for l in 0..L {
-                let (o, w) = (off[k][l], wt[k][l]);
-                off[k + len][l] = o + hi_o[ax][l];
-                wt[k + len][l] = w * hi_w[ax][l];
-                off[k][l] = o + lo_o[ax][l];
-                wt[k][l] = w * lo_w[ax][l];
-            }
-        }
-        len *= 2;
-    }
-    let (quads, _) = table.values.as_chunks::<4>();
-    let mut acc = [[0.0f32; 4]; L];
-    for k in 0..32 {
-        for l in 0..L {
-            // Dead lanes read quad 0 with weight 0 (finite values: 0).
-            let v = &quads[off[k][l] as usize];
-            let w = wt[k][l];
-            for f in 0..4 {
-                acc[l][f] += w * v[f];
-            }
-        }
-    }
-    std::array::from_fn(|l| {
-        if live & (1 << l) == 0 {
-            return Canonical::default();
-        }
-        Canonical {
-            t: acc[l][0],
-            cx: acc[l][1] * flip[l],
-            cz: acc[l][2],
-            sigma: acc[l][3],
-        }
-    })
-}
-
-/// The session-3 `lookup_all` (corners then a 36-value blend per corner).
-#[allow(clippy::needless_range_loop)]
-#[inline(never)]
-fn old_lookup_all(table: &TransportTable, x: &[f32; 5]) -> [Canonical; N_GROUPS] {
-    const W: usize = N_GROUPS * 4;
-    let psi = if x[1].abs() <= std::f32::consts::PI {
-        x[1]
-    } else {
-        x[1].sin().atan2(x[1].cos())
-    };
-    let (c, flip) = old_coords(x[0], psi, x[2], x[3], x[4]);
-    let g = &table.header.grid;
-    let n = [g.n_phi_v, g.n_psi, g.n_phi_l, g.n_d, g.n_t];
-    let mut stride = [0usize; 5];
-    let mut s = W;
-    for a in 0..5 {
-        stride[a] = s;
-        s *= n[a];
-    }
-    let mut offset = [0usize; 32];
-    let mut weight = [0.0f32; 32];
-    weight[0] = 1.0;
-    let mut len = 1usize;
-    for a in 0..5 {
-        let (i0, w) = table.axes()[a].locate(c[a]);
-        let lo = (i0 * stride[a], 1.0 - w);
-        let hi = ((i0 + 1).min(n[a] - 1) * stride[a], w);
-        for k in 0..len {
-            let (o, x) = (offset[k], weight[k]);
-            offset[k + len] = o + hi.0;
-            weight[k + len] = x * hi.1;
-            offset[k] = o + lo.0;
-            weight[k] = x * lo.1;
-        }
-        len *= 2;
-    }
-    let mut acc = [0.0f32; W];
-    for k in 0..32 {
-        let (e, wt) = (offset[k], weight[k]);
-        let v: &[f32; W] = table.values[e..e + W].try_into().unwrap();
-        for f in 0..W {
-            acc[f] += wt * v[f];
-        }
-    }
-    std::array::from_fn(|g| Canonical {
-        t: acc[4 * g],
-        cx: acc[4 * g + 1] * flip,
-        cz: acc[4 * g + 2],
-        sigma: acc[4 * g + 3],
-    })
-}
-
-/// The session-3 `coords_wrapped`.
-fn old_coords(mu_v: f32, psi: f32, mu_l: f32, d_tau: f32, t_tau: f32) -> ([f32; 5], f32) {
-    let phi_v = acos_f32(mu_v.clamp(-1.0, 1.0));
-    let flip = if psi < 0.0 { -1.0 } else { 1.0 };
-    let phi_l = acos_f32(mu_l.clamp(0.0, 1.0));
-    let t = t_tau.max(1e-30);
-    let q = acos_f32((1.0 - 2.0 * (d_tau / t)).clamp(-1.0, 1.0)) * std::f32::consts::FRAC_1_PI;
-    ([phi_v, psi.abs(), phi_l, q, ln_f32(t)], flip)
-}
-
 fn bench(c: &mut Criterion) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let table = TransportTable::load(&root.join(DEFAULT_TABLE_PATH)).expect("shipped table");
@@ -335,14 +161,20 @@ fn bench(c: &mut Criterion) {
             s
         })
     });
-    // The rewrite is bit-identical to the baseline on every recorded call.
+    // The packed lookups are the scalar lookups on every recorded call.
     for (a, m) in &rec.lanes {
-        let (x, y) = (table.lookup_lanes(a, *m), old_lookup_lanes(&table, a, *m));
-        for l in 0..8 {
+        let x = table.lookup_lanes(a, *m);
+        for (l, a) in a.iter().enumerate() {
+            let y = if m & (1 << l) != 0 {
+                table.lookup(a.group, a.mu_v, a.psi_v, a.mu_l, a.d_tau, a.t_tau)
+            } else {
+                Canonical::default()
+            };
             let b = |c: &Canonical| [c.t, c.cx, c.cz, c.sigma].map(f32::to_bits);
-            assert_eq!(b(&x[l]), b(&y[l]), "lane {l} of {a:?} ({m:#b})");
+            assert_eq!(b(&x[l]), b(&y), "lane {l} of {a:?} ({m:#b})");
         }
     }
+    // The first 64 calls over and over: the table's cache lines stay hot.
     let hot: Vec<_> = rec
         .lanes
         .iter()
@@ -351,89 +183,11 @@ fn bench(c: &mut Criterion) {
         .take(rec.lanes.len())
         .cloned()
         .collect();
-    // Old and new alternated pass by pass, the fastest pass of each kept:
-    // robust to the load of a shared machine, unlike one criterion group
-    // after the other.
-    let pass = |new: bool| {
-        let t0 = std::time::Instant::now();
-        let mut s = 0.0f32;
-        for (a, m) in &rec.lanes {
-            let r = if new {
-                table.lookup_lanes(black_box(a), *m)
-            } else {
-                old_lookup_lanes(&table, black_box(a), *m)
-            };
-            s += r.iter().map(|c| c.t + c.sigma).sum::<f32>();
-        }
-        black_box(s);
-        t0.elapsed().as_secs_f64()
-    };
-    let pass_all = |new: bool| {
-        let t0 = std::time::Instant::now();
-        let mut s = 0.0f32;
-        for x in &rec.all {
-            let x = black_box(x);
-            let r = if new {
-                table.lookup_all(x[0], x[1], x[2], x[3], x[4])
-            } else {
-                old_lookup_all(&table, x)
-            };
-            s += r.iter().map(|c| c.t + c.sigma).sum::<f32>();
-        }
-        black_box(s);
-        t0.elapsed().as_secs_f64()
-    };
-    for x in &rec.all {
-        let (a, b) = (
-            table.lookup_all(x[0], x[1], x[2], x[3], x[4]),
-            old_lookup_all(&table, x),
-        );
-        for g in 0..N_GROUPS {
-            let b2 = |c: &Canonical| [c.t, c.cx, c.cz, c.sigma].map(f32::to_bits);
-            assert_eq!(b2(&a[g]), b2(&b[g]), "group {g} of lookup_all{x:?}");
-        }
-    }
-    let mut best = [f64::MAX; 4];
-    for _ in 0..15 {
-        best[0] = best[0].min(pass(true));
-        best[1] = best[1].min(pass(false));
-        best[2] = best[2].min(pass_all(true));
-        best[3] = best[3].min(pass_all(false));
-    }
-    eprintln!(
-        "A/B, fastest of 15 alternated passes over the recorded calls: lookup_lanes {:.2} ms, session-3 lookup_lanes {:.2} ms ({:.2}x); lookup_all {:.2} ms, session-3 lookup_all {:.2} ms ({:.2}x)",
-        best[0] * 1e3,
-        best[1] * 1e3,
-        best[1] / best[0],
-        best[2] * 1e3,
-        best[3] * 1e3,
-        best[3] / best[2],
-    );
     g.bench_function("lanes_hot", |b| {
         b.iter(|| {
             let mut s = 0.0f32;
             for (a, m) in &hot {
                 let r = table.lookup_lanes(black_box(a), *m);
-                s += r.iter().map(|c| c.t + c.sigma).sum::<f32>();
-            }
-            s
-        })
-    });
-    g.bench_function("lanes_session3_hot", |b| {
-        b.iter(|| {
-            let mut s = 0.0f32;
-            for (a, m) in &hot {
-                let r = old_lookup_lanes(&table, black_box(a), *m);
-                s += r.iter().map(|c| c.t + c.sigma).sum::<f32>();
-            }
-            s
-        })
-    });
-    g.bench_function("lanes_session3", |b| {
-        b.iter(|| {
-            let mut s = 0.0f32;
-            for (a, m) in &rec.lanes {
-                let r = old_lookup_lanes(&table, black_box(a), *m);
                 s += r.iter().map(|c| c.t + c.sigma).sum::<f32>();
             }
             s

@@ -1,4 +1,4 @@
-//! Criterion bench of the renderer at the paper's 800×600 (issue 7):
+//! Criterion bench of the renderer at the paper's 800×600:
 //! the shipped cumulus (Hypertexture on, 8 groups, 10 iterations, sun, sky
 //! and ground lights) and the shipped stratocumulus (no Hypertexture). The
 //! cloud (mesh, BVH, distance field) is built once outside the timing; each

@@ -2,12 +2,17 @@
 //! collector-area method of Bouthors, Neyret, Max, Bruneton and Crassin
 //! (AFIG 2007 / I3D 2008).
 //!
-//! Data flows one way (see `docs/` and `../shared/GUIDE.md`):
+//! Data flows one way: a module uses only modules on the lines above its own
+//! (`docs/algorithm.md` is the renderer's specification).
 //!
 //! ```text
-//! optics ─┐
-//! transport ─┼─► render ─► film
-//! scene ─► geometry ─► lightmaps ─┘      reference / validate
+//! 0  error  atomic  rng  progress  plot  util  shader      utilities; shader = the kernel's f32 math
+//! 1  optics  geometry  film
+//! 2  transport (optics, shader, util)    scene (geometry, optics)
+//! 3  lightmaps (geometry, scene, shader)    reference (film, geometry, optics, scene, transport)
+//!    export (film, optics, transport)
+//! 4  render (film, geometry, lightmaps, optics, scene, shader, transport, util)
+//! 5  validate (film, geometry, reference, render, scene, transport)
 //! ```
 //!
 //! The library is the product; the `cloudref` binary is a thin front over it.
@@ -25,7 +30,9 @@ pub mod reference;
 pub mod render;
 pub mod rng;
 pub mod scene;
+pub mod shader;
 pub mod transport;
+pub mod util;
 pub mod validate;
 
 pub use error::{Error, Result};

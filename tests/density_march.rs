@@ -1,6 +1,5 @@
 //! The eye-ray march's light-map query and the density paths it and the
-//! light-map build use, against their reference formulas, bit for bit
-//! (docs/performance.md, "Session 4: density, march and map build").
+//! light-map build use, against their reference formulas, bit for bit.
 
 use cloudref::geometry::noise::FbmCache;
 use cloudref::lightmaps::{LightFrame, LightMaps};

@@ -111,7 +111,8 @@ fn sphere_frame_build_digest_and_cost() {
 #[test]
 #[ignore]
 fn cumulus_cloud_stage_split() {
-    use cloudref::geometry::{scene_mesh, Bvh, DistanceField};
+    use cloudref::geometry::{Bvh, DistanceField};
+    use cloudref::scene::scene_mesh;
     let scene = Scene::load(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/cumulus.toml")).unwrap();
     let ht = &scene.cloud.hypertexture;
     let reps = 3.0;

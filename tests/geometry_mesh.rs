@@ -44,7 +44,7 @@ fn obj_round_trip_welds_and_fixes_inward_normals_through_a_scene() {
     )
     .unwrap();
     let s = Scene::load(dir.join("s.toml")).unwrap();
-    let (mesh, warnings) = cloudref::geometry::scene_mesh(&s, 0.0).unwrap();
+    let (mesh, warnings) = cloudref::scene::scene_mesh(&s, 0.0).unwrap();
     assert!(warnings.is_empty());
     assert_eq!(mesh.positions.len(), 8, "welded");
     let r = mesh.validate();

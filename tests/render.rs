@@ -1,4 +1,4 @@
-//! Renderer tests (issue 7): the slab reproduces the canonical function,
+//! Renderer tests: the slab reproduces the canonical function,
 //! single scattering matches the closed form, symmetric scenes give symmetric
 //! images, outputs are finite and non-negative over every shipped scene and
 //! extreme cameras/suns, the collector search converges on the slab, and
@@ -324,12 +324,12 @@ fn fit_model_renders_through_the_same_kernel() {
     assert!(green_sum(&out_fit, "") > 0.0 && green_sum(&out_table, "") > 0.0);
 }
 
-/// Acceptance test for the compact fit (issue 4): on the slab, every group's
+/// Acceptance test for the compact fit: on the slab, every group's
 /// multiple scattering (summed green channel) from the shipped fit is within
 /// a factor FIT_FACTOR of the table's. Measured with data/transport-fit.ctf
 /// (docs/fit.md, paper form read with the "nodes" rule): ratios 0.97 (group
-/// 2), 1.00, 1.01, 0.96, 0.93, 0.90, 0.92, 0.89 (31+), image 0.93. The
-/// session-2 fit (parameters interpolated between nodes) gave 1.69 … 0.82 and
+/// 2), 1.00, 1.01, 0.96, 0.93, 0.90, 0.92, 0.89 (31+), image 0.93. A fit
+/// whose parameters are interpolated between nodes gives 1.69 … 0.82 and
 /// fails this bound; the fit's T-weighted error is 14–41 % per group between
 /// the nodes, so 1.25 is the honest bound for a refit, not a noise margin.
 const FIT_FACTOR: f64 = 1.25;

@@ -30,8 +30,8 @@ fn table() -> &'static TransportTable {
     T.get_or_init(|| TransportTable::load(&root().join("data/transport.ctt")).unwrap())
 }
 
-/// The table seen only through the trait (no `as_table`): the kernel's
-/// generic path for models that are not the raw table.
+/// The table seen only through the trait's required methods (the default
+/// `lookup_lanes`): the kernel's path for models other than the raw table.
 struct Opaque(&'static TransportTable);
 
 impl CanonicalModel for Opaque {
@@ -258,9 +258,13 @@ fn lockstep_search_on_the_surface_and_outside_the_cloud() {
 // edges (no cover, partial cover, normals that cancel, μ_L = 0, clamped
 // texture coordinates, the LOD at 0, at integers and at the top level).
 
-use cloudref::lightmaps::lanes::{lod_lanes, Lanes, TangentSlabLanes, Vec3Lanes};
 use cloudref::lightmaps::{sampler, LightFrame, TangentSlab, Texel};
-use cloudref::render::kernel::{atan2_f32, atan2_lanes};
+use cloudref::render::kernel::atan2_f32;
+use cloudref::shader::lightmap::Slab;
+use cloudref::shader::{Lanes, V3};
+
+/// The renderer's 8 lanes (one per order group).
+type L8 = Lanes<8>;
 
 fn slab_bits(s: &TangentSlab) -> [u32; 8] {
     [
@@ -276,25 +280,30 @@ fn slab_bits(s: &TangentSlab) -> [u32; 8] {
     .map(f32::to_bits)
 }
 
-fn lane_bits(s: &TangentSlabLanes, l: usize) -> [u32; 8] {
+fn lane_bits(s: &Slab<L8>, l: usize) -> [u32; 8] {
     [
-        s.point[0][l],
-        s.point[1][l],
-        s.point[2][l],
-        s.normal[0][l],
-        s.normal[1][l],
-        s.normal[2][l],
-        s.mu_l[l],
-        s.thickness[l],
+        s.point.x.0[l],
+        s.point.y.0[l],
+        s.point.z.0[l],
+        s.normal.x.0[l],
+        s.normal.y.0[l],
+        s.normal.z.0[l],
+        s.mu_l.0[l],
+        s.thickness.0[l],
     ]
     .map(f32::to_bits)
 }
 
-/// `tangent_slab_lanes` against `tangent_slab` per lane; returns how many
-/// active lanes were covered (so callers can assert both cases occur).
-fn check_slab_lanes(m: &LightMaps, c: &[Vec3; 8], sigma: &Lanes, active: u32) -> usize {
-    let cl: Vec3Lanes = [c.map(|v| v.x), c.map(|v| v.y), c.map(|v| v.z)];
-    let lanes = m.tangent_slab_lanes(&cl, sigma, active);
+/// The 8-lane `tangent_slabs` against the scalar `tangent_slab` per lane;
+/// returns how many active lanes were covered (so callers can assert both
+/// cases occur).
+fn check_slab_lanes(m: &LightMaps, c: &[Vec3; 8], sigma: &[f32; 8], active: u32) -> usize {
+    let cl = V3::new(
+        Lanes(c.map(|v| v.x)),
+        Lanes(c.map(|v| v.y)),
+        Lanes(c.map(|v| v.z)),
+    );
+    let lanes = m.tangent_slabs::<L8>(cl, Lanes(*sigma), active);
     let mut covered = 0;
     for l in 0..8 {
         if active & (1 << l) == 0 {
@@ -379,7 +388,8 @@ fn tangent_slab_lanes_equal_the_scalar_query_on_the_cumulus_maps() {
                 let f = Vec3::new(next(), next(), next()) * (1.0 + 2.0 * spread) - spread;
                 b.0 + ext * f
             });
-            let sigma: Lanes = std::array::from_fn(|_| sig[(next() * sig.len() as f32) as usize]);
+            let sigma: [f32; 8] =
+                std::array::from_fn(|_| sig[(next() * sig.len() as f32) as usize]);
             let active = if k % 5 == 0 {
                 (next() * 256.0) as u32
             } else {
@@ -443,7 +453,7 @@ fn tangent_slab_lanes_equal_the_scalar_query_at_the_edges() {
                     let y = (jy as f32 / (n - 1) as f32 * 1.5 - 0.25) * 16.0 * f.texel;
                     f.to_world(Vec3::new(x, y, 0.3))
                 });
-                let sigma: Lanes = std::array::from_fn(|l| sig[(si + l) % sig.len()]);
+                let sigma: [f32; 8] = std::array::from_fn(|l| sig[(si + l) % sig.len()]);
                 let active = if (jy + si) % 3 == 0 {
                     0b1011_0110
                 } else {
@@ -469,7 +479,7 @@ fn lod_lanes_equal_the_scalar_lod() {
         for chunk in sig.chunks(8) {
             let mut s = [0.0f32; 8];
             s[..chunk.len()].copy_from_slice(chunk);
-            let lanes = lod_lanes(&s, inv_texel, levels);
+            let lanes = cloudref::shader::texture::lod(Lanes(s), inv_texel, levels).0;
             for l in 0..8 {
                 let want = sampler::lod(s[l], inv_texel, levels);
                 assert_eq!(
@@ -523,7 +533,7 @@ fn atan2_lanes_equal_atan2_f32() {
         let mut x = [0.0f32; 8];
         y[..yc.len()].copy_from_slice(yc);
         x[..xc.len()].copy_from_slice(xc);
-        let lanes = atan2_lanes(&y, &x);
+        let lanes = atan2_f32(Lanes(y), Lanes(x)).0;
         for l in 0..8 {
             let want = atan2_f32(y[l], x[l]);
             assert!(

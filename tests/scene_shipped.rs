@@ -1,6 +1,7 @@
 //! Every shipped scene loads, and its mesh is watertight and consistently wound.
 
-use cloudref::geometry::{scene_mesh, CloudGeometry};
+use cloudref::geometry::CloudGeometry;
+use cloudref::scene::scene_mesh;
 use cloudref::scene::{Scene, Shape};
 
 fn shipped() -> Vec<std::path::PathBuf> {

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use cloudref::geometry::scene_mesh;
+use cloudref::scene::scene_mesh;
 use cloudref::scene::Scene;
 use cloudref::{Error, Result};
 

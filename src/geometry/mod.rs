@@ -6,7 +6,8 @@
 //! noise, density) is f32, as the paper's GPU shader computes it.
 //!
 //! The entry point is [`CloudGeometry::build`] (scene → mesh + BVH +
-//! optional hypertexture at the scene's time). Formulas and conventions are
+//! optional hypertexture at the scene's time, in `crate::scene`: geometry
+//! itself knows no scene). Formulas and conventions are
 //! written out in `docs/geometry.md`.
 
 #![warn(missing_docs)]
@@ -20,7 +21,7 @@ pub mod mesh;
 pub mod noise;
 
 pub use bvh::{Bvh, Crossing, Hit, Ray};
-pub use cloud::{scene_mesh, CloudGeometry};
+pub use cloud::CloudGeometry;
 pub use distance::{DistanceField, DistanceFieldStats};
 pub use hypertexture::{Hypertexture, HypertextureParams};
 pub use mesh::{Mesh, MeshReport};

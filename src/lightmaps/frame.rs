@@ -40,6 +40,7 @@
 //! ≥ 4` works, power of two or not (see the pyramid docs for what
 //! non-power-of-two sizes do to coarse levels); the default is 512².
 
+use crate::shader::V3;
 use glam::{Vec2, Vec3};
 
 /// Smallest accepted map size along either axis.
@@ -76,12 +77,8 @@ pub struct LightFrame {
 /// frame `(x, y, n)`, by the f32 formula of the module docs.
 #[inline]
 pub fn orthonormal_basis(n: Vec3) -> (Vec3, Vec3) {
-    let s = if n.z >= 0.0 { 1.0f32 } else { -1.0f32 };
-    let a = -1.0 / (s + n.z);
-    let b = n.x * n.y * a;
-    let x = Vec3::new(1.0 + s * n.x * n.x * a, s * b, -s * n.x);
-    let y = Vec3::new(b, s + n.y * n.y * a, -n.y);
-    (x, y)
+    let (x, y) = crate::shader::vec3::orthonormal_basis(V3::from(n));
+    (x.vec3(), y.vec3())
 }
 
 /// The 8 corners of the box `[lo, hi]` (corner `k` takes `hi` on axis `a`
@@ -99,7 +96,7 @@ pub fn box_corners(lo: Vec3, hi: Vec3) -> [Vec3; 8] {
 /// `((a.x·b.x + a.y·b.y) + a.z·b.z)` in f32, the dot product order of the docs.
 #[inline(always)]
 pub fn dot3(a: Vec3, b: Vec3) -> f32 {
-    a.x * b.x + a.y * b.y + a.z * b.z
+    V3::from(a).dot(V3::from(b))
 }
 
 impl LightFrame {
@@ -220,6 +217,21 @@ impl LightFrame {
         let x = (i as f32 + 0.5) * self.texel;
         let y = (j as f32 + 0.5) * self.texel;
         self.to_world(Vec3::new(x, y, 0.0))
+    }
+
+    /// The uniforms the shader's light-map queries read
+    /// ([`crate::shader::lightmap::LightView`]).
+    pub fn view(&self) -> crate::shader::lightmap::LightView {
+        crate::shader::lightmap::LightView {
+            origin: self.origin,
+            x_axis: self.x_axis,
+            y_axis: self.y_axis,
+            z_axis: self.z_axis,
+            to_sun: self.to_sun,
+            inv_extent_x: self.inv_extent_x,
+            inv_extent_y: self.inv_extent_y,
+            inv_texel: self.inv_texel(),
+        }
     }
 
     /// `1 / texel`, the factor the level of detail uses.

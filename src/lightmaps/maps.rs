@@ -1,50 +1,20 @@
 //! The light maps: build over a [`LightCaster`] and the queries the renderer
 //! makes (filtered Zmin, Zmax, N at a scale σ; d, t and l(x)).
 
-use super::caster::{CastResult, Crossing, Hypertexture, LightCaster};
+use super::caster::{CastResult, Hypertexture, LightCaster};
 use super::frame::{dot3, LightFrame};
 use super::mesh_caster::NormalMode;
 use super::pyramid::{Level, Pyramid};
 use super::sampler;
+use super::texel::resolve_texel;
 use crate::geometry::noise::FbmCache;
 use crate::geometry::Mesh;
+use crate::shader::lightmap::{self as lm, LightView, Slab};
+use crate::shader::{Lane, V3};
 use glam::{Vec2, Vec3};
 
-/// Channel layout of a light-map texel: two RGBA32F textures side by side.
-///
-/// Texture 0 = `(A·Zmin, A·Zmax, A·crossings, A)`,
-/// texture 1 = `(A·Nx, A·Ny, A·Nz, A)`. `A` is the coverage (1 where the
-/// light ray meets the cloud, 0 elsewhere at level 0). Depths are metres
-/// along the light from the near plane; `N` is the unit outward world-space
-/// normal at the Zmin point; `crossings` is the number of surface crossings
-/// of the texel's ray (2 for a convex shape).
-pub mod channel {
-    /// `A·Zmin`.
-    pub const AZ_MIN: usize = 0;
-    /// `A·Zmax`.
-    pub const AZ_MAX: usize = 1;
-    /// `A·crossings`.
-    pub const A_CROSSINGS: usize = 2;
-    /// `A` (texture 0 alpha).
-    pub const A: usize = 3;
-    /// `A·Nx`.
-    pub const AN_X: usize = 4;
-    /// `A·Ny`.
-    pub const AN_Y: usize = 5;
-    /// `A·Nz`.
-    pub const AN_Z: usize = 6;
-    /// `A` again (texture 1 alpha; equal to channel 3 at every level).
-    pub const A_N: usize = 7;
-    /// Channels per texel.
-    pub const COUNT: usize = 8;
-}
-
-/// A texel: the 8 premultiplied channels of [`channel`].
-pub type Texel = [f32; channel::COUNT];
-
-/// Filtered coverage below which a sample counts as "no cloud"
-/// (`2⁻¹⁶`, far above f32 denormals, which GPUs may flush to zero).
-pub const MIN_COVERAGE: f32 = 1.0 / 65536.0;
+pub use super::texel::Texel;
+pub use crate::shader::lightmap::{channel, MIN_COVERAGE};
 
 /// Light-map resolution (the build's only setting besides the Hypertexture).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -120,49 +90,7 @@ pub struct LightMaps {
     crossings: Vec<u32>,
     stats: LightMapStats,
     inv_texel: f32,
-}
-
-/// Level-0 texel for one ray from its sorted crossings (the build rule).
-pub(crate) fn resolve_texel(
-    origin: Vec3,
-    dir: Vec3,
-    to_sun: Vec3,
-    crossings: &[Crossing],
-    hyper: Option<(&Hypertexture<'_>, f32)>,
-    cache: &mut FbmCache,
-) -> Texel {
-    let n = crossings.len();
-    if n < 2 {
-        return [0.0; channel::COUNT];
-    }
-    let mut z_min = crossings[0].t;
-    let mut normal_raw = crossings[0].normal;
-    let z_max = crossings[n - 1].t;
-    if let Some((h, key)) = hyper {
-        let mut found = None;
-        for pair in crossings.chunks_exact(2) {
-            let entry = pair[0].t;
-            let len = pair[1].t - entry;
-            if let Some(z) =
-                h.march_interval_cached(origin + dir * entry, entry, dir, len, key, cache)
-            {
-                found = Some((z, pair[0].normal));
-                break;
-            }
-        }
-        match found {
-            Some((z, nrm)) => {
-                z_min = z;
-                normal_raw = nrm;
-            }
-            None => return [0.0; channel::COUNT],
-        }
-    }
-    let mut nrm = normal_raw.normalize_or(to_sun);
-    if dot3(nrm, dir) > 0.0 {
-        nrm = -nrm;
-    }
-    [z_min, z_max, n as f32, 1.0, nrm.x, nrm.y, nrm.z, 1.0]
+    view: LightView,
 }
 
 /// Texel counts, in index order (deterministic). A texel with ≥ 2 crossings
@@ -308,6 +236,7 @@ impl LightMaps {
         })?;
         Ok(LightMaps {
             inv_texel: frame.inv_texel(),
+            view: frame.view(),
             frame,
             pyramid,
             crossings,
@@ -355,30 +284,13 @@ impl LightMaps {
     /// `normal = to_sun` also when `|A·N|² ≤ (10⁻⁶·A)²` (normals that cancel).
     #[inline]
     pub fn resolve(&self, t: &Texel) -> SurfaceSample {
-        let a = t[channel::A];
-        if a.is_nan() || a < MIN_COVERAGE {
-            return SurfaceSample {
-                coverage: a.max(0.0),
-                z_min: 0.0,
-                z_max: 0.0,
-                normal: self.frame.to_sun,
-                crossings: 0.0,
-            };
-        }
-        let n = Vec3::new(t[channel::AN_X], t[channel::AN_Y], t[channel::AN_Z]);
-        let len2 = dot3(n, n);
-        let floor = 1e-6 * a;
-        let normal = if len2 > floor * floor {
-            n * (1.0 / len2.sqrt())
-        } else {
-            self.frame.to_sun
-        };
+        let r = lm::resolve(t, self.frame.to_sun);
         SurfaceSample {
-            coverage: a,
-            z_min: t[channel::AZ_MIN] / a,
-            z_max: t[channel::AZ_MAX] / a,
-            normal,
-            crossings: t[channel::A_CROSSINGS] / a,
+            coverage: r.coverage,
+            z_min: r.z_min,
+            z_max: r.z_max,
+            normal: r.normal.vec3(),
+            crossings: r.crossings,
         }
     }
 
@@ -467,8 +379,6 @@ pub struct TangentSlab {
     pub mu_l: f32,
     /// Thickness along the normal, `t_N = (Zmax − Zmin)·μ_L`.
     pub thickness: f32,
-    /// The filtered sample it was made from.
-    pub sample: SurfaceSample,
 }
 
 impl TangentSlab {
@@ -483,22 +393,25 @@ impl TangentSlab {
 
 impl LightMaps {
     /// The tangent slab at the light ray through `c`, surface filtered at
-    /// `sigma`; `None` where no cloud lies on that ray at that scale.
+    /// `sigma`; `None` where no cloud lies on that ray at that scale (the
+    /// 1-lane instance of [`LightMaps::tangent_slabs`]).
     #[inline(always)]
     pub fn tangent_slab(&self, c: Vec3, sigma: f32) -> Option<TangentSlab> {
-        let l = self.frame.to_light(c);
-        let s = self.sample_uv(self.frame.uv(l), self.lod(sigma));
-        if !s.covered() {
-            return None;
-        }
-        let mu_l = mu_light(s.normal, self.frame.to_sun).clamp(0.0, 1.0);
-        Some(TangentSlab {
-            point: self.frame.to_world(Vec3::new(l.x, l.y, s.z_min)),
-            normal: s.normal,
-            mu_l,
-            thickness: along_light_to_normal(s.thickness(), mu_l),
-            sample: s,
+        let s = self.tangent_slabs(V3::from(c), sigma, 1);
+        (s.covered != 0).then(|| TangentSlab {
+            point: s.point.vec3(),
+            normal: s.normal.vec3(),
+            mu_l: s.mu_l,
+            thickness: s.thickness,
         })
+    }
+
+    /// The tangent slabs of the collectors `c` (one per lane) at the scales
+    /// `sigma`, for the lanes set in `active`
+    /// ([`crate::shader::lightmap::tangent_slab`] on these maps).
+    #[inline(always)]
+    pub fn tangent_slabs<L: Lane>(&self, c: V3<L>, sigma: L, active: u32) -> Slab<L> {
+        lm::tangent_slab(&self.view, self.pyramid.levels(), c, sigma, active)
     }
 }
 
@@ -518,9 +431,8 @@ pub fn mu_light(normal: Vec3, to_sun: Vec3) -> f32 {
 /// a light ray crossing a slab of normal thickness `t_N` travels
 /// `t_L = t_N / μ_L` inside it.
 #[inline]
-#[allow(clippy::manual_clamp)] // max/min map a NaN μ to 0; f32::clamp would return NaN
 pub fn along_light_to_normal(len_along_light: f32, mu_l: f32) -> f32 {
-    len_along_light * mu_l.max(0.0).min(1.0)
+    lm::along_light_to_normal(len_along_light, mu_l)
 }
 
 /// The inverse of [`along_light_to_normal`]: `len_N / μ_L`, with `μ_L`

@@ -37,12 +37,12 @@ pub mod caster;
 pub mod cloud;
 pub mod debug;
 pub mod frame;
-pub mod lanes;
 pub mod maps;
 pub mod mesh_caster;
 pub mod pyramid;
 pub mod raster;
 pub mod sampler;
+pub mod texel;
 
 pub use caster::{CastResult, Crossing, Density, Hypertexture, LightCaster};
 pub use cloud::cloud_march;

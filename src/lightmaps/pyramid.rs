@@ -87,24 +87,7 @@ pub fn level_count(w: usize, h: usize) -> usize {
     (usize::BITS - m.leading_zeros()) as usize
 }
 
-/// One MIP level: `width × height` texels of `C` f32 channels, row-major.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Level<const C: usize> {
-    /// Texels along light-space x.
-    pub width: usize,
-    /// Texels along light-space y.
-    pub height: usize,
-    /// `width * height` texels, row `j` at `[j * width, (j + 1) * width)`.
-    pub texels: Vec<[f32; C]>,
-}
-
-impl<const C: usize> Level<C> {
-    /// The texel at column `i`, row `j` (both must be in range).
-    #[inline]
-    pub fn at(&self, i: usize, j: usize) -> &[f32; C] {
-        &self.texels[j * self.width + i]
-    }
-}
+pub use crate::shader::texture::Level;
 
 /// A MIP pyramid of premultiplied texels; level 0 is the finest.
 #[derive(Clone, Debug, PartialEq)]

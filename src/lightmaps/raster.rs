@@ -35,8 +35,8 @@
 
 use super::caster::{Crossing, Hypertexture};
 use super::frame::LightFrame;
-use super::maps::{resolve_texel, Texel};
 use super::mesh_caster::{corner_normals, smooth_normal, NormalMode};
+use super::texel::{resolve_texel, Texel};
 use crate::geometry::noise::FbmCache;
 use crate::geometry::Mesh;
 use glam::Vec3;

@@ -1,6 +1,6 @@
-//! The texture sampler, written once with the GPU's rules so a shader can
-//! copy it line for line (each function here is one shader function with the
-//! same name).
+//! The texture sampler, with the GPU's rules so a shader can copy it line
+//! for line: the scalar entry points of [`crate::shader::texture`], where
+//! the rules are written once for the scalar and the lane-parallel kernel.
 //!
 //! # Rules
 //! Texture coordinates `uv ∈ [0, 1]²` are normalised light-space coordinates
@@ -61,13 +61,12 @@
 //! between neighbouring texels.
 
 use super::pyramid::{Level, Pyramid};
-use glam::{Vec2, Vec4};
+use crate::shader::texture as tex;
+use crate::shader::Lane;
+use glam::Vec2;
 
-/// `a + f·(b − a)`, the lerp of the module docs (exact when `a == b`).
-#[inline(always)]
-pub fn lerp(a: f32, b: f32, f: f32) -> f32 {
-    a + f * (b - a)
-}
+pub use crate::shader::math::{floor_small, log2_ge1};
+pub use crate::shader::texture::{lerp, lerp_texel};
 
 /// The two texel indices and the weight of the second along one axis of `n`
 /// texels for the normalised coordinate `u` (module docs). For any `u`
@@ -75,36 +74,9 @@ pub fn lerp(a: f32, b: f32, f: f32) -> f32 {
 /// are in `[0, n)` and the weight in `[0, 1)`.
 #[inline(always)]
 pub fn axis_taps(u: f32, n: usize) -> (usize, usize, f32) {
-    // Level sizes are ≤ MAX_RESOLUTION, far below 2³¹: the u32/i32 casts are exact.
-    let nf = n as u32 as f32;
-    let x = (u * nf - 0.5).max(-1.0).min(nf);
-    let i = floor_to_int(x);
-    let f = x - i as f32;
-    let last = n as i32 - 1;
-    let i0 = i.max(0).min(last) as usize;
-    let i1 = (i + 1).max(0).min(last) as usize;
-    (i0, i1, f)
-}
-
-/// Per-channel lerp of two texels (`a + f·(b − a)` on every channel). The
-/// 8-channel light-map texel runs as two 4-lane SSE lerps, which round
-/// exactly like the scalar code (IEEE single add/sub/mul per lane).
-#[inline(always)]
-pub fn lerp_texel<const C: usize>(a: &[f32; C], b: &[f32; C], f: f32) -> [f32; C] {
-    let mut out = [0.0f32; C];
-    if C == 8 {
-        let fv = Vec4::splat(f);
-        for h in [0usize, 4] {
-            let av = Vec4::from_slice(&a[h..h + 4]);
-            let bv = Vec4::from_slice(&b[h..h + 4]);
-            (av + fv * (bv - av)).write_to_slice(&mut out[h..h + 4]);
-        }
-    } else {
-        for c in 0..C {
-            out[c] = lerp(a[c], b[c], f);
-        }
-    }
-    out
+    // Level sizes are ≤ MAX_RESOLUTION, far below 2²⁴: the conversions are exact.
+    let t = tex::axis_taps(u, n as u32 as f32);
+    (t.i0.to_i32()[0] as usize, t.i1.to_i32()[0] as usize, t.f)
 }
 
 /// Bilinear sample of one level at `uv`, clamp-to-edge (module docs).
@@ -112,12 +84,11 @@ pub fn lerp_texel<const C: usize>(a: &[f32; C], b: &[f32; C], f: f32) -> [f32; C
 pub fn bilinear<const C: usize>(level: &Level<C>, uv: Vec2) -> [f32; C] {
     let (i0, i1, fx) = axis_taps(uv.x, level.width);
     let (j0, j1, fy) = axis_taps(uv.y, level.height);
-    let w = level.width;
-    let r0 = &level.texels[j0 * w..j0 * w + w];
-    let r1 = &level.texels[j1 * w..j1 * w + w];
-    let top = lerp_texel(&r0[i0], &r0[i1], fx);
-    let bot = lerp_texel(&r1[i0], &r1[i1], fx);
-    lerp_texel(&top, &bot, fy)
+    tex::bilinear_at(
+        level,
+        (i0 as i32, i1 as i32, fx),
+        (j0 as i32, j1 as i32, fy),
+    )
 }
 
 /// Level of detail for a filter footprint `sigma` (metres) on a pyramid of
@@ -125,81 +96,18 @@ pub fn bilinear<const C: usize>(level: &Level<C>, uv: Vec2) -> [f32; C] {
 /// `min(log2(max(sigma · inv_texel, 1)), levels − 1)`, in `[0, levels − 1]`.
 #[inline]
 pub fn lod(sigma: f32, inv_texel: f32, levels: usize) -> f32 {
-    let r = (sigma * inv_texel).max(1.0);
-    log2_ge1(r).min((levels - 1) as f32)
+    tex::lod(sigma, inv_texel, levels)
 }
 
-/// `floor(x)` for `|x| < 2³¹` (every use here: `x ∈ [−1, n]`), by
-/// truncation toward zero and one step down for negative non-integers. Same
-/// value as `floor` (a shader uses `floor`); written out because x86-64
-/// without SSE4.1 has no floor instruction and calls libm.
-#[inline(always)]
-pub fn floor_small(x: f32) -> f32 {
-    floor_to_int(x) as f32
-}
-
-/// `int(floor(x))` for `|x| < 2³¹` (see [`floor_small`]).
+/// `int(floor(x))` for `|x| < 2³¹` ([`floor_small`]).
 #[inline(always)]
 pub fn floor_to_int(x: f32) -> i32 {
-    let t = x as i32;
-    t - ((t as f32) > x) as i32
-}
-
-/// `√2` in f32 (`0x3FB504F3`), the mantissa split point of [`log2_ge1`].
-pub(crate) const SQRT2: f32 = std::f32::consts::SQRT_2;
-/// `2/(ln 2 · (2k+1))` rounded to f32 (shortest round-trip decimals), the
-/// series coefficients of [`log2_ge1`].
-pub(crate) const L1: f32 = 2.885_39;
-pub(crate) const L3: f32 = 0.961_796_7;
-pub(crate) const L5: f32 = 0.577_078_04;
-pub(crate) const L7: f32 = 0.412_198_57;
-pub(crate) const L9: f32 = 0.320_598_9;
-
-/// `log2(r)` for `r ≥ 1` (and `+∞`), with add/multiply/divide only, so a
-/// shader can reproduce it exactly (the platform `log2` differs between
-/// libm builds and GPUs):
-///
-/// ```text
-/// e = (bits(r) >> 23) - 127;  m = r with exponent 0, m ∈ [1, 2);
-/// if (m > SQRT2) { m = m * 0.5; e = e + 1; }      // m ∈ [√½, √2]
-/// s = (m - 1) / (m + 1);  s2 = s * s;             // |s| ≤ 0.1716
-/// log2 = e + s * (L1 + s2 * (L3 + s2 * (L5 + s2 * (L7 + s2 * L9))));
-/// ```
-///
-/// (`L(2k+1) = 2/(ln 2 · (2k+1))`, the atanh series of ln m.) Series error
-/// < 2·10⁻⁹; f32 rounding keeps the result within 2·10⁻⁷ + 1 ULP of
-/// `log2(r)`; exact (`e`) at powers of two.
-#[inline]
-pub fn log2_ge1(r: f32) -> f32 {
-    if r >= f32::INFINITY {
-        return f32::INFINITY;
-    }
-    let bits = r.to_bits();
-    let mut e = ((bits >> 23) & 0xff) as i32 - 127;
-    let mut m = f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000);
-    if m > SQRT2 {
-        m *= 0.5;
-        e += 1;
-    }
-    let s = (m - 1.0) / (m + 1.0);
-    let s2 = s * s;
-    e as f32 + s * (L1 + s2 * (L3 + s2 * (L5 + s2 * (L7 + s2 * L9))))
+    floor_small(x) as i32
 }
 
 /// Trilinear sample at `uv` and level of detail `lambda` (clamped to
 /// `[0, len − 1]`; NaN reads level 0), module docs.
 #[inline]
 pub fn trilinear<const C: usize>(pyramid: &Pyramid<C>, uv: Vec2, lambda: f32) -> [f32; C] {
-    let last = pyramid.len() - 1;
-    let lambda = lambda.max(0.0).min(last as f32);
-    let l0i = floor_to_int(lambda);
-    let l0 = l0i as usize;
-    let l1 = (l0 + 1).min(last);
-    let f = lambda - l0i as f32;
-    let a = bilinear(pyramid.level(l0), uv);
-    if f == 0.0 {
-        return a;
-    }
-    let b = bilinear(pyramid.level(l1), uv);
-    lerp_texel(&a, &b, f)
+    tex::trilinear(pyramid.levels(), uv.x, uv.y, lambda, 1)
 }

@@ -8,7 +8,6 @@
 //! in a fixed order: the output is bit-identical for any thread count.
 
 pub mod kernel;
-mod lockstep;
 pub mod phase_cache;
 pub mod post;
 pub mod sequence;

@@ -31,7 +31,7 @@ use serde::{Deserialize, Serialize};
 use crate::optics::lut::{RgbPhaseLut, LUT_SIZE};
 use crate::optics::poly::DEFAULT_RGB_NM;
 use crate::scene::Droplets;
-use crate::transport::table::fnv1a64;
+use crate::util::checksum::fnv1a64;
 use crate::{Error, Result};
 
 /// The shipped texture, relative to the repository root.

@@ -27,10 +27,12 @@
 
 #![warn(missing_docs)]
 
+mod cloud;
 mod toml_util;
 mod types;
 mod validate;
 
+pub use cloud::scene_mesh;
 pub use toml_util::{closest, edit_distance};
 pub use types::*;
 pub use validate::{available_memory_bytes, estimated_memory_bytes};

@@ -39,12 +39,38 @@ pub use medium::{Medium, PhaseSpec, DEFAULT_EXTINCTION_PER_M};
 pub use model::CanonicalModel;
 pub use stats::{GroupEstimate, Moments, StopReason};
 pub use table::{
-    Canonical, CellRecord, Grid, TableAxis, TableHeader, TransportTable, DEFAULT_TABLE_PATH,
+    Canonical, CellRecord, Grid, LookupArgs, TableAxis, TableHeader, TransportTable,
+    DEFAULT_TABLE_PATH,
 };
 pub use view::{simulate_view, CellResult, ViewConfig, ViewOptions, ViewRequest};
 
 /// The number of scattering-order groups: order 1 plus the paper's 8 groups.
 pub const N_GROUPS: usize = 9;
+
+/// An order group, by its index into [`ORDER_GROUPS`] (0: single
+/// scattering; 1…8: the paper's multiple-scattering groups).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Group(u8);
+
+impl Group {
+    /// Order 1, single scattering.
+    pub const SINGLE: Group = Group(0);
+
+    /// The multiple-scattering group `g` (0-based over the 8 groups 2,
+    /// 3-4, …, 31+: the renderer's AOV numbering), table group `g + 1`.
+    /// `g ≥ 8` gives an invalid group, whose lookups are zeros.
+    #[inline(always)]
+    pub const fn multiple(g: usize) -> Group {
+        let g = if g < N_GROUPS - 1 { g + 1 } else { N_GROUPS };
+        Group(g as u8)
+    }
+
+    /// The index into [`ORDER_GROUPS`] (and of the table's groups).
+    #[inline(always)]
+    pub const fn index(self) -> usize {
+        self.0 as usize
+    }
+}
 
 /// The order groups, by label: order 1 (single scattering) and the paper's 8
 /// multiple-scattering groups 2, 3-4, 5-6, 7-8, 9-12, 13-18, 19-30, 31-∞.

@@ -10,7 +10,7 @@
 //! medium. Out-of-domain inputs clamp to the model's domain (each model
 //! documents its domain).
 
-use super::{Canonical, TransportTable, N_GROUPS};
+use super::{Canonical, LookupArgs, TransportTable, N_GROUPS};
 
 /// A canonical transport function (table or fit), evaluated in f32.
 pub trait CanonicalModel: Send + Sync {
@@ -37,16 +37,23 @@ pub trait CanonicalModel: Send + Sync {
         std::array::from_fn(|g| self.lookup(g, mu_v, psi_v, mu_l, d_tau, t_tau))
     }
 
+    /// The lookups of a collector-search iteration, one per lane (the 8
+    /// order groups of one pixel): lane `l` is [`CanonicalModel::lookup`] of
+    /// `args[l]` where bit `l` of `active` is set, `Canonical::default()`
+    /// elsewhere, bit for bit. A model may share work between the lanes
+    /// (the raw table interleaves their blends).
+    fn lookup_lanes(&self, args: &[LookupArgs; 8], active: u32) -> [Canonical; 8] {
+        std::array::from_fn(|l| {
+            let a = &args[l];
+            if active & (1 << l) == 0 {
+                return Canonical::default();
+            }
+            self.lookup(a.group, a.mu_v, a.psi_v, a.mu_l, a.d_tau, a.t_tau)
+        })
+    }
+
     /// A short name for reports and file metadata ("table", "fit:paper", ...).
     fn name(&self) -> &str;
-
-    /// The raw table behind this model, when it is one. The renderer uses it
-    /// to call [`TransportTable::lookup`] directly (inlined, no dynamic
-    /// dispatch) in its inner loop; the values are the same as through the
-    /// trait. Models that are not a table keep the default `None`.
-    fn as_table(&self) -> Option<&TransportTable> {
-        None
-    }
 }
 
 impl CanonicalModel for TransportTable {
@@ -73,11 +80,11 @@ impl CanonicalModel for TransportTable {
         TransportTable::lookup_all(self, mu_v, psi_v, mu_l, d_tau, t_tau)
     }
 
-    fn name(&self) -> &str {
-        "table"
+    fn lookup_lanes(&self, args: &[LookupArgs; 8], active: u32) -> [Canonical; 8] {
+        TransportTable::lookup_lanes(self, args, active)
     }
 
-    fn as_table(&self) -> Option<&TransportTable> {
-        Some(self)
+    fn name(&self) -> &str {
+        "table"
     }
 }

@@ -11,8 +11,8 @@
 //! | 8 | u64 FNV-1a-64 checksum of everything before |
 
 use super::{FitAxes, FitModel, Form, GroupFit, Interp};
-use crate::transport::table::fnv1a64;
 use crate::transport::{N_GROUPS, ORDER_GROUPS};
+use crate::util::checksum::fnv1a64;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;

@@ -1,0 +1,42 @@
+//! The lights: the sun, and the sky and ground lights of §8.1 (directional
+//! lights toward ±y that run the multiple-scattering algorithm only, with
+//! their own light maps), and the ground plane's shading.
+
+use glam::Vec3;
+
+use super::Kernel;
+use crate::lightmaps::LightMaps;
+
+/// A directional light seen through its light maps.
+pub struct Light<'a> {
+    /// Depth maps built toward `to_light`.
+    pub maps: &'a LightMaps,
+    /// Unit vector toward the light.
+    pub to_light: Vec3,
+    /// Irradiance perpendicular to the beam, linear RGB.
+    pub irradiance: Vec3,
+    /// Whether single scattering is computed for this light. Only the first
+    /// light (the sun) is ever single-scattered: the paper runs only the
+    /// multiple-scattering algorithm for the sky and ground lights.
+    pub single: bool,
+}
+
+/// Ground plane shading: Lambert `albedo/π · (E_sun max(0, s_y) T_cloud + E_sky)`,
+/// with the cloud's shadow as the conservative two-stream diffuse
+/// transmission `1/(1 + ¾(1 − g)τ)` of the thickness the sun's maps give
+/// (g = 0.86, the default cloud's asymmetry) — an approximation outside the paper.
+pub fn shade_ground(k: &Kernel, p: Vec3, albedo: Vec3) -> Vec3 {
+    let mut e = k.params.sky_irradiance;
+    if let Some(sun) = k.lights.first() {
+        let cos = sun.to_light.y.max(0.0);
+        let s = sun.maps.surface(p, 0.0);
+        let tr = if s.covered() && sun.maps.frame().to_light(p).z > s.z_min {
+            let tau = k.params.kappa * s.thickness() * cos;
+            1.0 / (1.0 + 0.75 * (1.0 - 0.86) * tau)
+        } else {
+            1.0
+        };
+        e += sun.irradiance * cos * tr;
+    }
+    albedo * e * std::f32::consts::FRAC_1_PI
+}

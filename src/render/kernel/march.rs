@@ -1,0 +1,186 @@
+//! §6.2–6.3 The eye-ray march of one segment through the cloud: the
+//! exponentially spaced samples, the opacity (eq. 2) and single scattering
+//! (eq. 1) integrated step by step, then the shading point p (§6.1) and the
+//! collector searches of every light.
+
+use glam::Vec3;
+
+use super::collector::collector_search_groups;
+use super::shading_point::ShadingPoint;
+use super::{Kernel, PixelOut, MIN_TRANSMITTANCE};
+
+/// Exponentially spaced march abscissa: `x(u) = δ (e^{u ln(1 + L/δ)} − 1)`,
+/// u = k/N, δ = 1/κ (one mean free path): x(0) = 0, x(1) = L, steps grow
+/// geometrically from ≈ δ ln(1 + L/δ)/N at the entry.
+#[inline]
+pub fn march_abscissa(u: f32, len: f32, kappa: f32) -> f32 {
+    MarchScale::new(len, kappa).at(u)
+}
+
+/// The u-independent part of [`march_abscissa`] (δ and ln(1 + L/δ)), computed
+/// once per segment; `at(u)` is `march_abscissa(u, len, kappa)` bit for bit.
+#[derive(Clone, Copy, Debug)]
+struct MarchScale {
+    delta: f32,
+    a: f32,
+    len: f32,
+}
+
+impl MarchScale {
+    #[inline]
+    fn new(len: f32, kappa: f32) -> MarchScale {
+        let delta = 1.0 / kappa.max(1e-12);
+        MarchScale {
+            delta,
+            a: (len / delta).ln_1p(),
+            len,
+        }
+    }
+
+    #[inline]
+    fn at(&self, u: f32) -> f32 {
+        (self.delta * (u * self.a).exp_m1()).min(self.len)
+    }
+}
+
+/// Eq. 1, single scattering of one march step:
+/// ∫₀^Δ κρ e^{−(E0 + (E1 − E0) s/Δ)} ds for a segment whose attenuation
+/// exponent E goes linearly from `e0` to `e1`: κρΔ (e^{−E0} − e^{−E1})/(E1 − E0),
+/// κρΔ e^{−(E0+E1)/2} when |E1 − E0| < 10⁻⁴ (the heterogeneous
+/// generalisation of eq. 1). Evaluated in the symmetric form
+/// κρΔ e^{−min(E0,E1)} (1 − e^{−|ΔE|})/|ΔE|, which never forms 0·∞: a
+/// falling exponent (a thick cloud seen from its dark side, E0 ≫ E1) stays
+/// finite and within [0, κρΔ e^{−min(E0,E1)}].
+#[inline]
+pub fn segment_inscatter(kappa_rho: f32, len: f32, e0: f32, e1: f32) -> f32 {
+    let ade = (e1 - e0).abs();
+    if ade < 1e-4 {
+        kappa_rho * len * (-0.5 * (e0 + e1)).exp()
+    } else if ade.is_finite() {
+        kappa_rho * len * (-e0.min(e1)).exp() * (-(-ade).exp_m1()) / ade
+    } else {
+        // One exponent infinite (no light) or both (NaN difference): the
+        // integral is at most κρΔ e^{−min}/|ΔE| → 0.
+        0.0
+    }
+}
+
+/// Eq. 2, the opacity integral of one march step for a heterogeneous
+/// density: the step's optical depth `dτ = κρΔx` (ρ at the step's
+/// midpoint), accumulated along the segment into τ; the eye transmittance
+/// is `e^{−τ}` and the segment's opacity [`segment_opacity`].
+#[inline(always)]
+pub fn step_optical_depth(kappa: f32, rho: f32, dx: f32) -> f32 {
+    kappa * rho * dx
+}
+
+/// The opacity of a segment of optical depth τ, `α_s = 1 − e^{−τ}`
+/// (evaluated as `−expm1(−τ)`).
+#[inline(always)]
+pub fn segment_opacity(tau: f32) -> f32 {
+    -(-tau).exp_m1()
+}
+
+/// One enter/exit segment [t0, t1] of the eye ray through the mesh: eqs. 1, 2
+/// marched with exponentially spaced samples, then the multiple-scattering
+/// point p and the 8 collector searches per light. Accumulates radiance into
+/// `out` weighted by the incoming eye transmittance `*trans`, updates it.
+pub fn shade_segment(
+    k: &Kernel,
+    o: Vec3,
+    dir: Vec3,
+    t0: f32,
+    t1: f32,
+    trans: &mut f32,
+    out: &mut PixelOut,
+) {
+    let prm = &k.params;
+    let kappa = prm.kappa;
+    let len = (t1 - t0).max(0.0);
+    let n = prm.march_steps.max(1);
+    let sun = k.lights.first().filter(|s| s.single);
+    let phase = sun.map(|s| k.phase.eval_cos(dir.dot(s.to_light)));
+    let mut tau = 0.0f32; // eye optical depth from the segment entry
+    let mut x_prev = 0.0f32;
+    let mut l_prev = match sun {
+        Some(s) if prm.single_scattering => s.maps.sun_distance(o + dir * t0),
+        _ => 0.0,
+    };
+    // ρ along the march with one noise-cell cache per segment: consecutive
+    // samples (steps of a few metres, lattice cells of 12.5–100 m) re-read
+    // their cells' gradients. Same bits as `Hypertexture::density` (the
+    // cache only skips the hash chain: `Hypertexture::density_cached`).
+    let mut cells = crate::geometry::noise::FbmCache::default();
+    let mut dens = |p: Vec3| -> f32 {
+        match &k.cloud.hypertexture {
+            Some(h) => h.density_cached(p, &mut cells).clamp(0.0, 1.0),
+            None => 1.0,
+        }
+    };
+    // §6.1: the shading point, searched along the march.
+    let mut sp = ShadingPoint::start(o + dir * t0, dens(o + dir * t0), prm.rho0);
+    let mut single = 0.0f32;
+    let scale = MarchScale::new(len, kappa);
+    // Below this optical depth the cut-off test `trans·e^{−τ} < MIN` cannot
+    // fire, so its exp is skipped: ln(trans/MIN) − 10⁻³ in f64 leaves a
+    // factor e^{10⁻³} over MIN, far above the ≤ 1.5 ULP f32 rounding of
+    // expf and of the product. NaN (never here) skips nothing.
+    let tau_safe = ((*trans as f64 / MIN_TRANSMITTANCE as f64).ln() - 1e-3) as f32;
+    let tau_safe = if tau_safe.is_nan() {
+        f32::NEG_INFINITY
+    } else {
+        tau_safe
+    };
+    for i in 1..=n {
+        let x = scale.at(i as f32 / n as f32);
+        let dx = x - x_prev;
+        let pm = o + dir * (t0 + 0.5 * (x + x_prev));
+        let pe = o + dir * (t0 + x);
+        let rho = dens(pm);
+        let dtau = step_optical_depth(kappa, rho, dx);
+        if sp.searching() {
+            sp.step(dens(pe), pe, x_prev, dx, |xs| o + dir * (t0 + xs));
+        }
+        if prm.single_scattering {
+            if let Some(s) = sun {
+                let l = s.maps.sun_distance(pe);
+                let e0 = tau + kappa * l_prev;
+                let e1 = tau + dtau + kappa * l;
+                single += segment_inscatter(kappa * rho, dx, e0, e1);
+                l_prev = l;
+            }
+        }
+        tau += dtau;
+        x_prev = x;
+        if (tau > tau_safe || tau.is_nan()) && *trans * (-tau).exp() < MIN_TRANSMITTANCE {
+            break;
+        }
+    }
+    let w_in = *trans;
+    if let (Some(s), Some(ph)) = (sun, phase) {
+        let ss = Vec3::from(ph) * s.irradiance * (single * w_in);
+        out.single += ss;
+    }
+    if prm.multiple_scattering {
+        // p: the first point with ρ ≥ ρ0, else the densest sample; the
+        // group radiance is weighted by the segment's opacity (the shader's
+        // output blended over what lies behind, as the paper's deferred pass).
+        let p = sp.point();
+        let u = -dir;
+        let w = w_in * segment_opacity(tau);
+        if w > 0.0 {
+            out.has_ms = true;
+            out.ms_point = p;
+            for (li, light) in k.lights.iter().enumerate() {
+                let rs = collector_search_groups(k.model, light.maps, light.to_light, p, u, prm);
+                for (g, r) in rs.iter().enumerate() {
+                    out.groups[g] += light.irradiance * (r.t * w);
+                    if li == 0 {
+                        out.search[g] = *r;
+                    }
+                }
+            }
+        }
+    }
+    *trans *= (-tau).exp();
+}

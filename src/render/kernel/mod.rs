@@ -1,0 +1,155 @@
+//! The per-pixel kernel of the collector-area renderer (paper §6, §8, §8.1),
+//! one file per section of the specification, `docs/algorithm.md`:
+//!
+//! | section | file | functions |
+//! |---|---|---|
+//! | §8.1 Pixel | [`pixel`] | `camera_ray`, `shade_pixel` |
+//! | §6.2–6.3 Eye-ray march | [`march`] | `shade_segment`, `march_abscissa`, `segment_inscatter` (eq. 1), `step_optical_depth` (eq. 2), `segment_opacity` |
+//! | §6.1 The shading point p | [`shading_point`] | `ShadingPoint` |
+//! | §6.1 / figure 9 Collector search | [`collector`] | `collector_search`, `collector_search_groups`, `slab_frame`, `view_angles`, `collector_world` |
+//! | Sky and ground lights, ground | [`lights`] | `Light`, `shade_ground` |
+//!
+//! (aerial perspective and tone mapping: [`super::post`]; the f32 shader
+//! math every section uses: [`crate::shader`].) Every function is f32 and
+//! allocation-free, and maps one-to-one onto a shader function of the same
+//! name.
+//!
+//! Conventions (all world space, metres, radians):
+//! * `view_dir`: unit propagation direction of the eye ray (eye → scene).
+//! * `to_light`: unit vector toward a directional light (sun, sky = +y,
+//!   ground = −y). Scattering angle of single scattering:
+//!   `cos θ = view_dir · to_light` (cos θ = 1: looking into the sun, forward).
+//! * The canonical function receives `u = −view_dir`, the direction in
+//!   which the radiance received at p travels (docs/transport.md §1).
+//! * Optical depths = metres × κ, κ = N0 π r_e² (eq. 4), the extinction the
+//!   shipped transport table's lengths are expressed in.
+
+use glam::Vec3;
+
+use crate::geometry::CloudGeometry;
+use crate::optics::lut::RgbPhaseLut;
+use crate::render::post::AerialParams;
+use crate::transport::CanonicalModel;
+
+pub mod collector;
+pub mod lights;
+pub mod march;
+pub mod pixel;
+pub mod shading_point;
+
+pub use crate::shader::math::{atan2_f32, ATAN_COEFFS};
+pub use collector::{
+    collector_search, collector_search_groups, collector_search_traced, collector_world,
+    slab_frame, view_angles, SearchStep,
+};
+pub use lights::{shade_ground, Light};
+pub use march::{
+    march_abscissa, segment_inscatter, segment_opacity, shade_segment, step_optical_depth,
+};
+pub use pixel::{camera_ray, shade_pixel, CameraRig};
+pub use shading_point::ShadingPoint;
+
+/// Number of multiple-scattering order groups (table groups 1..=8:
+/// 2, 3-4, 5-6, 7-8, 9-12, 13-18, 19-30, 31+).
+pub const MS_GROUPS: usize = 8;
+
+/// Segments of the eye ray through a non-convex mesh (enter/exit pairs)
+/// shaded before the ray is treated as leaving the cloud.
+pub const MAX_SEGMENTS: usize = 4;
+
+/// The march stops once the eye-ray transmittance falls below this.
+pub const MIN_TRANSMITTANCE: f32 = 1e-4;
+
+/// Constant inputs of the kernel (the shader's uniforms).
+#[derive(Clone, Copy, Debug)]
+pub struct KernelParams {
+    /// κ of the homogeneous core (eq. 4), m⁻¹.
+    pub kappa: f32,
+    /// Surface iso-level ρ0.
+    pub rho0: f32,
+    /// Samples of the eye-ray march per segment.
+    pub march_steps: u32,
+    /// Cap on collector-search iterations.
+    pub iterations: u32,
+    /// Convergence tolerance (relative to σ).
+    pub tolerance: f32,
+    /// Initial collector size σ0, m.
+    pub sigma0: f32,
+    /// `render.slab_depth = "extend"`: a shading point deeper than the
+    /// tangent slab is thick extends the slab (t = max(t_N, d_N)) instead of
+    /// being clamped to its far face (d = t_N).
+    pub extend_slab: bool,
+    /// Single scattering on.
+    pub single_scattering: bool,
+    /// Multiple scattering (8 groups) on.
+    pub multiple_scattering: bool,
+    /// Aerial perspective, when on.
+    pub aerial: Option<AerialParams>,
+    /// Ground plane y = height with this albedo, when on.
+    pub ground: Option<(f32, Vec3)>,
+    /// Background (sky) radiance where the eye ray escapes.
+    pub background: Vec3,
+    /// The sky light's irradiance on the ground (for the ground's shading).
+    pub sky_irradiance: Vec3,
+    /// True when the eye lies inside the cloud mesh.
+    pub camera_inside: bool,
+    /// The group whose collector is written to the AOVs (0..8).
+    pub aov_group: usize,
+}
+
+/// Result of one collector search (paper §6.1, figure 9).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CollectorResult {
+    /// Canonical T of the final configuration (sr⁻¹ per unit irradiance).
+    pub t: f32,
+    /// Iterations performed (lookups).
+    pub iterations: u32,
+    /// True when ‖c_{i+1} − c′_i‖ < tolerance·σ_{i+1} before the cap.
+    pub converged: bool,
+    /// Last step ‖c_{i+1} − c′_i‖, m.
+    pub step: f32,
+    /// Final collector centre (world, on the last tangent slab's lit face).
+    pub c: Vec3,
+    /// Final collector size σ, m.
+    pub sigma: f32,
+    /// d of the final lookup, optical depths.
+    pub d_tau: f32,
+    /// t of the final lookup, optical depths.
+    pub t_tau: f32,
+}
+
+/// Everything the kernel writes for one pixel (the AOVs).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PixelOut {
+    /// Final radiance (after aerial perspective and compositing).
+    pub rgb: Vec3,
+    /// Opacity of the cloud along the eye ray.
+    pub alpha: f32,
+    /// Single scattering (sun), before aerial perspective.
+    pub single: Vec3,
+    /// Each group's contribution (all lights), before aerial perspective.
+    pub groups: [Vec3; MS_GROUPS],
+    /// Sun's collector search per group.
+    pub search: [CollectorResult; MS_GROUPS],
+    /// True when multiple scattering was evaluated at this pixel.
+    pub has_ms: bool,
+    /// The multiple-scattering shading point p whose sun searches are in
+    /// `search` (world, m; the last shaded segment's), when `has_ms`.
+    pub ms_point: Vec3,
+}
+
+/// The kernel: scene resources plus uniforms.
+pub struct Kernel<'a> {
+    /// Mesh, BVH, hypertexture.
+    pub cloud: &'a CloudGeometry,
+    /// Canonical transport function (table or fit).
+    pub model: &'a dyn CanonicalModel,
+    /// RGB Mie phase function (full Mie) for single scattering.
+    pub phase: &'a RgbPhaseLut,
+    /// Sun first, then sky and ground when on.
+    pub lights: &'a [Light<'a>],
+    /// Camera.
+    pub camera: CameraRig,
+    /// Uniforms.
+    pub params: KernelParams,
+}

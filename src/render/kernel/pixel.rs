@@ -1,0 +1,153 @@
+//! §8.1 Pixel: the eye ray of a pixel, the ground plane, the cloud segments
+//! front to back, aerial perspective and the composite over the background.
+
+use glam::Vec3;
+
+use super::lights::shade_ground;
+use super::march::shade_segment;
+use super::{Kernel, PixelOut, MAX_SEGMENTS, MIN_TRANSMITTANCE};
+use crate::geometry::bvh::Ray;
+use crate::render::post::aerial_perspective;
+
+/// A pinhole camera: pixel (x, y) (origin top left) maps to a ray.
+#[derive(Clone, Copy, Debug)]
+pub struct CameraRig {
+    /// Eye position.
+    pub origin: Vec3,
+    /// Unit forward axis.
+    pub forward: Vec3,
+    /// Unit right axis.
+    pub right: Vec3,
+    /// Unit up axis (orthogonal to forward and right).
+    pub up: Vec3,
+    /// tan(fov_y / 2).
+    pub tan_half_fov: f32,
+    /// Image width, pixels.
+    pub width: u32,
+    /// Image height, pixels.
+    pub height: u32,
+}
+
+impl CameraRig {
+    /// The rig of a camera at `position` looking at `look_at`; `None` when the
+    /// axes are degenerate (look_at = position, or up parallel to the view).
+    pub fn new(
+        position: Vec3,
+        look_at: Vec3,
+        up: Vec3,
+        fov_deg: f32,
+        width: u32,
+        height: u32,
+    ) -> Option<CameraRig> {
+        let forward = (look_at - position).normalize_or_zero();
+        let right = forward.cross(up).normalize_or_zero();
+        if forward == Vec3::ZERO || right == Vec3::ZERO || width == 0 || height == 0 {
+            return None;
+        }
+        let up = right.cross(forward);
+        Some(CameraRig {
+            origin: position,
+            forward,
+            right,
+            up,
+            tan_half_fov: (fov_deg.to_radians() * 0.5).tan(),
+            width,
+            height,
+        })
+    }
+}
+
+/// Unit eye-ray direction through the centre of pixel (x, y): NDC
+/// `sx = (2(x + ½)/W − 1)·aspect·tan(fov/2)`, `sy = (1 − 2(y + ½)/H)·tan(fov/2)`.
+#[inline]
+pub fn camera_ray(cam: &CameraRig, x: u32, y: u32) -> Vec3 {
+    let aspect = cam.width as f32 / cam.height as f32;
+    let sx = (2.0 * (x as f32 + 0.5) / cam.width as f32 - 1.0) * aspect * cam.tan_half_fov;
+    let sy = (1.0 - 2.0 * (y as f32 + 0.5) / cam.height as f32) * cam.tan_half_fov;
+    (cam.forward + cam.right * sx + cam.up * sy).normalize()
+}
+
+/// The whole pixel: eye ray, ground plane first, cloud segments, aerial
+/// perspective, composite over the background.
+pub fn shade_pixel(k: &Kernel, x: u32, y: u32) -> PixelOut {
+    let prm = &k.params;
+    let o = k.camera.origin;
+    let dir = camera_ray(&k.camera, x, y);
+    let mut out = PixelOut::default();
+    let t_ground = match prm.ground {
+        Some((h, _)) if dir.y != 0.0 => {
+            let t = (h - o.y) / dir.y;
+            if t > 0.0 {
+                t
+            } else {
+                f32::INFINITY
+            }
+        }
+        _ => f32::INFINITY,
+    };
+    let mut trans = 1.0f32;
+    let mut t_first = f32::INFINITY;
+    let mut t = 0.0f32;
+    let mut inside = prm.camera_inside;
+    for _ in 0..MAX_SEGMENTS {
+        let t_in = if inside {
+            t
+        } else {
+            let ray = Ray::new(o + dir * t, dir);
+            match k.cloud.bvh.closest_hit(&ray, f32::INFINITY) {
+                Some(h) => t + h.t,
+                None => break,
+            }
+        };
+        if t_in >= t_ground {
+            break;
+        }
+        let eps = 1e-2 + 1e-5 * t_in;
+        let ray = Ray::new(o + dir * (t_in + eps), dir);
+        let t_out = match k.cloud.bvh.closest_hit(&ray, f32::INFINITY) {
+            Some(h) => (t_in + eps + h.t).min(t_ground),
+            None => (t_in + eps).min(t_ground),
+        };
+        t_first = t_first.min(t_in);
+        shade_segment(k, o, dir, t_in, t_out, &mut trans, &mut out);
+        if trans < MIN_TRANSMITTANCE {
+            break;
+        }
+        t = t_out + eps;
+        inside = false;
+    }
+    out.alpha = 1.0 - trans;
+    let cloud: Vec3 = out.single + out.groups.iter().copied().sum::<Vec3>();
+    let (to_sun, e_sun) = k
+        .lights
+        .first()
+        .map_or((Vec3::Y, Vec3::ZERO), |s| (s.to_light, s.irradiance));
+    let aerial = |l: Vec3, dist: f32, a: f32| -> Vec3 {
+        match &prm.aerial {
+            Some(ap) => {
+                let lin = aerial_perspective(Vec3::ZERO, dist, dir, to_sun, e_sun, ap);
+                let fex = aerial_perspective(Vec3::ONE, dist, dir, to_sun, e_sun, ap) - lin;
+                l * fex + lin * a
+            }
+            None => l,
+        }
+    };
+    let behind = match prm.ground {
+        Some((_, albedo)) if t_ground.is_finite() => {
+            aerial(shade_ground(k, o + dir * t_ground, albedo), t_ground, 1.0)
+        }
+        _ => prm.background,
+    };
+    let front = if t_first.is_finite() {
+        aerial(cloud, t_first, out.alpha)
+    } else {
+        Vec3::ZERO
+    };
+    let rgb = front + behind * trans;
+    out.rgb = if rgb.is_finite() {
+        rgb.max(Vec3::ZERO)
+    } else {
+        Vec3::ZERO
+    };
+    out
+}
