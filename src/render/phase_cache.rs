@@ -1,6 +1,6 @@
 //! The shipped RGB phase texture of the default droplets, so a render does
-//! not recompute three polydisperse Mie phase functions (≈ 3 s of CPU on the
-//! 2-core dev VM) on every run.
+//! not recompute three polydisperse Mie phase functions (seconds of CPU) on
+//! every run.
 //!
 //! `data/phase-rgb-default.lut` holds the exact f32 texels of
 //! `RgbPhaseLut::from_optics(&droplets.rgb_optics()?, true, LUT_SIZE)`

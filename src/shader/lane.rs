@@ -13,12 +13,16 @@
 //! operations of its `f32` instance: scalar and lanes are bit-identical by
 //! construction, whatever the width.
 //!
-//! `Lanes<N>` is a plain `[f32; N]` whose operations are loops over the
-//! lanes, which LLVM compiles to packed SSE2 on x86-64 (and NEON on
-//! aarch64). The one operation it does not vectorise well, the truncation
-//! of the floor, has an SSE2 form on x86-64 (`cvttps2dq`), replaced by the
-//! portable loop elsewhere and with the `portable` cargo feature; both
-//! give the same values on their domain (`|x| < 2³¹`).
+//! `Lanes<N>` is a plain `[f32; N]`. Its portable operations are loops over
+//! the lanes (which LLVM vectorises where it can: NEON on aarch64). On
+//! x86-64 the operations whose packed SSE2 instruction is exactly the
+//! scalar one per lane — add, subtract, multiply, divide, square root,
+//! ordered compares, bitwise selects, and the truncations (`cvttps2dq`) —
+//! run as those instructions, 4 lanes at a time; `max`/`min`/`abs` stay
+//! loops. The cargo
+//! feature `portable` selects the loops on x86-64 too (what CI uses to test
+//! the code every other target runs); both give the same bits (the
+//! truncations on their domain, `|x| < 2³¹`).
 
 // Lane loops index several arrays in step (`for l in 0..N`): the form LLVM
 // vectorises, and the clearest one here.
@@ -293,11 +297,15 @@ impl<const N: usize> Not for MaskN<N> {
 }
 
 macro_rules! lane_op {
-    ($tr:ident, $f:ident, $op:tt) => {
+    ($tr:ident, $f:ident, $op:tt, $sse:ident) => {
         impl<const N: usize> $tr for Lanes<N> {
             type Output = Self;
             #[inline(always)]
             fn $f(self, b: Self) -> Self {
+                #[cfg(all(target_arch = "x86_64", not(feature = "portable")))]
+                if let Some(o) = sse::zip(&self.0, &b.0, sse::$sse) {
+                    return Lanes(o);
+                }
                 self.zip(b, |x, y| x $op y)
             }
         }
@@ -305,15 +313,15 @@ macro_rules! lane_op {
             type Output = Self;
             #[inline(always)]
             fn $f(self, b: f32) -> Self {
-                self.map(|x| x $op b)
+                self $op Lanes([b; N])
             }
         }
     };
 }
-lane_op!(Add, add, +);
-lane_op!(Sub, sub, -);
-lane_op!(Mul, mul, *);
-lane_op!(Div, div, /);
+lane_op!(Add, add, +, add);
+lane_op!(Sub, sub, -, sub);
+lane_op!(Mul, mul, *, mul);
+lane_op!(Div, div, /, div);
 
 impl<const N: usize> Neg for Lanes<N> {
     type Output = Self;
@@ -356,6 +364,10 @@ impl<const N: usize> Lane for Lanes<N> {
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
+        #[cfg(all(target_arch = "x86_64", not(feature = "portable")))]
+        if let Some(o) = sse::zip(&self.0, &self.0, sse::sqrt) {
+            return Lanes(o);
+        }
         self.map(f32::sqrt)
     }
     #[inline(always)]
@@ -372,18 +384,34 @@ impl<const N: usize> Lane for Lanes<N> {
     }
     #[inline(always)]
     fn lt(self, o: Self) -> MaskN<N> {
+        #[cfg(all(target_arch = "x86_64", not(feature = "portable")))]
+        if let Some(m) = sse::test(&self.0, &o.0, sse::lt) {
+            return MaskN(m);
+        }
         self.test(o, |a, b| a < b)
     }
     #[inline(always)]
     fn gt(self, o: Self) -> MaskN<N> {
+        #[cfg(all(target_arch = "x86_64", not(feature = "portable")))]
+        if let Some(m) = sse::test(&self.0, &o.0, sse::gt) {
+            return MaskN(m);
+        }
         self.test(o, |a, b| a > b)
     }
     #[inline(always)]
     fn ge(self, o: Self) -> MaskN<N> {
+        #[cfg(all(target_arch = "x86_64", not(feature = "portable")))]
+        if let Some(m) = sse::test(&self.0, &o.0, sse::ge) {
+            return MaskN(m);
+        }
         self.test(o, |a, b| a >= b)
     }
     #[inline(always)]
     fn eq(self, o: Self) -> MaskN<N> {
+        #[cfg(all(target_arch = "x86_64", not(feature = "portable")))]
+        if let Some(m) = sse::test(&self.0, &o.0, sse::eq) {
+            return MaskN(m);
+        }
         self.test(o, |a, b| a == b)
     }
     #[inline(always)]
@@ -396,6 +424,10 @@ impl<const N: usize> Lane for Lanes<N> {
     }
     #[inline(always)]
     fn select(m: MaskN<N>, a: Self, b: Self) -> Self {
+        #[cfg(all(target_arch = "x86_64", not(feature = "portable")))]
+        if let Some(o) = sse::select(&m.0, &a.0, &b.0) {
+            return Lanes(o);
+        }
         let mut o = b.0;
         for l in 0..N {
             let (x, y) = (a.0[l].to_bits(), b.0[l].to_bits());
@@ -419,6 +451,130 @@ impl<const N: usize> Lane for Lanes<N> {
     #[inline(always)]
     fn to_i32(self) -> [i32; N] {
         int_lanes(self)
+    }
+}
+
+/// The SSE2 forms of the `Lanes<N>` operations whose packed instruction is
+/// exactly the scalar one per lane (IEEE add, subtract, multiply, divide,
+/// square root; ordered compares; bitwise selects), for `N` a multiple of 4
+/// (`None` otherwise: the portable loop runs). `max`/`min` stay loops, which
+/// LLVM lowers with `f32::max`'s NaN rule per lane as for the scalar.
+#[cfg(all(target_arch = "x86_64", not(feature = "portable")))]
+mod sse {
+    use std::arch::x86_64::*;
+
+    // SAFETY (every `unsafe` block below): SSE2 is part of the x86-64
+    // baseline; loads and stores touch `[f32; N]` / `[u32; N]` arrays at
+    // offsets k..k + 4 with k + 4 ≤ N (N a multiple of 4), unaligned.
+
+    #[inline(always)]
+    pub fn add(a: __m128, b: __m128) -> __m128 {
+        unsafe { _mm_add_ps(a, b) }
+    }
+    #[inline(always)]
+    pub fn sub(a: __m128, b: __m128) -> __m128 {
+        unsafe { _mm_sub_ps(a, b) }
+    }
+    #[inline(always)]
+    pub fn mul(a: __m128, b: __m128) -> __m128 {
+        unsafe { _mm_mul_ps(a, b) }
+    }
+    #[inline(always)]
+    pub fn div(a: __m128, b: __m128) -> __m128 {
+        unsafe { _mm_div_ps(a, b) }
+    }
+    #[inline(always)]
+    pub fn sqrt(a: __m128, _b: __m128) -> __m128 {
+        unsafe { _mm_sqrt_ps(a) }
+    }
+    #[inline(always)]
+    pub fn lt(a: __m128, b: __m128) -> __m128 {
+        unsafe { _mm_cmplt_ps(a, b) }
+    }
+    #[inline(always)]
+    pub fn gt(a: __m128, b: __m128) -> __m128 {
+        unsafe { _mm_cmpgt_ps(a, b) }
+    }
+    #[inline(always)]
+    pub fn ge(a: __m128, b: __m128) -> __m128 {
+        unsafe { _mm_cmpge_ps(a, b) }
+    }
+    #[inline(always)]
+    pub fn eq(a: __m128, b: __m128) -> __m128 {
+        unsafe { _mm_cmpeq_ps(a, b) }
+    }
+
+    /// `f` on each group of 4 lanes.
+    #[inline(always)]
+    pub fn zip<const N: usize>(
+        a: &[f32; N],
+        b: &[f32; N],
+        f: fn(__m128, __m128) -> __m128,
+    ) -> Option<[f32; N]> {
+        if !N.is_multiple_of(4) {
+            return None;
+        }
+        let mut o = [0.0f32; N];
+        let mut k = 0;
+        while k < N {
+            unsafe {
+                let r = f(
+                    _mm_loadu_ps(a.as_ptr().add(k)),
+                    _mm_loadu_ps(b.as_ptr().add(k)),
+                );
+                _mm_storeu_ps(o.as_mut_ptr().add(k), r);
+            }
+            k += 4;
+        }
+        Some(o)
+    }
+
+    /// The compare `f` on each group of 4 lanes, as `0`/`!0` per lane.
+    #[inline(always)]
+    pub fn test<const N: usize>(
+        a: &[f32; N],
+        b: &[f32; N],
+        f: fn(__m128, __m128) -> __m128,
+    ) -> Option<[u32; N]> {
+        if !N.is_multiple_of(4) {
+            return None;
+        }
+        let mut o = [0u32; N];
+        let mut k = 0;
+        while k < N {
+            unsafe {
+                let r = f(
+                    _mm_loadu_ps(a.as_ptr().add(k)),
+                    _mm_loadu_ps(b.as_ptr().add(k)),
+                );
+                _mm_storeu_si128(o.as_mut_ptr().add(k).cast::<__m128i>(), _mm_castps_si128(r));
+            }
+            k += 4;
+        }
+        Some(o)
+    }
+
+    /// `m ? a : b` per lane (`(m & a) | (!m & b)`).
+    #[inline(always)]
+    pub fn select<const N: usize>(m: &[u32; N], a: &[f32; N], b: &[f32; N]) -> Option<[f32; N]> {
+        if !N.is_multiple_of(4) {
+            return None;
+        }
+        let mut o = [0.0f32; N];
+        let mut k = 0;
+        while k < N {
+            unsafe {
+                let mk = _mm_castsi128_ps(_mm_loadu_si128(m.as_ptr().add(k).cast::<__m128i>()));
+                let (x, y) = (
+                    _mm_loadu_ps(a.as_ptr().add(k)),
+                    _mm_loadu_ps(b.as_ptr().add(k)),
+                );
+                let r = _mm_or_ps(_mm_and_ps(mk, x), _mm_andnot_ps(mk, y));
+                _mm_storeu_ps(o.as_mut_ptr().add(k), r);
+            }
+            k += 4;
+        }
+        Some(o)
     }
 }
 
