@@ -16,7 +16,8 @@ use std::hint::black_box;
 use std::path::Path;
 use std::time::Duration;
 
-use cloudref::geometry::{scene_mesh, Bvh, CloudGeometry, DistanceField};
+use cloudref::geometry::{Bvh, CloudGeometry, DistanceField};
+use cloudref::scene::scene_mesh;
 use cloudref::lightmaps::{LightMapSettings, LightMaps};
 use cloudref::scene::Scene;
 

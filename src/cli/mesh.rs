@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use cloudref::util::atomic::{check_output_file, OutputFormat};
 
-use cloudref::geometry::scene_mesh;
+use cloudref::scene::scene_mesh;
 use cloudref::scene::Scene;
 use cloudref::{Error, Result};
 

@@ -32,7 +32,7 @@ use crate::data::DataSource;
 use crate::optics::lut::{RgbPhaseLut, LUT_SIZE};
 use crate::optics::poly::DEFAULT_RGB_NM;
 use crate::scene::Droplets;
-use crate::transport::table::fnv1a64;
+use crate::util::checksum::fnv1a64;
 use crate::{Error, Result};
 
 /// The shipped texture, relative to the repository root (embedded:

@@ -1,3 +1,4 @@
 //! Shared utilities that are not part of any one stage of the renderer.
 
 pub mod atomic;
+pub mod checksum;
