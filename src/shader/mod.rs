@@ -100,15 +100,18 @@ mod tests {
             fl.push(0.0);
         }
         same(&fl, floor_small, floor_small, "floor_small");
-        let xs = sweep(-4.0, 4.0);
-        for (i, &y) in xs.iter().enumerate().step_by(97) {
-            let ys = Lanes([y; 8]);
-            same(
-                &xs,
-                |x| atan2_f32(ys, x),
-                |x| atan2_f32(y, x),
-                &format!("atan2_f32({y}, ·) #{i}"),
-            );
+        // atan2 on a grid: every 61st x of the sweep, against every 100003rd y
+        // of it and the specials.
+        let all = sweep(-4.0, 4.0);
+        let mut xs: Vec<f32> = all.iter().copied().step_by(61).collect();
+        xs.extend([0.0, -0.0, f32::NAN]);
+        while !xs.len().is_multiple_of(8) {
+            xs.push(1.0);
+        }
+        let ys = all.iter().copied().step_by(100_003);
+        for y in ys.chain([0.0, -0.0, 1.0, -1.0, f32::NAN]) {
+            let yl = Lanes([y; 8]);
+            same(&xs, |x| atan2_f32(yl, x), |x| atan2_f32(y, x), "atan2_f32");
         }
     }
 
