@@ -17,8 +17,8 @@ use std::path::Path;
 use std::time::Duration;
 
 use cloudref::geometry::{Bvh, CloudGeometry, DistanceField};
-use cloudref::scene::scene_mesh;
 use cloudref::lightmaps::{LightMapSettings, LightMaps};
+use cloudref::scene::scene_mesh;
 use cloudref::scene::Scene;
 
 fn shipped(name: &str) -> Scene {
