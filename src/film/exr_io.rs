@@ -47,8 +47,8 @@ fn ascii_json(s: &str) -> String {
 
 /// Lossless OpenEXR compressions (every one gives back the written bits).
 ///
-/// Deflate is slow for f32 planes. On the 2-core dev VM (shared with other
-/// builds, so under load), an 800×600 film of 49 channels of smooth data
+/// Deflate is slow for f32 planes. On a 2-core x86-64 machine with other
+/// work running, an 800×600 film of 49 channels of smooth data
 /// (94 MB raw) took 0.40 s to write uncompressed, 1.2 s with
 /// [`ExrCompression::Zips`] (16 MB) and 2.5 s with [`ExrCompression::Zip`];
 /// reading the ZIPS file took 0.38 s (`cargo bench --bench compare -- --noplot`,
