@@ -96,6 +96,7 @@ fn mismatched_extensions_exit_2_naming_flag_file_and_fix_and_write_nothing() {
     let (png_as_exr, jpg, ref_png, obj_png) = (f("a.png"), f("b.jpg"), f("r.png"), f("m.png"));
     let (heat_exr, mask_png, fit_ctt, plot_exr) = (f("h.exr"), f("e.png"), f("f.ctt"), f("s.exr"));
     let (lut_png, optics_png, optics_plot) = (f("l.png"), f("o.png"), f("o.exr"));
+    let (pre_exr, merge_png) = (f("p.exr"), f("g.png"));
     let exr_in = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/docs/img/missing-on-purpose.exr"
@@ -149,6 +150,18 @@ fn mismatched_extensions_exit_2_naming_flag_file_and_fix_and_write_nothing() {
             "-o",
             &fit_ctt,
             "f.ctf",
+        ),
+        (
+            vec![&"precompute", &"--grid", &"ci", &"-o", &pre_exr],
+            "-o",
+            &pre_exr,
+            "p.ctt",
+        ),
+        (
+            vec![&"merge", &CI_TABLE, &"-o", &merge_png],
+            "-o",
+            &merge_png,
+            "g.ctt",
         ),
         (
             vec![&"plot-slab", &"fluxes", &"--plot", &plot_exr],

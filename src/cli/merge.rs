@@ -3,6 +3,7 @@
 use clap::Args as ClapArgs;
 use cloudref::transport::precompute::{check_merged, merge_part};
 use cloudref::transport::TransportTable;
+use cloudref::util::atomic::{output_format, OutputFormat};
 use cloudref::{Error, Result};
 use std::path::PathBuf;
 
@@ -24,6 +25,7 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(a: Args) -> Result<i32> {
+    output_format(&a.output, "-o", &[OutputFormat::Table])?;
     let (first_path, rest) = a
         .parts
         .split_first()

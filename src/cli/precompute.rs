@@ -3,6 +3,7 @@
 use clap::Args as ClapArgs;
 use cloudref::transport::precompute::{load_checkpoint, precompute, PrecomputeOptions, Shard};
 use cloudref::transport::{Grid, TransportTable};
+use cloudref::util::atomic::{output_format, OutputFormat};
 use cloudref::{Error, Result};
 use std::path::{Path, PathBuf};
 
@@ -63,6 +64,8 @@ pub fn run(a: Args) -> Result<i32> {
             PathBuf::from("data/transport.ctt")
         }
     });
+    // A table written to e.g. x.png or x.exr would be a trap: refuse another format's extension.
+    output_format(&output, "-o", &[OutputFormat::Table])?;
     if let Some(dir) = output.parent() {
         if !dir.as_os_str().is_empty() && !dir.is_dir() {
             return Err(Error::arg(
