@@ -36,6 +36,6 @@ pub mod util;
 pub mod validate;
 
 pub use error::{Error, Result};
-/// The atomic-file helpers under their first path (`cloudref::atomic`); they
+/// The atomic-file functions under their first path (`cloudref::atomic`); they
 /// live in [`util::atomic`].
 pub use util::atomic;
