@@ -383,7 +383,7 @@ fn bad_inputs_exit_2_with_clear_messages_and_no_partial_files() {
 
 /// Writes the example images of docs/validation.md into
 /// `target/compare-example/`. Run with
-/// `cargo test --release --test compare_cli -- --ignored write_compare_example`.
+/// `cargo test --release --test suite -- --ignored compare_cli::write_compare_example`.
 #[test]
 #[ignore]
 fn write_compare_example() {

@@ -354,8 +354,8 @@ fn corner_normals_keep_sharp_edges_and_smooth_the_rest() {
 }
 
 /// The thorough variant at the paper's 512²: every texel of the cumulus,
-/// rasterised vs BVH rays. `cargo test --release --test lightmaps_geometry --
-/// --ignored --nocapture` (a few seconds); prints the counts quoted in
+/// rasterised vs BVH rays. `cargo test --release --test suite --
+/// --ignored --nocapture lightmaps_geometry::cumulus_512_raster_and_rays_agree` (a few seconds); prints the counts quoted in
 /// docs/lightmaps.md.
 #[test]
 #[ignore]

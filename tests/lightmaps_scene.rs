@@ -113,7 +113,7 @@ fn cumulus_scene_hypertexture_zmin_is_the_iso_surface_below_the_mesh() {
 /// density evaluations per covered texel of the plain march (every sample
 /// evaluated), quoted in docs/performance.md, and the build's fast march
 /// against it bit for bit for the three lights of a frame.
-/// `cargo test --release --test lightmaps_scene -- --ignored --nocapture`.
+/// `cargo test --release --test suite -- --ignored --nocapture lightmaps_scene::`.
 #[test]
 #[ignore]
 fn cumulus_512_hypertexture_march_cost() {

@@ -371,7 +371,7 @@ fn table_file_round_trip_of_the_rgb_cloud() {
 }
 
 /// Thorough variant (about a minute): the default dx = 0.05 against dx = 0.0125 at all three
-/// RGB wavelengths. Run with `cargo test --release --test optics_poly -- --ignored`.
+/// RGB wavelengths. Run with `cargo test --release --test suite -- --ignored optics_poly::`.
 #[test]
 #[ignore]
 fn thorough_default_dx_is_converged_at_every_wavelength() {

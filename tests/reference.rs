@@ -1,7 +1,7 @@
 //! Reference path tracer: furnace, slab against the slab simulator per order
 //! group (z-test), χ² of the samplers, full vs truncated Mie, determinism.
-//! `cargo test --release --test reference -- --nocapture` prints the numbers;
-//! the thorough variants: `cargo test --release --test reference -- --ignored`.
+//! `cargo test --release --test suite -- --nocapture reference:: --skip physics_reference` prints the numbers;
+//! the thorough variants: `cargo test --release --test suite -- --ignored reference:: --skip physics_reference`.
 
 use std::sync::Arc;
 

@@ -8,7 +8,7 @@
 //!
 //! Property tests use small case counts so the file runs in seconds; the
 //! thorough variant is `#[ignore]`d:
-//! `cargo test --release --test robust_extremes -- --ignored`.
+//! `cargo test --release --test suite -- --ignored robust_extremes::`.
 
 use std::f32::consts::PI;
 use std::path::Path;

@@ -143,7 +143,7 @@ fn cloud_c1_fast() {
     run(100_000, 20_000, false);
 }
 
-/// Thorough version: `cargo test --release --test transport_c1 -- --ignored`.
+/// Thorough version: `cargo test --release --test suite -- --ignored transport_c1::`.
 #[test]
 #[ignore]
 fn cloud_c1_thorough() {

@@ -76,7 +76,7 @@ fn floor_i(x: f32) -> (i32, f32) {
 /// [`floor_i`] of the three components at once: the integer parts and the
 /// fractions `(x − floor x, y − floor y, z − floor z, 0)`.
 ///
-/// On x86-64 it runs on SSE2 lanes: `cvttps2dq` truncates like `x as i32`
+/// On x86-64 (without the `portable` feature) it runs on SSE2 lanes: `cvttps2dq` truncates like `x as i32`
 /// wherever that is in range, `cvtdq2ps` converts back like `t as f32`
 /// (round to nearest), the compare and the add step negative non-integers
 /// down, the subtract forms the fraction — each lane the scalar
@@ -86,7 +86,7 @@ fn floor_i(x: f32) -> (i32, f32) {
 /// (tested, edge values included).
 #[inline(always)]
 pub(crate) fn floor3(p: Vec3) -> ([i32; 3], Vec4) {
-    #[cfg(target_arch = "x86_64")]
+    #[cfg(all(target_arch = "x86_64", not(feature = "portable")))]
     {
         use std::arch::x86_64::*;
         // SAFETY: SSE2 is part of the x86-64 baseline (every x86-64 CPU has
