@@ -36,10 +36,17 @@ where
         .unwrap_or_else(|| "out".to_string());
     // Name the destination, not the hidden temporary, in the error: the user
     // asked for `path` (e.g. its directory does not exist).
-    let tmp = tempfile::Builder::new()
-        .prefix(&format!(".{name}.tmp"))
-        .tempfile_in(dir)
-        .map_err(|e| Error::io(path, e))?;
+    let prefix = format!(".{name}.tmp");
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(&prefix);
+    // A temporary file is created 0600; the output is an ordinary file, so
+    // it is created 0666 less the umask, as `File::create` would make it.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    let tmp = builder.tempfile_in(dir).map_err(|e| Error::io(path, e))?;
     let mut w = BufWriter::new(tmp);
     fill(&mut w)?;
     let tmp = w
@@ -238,6 +245,23 @@ mod tests {
             .collect();
         v.sort();
         v
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn output_gets_the_permissions_of_an_ordinary_new_file() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = scratch("mode");
+        let plain = dir.join("plain.bin");
+        fs::File::create(&plain).unwrap();
+        let atomic = dir.join("atomic.bin");
+        write_bytes_atomic(&atomic, b"x").unwrap();
+        let mode = |p: &Path| fs::metadata(p).unwrap().permissions().mode() & 0o777;
+        // Both are 0666 less the umask (0644 under the usual 022), not the
+        // temporary file's 0600 (under umask 077 both are 0600 and the test
+        // cannot tell).
+        assert_eq!(mode(&atomic), mode(&plain));
+        fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
