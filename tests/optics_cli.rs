@@ -93,7 +93,7 @@ fn bad_arguments_exit_2_with_one_line() {
         &["optics", "dsd", "--n0", "-1"],
         &["optics", "dsd", "--wavelengths-nm", "0"],
         &["optics", "dsd", "--wavelengths-nm", "-550"],
-        &["optics", "dsd", "--wavelengths-nm", "300"],
+        &["optics", "dsd", "--wavelengths-nm", "150"],
         &["optics", "dsd", "--dsd", "lognormal"],
         &["optics", "dsd", "--truncate-deg", "100"],
         &["optics", "dsd", "--dsd", "c1", "--re-um", "6"],

@@ -311,7 +311,7 @@ fn bad_inputs_are_errors_not_panics() {
     assert!(polydisperse(&Dsd::default(), -1.0, Complex::new(1.33, 0.0), 0.0, &s).is_err());
     assert!(polydisperse(&Dsd::default(), 550.0, Complex::new(1.33, 0.1), 0.0, &s).is_err());
     assert!(polydisperse(&Dsd::default(), 550.0, Complex::new(1.33, 0.0), 120.0, &s).is_err());
-    assert!(water_cloud(&Dsd::default(), 300.0, 0.0, &s).is_err());
+    assert!(water_cloud(&Dsd::default(), 150.0, 0.0, &s).is_err());
 }
 
 #[test]

@@ -61,7 +61,7 @@ pub struct DsdArgs {
     /// Total droplet number density N0 in m⁻³ (default 4e8 for gamma, 1e8 for c1).
     #[arg(long, allow_hyphen_values = true)]
     pub n0: Option<String>,
-    /// Wavelengths in nm, comma-separated (water index of Hale & Querry 1973: 445..700 nm).
+    /// Wavelengths in nm, comma-separated (water index of Hale & Querry 1973: 200..200000 nm).
     #[arg(long, default_value = "650,550,450", allow_hyphen_values = true)]
     pub wavelengths_nm: String,
     /// "Modified Mie" truncation cone half-angle in degrees: the forward peak inside it is
