@@ -4,7 +4,7 @@
 //! collector search makes (the `lookup_all` of each search's shared first
 //! iteration, then the per-group lookups of the lockstep iterations, which
 //! are regrouped into the 8-lane `lookup_lanes` calls the renderer makes:
-//! lane g − 1 = group g, a new call when the group does not increase).
+//! lane l = the multiple-scattering group l, a new call when the group does not increase).
 //! Then, over the whole recorded sequence (in render order, so the table's
 //! cache behaviour is that of the render):
 //! - `lanes`: [`TransportTable::lookup_lanes`] per recorded call (`lanes_hot`:
@@ -23,11 +23,11 @@ use std::time::Duration;
 use cloudref::render::{render_with, Assets, RenderSettings};
 use cloudref::scene::Scene;
 use cloudref::transport::{
-    Canonical, CanonicalModel, LookupArgs, TransportTable, DEFAULT_TABLE_PATH, N_GROUPS,
+    Canonical, CanonicalModel, Group, LookupArgs, TransportTable, DEFAULT_TABLE_PATH, N_GROUPS,
 };
 
-/// One recorded lookup: `group` = usize::MAX marks a `lookup_all`.
-type Rec = (usize, [f32; 5]);
+/// One recorded lookup: the group, `None` for a `lookup_all`.
+type Rec = (Option<Group>, [f32; 5]);
 
 struct Recorder {
     table: TransportTable,
@@ -35,11 +35,11 @@ struct Recorder {
 }
 
 impl CanonicalModel for Recorder {
-    fn lookup(&self, group: usize, mu_v: f32, psi_v: f32, mu_l: f32, d: f32, t: f32) -> Canonical {
+    fn lookup(&self, group: Group, mu_v: f32, psi_v: f32, mu_l: f32, d: f32, t: f32) -> Canonical {
         self.log
             .lock()
             .unwrap()
-            .push((group, [mu_v, psi_v, mu_l, d, t]));
+            .push((Some(group), [mu_v, psi_v, mu_l, d, t]));
         self.table.lookup(group, mu_v, psi_v, mu_l, d, t)
     }
     fn lookup_all(
@@ -53,7 +53,7 @@ impl CanonicalModel for Recorder {
         self.log
             .lock()
             .unwrap()
-            .push((usize::MAX, [mu_v, psi_v, mu_l, d, t]));
+            .push((None, [mu_v, psi_v, mu_l, d, t]));
         self.table.lookup_all(mu_v, psi_v, mu_l, d, t)
     }
     fn name(&self) -> &str {
@@ -95,31 +95,34 @@ fn record(root: &Path, table: &TransportTable) -> Recorded {
     };
     let mut cur: Option<([LookupArgs; 8], u32, usize)> = None;
     for (g, x) in log {
-        if g == usize::MAX {
+        let Some(g) = g else {
             out.lanes.extend(cur.take().map(|(a, m, _)| (a, m)));
             out.all.push(x);
             continue;
-        }
+        };
+        // the lane of a multiple-scattering group (single scattering: none)
+        let Some(l) = g.multiple_index() else {
+            out.lanes.extend(cur.take().map(|(a, m, _)| (a, m)));
+            continue;
+        };
         if let Some((a, m, last)) = cur.as_mut() {
-            if g > *last && (1..=8).contains(&g) {
-                a[g - 1] = args(g, x);
-                *m |= 1 << (g - 1);
-                *last = g;
+            if l > *last {
+                a[l] = args(g, x);
+                *m |= 1 << l;
+                *last = l;
                 continue;
             }
         }
         out.lanes.extend(cur.take().map(|(a, m, _)| (a, m)));
-        if (1..=8).contains(&g) {
-            let mut a = [LookupArgs::default(); 8];
-            a[g - 1] = args(g, x);
-            cur = Some((a, 1 << (g - 1), g));
-        }
+        let mut a = [LookupArgs::default(); 8];
+        a[l] = args(g, x);
+        cur = Some((a, 1 << l, l));
     }
     out.lanes.extend(cur.take().map(|(a, m, _)| (a, m)));
     out
 }
 
-fn args(group: usize, x: [f32; 5]) -> LookupArgs {
+fn args(group: Group, x: [f32; 5]) -> LookupArgs {
     LookupArgs {
         group,
         mu_v: x[0],

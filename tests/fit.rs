@@ -5,7 +5,7 @@
 
 use cloudref::transport::fit::{accuracy_report, fit_table, FitOptions, Form, Interp};
 use cloudref::transport::table::fnv1a64;
-use cloudref::transport::{CanonicalModel, FitModel, Grid, TransportTable, N_GROUPS};
+use cloudref::transport::{CanonicalModel, FitModel, Grid, Group, TransportTable, N_GROUPS};
 use proptest::prelude::*;
 use std::f64::consts::PI;
 use std::path::Path;
@@ -43,7 +43,7 @@ fn synthetic_table() -> TransportTable {
                             let cc = 0.6 * th * (1.0 + 0.1 * mv);
                             let dd = 1.5 + 0.1 * th.ln().abs() + 0.2 * mv * mv;
                             let x = 1.0 + 0.2 * ml * (1.0 + 0.05 * th.ln());
-                            let p = if g + 1 < N_GROUPS {
+                            let p = if Group::new(g) != Group::LAST {
                                 1.0 + 0.4 * cos_t
                             } else {
                                 1.0
@@ -248,8 +248,8 @@ fn interp_rules_agree_at_nodes_and_nodes_rule_stays_within_corners() {
                 let mv = ax[0].at(iv).cos() as f32;
                 for (ml, d) in [(0.9f32, 0.0f32), (0.5, 0.5), (0.2, 1.0)] {
                     let (a, b) = (
-                        mp.lookup(g, mv, 0.3, ml, d * t, t).t,
-                        mn.lookup(g, mv, 0.3, ml, d * t, t).t,
+                        mp.lookup(Group::new(g), mv, 0.3, ml, d * t, t).t,
+                        mn.lookup(Group::new(g), mv, 0.3, ml, d * t, t).t,
                     );
                     assert!(
                         (a - b).abs() <= 1e-3 * a.max(b) + 1e-30,
@@ -265,7 +265,7 @@ fn interp_rules_agree_at_nodes_and_nodes_rule_stays_within_corners() {
             for iv in 0..ax[0].n - 1 {
                 let pv = 0.5 * (ax[0].at(iv) + ax[0].at(iv + 1));
                 let x = mn.inputs(pv.cos() as f32, 0.0, 0.7, 0.3 * tm, tm);
-                let v = mn.eval(g, &x).t;
+                let v = mn.eval(Group::new(g), &x).t;
                 let mut lo = f32::INFINITY;
                 let mut hi = 0.0f32;
                 for jt in [it, it + 1] {
@@ -275,7 +275,7 @@ fn interp_rules_agree_at_nodes_and_nodes_rule_stays_within_corners() {
                         // same θ-dependent P as the midpoint: rescale by P ratio
                         let mut y2 = y;
                         y2.theta = x.theta;
-                        let c = mn.eval(g, &y2).t;
+                        let c = mn.eval(Group::new(g), &y2).t;
                         lo = lo.min(c);
                         hi = hi.max(c);
                     }
@@ -309,8 +309,8 @@ fn usable_as_dyn_canonical_model() {
         );
     }
     // mirror symmetry: T, c_z, σ even in ψ_V and c_x odd
-    let a = m.lookup(3, 0.5, 0.7, 0.6, 1.0, 4.0);
-    let b = m.lookup(3, 0.5, -0.7, 0.6, 1.0, 4.0);
+    let a = m.lookup(Group::new(3), 0.5, 0.7, 0.6, 1.0, 4.0);
+    let b = m.lookup(Group::new(3), 0.5, -0.7, 0.6, 1.0, 4.0);
     assert_eq!(a.t, b.t);
     assert_eq!(a.cz, b.cz);
     assert_eq!(a.cx, -b.cx);
@@ -432,7 +432,7 @@ fn shipped_fit_loads_and_is_finite() {
     for g in 0..N_GROUPS {
         for k in 0..=36 {
             let mv = (k as f32 * 5.0f32.to_radians()).cos();
-            let c = m.lookup(g, mv, 0.0, 0.9, 1.0, 16.0);
+            let c = m.lookup(Group::new(g), mv, 0.0, 0.9, 1.0, 16.0);
             assert!(c.t.is_finite() && c.t >= 0.0 && c.sigma >= 0.0);
         }
     }

@@ -12,6 +12,7 @@ use cloudref::film::Film;
 use cloudref::render::kernel::{camera_ray, collector_world, slab_frame, view_angles, CameraRig};
 use cloudref::render::{render_with, Assets, RenderOutput, RenderSettings};
 use cloudref::scene::Scene;
+use cloudref::transport::Group;
 use glam::Vec3;
 
 fn root() -> &'static Path {
@@ -78,7 +79,7 @@ fn slab_pixels_reproduce_the_canonical_function() {
         assert!((0.0..0.05).contains(&d), "d = {d} optical depths");
         assert!((t - t_tau).abs() < 0.005 * t_tau, "t = {t} vs {t_tau}");
         let mut want = 0.0f32;
-        for g in 1..=8 {
+        for g in Group::multiples() {
             want += model.lookup(g, mu_v, psi_v, to_sun.y, d, t).t;
         }
         let got = get(&out.film, "", 1, x as usize, y as usize);

@@ -17,7 +17,7 @@ use cloudref::render::kernel::{
 use cloudref::render::{Frame, RenderSettings};
 use cloudref::scene::Scene;
 use cloudref::transport::table::LookupArgs;
-use cloudref::transport::{Canonical, CanonicalModel, TransportTable, N_GROUPS};
+use cloudref::transport::{Canonical, CanonicalModel, Group, TransportTable};
 use glam::Vec3;
 use proptest::prelude::*;
 
@@ -35,7 +35,7 @@ fn table() -> &'static TransportTable {
 struct Opaque(&'static TransportTable);
 
 impl CanonicalModel for Opaque {
-    fn lookup(&self, g: usize, mu_v: f32, psi_v: f32, mu_l: f32, d: f32, t: f32) -> Canonical {
+    fn lookup(&self, g: Group, mu_v: f32, psi_v: f32, mu_l: f32, d: f32, t: f32) -> Canonical {
         self.0.lookup(g, mu_v, psi_v, mu_l, d, t)
     }
     fn name(&self) -> &str {
@@ -91,7 +91,7 @@ fn lookup_args() -> impl Strategy<Value = LookupArgs> {
         prop_oneof![Just(0.0f32), -1.0f32..1e4],
     )
         .prop_map(|(group, mu_v, psi_v, mu_l, d_tau, t_tau)| LookupArgs {
-            group,
+            group: Group::new(group),
             mu_v,
             psi_v,
             mu_l,
@@ -131,7 +131,7 @@ fn lookup_lanes_at_axis_ends_and_non_finite_inputs() {
         for (l, a) in args.iter_mut().enumerate() {
             let y = specials[(i + l) % specials.len()];
             *a = LookupArgs {
-                group: 1 + l % N_GROUPS,
+                group: Group::multiple(l),
                 mu_v: x,
                 psi_v: y,
                 mu_l: x,
@@ -185,7 +185,7 @@ fn check_search(model: &dyn CanonicalModel, k: usize, p: Vec3, u: Vec3, prm: &Ke
     let (to_light, m) = &maps[k];
     let lanes = collector_search_groups(model, m, *to_light, p, u, prm);
     for (g, r) in lanes.iter().enumerate() {
-        let want = collector_search(model, m, *to_light, g, p, u, prm);
+        let want = collector_search(model, m, *to_light, Group::multiple(g), p, u, prm);
         assert_eq!(
             result_bits(r),
             result_bits(&want),

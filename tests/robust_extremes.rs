@@ -24,7 +24,7 @@ use cloudref::optics::{Complex, TabulatedPhase};
 use cloudref::render::kernel::{collector_search, march_abscissa, segment_inscatter, KernelParams};
 use cloudref::render::{render_with, Assets, RenderOutput, RenderSettings};
 use cloudref::scene::Scene;
-use cloudref::transport::{Canonical, CanonicalModel, FitModel, TransportTable};
+use cloudref::transport::{Canonical, CanonicalModel, FitModel, Group, TransportTable};
 use glam::Vec3;
 use proptest::prelude::*;
 
@@ -230,7 +230,7 @@ fn model_edges(name: &str, m: &dyn CanonicalModel, t_lo: f32, t_hi: f32) {
                 for &t in &[1e-6, t_lo, 3.0, t_hi, 1e6] {
                     for &d in &[0.0, 0.5 * t, t] {
                         for psi in [0.0, PI, -PI, 7.0] {
-                            let c = m.lookup(g, mu_v, psi, mu_l, d, t);
+                            let c = m.lookup(Group::new(g), mu_v, psi, mu_l, d, t);
                             assert_canonical(
                                 &format!("{name} g{g} μV {mu_v} μL {mu_l} d {d} t {t}"),
                                 &c,
@@ -250,7 +250,7 @@ fn model_edges(name: &str, m: &dyn CanonicalModel, t_lo: f32, t_hi: f32) {
         [0.5, 0.0, 0.5, 1.0, f32::NAN],
         [0.5, 0.0, 0.5, f32::INFINITY, f32::INFINITY],
     ] {
-        let c = m.lookup(0, args[0], args[1], args[2], args[3], args[4]);
+        let c = m.lookup(Group::new(0), args[0], args[1], args[2], args[3], args[4]);
         assert_canonical(&format!("{name} {args:?}"), &c);
     }
 }
@@ -265,25 +265,25 @@ fn table_lookups_at_the_domain_edges_clamp_and_stay_finite() {
     // in docs/transport.md): t > t_max reads t_max, t < t_min reads t_min,
     // with d scaled along (the d axis is d/t).
     for g in 0..9 {
-        let at_hi = t.lookup(g, 0.3, 0.2, 0.7, 0.25 * t_hi, t_hi);
-        let beyond = t.lookup(g, 0.3, 0.2, 0.7, 0.25 * 1e5, 1e5);
+        let at_hi = t.lookup(Group::new(g), 0.3, 0.2, 0.7, 0.25 * t_hi, t_hi);
+        let beyond = t.lookup(Group::new(g), 0.3, 0.2, 0.7, 0.25 * 1e5, 1e5);
         assert!(eq(&at_hi, &beyond), "g{g}: t beyond t_max must clamp");
-        let at_lo = t.lookup(g, 0.3, 0.2, 0.7, 0.25 * t_lo, t_lo);
-        let below = t.lookup(g, 0.3, 0.2, 0.7, 0.25 * 1e-4, 1e-4);
+        let at_lo = t.lookup(Group::new(g), 0.3, 0.2, 0.7, 0.25 * t_lo, t_lo);
+        let below = t.lookup(Group::new(g), 0.3, 0.2, 0.7, 0.25 * 1e-4, 1e-4);
         assert!(eq(&at_lo, &below), "g{g}: t below t_min must clamp");
         // d outside [0, t] clamps to the faces.
         assert!(eq(
-            &t.lookup(g, 0.3, 0.2, 0.7, -5.0, 4.0),
-            &t.lookup(g, 0.3, 0.2, 0.7, 0.0, 4.0)
+            &t.lookup(Group::new(g), 0.3, 0.2, 0.7, -5.0, 4.0),
+            &t.lookup(Group::new(g), 0.3, 0.2, 0.7, 0.0, 4.0)
         ));
         assert!(eq(
-            &t.lookup(g, 0.3, 0.2, 0.7, 9.0, 4.0),
-            &t.lookup(g, 0.3, 0.2, 0.7, 4.0, 4.0)
+            &t.lookup(Group::new(g), 0.3, 0.2, 0.7, 9.0, 4.0),
+            &t.lookup(Group::new(g), 0.3, 0.2, 0.7, 4.0, 4.0)
         ));
         // Mirror symmetry in ψ: T, c_z, σ are even, c_x is odd.
         let (a, b) = (
-            t.lookup(g, 0.3, 0.8, 0.7, 1.0, 4.0),
-            t.lookup(g, 0.3, -0.8, 0.7, 1.0, 4.0),
+            t.lookup(Group::new(g), 0.3, 0.8, 0.7, 1.0, 4.0),
+            t.lookup(Group::new(g), 0.3, -0.8, 0.7, 1.0, 4.0),
         );
         assert_eq!(
             (a.t, a.cz, a.sigma, a.cx),
@@ -292,7 +292,7 @@ fn table_lookups_at_the_domain_edges_clamp_and_stay_finite() {
         );
     }
     // Group ≥ 9 reads zeros.
-    let z = t.lookup(9, 0.3, 0.2, 0.7, 1.0, 4.0);
+    let z = t.lookup(Group::new(9), 0.3, 0.2, 0.7, 1.0, 4.0);
     assert_eq!((z.t, z.cx, z.cz, z.sigma), (0.0, 0.0, 0.0, 0.0));
 }
 
@@ -308,7 +308,7 @@ proptest! {
         lt in -8.0f32..14.0,
     ) {
         let t = lt.exp();
-        let c = table().lookup(g, mu_v, psi, mu_l, q * t, t);
+        let c = table().lookup(Group::new(g), mu_v, psi, mu_l, q * t, t);
         prop_assert!(c.t.is_finite() && c.t >= 0.0);
         prop_assert!(c.cx.is_finite() && c.cz.is_finite());
         prop_assert!(c.sigma.is_finite() && c.sigma >= 0.0);
@@ -524,7 +524,7 @@ fn collector_search_at_grazing_and_hidden_suns_on_the_surface_and_in_the_core() 
         ];
         for (p_name, p) in points {
             for u in views {
-                for g in 0..8 {
+                for g in Group::multiples() {
                     let r = collector_search(&*table_model(), &maps, to_sun, g, p, u, &prm);
                     let what = format!("{sun_name}, {p_name}, u {u}, group {g}: {r:?}");
                     assert!(r.t.is_finite() && r.t >= 0.0, "{what}");
@@ -770,7 +770,10 @@ fn thorough_random_extremes() {
             ),
             |(g, mu_v, psi, mu_l, q, lt)| {
                 let t = lt.exp();
-                assert_canonical("thorough", &table().lookup(g, mu_v, psi, mu_l, q * t, t));
+                assert_canonical(
+                    "thorough",
+                    &table().lookup(Group::new(g), mu_v, psi, mu_l, q * t, t),
+                );
                 Ok(())
             },
         )

@@ -9,7 +9,7 @@
 
 use cloudref::rng::Rng;
 use cloudref::transport::table::LookupArgs;
-use cloudref::transport::{Canonical, TransportTable, N_GROUPS};
+use cloudref::transport::{Canonical, Group, TransportTable, N_GROUPS};
 use std::path::Path;
 use std::sync::OnceLock;
 
@@ -56,7 +56,7 @@ fn check<const L: usize>(t: &TransportTable, args: &[LookupArgs; L], active: u32
 }
 
 /// A random lookup: inputs mostly inside the axes, some beyond them.
-fn random_args(r: &mut Rng, group: usize) -> LookupArgs {
+fn random_args(r: &mut Rng, group: Group) -> LookupArgs {
     let t_tau = if r.f64() < 0.1 {
         (r.f64() * 0.5) as f32 // below the first thickness node (0.5)
     } else if r.f64() < 0.1 {
@@ -88,11 +88,12 @@ fn random_lookups_equal_the_scalar_lookup_bit_for_bit() {
         let mut live = 0;
         for call in 0..4000u64 {
             let args: [LookupArgs; 8] = std::array::from_fn(|l| {
-                // the renderer's lanes (group l + 1), sometimes any group
+                // the renderer's lanes (multiple-scattering group l),
+                // sometimes any group, valid or not
                 let g = if call % 5 == 0 {
-                    (r.f64() * 11.0) as usize
+                    Group::new((r.f64() * 11.0) as usize)
                 } else {
-                    l + 1
+                    Group::multiple(l)
                 };
                 random_args(&mut r, g)
             });
@@ -126,7 +127,7 @@ fn axis_ends_and_edges_equal_the_scalar_lookup() {
                 // d = 0, d = t, d beyond t, negative d, NaN d across the lanes
                 let ds = [0.0f32, tt, 2.0 * tt, -1.0, f32::NAN, 0.5 * tt, 1e30, tt];
                 let args: [LookupArgs; 8] = std::array::from_fn(|l| LookupArgs {
-                    group: 1 + (l + i) % (N_GROUPS - 1),
+                    group: Group::multiple((l + i) % (N_GROUPS - 1)),
                     mu_v: m,
                     psi_v: psi[(l + j) % psi.len()],
                     mu_l: mu[(l + i + j) % mu.len()],
@@ -148,16 +149,18 @@ fn invalid_groups_and_other_lane_counts() {
     let mut r = Rng::for_item(8, &[]);
     // groups ≥ N_GROUPS give zeros even when active; group 0 (single
     // scattering) is a valid lane too
-    let args: [LookupArgs; 8] =
-        std::array::from_fn(|l| random_args(&mut r, [0, 9, 1, 100, 8, 4, usize::MAX, 2][l]));
+    let args: [LookupArgs; 8] = std::array::from_fn(|l| {
+        random_args(&mut r, Group::new([0, 9, 1, 100, 8, 4, usize::MAX, 2][l]))
+    });
     check(t, &args, 0xff);
     // 4 lanes, 16 lanes (two blocks of 8), 1 lane, 0 lanes
     for call in 0..300u64 {
-        let a4: [LookupArgs; 4] = std::array::from_fn(|l| random_args(&mut r, l + 1));
+        let a4: [LookupArgs; 4] = std::array::from_fn(|l| random_args(&mut r, Group::multiple(l)));
         check(t, &a4, (call % 16) as u32);
-        let a16: [LookupArgs; 16] = std::array::from_fn(|l| random_args(&mut r, l % N_GROUPS));
+        let a16: [LookupArgs; 16] =
+            std::array::from_fn(|l| random_args(&mut r, Group::new(l % N_GROUPS)));
         check(t, &a16, (call as u32).wrapping_mul(0x9e37_79b9) & 0xffff);
-        let a1 = [random_args(&mut r, 3)];
+        let a1 = [random_args(&mut r, Group::new(3))];
         check(t, &a1, 1);
     }
     let none: [LookupArgs; 0] = [];
@@ -169,14 +172,16 @@ fn lookup_all_equals_the_scalar_lookup_per_group() {
     use std::f32::consts::PI;
     for (ti, t) in tables().iter().enumerate() {
         let mut r = Rng::for_item(9, &[ti as u64]);
-        let mut inputs: Vec<LookupArgs> = (0..2000).map(|_| random_args(&mut r, 0)).collect();
+        let mut inputs: Vec<LookupArgs> = (0..2000)
+            .map(|_| random_args(&mut r, Group::SINGLE))
+            .collect();
         for (i, &m) in [-1.0f32, -0.0, 0.0, 1.0, 1.5, f32::NAN].iter().enumerate() {
             for (j, &tt) in [0.5f32, 128.0, 0.1, 1e4, 0.0, f32::INFINITY]
                 .iter()
                 .enumerate()
             {
                 inputs.push(LookupArgs {
-                    group: 0,
+                    group: Group::SINGLE,
                     mu_v: m,
                     psi_v: [PI, -PI, 0.0, -0.0, 7.0, f32::NAN][(i + j) % 6],
                     mu_l: [0.0f32, 1.0, -0.0, 0.5, -1.0, f32::NAN][j],
@@ -188,7 +193,7 @@ fn lookup_all_equals_the_scalar_lookup_per_group() {
         for a in &inputs {
             let all = t.lookup_all(a.mu_v, a.psi_v, a.mu_l, a.d_tau, a.t_tau);
             for (g, got) in all.iter().enumerate() {
-                let want = t.lookup(g, a.mu_v, a.psi_v, a.mu_l, a.d_tau, a.t_tau);
+                let want = t.lookup(Group::new(g), a.mu_v, a.psi_v, a.mu_l, a.d_tau, a.t_tau);
                 assert_eq!(bits(got), bits(&want), "group {g} at {a:?}");
             }
         }

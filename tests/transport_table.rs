@@ -132,7 +132,7 @@ fn lookup_hits_samples_interpolates_and_clamps() {
                         let (tt, d) = (p[4] as f32, (p[3] * p[4]) as f32);
                         let e = t.entry(iv, ip, il, id, it);
                         for grp in 0..N_GROUPS {
-                            let c = t.lookup(grp, mu_v, psi, mu_l, d, tt);
+                            let c = t.lookup(Group::new(grp), mu_v, psi, mu_l, d, tt);
                             let v = t.values[e + grp * 4];
                             assert!(
                                 (c.t - v).abs() <= 1e-4 * v.abs() + 1e-6,
@@ -146,27 +146,34 @@ fn lookup_hits_samples_interpolates_and_clamps() {
         }
     }
     // ψ symmetry applied by the lookup: c_x odd, the rest even
-    let a = t.lookup(2, 0.5, 1.0, 0.7, 1.0, 3.0);
-    let b = t.lookup(2, 0.5, -1.0, 0.7, 1.0, 3.0);
+    let a = t.lookup(Group::new(2), 0.5, 1.0, 0.7, 1.0, 3.0);
+    let b = t.lookup(Group::new(2), 0.5, -1.0, 0.7, 1.0, 3.0);
     assert!(a.cx != 0.0);
     assert_eq!(a.cx, -b.cx);
     // in the sun's plane c_x is exactly 0 (stored so), and continuous through ψ = 0
-    assert_eq!(t.lookup(2, 0.5, 0.0, 0.7, 1.0, 3.0).cx, 0.0);
+    assert_eq!(t.lookup(Group::new(2), 0.5, 0.0, 0.7, 1.0, 3.0).cx, 0.0);
     let c90 = t
-        .lookup(2, 0.5, std::f32::consts::FRAC_PI_2, 0.7, 1.0, 3.0)
+        .lookup(
+            Group::new(2),
+            0.5,
+            std::f32::consts::FRAC_PI_2,
+            0.7,
+            1.0,
+            3.0,
+        )
         .cx;
-    let near = t.lookup(2, 0.5, 1e-3, 0.7, 1.0, 3.0).cx;
+    let near = t.lookup(Group::new(2), 0.5, 1e-3, 0.7, 1.0, 3.0).cx;
     assert!(near.abs() <= 1e-3 * c90.abs() + 1e-7, "{near} vs {c90}");
     assert_eq!((a.t, a.cz, a.sigma), (b.t, b.cz, b.sigma));
     // clamping: beyond t_max equals t_max; μ_L → 0 gives T = 0 (grazing row)
-    let hi = t.lookup(3, 0.2, 0.3, 0.8, 4.0, 8.0);
-    let beyond = t.lookup(3, 0.2, 0.3, 0.8, 4.0 * 50.0, 8.0 * 50.0);
+    let hi = t.lookup(Group::new(3), 0.2, 0.3, 0.8, 4.0, 8.0);
+    let beyond = t.lookup(Group::new(3), 0.2, 0.3, 0.8, 4.0 * 50.0, 8.0 * 50.0);
     assert!((hi.t - beyond.t).abs() <= 1e-6 * hi.t.abs() + 1e-9);
-    assert_eq!(t.lookup(1, 0.2, 0.3, 0.0, 1.0, 2.0).t, 0.0);
+    assert_eq!(t.lookup(Group::new(1), 0.2, 0.3, 0.0, 1.0, 2.0).t, 0.0);
     // halfway between two φ_V samples, the blend is the mean of the two
     let (p0, p1) = (t.sample_point(0, 0, 0, 0, 0), t.sample_point(1, 0, 0, 0, 0));
     let mid = ((p0[0] + p1[0]) / 2.0).cos() as f32;
-    let c = t.lookup(0, mid, 0.0, 1.0, 0.0, p0[4] as f32);
+    let c = t.lookup(Group::new(0), mid, 0.0, 1.0, 0.0, p0[4] as f32);
     let want = 0.5 * (t.values[t.entry(0, 0, 0, 0, 0)] + t.values[t.entry(1, 0, 0, 0, 0)]);
     assert!(
         (c.t - want).abs() <= 1e-4 * want.abs() + 1e-7,

@@ -51,7 +51,7 @@ pub mod path;
 pub mod tracker;
 
 pub use media::{ChannelMedium, Media};
-pub use path::{Ground, Light, World, N_ORDER_LAYERS};
+pub use path::{order_layer, Ground, Light, World, GROUP_LAYERS, N_ORDER_LAYERS};
 pub use tracker::{Scratch, Tracker};
 
 use glam::{DVec3, Vec3};
@@ -63,7 +63,7 @@ use crate::geometry::CloudGeometry;
 use crate::progress::Progress;
 use crate::rng::Rng;
 use crate::scene::Scene;
-use crate::transport::ORDER_GROUPS;
+use crate::transport::{Group, ORDER_GROUPS};
 use crate::{Error, Result};
 
 /// When the progressive rendering stops.
@@ -563,12 +563,13 @@ fn make_film(
     let nf = n as f64;
     let mut names = vec![(DEFAULT_LAYER.to_string(), 0usize, 4usize)];
     names.push((DIRECT_LAYER.to_string(), 4, 3));
-    for g in 0..ORDER_GROUPS.len() {
-        names.push((group_layer_name(g), 4 + 3 * (g + 1), 3));
+    let group_at = |g: Group| 4 + 3 * (GROUP_LAYERS + g.index());
+    for g in Group::all() {
+        names.push((group_layer_name(g.index()), group_at(g), 3));
     }
     // Single scattering under the renderer's name too (the same samples as
     // `group.1`), so that one name reads it from both files.
-    names.push((SINGLE_LAYER.to_string(), 4 + 3, 3));
+    names.push((SINGLE_LAYER.to_string(), group_at(Group::SINGLE), 3));
     for (name, off, nc) in &names {
         let chans: &[&str] = if *nc == 4 {
             &["R", "G", "B", "A"]

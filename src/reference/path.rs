@@ -30,7 +30,20 @@ use crate::transport::{group_of, walk::rotate};
 /// Number of accumulated radiance layers: 0 = order 0 (no scattering in the
 /// cloud: ground and environment seen directly or through it), 1..=9 = the
 /// order groups of [`crate::transport::ORDER_GROUPS`].
-pub const N_ORDER_LAYERS: usize = 1 + crate::transport::N_GROUPS;
+pub const N_ORDER_LAYERS: usize = GROUP_LAYERS + crate::transport::N_GROUPS;
+
+/// The layer of the first order group: the order groups follow layer 0.
+pub const GROUP_LAYERS: usize = 1;
+
+/// The layer of scattering order `k` (module docs of [`N_ORDER_LAYERS`]).
+#[inline]
+pub fn order_layer(k: u32) -> usize {
+    if k == 0 {
+        0
+    } else {
+        GROUP_LAYERS + group_of(k)
+    }
+}
 
 /// A directional light.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -131,7 +144,7 @@ impl World<'_> {
                 Some(t) => {
                     x += d * t;
                     k += 1;
-                    let layer = 1 + group_of(k);
+                    let layer = order_layer(k);
                     for l in &self.lights {
                         let cos = l.to_light.dot(d); // = −ℓ·d
                         let p = med.phase.eval(cos.clamp(-1.0, 1.0));
@@ -153,7 +166,7 @@ impl World<'_> {
                     let Some(g) = self.ground else { return };
                     x += d * tg;
                     x.y = g.height;
-                    let layer = if k == 0 { 0 } else { 1 + group_of(k) };
+                    let layer = order_layer(k);
                     for l in &self.lights {
                         let cos = l.to_light.y;
                         if cos <= 0.0 {
@@ -188,7 +201,7 @@ impl World<'_> {
                     d = scatter_direction(DVec3::Y, ct, TAU * rng.f64());
                 }
                 None => {
-                    let layer = if k == 0 { 0 } else { 1 + group_of(k) };
+                    let layer = order_layer(k);
                     for c in 0..3 {
                         acc[layer][c] += w[c] * self.environment[c];
                     }

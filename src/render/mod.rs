@@ -25,7 +25,7 @@ use crate::optics::lut::{RgbPhaseLut, LUT_SIZE};
 use crate::optics::table_file::PhaseTableFile;
 use crate::progress::Progress;
 use crate::scene::{Scene, Transport};
-use crate::transport::{CanonicalModel, FitModel, TransportTable, ORDER_GROUPS};
+use crate::transport::{CanonicalModel, FitModel, Group, TransportTable};
 use crate::{Error, Result};
 use kernel::{CameraRig, Kernel, KernelParams, Light, PixelOut, MS_GROUPS};
 
@@ -137,7 +137,7 @@ pub struct RenderSettings {
 
 /// The multiple-scattering group names (`"2"`, `"3-4"`, …, `"31+"`).
 pub fn ms_group_names() -> [&'static str; MS_GROUPS] {
-    std::array::from_fn(|g| ORDER_GROUPS[g + 1])
+    std::array::from_fn(|g| Group::multiple(g).label())
 }
 
 /// Parses a group name (`"3-4"`) or index (`"2"` is the group named "2").

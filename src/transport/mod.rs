@@ -48,7 +48,11 @@ pub use view::{simulate_view, CellResult, ViewConfig, ViewOptions, ViewRequest};
 pub const N_GROUPS: usize = 9;
 
 /// An order group, by its index into [`ORDER_GROUPS`] (0: single
-/// scattering; 1…8: the paper's multiple-scattering groups).
+/// scattering; 1…8: the paper's multiple-scattering groups). The one place
+/// that converts between the table's numbering (every group) and the
+/// renderer's (the 8 multiple-scattering groups, 0-based: its AOVs and
+/// lanes). A group past the last is *invalid*: every lookup of it gives
+/// zeros.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct Group(u8);
 
@@ -56,19 +60,86 @@ impl Group {
     /// Order 1, single scattering.
     pub const SINGLE: Group = Group(0);
 
-    /// The multiple-scattering group `g` (0-based over the 8 groups 2,
-    /// 3-4, …, 31+: the renderer's AOV numbering), table group `g + 1`.
-    /// `g ≥ 8` gives an invalid group, whose lookups are zeros.
+    /// The last group, orders 31 and up (isotropic: the fit has no phase
+    /// factor P for it).
+    pub const LAST: Group = Group(N_GROUPS as u8 - 1);
+
+    /// The invalid group (what [`Group::new`] gives past the last one).
+    const INVALID: Group = Group(N_GROUPS as u8);
+
+    /// The group of index `index` into [`ORDER_GROUPS`]; `index ≥ N_GROUPS`
+    /// gives the invalid group.
     #[inline(always)]
-    pub const fn multiple(g: usize) -> Group {
-        let g = if g < N_GROUPS - 1 { g + 1 } else { N_GROUPS };
-        Group(g as u8)
+    pub const fn new(index: usize) -> Group {
+        if index < N_GROUPS {
+            Group(index as u8)
+        } else {
+            Group::INVALID
+        }
     }
 
-    /// The index into [`ORDER_GROUPS`] (and of the table's groups).
+    /// The multiple-scattering group `g` (0-based over the 8 groups 2,
+    /// 3-4, …, 31+: the renderer's AOV numbering), table group `g + 1`.
+    /// `g ≥ 8` gives the invalid group.
+    #[inline(always)]
+    pub const fn multiple(g: usize) -> Group {
+        if g < N_GROUPS - 1 {
+            Group(g as u8 + 1)
+        } else {
+            Group::INVALID
+        }
+    }
+
+    /// The index into [`ORDER_GROUPS`] (and of the table's groups);
+    /// [`N_GROUPS`] for the invalid group.
     #[inline(always)]
     pub const fn index(self) -> usize {
         self.0 as usize
+    }
+
+    /// The 0-based multiple-scattering index (the inverse of
+    /// [`Group::multiple`]): `None` for single scattering and the invalid
+    /// group.
+    #[inline(always)]
+    pub const fn multiple_index(self) -> Option<usize> {
+        if self.0 >= 1 && self.is_valid() {
+            Some(self.0 as usize - 1)
+        } else {
+            None
+        }
+    }
+
+    /// Whether the group is one of the [`N_GROUPS`] groups.
+    #[inline(always)]
+    pub const fn is_valid(self) -> bool {
+        (self.0 as usize) < N_GROUPS
+    }
+
+    /// The group's label in [`ORDER_GROUPS`] (`"1"`, `"2"`, `"3-4"`, …), or
+    /// `"invalid"`.
+    pub const fn label(self) -> &'static str {
+        if self.is_valid() {
+            ORDER_GROUPS[self.0 as usize]
+        } else {
+            "invalid"
+        }
+    }
+
+    /// Every group in order: single scattering, then the 8 multiple ones.
+    pub fn all() -> impl DoubleEndedIterator<Item = Group> + ExactSizeIterator + Clone {
+        (0..N_GROUPS).map(Group::new)
+    }
+
+    /// The 8 multiple-scattering groups in order ([`Group::multiple`] of 0…7).
+    pub fn multiples() -> impl DoubleEndedIterator<Item = Group> + ExactSizeIterator + Clone {
+        (0..N_GROUPS - 1).map(Group::multiple)
+    }
+}
+
+impl std::fmt::Display for Group {
+    /// The label ([`Group::label`]).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.label())
     }
 }
 
@@ -101,6 +172,32 @@ pub fn group_of(k: u32) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn group_numberings_convert_both_ways() {
+        assert_eq!(Group::all().len(), N_GROUPS);
+        for (i, g) in Group::all().enumerate() {
+            assert_eq!(g.index(), i);
+            assert!(g.is_valid());
+            assert_eq!(g.label(), ORDER_GROUPS[i]);
+        }
+        assert_eq!(Group::SINGLE.multiple_index(), None);
+        assert_eq!(Group::LAST.label(), "31+");
+        for (m, g) in Group::multiples().enumerate() {
+            assert_eq!(g, Group::multiple(m));
+            assert_eq!(g.multiple_index(), Some(m));
+            assert_eq!(g, Group::new(m + 1));
+        }
+        for bad in [
+            Group::new(N_GROUPS),
+            Group::new(usize::MAX),
+            Group::multiple(8),
+        ] {
+            assert!(!bad.is_valid());
+            assert_eq!(bad.index(), N_GROUPS);
+            assert_eq!(bad.multiple_index(), None);
+        }
+    }
 
     #[test]
     fn groups_partition_the_orders() {

@@ -10,14 +10,14 @@
 //! medium. Out-of-domain inputs clamp to the model's domain (each model
 //! documents its domain).
 
-use super::{Canonical, LookupArgs, TransportTable, N_GROUPS};
+use super::{Canonical, Group, LookupArgs, TransportTable, N_GROUPS};
 
 /// A canonical transport function (table or fit), evaluated in f32.
 pub trait CanonicalModel: Send + Sync {
-    /// Group `group` (index into [`super::ORDER_GROUPS`]; ≥ [`N_GROUPS`] gives zeros).
+    /// Group `group` (an invalid group gives zeros).
     fn lookup(
         &self,
-        group: usize,
+        group: Group,
         mu_v: f32,
         psi_v: f32,
         mu_l: f32,
@@ -34,7 +34,7 @@ pub trait CanonicalModel: Send + Sync {
         d_tau: f32,
         t_tau: f32,
     ) -> [Canonical; N_GROUPS] {
-        std::array::from_fn(|g| self.lookup(g, mu_v, psi_v, mu_l, d_tau, t_tau))
+        std::array::from_fn(|g| self.lookup(Group::new(g), mu_v, psi_v, mu_l, d_tau, t_tau))
     }
 
     /// The lookups of a collector-search iteration, one per lane (the 8
@@ -59,7 +59,7 @@ pub trait CanonicalModel: Send + Sync {
 impl CanonicalModel for TransportTable {
     fn lookup(
         &self,
-        group: usize,
+        group: Group,
         mu_v: f32,
         psi_v: f32,
         mu_l: f32,

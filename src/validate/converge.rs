@@ -41,6 +41,7 @@ use crate::plot::{palette, write_png, Axis, Plot, Series, Style};
 use crate::render::kernel::{self, CollectorResult, KernelParams, MS_GROUPS};
 use crate::render::{ms_group_names, Assets, Frame, RenderSettings};
 use crate::scene::Scene;
+use crate::transport::Group;
 use crate::util::atomic::write_bytes_atomic;
 use crate::{Error, Result};
 
@@ -279,7 +280,15 @@ pub fn converge_with(
         let sun = &k.lights[0];
         let search_raised = |x: u32, y: u32, p: glam::Vec3, g: usize| -> CollectorResult {
             let u = -kernel::camera_ray(&k.camera, x, y);
-            kernel::collector_search(k.model, sun.maps, sun.to_light, g, p, u, &raised_prm)
+            kernel::collector_search(
+                k.model,
+                sun.maps,
+                sun.to_light,
+                Group::multiple(g),
+                p,
+                u,
+                &raised_prm,
+            )
         };
         // Raised-cap searches: only where the render stopped at the cap
         // without converging (elsewhere the raised search is the same search).
@@ -347,7 +356,7 @@ pub fn converge_with(
                             k.model,
                             sun.maps,
                             sun.to_light,
-                            g,
+                            Group::multiple(g),
                             o.ms_point,
                             u,
                             &raised_prm,

@@ -74,15 +74,15 @@ pub struct SearchStep {
     pub result: CollectorResult,
 }
 
-/// The fixed-point collector search of §6.1 / figure 9 for one group
-/// (`group` of [`MS_GROUPS`], 0-based) and one light, at the shading point
-/// `p` with radiance direction `u = −view_dir`.
+/// The fixed-point collector search of §6.1 / figure 9 for one order group
+/// (one of [`Group::multiples`] in the renderer) and one light, at the
+/// shading point `p` with radiance direction `u = −view_dir`.
 #[inline]
 pub fn collector_search(
     model: &dyn CanonicalModel,
     maps: &LightMaps,
     to_light: Vec3,
-    group: usize,
+    group: Group,
     p: Vec3,
     u: Vec3,
     prm: &KernelParams,
@@ -99,14 +99,14 @@ pub fn collector_search_traced<F: FnMut(&SearchStep)>(
     model: &dyn CanonicalModel,
     maps: &LightMaps,
     to_light: Vec3,
-    group: usize,
+    group: Group,
     p: Vec3,
     u: Vec3,
     prm: &KernelParams,
     mut observe: F,
 ) -> CollectorResult {
     let mut res = [CollectorResult::default()];
-    let groups = [Group::multiple(group)];
+    let groups = [group];
     search::<f32>(
         model,
         &groups,
@@ -133,10 +133,7 @@ pub fn collector_search_groups(
     prm: &KernelParams,
 ) -> [CollectorResult; MS_GROUPS] {
     let mut res = [CollectorResult::default(); MS_GROUPS];
-    let mut groups = [Group::SINGLE; MS_GROUPS];
-    for (g, x) in groups.iter_mut().enumerate() {
-        *x = Group::multiple(g);
-    }
+    let groups: [Group; MS_GROUPS] = std::array::from_fn(Group::multiple);
     search::<Lanes<MS_GROUPS>>(
         model,
         &groups,
@@ -223,7 +220,7 @@ fn first_lookup<L: Lane>(
     mu_l: f32,
 ) -> CanonicalL<L> {
     if L::WIDTH == 1 {
-        let c = model.lookup(groups[0].index(), i.mu_v, i.psi_v, mu_l, i.d_tau, i.t_tau);
+        let c = model.lookup(groups[0], i.mu_v, i.psi_v, mu_l, i.d_tau, i.t_tau);
         return CanonicalL {
             t: L::splat(c.t),
             cx: L::splat(c.cx),
@@ -246,7 +243,7 @@ fn lookup_lanes<L: Lane>(
 ) -> CanonicalL<L> {
     if L::WIDTH == 1 {
         let c = model.lookup(
-            groups[0].index(),
+            groups[0],
             i.mu_v.lane(0),
             i.psi_v.lane(0),
             mu_l.lane(0),
@@ -259,7 +256,7 @@ fn lookup_lanes<L: Lane>(
     for (l, a) in args.iter_mut().enumerate().take(L::WIDTH) {
         if active & (1 << l) != 0 {
             *a = LookupArgs {
-                group: groups[l].index(),
+                group: groups[l],
                 mu_v: i.mu_v.lane(l),
                 psi_v: i.psi_v.lane(l),
                 mu_l: mu_l.lane(l),

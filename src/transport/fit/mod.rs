@@ -67,7 +67,7 @@ pub use report::{accuracy_report, GroupAccuracy};
 pub use solve::{fit_table, FitOptions, GroupFitStats};
 
 use super::model::CanonicalModel;
-use super::{Canonical, TableAxis, TransportTable, N_GROUPS};
+use super::{Canonical, Group, TableAxis, TransportTable, N_GROUPS};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -449,10 +449,11 @@ impl FitModel {
         }
     }
 
-    /// Evaluates group `g` at prepared inputs (f32, the shader's arithmetic).
+    /// Evaluates group `group` at prepared inputs (f32, the shader's
+    /// arithmetic); an invalid group gives zeros.
     #[inline]
-    pub fn eval(&self, g: usize, x: &FitInputs) -> Canonical {
-        let Some(gf) = self.groups.get(g) else {
+    pub fn eval(&self, group: Group, x: &FitInputs) -> Canonical {
+        let Some(gf) = self.groups.get(group.index()) else {
             return Canonical::default();
         };
         let ax = &self.axes;
@@ -638,7 +639,7 @@ impl GroupFit {
 impl CanonicalModel for FitModel {
     fn lookup(
         &self,
-        group: usize,
+        group: Group,
         mu_v: f32,
         psi_v: f32,
         mu_l: f32,
@@ -658,7 +659,7 @@ impl CanonicalModel for FitModel {
         t_tau: f32,
     ) -> [Canonical; N_GROUPS] {
         let x = self.inputs(mu_v, psi_v, mu_l, d_tau, t_tau);
-        std::array::from_fn(|g| self.eval(g, &x))
+        std::array::from_fn(|g| self.eval(Group::new(g), &x))
     }
 
     fn name(&self) -> &str {

@@ -4,7 +4,7 @@
 
 use crate::plot::{write_png, Axis, Plot, Series, Style};
 use crate::transport::model::CanonicalModel;
-use crate::transport::{TransportTable, ORDER_GROUPS};
+use crate::transport::{Group, TransportTable, ORDER_GROUPS};
 use crate::Result;
 use std::path::Path;
 
@@ -49,14 +49,14 @@ pub fn plot_fig8(
             let mc: Vec<(f64, f64)> = (0..nv)
                 .map(|i| {
                     let pv = table.axes()[0].at(i);
-                    let c = table.lookup(g, pv.cos() as f32, 0.0, mu_l, d, t as f32);
+                    let c = table.lookup(Group::new(g), pv.cos() as f32, 0.0, mu_l, d, t as f32);
                     (pv.to_degrees(), c.t as f64)
                 })
                 .collect();
             let fit: Vec<(f64, f64)> = (0..=180)
                 .map(|k| {
                     let pv = (k as f64).to_radians();
-                    let c = model.lookup(g, pv.cos() as f32, 0.0, mu_l, d, t as f32);
+                    let c = model.lookup(Group::new(g), pv.cos() as f32, 0.0, mu_l, d, t as f32);
                     (k as f64, c.t as f64)
                 })
                 .collect();

@@ -8,7 +8,7 @@
 //! Monte-Carlo σ (floored at 0.01: order 1 seen from the lit face has σ → 0), over entries with T ≥ 10⁻³ of the group's largest.
 
 use crate::transport::model::CanonicalModel;
-use crate::transport::{TransportTable, N_GROUPS, ORDER_GROUPS};
+use crate::transport::{Group, TransportTable, N_GROUPS, ORDER_GROUPS};
 use serde::Serialize;
 
 /// One compared entry: table values, their standard errors, the model.
@@ -80,7 +80,7 @@ pub fn accuracy_report(model: &dyn CanonicalModel, table: &TransportTable) -> Ve
                             }
                             let e = table.entry(iv, ip, il, id, it) + g * 4;
                             let f = model.lookup(
-                                g,
+                                Group::new(g),
                                 s[0].cos() as f32,
                                 s[1] as f32,
                                 s[2].cos() as f32,
@@ -186,6 +186,7 @@ fn midpoints(
     g: usize,
     tmax: f64,
 ) -> (f64, f64, f64, f64) {
+    let group = Group::new(g);
     let gr = table.grid();
     let ax = table.axes();
     let (mut sw, mut se, mut worst) = (0.0f64, 0.0f64, 1.0f64);
@@ -209,8 +210,12 @@ fn midpoints(
                             d as f32,
                             t as f32,
                         );
-                        let f = model.lookup(g, args.0, args.1, args.2, args.3, args.4).t as f64;
-                        let r = table.lookup(g, args.0, args.1, args.2, args.3, args.4).t as f64;
+                        let f = model
+                            .lookup(group, args.0, args.1, args.2, args.3, args.4)
+                            .t as f64;
+                        let r = table
+                            .lookup(group, args.0, args.1, args.2, args.3, args.4)
+                            .t as f64;
                         if r > 1e-4 * tmax {
                             sw += r;
                             se += r * ((f - r) / r).powi(2);

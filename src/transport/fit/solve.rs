@@ -23,7 +23,7 @@
 
 use super::lm::{solve, LmReport, System};
 use super::{FitAxes, FitModel, Form, GroupFit, Interp, DEFAULT_N_THETA};
-use crate::transport::{TransportTable, N_GROUPS};
+use crate::transport::{Group, TransportTable, N_GROUPS};
 use crate::{Error, Result};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -371,7 +371,7 @@ fn fit_t(
     let (nv, nl, nt, nth) = (axes.phi_v.n, axes.phi_l.n, axes.t.n, axes.theta.n);
     let nvt = nv * nt;
     let nlt = nl * nt;
-    let use_p = g + 1 < N_GROUPS;
+    let use_p = Group::new(g) != Group::LAST;
     let (oa, ob1, oc, od, ox, ob2, op) = (
         0,
         nvt,

@@ -7,7 +7,7 @@
 
 #![allow(clippy::needless_range_loop)] // slot loops index several arrays in step
 
-use super::{Canonical, Grid, TransportTable};
+use super::{Canonical, Grid, Group, TransportTable};
 use crate::shader::lookup;
 use crate::shader::{Lane, Lanes};
 use crate::transport::N_GROUPS;
@@ -16,8 +16,8 @@ use crate::transport::N_GROUPS;
 /// [`TransportTable::lookup_lanes`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct LookupArgs {
-    /// Group index into [`crate::transport::ORDER_GROUPS`].
-    pub group: usize,
+    /// The order group (an invalid one gives zeros).
+    pub group: Group,
     /// μ_V = cos φ_V.
     pub mu_v: f32,
     /// ψ_V, radians (any sign).
@@ -31,21 +31,21 @@ pub struct LookupArgs {
 }
 
 impl TransportTable {
-    /// Looks up group `group` (index into [`crate::transport::ORDER_GROUPS`]) at μ_V = cos φ_V,
-    /// ψ_V (radians, any sign), μ_L, and d, t in physical optical depths.
-    /// Out-of-range inputs clamp to the axis ends; `group ≥ 9` returns zeros.
+    /// Looks up group `group` at μ_V = cos φ_V, ψ_V (radians, any sign),
+    /// μ_L, and d, t in physical optical depths. Out-of-range inputs clamp
+    /// to the axis ends; an invalid group returns zeros.
     /// The 1-lane instance of the shader's lookup ([`crate::shader::lookup`]).
     #[inline]
     pub fn lookup(
         &self,
-        group: usize,
+        group: Group,
         mu_v: f32,
         psi_v: f32,
         mu_l: f32,
         d_tau: f32,
         t_tau: f32,
     ) -> Canonical {
-        if group >= N_GROUPS {
+        if !group.is_valid() {
             return Canonical::default();
         }
         let mut wt = [0.0f32; 32];
@@ -58,7 +58,7 @@ impl TransportTable {
             t_tau,
             &mut wt,
         );
-        let base = group + self.base_of(|ax| i0[ax] as i32);
+        let base = group.index() + self.base_of(|ax| i0[ax] as i32);
         let acc = lookup::blend::<1>(self.quads(), &[base], &self.delta, |_, k| wt[k]);
         canonical(acc[0], flip)
     }
@@ -104,7 +104,7 @@ impl TransportTable {
             let mut lane_of = [0usize; SLOTS];
             let mut n = 0usize;
             for l in b..L.min(b + SLOTS) {
-                if l < 32 && active & (1 << l) != 0 && args[l].group < N_GROUPS {
+                if l < 32 && active & (1 << l) != 0 && args[l].group.is_valid() {
                     lane_of[n] = l;
                     n += 1;
                 }
@@ -121,7 +121,7 @@ impl TransportTable {
     }
 
     /// The lookups of `args[lane_of[s]]` for the slots s < n (1 ≤ n ≤ 8,
-    /// each lane's group < N_GROUPS): per slot the blended quad (T, c_x,
+    /// each lane's group valid): per slot the blended quad (T, c_x,
     /// c_z, σ) before the c_x sign, and that sign. Slots n..8 are unused.
     #[inline(always)]
     fn lookup_slots(
@@ -154,7 +154,7 @@ impl TransportTable {
             );
             let ii = i0.map(|x| x.to_i32());
             for j in 0..4 {
-                base[4 * c + j] = arg(j).group + self.base_of(|ax| ii[ax][j]);
+                base[4 * c + j] = arg(j).group.index() + self.base_of(|ax| ii[ax][j]);
                 flip[4 * c + j] = fl.0[j];
             }
         }

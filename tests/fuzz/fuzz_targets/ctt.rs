@@ -11,7 +11,7 @@ fuzz_target!(|data: &[u8]| {
     if let Ok(t) = cloudref::transport::TransportTable::from_bytes(&b, p) {
         for g in 0..9 {
             for (mu_v, mu_l, d, tt) in [(1.0, 1.0, 0.0, 1.0), (-1.0, 0.0, 5.0, 5.0), (0.3, 0.7, 1.0, 1e6)] {
-                let _ = t.lookup(g, mu_v, 0.5, mu_l, d, tt);
+                let _ = t.lookup(cloudref::transport::Group::new(g), mu_v, 0.5, mu_l, d, tt);
             }
         }
     }
