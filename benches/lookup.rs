@@ -143,7 +143,7 @@ fn bench(c: &mut Criterion) {
         rec.all.len(),
         rec.lanes.len(),
         live as f64 / rec.lanes.len().max(1) as f64,
-        table.values.len() * 4 / 1024
+        table.values().len() * 4 / 1024
     );
     let mut hist = [0usize; 9];
     for (_, m) in &rec.lanes {

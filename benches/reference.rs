@@ -26,7 +26,7 @@ fn bench(c: &mut Criterion) {
     let geo = CloudGeometry::build(&scene).expect("cumulus geometry");
     let media = Media::uniform(
         Arc::new(HenyeyGreenstein::new(0.85).expect("finite g")),
-        geo.extinction as f64,
+        geo.extinction() as f64,
     )
     .expect("positive extinction");
     let settings = ReferenceSettings {

@@ -75,7 +75,7 @@ pub fn fit_formulas(fit: &FitModel) -> Vec<(String, String)> {
         .iter()
         .map(|(a, b)| (a.to_string(), b.to_string()))
         .collect();
-    if fit.form == Form::Extended {
+    if fit.form() == Form::Extended {
         v.push((
             "extended".into(),
             "form = extended: C is replaced by C*C2 with C2 of (phi_l, ln t) (bilinear); \
@@ -249,12 +249,12 @@ pub fn export_tables(dir: &Path, src: &ExportSources) -> Result<Manifest> {
     let groups: Vec<String> = ORDER_GROUPS.iter().map(|s| s.to_string()).collect();
     let gl: Vec<&str> = ORDER_GROUPS.to_vec();
     let fit = src.fit;
-    let names: Vec<&'static str> = fit.groups[0].tables().iter().map(|t| t.0).collect();
+    let names: Vec<&'static str> = fit.groups()[0].tables().iter().map(|t| t.0).collect();
     let mut tables = Vec::new();
     for (k, name) in names.iter().enumerate() {
-        let (shape, axes) = fit_shape(&fit.axes, name);
+        let (shape, axes) = fit_shape(fit.axes(), name);
         let file = format!("fit/{name}.exr");
-        let planes: Vec<&[f32]> = fit.groups.iter().map(|g| g.tables()[k].1).collect();
+        let planes: Vec<&[f32]> = fit.groups().iter().map(|g| g.tables()[k].1).collect();
         for p in &planes {
             if p.len() != shape[0] * shape[1] {
                 return Err(Error::arg(
@@ -265,7 +265,7 @@ pub fn export_tables(dir: &Path, src: &ExportSources) -> Result<Manifest> {
             }
         }
         let meta = serde_json::json!({"table": name, "axes": axes, "shape": shape,
-            "fit_axes": fit.axes, "channels": "order groups"});
+            "fit_axes": fit.axes(), "channels": "order groups"});
         write_image(
             dir,
             &file,
@@ -320,11 +320,11 @@ single scattering uses the full (untruncated) Mie phase function.";
         groups,
         sampling_rule: SAMPLING_RULE.into(),
         fit: FitManifest {
-            form: fit.form.name().into(),
-            interp: fit.interp,
+            form: fit.form().name().into(),
+            interp: fit.interp(),
             source: src.fit_source.clone(),
-            t_range: fit.t_range,
-            axes: fit.axes.clone(),
+            t_range: fit.t_range(),
+            axes: fit.axes().clone(),
             formulas: fit_formulas(fit),
             t_nodes: fit.t_nodes().to_vec(),
             tables,
@@ -354,7 +354,7 @@ fn export_raw(dir: &Path, t: &TransportTable, source: &str) -> Result<RawManifes
             (0..4)
                 .map(|f| {
                     (0..w * h)
-                        .map(|px| t.values[px * N_GROUPS * 4 + gi * 4 + f])
+                        .map(|px| t.values()[px * N_GROUPS * 4 + gi * 4 + f])
                         .collect()
                 })
                 .collect()
@@ -399,8 +399,8 @@ Image row = ((i_t*n_d + i_d)*n_phi_l + i_phi_l)*n_psi + i_psi, column = i_phi_v.
         },
         grid: g.clone(),
         axes: t.axes().to_vec(),
-        phase_id: t.header.phase_id.clone(),
-        truncation: t.header.truncation,
+        phase_id: t.header().phase_id.clone(),
+        truncation: t.header().truncation,
         rule: rule.into(),
         source: source.into(),
     })
@@ -519,11 +519,11 @@ pub fn read_raw_table(dir: &Path) -> Result<TransportTable> {
     let film = read_exr(&path)?;
     let mut t = TransportTable::empty(&r.grid, &r.phase_id, r.truncation, 0);
     let n = r.table.shape[0] * r.table.shape[1];
-    if n * N_GROUPS * 4 != t.values.len() {
+    if n * N_GROUPS * 4 != t.values().len() {
         return Err(Error::input(
             &path,
             "shape",
-            format!("{n} pixels, the grid needs {}", t.values.len() / 36),
+            format!("{n} pixels, the grid needs {}", t.values().len() / 36),
             "re-export with `cloudref export-tables --raw`",
         ));
     }
@@ -531,11 +531,11 @@ pub fn read_raw_table(dir: &Path) -> Result<TransportTable> {
         for (f, ch) in ["T", "cx", "cz", "sigma"].iter().enumerate() {
             let v = channel(&film, gname, ch, &path, n)?;
             for (px, x) in v.into_iter().enumerate() {
-                t.values[px * N_GROUPS * 4 + gi * 4 + f] = x;
+                t.values_mut()[px * N_GROUPS * 4 + gi * 4 + f] = x;
             }
         }
     }
-    for c in t.cells.iter_mut() {
+    for c in t.cells_mut() {
         c.done = true;
     }
     Ok(t)

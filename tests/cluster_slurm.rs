@@ -309,7 +309,7 @@ fn precompute(args: &[&str], out: &Path) {
 
 fn done_cells(path: &Path) -> usize {
     let t = TransportTable::load_any(path).expect("a table");
-    t.cells.iter().filter(|c| c.done).count()
+    t.cells().iter().filter(|c| c.done).count()
 }
 
 fn bytes(path: &Path) -> Vec<u8> {

@@ -100,8 +100,8 @@ fn cached_density_along_eye_rays_is_density_bit_for_bit() {
         )
         .unwrap();
         let cloud = CloudGeometry::build(&scene).unwrap();
-        let h = cloud.hypertexture.as_ref().unwrap();
-        let (lo, hi) = cloud.mesh.bounds();
+        let h = cloud.hypertexture().unwrap();
+        let (lo, hi) = cloud.mesh().bounds();
         let mut rng = Rng::new(7);
         let mut layer = 0;
         for _ in 0..300 {

@@ -141,14 +141,17 @@ fn export_rebuilds_every_table_bit_for_bit() {
     let fit = FitModel::load(Path::new("data/transport-fit.ctf")).unwrap();
     let back = read_fit(&dir).unwrap();
     assert_eq!(back, fit);
-    assert_eq!(m.fit.interp, fit.interp);
+    assert_eq!(m.fit.interp, fit.interp());
     assert_eq!(m.fit.t_nodes, fit.t_nodes());
     // and one texel read straight from its image
     let a = read_exr(dir.join("fit/A.exr")).unwrap();
     let l = a.layer_by_name("").unwrap();
     let c = l.channel_index("3-4").unwrap();
-    let nv = fit.axes.phi_v.n;
-    assert_eq!(l.get(2, 1, c).to_bits(), fit.groups[2].a[nv + 2].to_bits());
+    let nv = fit.axes().phi_v.n;
+    assert_eq!(
+        l.get(2, 1, c).to_bits(),
+        fit.groups()[2].a[nv + 2].to_bits()
+    );
     for x in inputs(3000) {
         same(
             fit.lookup_all(x[0], x[1], x[2], x[3], x[4]),
@@ -160,7 +163,7 @@ fn export_rebuilds_every_table_bit_for_bit() {
     // raw table
     let table = TransportTable::load(Path::new("data/transport-ci.ctt")).unwrap();
     let raw = read_raw_table(&dir).unwrap();
-    assert_eq!(raw.values, table.values);
+    assert_eq!(raw.values(), table.values());
     for x in inputs(2000) {
         same(
             table.lookup_all(x[0], x[1], x[2], x[3], x[4]),
@@ -204,7 +207,7 @@ fn extended_form_exports_bit_for_bit() {
     scene.render.transport = Transport::Fit;
     let assets = Assets::prepare(&scene, Some(Path::new("data/transport-fit.ctf"))).unwrap();
     for fit in [ext.clone(), ext.with_interp(Interp::Params)] {
-        let dir = export_dir(&format!("ext-{}", fit.interp.name()));
+        let dir = export_dir(&format!("ext-{}", fit.interp().name()));
         let m = export_tables(
             &dir,
             &ExportSources {

@@ -22,7 +22,7 @@ fn synthetic_table() -> TransportTable {
         ..Grid::preset("ci").unwrap()
     };
     let mut t = TransportTable::empty(&grid, "synthetic", 0.0, 1);
-    for c in t.cells.iter_mut() {
+    for c in t.cells_mut() {
         c.done = true;
     }
     for it in 0..grid.n_t {
@@ -60,8 +60,8 @@ fn synthetic_table() -> TransportTable {
                                 0.2 * gf + 0.01 * th * (0.5 * d).ln_1p() + 0.3 * (0.2 * th).ln_1p();
                             let v = [tt, cx, cz, sg];
                             for (k, &vk) in v.iter().enumerate() {
-                                t.values[e0 + g * 4 + k] = vk as f32;
-                                t.stderr[e0 + g * 4 + k] =
+                                t.values_mut()[e0 + g * 4 + k] = vk as f32;
+                                t.stderr_mut()[e0 + g * 4 + k] =
                                     if k == 0 { 0.01 * tt as f32 } else { 0.001 };
                             }
                         }
@@ -95,7 +95,7 @@ fn extended_form_recovers_the_paper_form() {
     let (model, stats) = fit_table(&table, &opt).unwrap();
     assert_eq!(model.name(), "fit:extended+nodes");
     assert_recovered(&model, &table, &stats);
-    for g in &model.groups {
+    for g in model.groups() {
         assert!(g.c2.iter().all(|&c| (c - 1.0).abs() < 0.05), "{:?}", g.c2);
     }
 }
@@ -448,7 +448,7 @@ fn shipped_fit_loads_and_is_finite() {
 fn shipped_fit_follows_the_table_between_nodes() {
     let table = TransportTable::load(Path::new("data/transport.ctt")).unwrap();
     let fit = FitModel::load(Path::new("data/transport-fit.ctf")).unwrap();
-    assert_eq!(fit.interp, Interp::Nodes);
+    assert_eq!(fit.interp(), Interp::Nodes);
     for a in accuracy_report(&fit, &table) {
         println!(
             "{}: between nodes T-w {:.3}, ΣT ratio {:.3}; nodes T-w {:.3}",

@@ -184,16 +184,16 @@ fn cloud_geometry_pays_only_for_what_the_scene_names() {
     let text = "[cloud]\nshape = \"sphere\"\n[cloud.sphere]\ncenter = [0, 500, 0]\nradius = 200\nsubdivisions = 4\n[render]\ndistance_field_resolution = 48\n";
     let s = Scene::from_toml_str(text, "t.toml").unwrap();
     let g = CloudGeometry::build(&s).unwrap();
-    assert!(g.hypertexture.is_none());
+    assert!(g.hypertexture().is_none());
     assert_eq!(g.density(Vec3::new(0.0, 500.0, 0.0)), 1.0);
     assert_eq!(g.density(Vec3::new(0.0, 800.0, 0.0)), 0.0);
     assert_eq!(g.density_inside(Vec3::new(0.0, 500.0, 0.0)), 1.0);
-    assert_eq!(g.mesh.triangle_count(), 20 * 256);
-    assert!((g.extinction - 0.045_239).abs() < 1e-5);
+    assert_eq!(g.mesh().triangle_count(), 20 * 256);
+    assert!((g.extinction() - 0.045_239).abs() < 1e-5);
     let text = format!("{text}[cloud.hypertexture]\nenabled = true\ndepth_m = 40\n");
     let s = Scene::from_toml_str(&text, "t.toml").unwrap();
     let g = CloudGeometry::build(&s).unwrap();
-    let ht = g.hypertexture.as_ref().unwrap();
+    let ht = g.hypertexture().unwrap();
     assert_eq!(ht.field().depth(), 40.0);
     assert_eq!(g.density(Vec3::new(0.0, 500.0, 0.0)), 1.0);
     assert_eq!(g.density(Vec3::new(0.0, 800.0, 0.0)), 0.0);
@@ -206,9 +206,9 @@ fn update_time_moves_only_the_noise_of_a_static_cloud() {
     let mut g = CloudGeometry::build(&s).unwrap();
     let p = Vec3::new(0.0, 500.0 + 200.0 - 25.0, 0.0);
     let before = g.density(p);
-    let field_before = g.hypertexture.as_ref().unwrap().field().sample(p);
+    let field_before = g.hypertexture().unwrap().field().sample(p);
     g.update_time(&s, 7.0).unwrap();
-    let ht = g.hypertexture.as_ref().unwrap();
+    let ht = g.hypertexture().unwrap();
     assert_eq!(ht.params().offset, Vec3::new(70.0, 0.0, 0.0));
     assert_eq!(ht.field().sample(p), field_before);
     // Same as a fresh build at that time.

@@ -20,8 +20,7 @@ fn cumulus_scene_hypertexture_zmin_is_the_iso_surface_below_the_mesh() {
     .unwrap();
     let cloud = CloudGeometry::build(&scene).unwrap();
     let h = cloud
-        .hypertexture
-        .as_ref()
+        .hypertexture()
         .expect("cumulus.toml turns the hypertexture on");
     let march = cloud_march(&cloud).unwrap();
     let to_sun = scene.sun.to_sun();
@@ -36,7 +35,8 @@ fn cumulus_scene_hypertexture_zmin_is_the_iso_surface_below_the_mesh() {
         ..march
     };
     let reference =
-        LightMaps::build_mesh(&cloud.mesh, to_sun, &set, NormalMode::Smooth, Some(&naive)).unwrap();
+        LightMaps::build_mesh(cloud.mesh(), to_sun, &set, NormalMode::Smooth, Some(&naive))
+            .unwrap();
     assert_eq!(ht.crossings(), reference.crossings());
     assert_eq!(ht.stats(), reference.stats());
     let bits = |m: &LightMaps| -> Vec<u32> {
@@ -48,7 +48,8 @@ fn cumulus_scene_hypertexture_zmin_is_the_iso_surface_below_the_mesh() {
             .collect()
     };
     assert!(bits(&ht) == bits(&reference), "fast march ≠ plain march");
-    let plain = LightMaps::build_mesh(&cloud.mesh, to_sun, &set, NormalMode::Smooth, None).unwrap();
+    let plain =
+        LightMaps::build_mesh(cloud.mesh(), to_sun, &set, NormalMode::Smooth, None).unwrap();
     assert_eq!(ht.frame(), plain.frame());
     let f = *ht.frame();
     let (a, b) = (ht.pyramid().level(0), plain.pyramid().level(0));
@@ -120,7 +121,7 @@ fn cumulus_512_hypertexture_march_cost() {
     use std::sync::atomic::{AtomicU64, Ordering};
     let scene = Scene::load(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/cumulus.toml")).unwrap();
     let cloud = CloudGeometry::build(&scene).unwrap();
-    let h = cloud.hypertexture.as_ref().unwrap();
+    let h = cloud.hypertexture().unwrap();
     let m = cloud_march(&cloud).unwrap();
     let evals = AtomicU64::new(0);
     let counted = |p: Vec3| {
@@ -133,7 +134,7 @@ fn cumulus_512_hypertexture_march_cost() {
     };
     let set = LightMapSettings::from_scene(&scene).unwrap();
     let maps = LightMaps::build_mesh(
-        &cloud.mesh,
+        cloud.mesh(),
         scene.sun.to_sun(),
         &set,
         NormalMode::Smooth,
@@ -162,7 +163,7 @@ fn cumulus_512_hypertexture_march_cost() {
     };
     assert!(bits(&fast) == bits(&maps), "sun: fast march ≠ plain march");
     for dir in [Vec3::Y, -Vec3::Y] {
-        let plain = LightMaps::build_mesh(&cloud.mesh, dir, &set, NormalMode::Smooth, Some(&ht));
+        let plain = LightMaps::build_mesh(cloud.mesh(), dir, &set, NormalMode::Smooth, Some(&ht));
         let fast = LightMaps::build_cloud(&cloud, dir, &set).unwrap();
         assert!(
             bits(&fast) == bits(&plain.unwrap()),

@@ -72,7 +72,7 @@ fn furnace_gives_the_environment_radiance() {
             ],
         );
         let geo = CloudGeometry::build(&s).unwrap();
-        let media = Media::uniform(hg(0.85), geo.extinction as f64).unwrap();
+        let media = Media::uniform(hg(0.85), geo.extinction() as f64).unwrap();
         let set = ReferenceSettings {
             stop: Stop::Spp(8),
             environment: Some([1.0, 0.5, 0.25]),
@@ -159,7 +159,7 @@ max = [30000.0, {top}, 30000.0]
     );
     let s = scene(&text, &[]);
     let geo = CloudGeometry::build(&s).unwrap();
-    let media = Media::uniform(hg(g), geo.extinction as f64).unwrap();
+    let media = Media::uniform(hg(g), geo.extinction() as f64).unwrap();
     let set = ReferenceSettings {
         stop: Stop::Spp(spp),
         seed: 3,
@@ -169,7 +169,7 @@ max = [30000.0, {top}, 30000.0]
     let sim = simulate_view(
         &Medium::henyey_greenstein(g).unwrap(),
         &ViewRequest {
-            tau: geo.extinction as f64 * t_m,
+            tau: geo.extinction() as f64 * t_m,
             depth: 0.0,
             mu_v: vz.cos(),
             configs: vec![ViewConfig {
@@ -389,7 +389,7 @@ fn deterministic_for_any_thread_count_and_layers_add_up() {
         ],
     );
     let geo = CloudGeometry::build(&s).unwrap();
-    let media = Media::uniform(hg(0.8), geo.extinction as f64).unwrap();
+    let media = Media::uniform(hg(0.8), geo.extinction() as f64).unwrap();
     let set = ReferenceSettings {
         stop: Stop::Spp(6),
         jitter: true,
@@ -471,7 +471,7 @@ fn mie_case(spp: u64, w: u32, h: u32) {
         &cloudref::progress::Progress::hidden(),
     )
     .unwrap();
-    let k = geo.extinction as f64;
+    let k = geo.extinction() as f64;
     let full = Media::from_optics(&optics, k, false).unwrap();
     let trunc = Media::from_optics(&optics, k, true).unwrap();
     assert!(trunc.media[1].extinction < 0.7 * k && trunc.media[1].truncation > 0.3);

@@ -215,7 +215,7 @@ proptest! {
         sigma0 in prop_oneof![Just(0.0f32), 1.0f32..3000.0],
         tolerance in prop_oneof![Just(0.0f32), Just(0.1f32), 0.01f32..1.0],
     ) {
-        let b = cumulus().0.bvh.bounds();
+        let b = cumulus().0.bvh().bounds();
         let p = b.0 + (b.1 - b.0) * Vec3::from(f);
         let u = unit(Vec3::from(v));
         let prm = params(iterations, sigma0, tolerance);
@@ -228,7 +228,7 @@ proptest! {
 fn lockstep_search_on_the_surface_and_outside_the_cloud() {
     // The scene's own uniforms (10 iterations, its σ₀ and tolerance).
     let (cloud, prm, maps) = cumulus();
-    let b = cloud.bvh.bounds();
+    let b = cloud.bvh().bounds();
     let centre = (b.0 + b.1) * 0.5;
     for (k, (to_light, _)) in maps.iter().enumerate() {
         let to_light = *to_light;
@@ -368,7 +368,7 @@ fn sigmas(texel: f32) -> Vec<f32> {
 #[test]
 fn tangent_slab_lanes_equal_the_scalar_query_on_the_cumulus_maps() {
     let (cloud, _, maps) = cumulus();
-    let b = cloud.bvh.bounds();
+    let b = cloud.bvh().bounds();
     let ext = b.1 - b.0;
     let mut rng = 0x2545_f491_4f6c_dd1du64;
     let mut next = move || {
@@ -550,7 +550,7 @@ fn atan2_lanes_equal_atan2_f32() {
 #[test]
 fn lockstep_search_at_extreme_scales_and_tolerances() {
     let (cloud, prm, maps) = cumulus();
-    let b = cloud.bvh.bounds();
+    let b = cloud.bvh().bounds();
     let centre = (b.0 + b.1) * 0.5;
     for k in 0..maps.len() {
         for sigma0 in [1e-30f32, 0.0, 1e30, f32::INFINITY] {

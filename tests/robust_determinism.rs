@@ -192,8 +192,8 @@ fn precompute_killed_after_a_checkpoint_resumes_to_the_same_bytes() {
     // The checkpoint is a complete, valid file (atomic write) holding a
     // partial table.
     let ck = cloudref::transport::TransportTable::load_any(&cut).unwrap();
-    let done = ck.cells.iter().filter(|c| c.done).count();
-    assert!(done > 0 && done < ck.cells.len(), "{done} cells done");
+    let done = ck.cells().iter().filter(|c| c.done).count();
+    assert!(done > 0 && done < ck.cells().len(), "{done} cells done");
     // No temporary left next to it that a resume could trip on, or it is
     // harmless: resume and compare.
     let out = bin()
@@ -212,7 +212,7 @@ fn precompute_killed_after_a_checkpoint_resumes_to_the_same_bytes() {
     assert_eq!(v["cells_resumed"].as_u64().unwrap() as usize, done, "{v}");
     assert_eq!(
         v["cells_computed"].as_u64().unwrap() as usize,
-        ck.cells.len() - done
+        ck.cells().len() - done
     );
     assert!(
         read(&cut) == full_bytes,

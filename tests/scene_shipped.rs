@@ -64,7 +64,7 @@ fn the_default_scene_is_a_cumulus_with_hypertexture_and_stratocumulus_animates()
     assert_eq!(s.cloud.shape, Shape::Cumulus);
     assert!(s.cloud.hypertexture.enabled);
     let g = CloudGeometry::build(&s).unwrap();
-    assert!(g.hypertexture.is_some());
+    assert!(g.hypertexture().is_some());
     let st = Scene::load(dir.join("stratocumulus.toml")).unwrap();
     assert!(!st.cloud.hypertexture.enabled);
     let a = scene_mesh(&st, 0.0).unwrap().0;

@@ -8,15 +8,15 @@ use std::path::Path;
 #[test]
 fn shipped_table_loads_and_matches_an_independent_run() {
     let t = TransportTable::load(Path::new(DEFAULT_TABLE_PATH)).unwrap();
-    assert_eq!(t.header.grid, Grid::preset("default").unwrap());
+    assert_eq!(t.header().grid, Grid::preset("default").unwrap());
     assert!(
-        t.header.phase_id.starts_with("mie:"),
+        t.header().phase_id.starts_with("mie:"),
         "{}",
-        t.header.phase_id
+        t.header().phase_id
     );
-    assert!(t.values.iter().all(|v| v.is_finite()));
+    assert!(t.values().iter().all(|v| v.is_finite()));
     // T ≥ 0 and σ ≥ 0 everywhere
-    for e in t.values.chunks_exact(4) {
+    for e in t.values().chunks_exact(4) {
         assert!(e[0] >= 0.0 && e[3] >= 0.0);
     }
     // sample φ_V = 30°, ψ = 0, φ_L = 15°, d = 0, t = 4.6 (reflection off a thin cloud)
@@ -43,7 +43,7 @@ fn shipped_table_loads_and_matches_an_independent_run() {
     let total: f64 = r.groups[0].iter().map(|g| g.t).sum();
     let mut checked = 0;
     for (g, mc) in r.groups[0].iter().enumerate() {
-        let (tab, tab_se) = (t.values[e + g * 4] as f64, t.stderr[e + g * 4] as f64);
+        let (tab, tab_se) = (t.values()[e + g * 4] as f64, t.stderr()[e + g * 4] as f64);
         if mc.t < 0.1 * total {
             continue;
         }

@@ -68,7 +68,7 @@ fn resume_from_a_checkpoint_loses_nothing() {
     half.save(&p).unwrap();
     let ck = TransportTable::load_any(&p).unwrap();
     let (done, s) = precompute(&grid, &PrecomputeOptions::default(), Some(ck)).unwrap();
-    assert_eq!(s.resumed, half.cells.iter().filter(|c| c.done).count());
+    assert_eq!(s.resumed, half.cells().iter().filter(|c| c.done).count());
     assert_eq!(s.computed + s.resumed, grid.n_cells());
     assert_eq!(done.to_bytes().unwrap(), full.to_bytes().unwrap());
     // a checkpoint of another seed is refused
@@ -109,9 +109,9 @@ fn loader_rejects_bad_files_with_clear_errors() {
     // and the good one round-trips (stderr at f16 precision)
     std::fs::write(&p, &good).unwrap();
     let back = TransportTable::load(&p).unwrap();
-    assert_eq!(back.values, t.values);
-    assert_eq!(back.header, t.header);
-    for (a, b) in back.stderr.iter().zip(&t.stderr) {
+    assert_eq!(back.values(), t.values());
+    assert_eq!(back.header(), t.header());
+    for (a, b) in back.stderr().iter().zip(t.stderr()) {
         assert!((a - b).abs() <= 1e-3 * b.abs() + 1e-7, "{a} vs {b}");
     }
 }
@@ -133,7 +133,7 @@ fn lookup_hits_samples_interpolates_and_clamps() {
                         let e = t.entry(iv, ip, il, id, it);
                         for grp in 0..N_GROUPS {
                             let c = t.lookup(Group::new(grp), mu_v, psi, mu_l, d, tt);
-                            let v = t.values[e + grp * 4];
+                            let v = t.values()[e + grp * 4];
                             assert!(
                                 (c.t - v).abs() <= 1e-4 * v.abs() + 1e-6,
                                 "T {grp} {iv}{ip}{il}{id}{it}: {} vs {v}",
@@ -174,7 +174,7 @@ fn lookup_hits_samples_interpolates_and_clamps() {
     let (p0, p1) = (t.sample_point(0, 0, 0, 0, 0), t.sample_point(1, 0, 0, 0, 0));
     let mid = ((p0[0] + p1[0]) / 2.0).cos() as f32;
     let c = t.lookup(Group::new(0), mid, 0.0, 1.0, 0.0, p0[4] as f32);
-    let want = 0.5 * (t.values[t.entry(0, 0, 0, 0, 0)] + t.values[t.entry(1, 0, 0, 0, 0)]);
+    let want = 0.5 * (t.values()[t.entry(0, 0, 0, 0, 0)] + t.values()[t.entry(1, 0, 0, 0, 0)]);
     assert!(
         (c.t - want).abs() <= 1e-4 * want.abs() + 1e-7,
         "{} vs {want}",
@@ -227,8 +227,8 @@ fn table_samples_equal_direct_simulation() {
     let e = t.entry(iv, 1, 1, id, it);
     let k = g.n_psi + 1; // il = 1, ip = 1 (ψ = 90°: c_x kept)
     for grp in 0..N_GROUPS {
-        assert_eq!(t.values[e + grp * 4], r.groups[k][grp].t as f32);
-        assert_eq!(t.values[e + grp * 4 + 1], r.groups[k][grp].cx as f32);
-        assert_eq!(t.values[e + grp * 4 + 3], r.groups[k][grp].sigma as f32);
+        assert_eq!(t.values()[e + grp * 4], r.groups[k][grp].t as f32);
+        assert_eq!(t.values()[e + grp * 4 + 1], r.groups[k][grp].cx as f32);
+        assert_eq!(t.values()[e + grp * 4 + 3], r.groups[k][grp].sigma as f32);
     }
 }

@@ -112,7 +112,7 @@ pub fn run(a: Args) -> Result<i32> {
     let secs = start.elapsed().as_secs_f64();
     let model = if a.f16 { model.quantized_f16() } else { model };
     if let Some(o) = &a.output {
-        let src = format!("{} ({})", a.table.display(), table.header.generator);
+        let src = format!("{} ({})", a.table.display(), table.header().generator);
         model.save(o, &src)?;
     }
     if let Some(dir) = &a.plot {
@@ -132,8 +132,8 @@ pub fn run(a: Args) -> Result<i32> {
         let j = serde_json::json!({
             "table": a.table.display().to_string(),
             "output": a.output.as_ref().map(|p| p.display().to_string()),
-            "form": model.form.name(),
-            "interp": model.interp.name(),
+            "form": model.form().name(),
+            "interp": model.interp().name(),
             "seconds": secs,
             "fit": stats,
             "accuracy": acc,
@@ -144,7 +144,7 @@ pub fn run(a: Args) -> Result<i32> {
     if !stats.is_empty() {
         println!(
             "fitted '{}' to {} in {secs:.1} s",
-            model.form.name(),
+            model.form().name(),
             a.table.display()
         );
         for s in &stats {

@@ -73,7 +73,7 @@ pub fn run(a: Args) -> Result<i32> {
                     "y_axis": v3(f.y_axis),
                     "z_axis": v3(f.z_axis),
                 },
-                "hypertexture": cloud.hypertexture.is_some(),
+                "hypertexture": cloud.hypertexture().is_some(),
                 "covered_texels": st.covered,
                 "non_convex_texels": st.non_convex,
                 "non_convex_fraction": frac,
@@ -89,7 +89,7 @@ pub fn run(a: Args) -> Result<i32> {
             f.height,
             maps.pyramid().len(),
             f.texel,
-            if cloud.hypertexture.is_some() {
+            if cloud.hypertexture().is_some() {
                 "on"
             } else {
                 "off"

@@ -37,12 +37,12 @@ pub fn run(a: Args) -> Result<i32> {
     }
     check_merged(&t, a.allow_partial)?;
     t.save(&a.output)?;
-    let done = t.cells.iter().filter(|c| c.done).count();
+    let done = t.cells().iter().filter(|c| c.done).count();
     println!(
         "{}: {} of {} cells from {} parts",
         a.output.display(),
         done,
-        t.cells.len(),
+        t.cells().len(),
         a.parts.len()
     );
     Ok(0)

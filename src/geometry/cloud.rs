@@ -11,24 +11,95 @@ use super::hypertexture::Hypertexture;
 use super::mesh::Mesh;
 
 /// The cloud of a scene at one time: mesh, BVH, optional hypertexture.
+///
+/// The fields are private: the BVH and the hypertexture's distance field
+/// are derived from the mesh, so they are built together
+/// ([`CloudGeometry::new`], then [`CloudGeometry::with_hypertexture`]) and
+/// read through accessors, never replaced one without the other.
 #[derive(Clone, Debug)]
 pub struct CloudGeometry {
-    /// The closed, outward-wound mesh (world space, metres).
-    pub mesh: Mesh,
-    /// Ray queries on `mesh`.
-    pub bvh: Bvh,
-    /// The density layer; `None` when `cloud.hypertexture.enabled = false`
-    /// (then no distance field is built and no noise is evaluated).
-    pub hypertexture: Option<Hypertexture>,
-    /// Iso-level ρ0 of the surface (§6.1).
-    pub iso_level: f32,
-    /// Extinction of the homogeneous core κ = N0 π r_e² (eq. 4), m⁻¹.
-    pub extinction: f32,
-    /// Named mesh warnings (e.g. degenerate triangles), for the user.
-    pub warnings: Vec<String>,
+    mesh: Mesh,
+    bvh: Bvh,
+    hypertexture: Option<Hypertexture>,
+    iso_level: f32,
+    extinction: f32,
+    warnings: Vec<String>,
 }
 
 impl CloudGeometry {
+    /// The geometry of a closed, outward-wound mesh (world space, metres):
+    /// its BVH is built here. No hypertexture (ρ = 1 inside the mesh) until
+    /// [`CloudGeometry::with_hypertexture`]. `iso_level` is the surface's
+    /// ρ0 (§6.1), `extinction` the core's κ (m⁻¹), `warnings` the mesh's
+    /// named warnings.
+    pub fn new(mesh: Mesh, iso_level: f32, extinction: f32, warnings: Vec<String>) -> Self {
+        let bvh = Bvh::build(&mesh);
+        CloudGeometry {
+            mesh,
+            bvh,
+            hypertexture: None,
+            iso_level,
+            extinction,
+            warnings,
+        }
+    }
+
+    /// Adds the density layer, built by `build` from this geometry's mesh
+    /// and BVH (its distance field must be theirs).
+    pub fn with_hypertexture<E>(
+        mut self,
+        build: impl FnOnce(&Mesh, &Bvh) -> Result<Hypertexture, E>,
+    ) -> Result<Self, E> {
+        self.hypertexture = Some(build(&self.mesh, &self.bvh)?);
+        Ok(self)
+    }
+
+    /// The closed, outward-wound mesh (world space, metres).
+    #[inline]
+    pub fn mesh(&self) -> &Mesh {
+        &self.mesh
+    }
+
+    /// Ray queries on [`CloudGeometry::mesh`].
+    #[inline]
+    pub fn bvh(&self) -> &Bvh {
+        &self.bvh
+    }
+
+    /// The density layer; `None` when `cloud.hypertexture.enabled = false`
+    /// (then no distance field is built and no noise is evaluated).
+    #[inline]
+    pub fn hypertexture(&self) -> Option<&Hypertexture> {
+        self.hypertexture.as_ref()
+    }
+
+    /// Moves the hypertexture's noise to `offset` (m; the wind's
+    /// displacement at an animation time). Nothing else depends on it; a
+    /// no-op without a hypertexture.
+    pub fn set_noise_offset(&mut self, offset: Vec3) {
+        if let Some(h) = &mut self.hypertexture {
+            h.set_offset(offset);
+        }
+    }
+
+    /// Iso-level ρ0 of the surface (§6.1).
+    #[inline]
+    pub fn iso_level(&self) -> f32 {
+        self.iso_level
+    }
+
+    /// Extinction of the homogeneous core κ = N0 π r_e² (eq. 4), m⁻¹.
+    #[inline]
+    pub fn extinction(&self) -> f32 {
+        self.extinction
+    }
+
+    /// Named mesh warnings (e.g. degenerate triangles), for the user.
+    #[inline]
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
     /// Mesh bounds (min, max), m.
     pub fn bounds(&self) -> (Vec3, Vec3) {
         self.bvh.bounds()

@@ -77,9 +77,9 @@ impl LightMapSettings {
 /// "first voxel with ρ > ρ0"), reach = `MARCH_DEPTHS`·h. `None` without a
 /// Hypertexture.
 pub fn cloud_march(cloud: &CloudGeometry) -> Option<Hypertexture<'_>> {
-    cloud.hypertexture.as_ref().map(|h| Hypertexture {
+    cloud.hypertexture().map(|h| Hypertexture {
         density: h,
-        rho0: cloud.iso_level,
+        rho0: cloud.iso_level(),
         step: h.field().voxel(),
         max_distance: MARCH_DEPTHS * h.params().depth,
     })
@@ -97,7 +97,7 @@ impl LightMaps {
     ) -> crate::Result<Self> {
         let march = cloud_march(cloud);
         LightMaps::build_mesh(
-            &cloud.mesh,
+            cloud.mesh(),
             to_sun,
             settings,
             NormalMode::Smooth,

@@ -129,7 +129,7 @@ impl Media {
     /// water-cloud Mie spectrum of `[cloud.droplets]` at 650/550/450 nm
     /// (a few seconds). κ is `geometry.extinction` (eq. 4).
     pub fn from_scene(scene: &Scene, geometry: &CloudGeometry, truncated: bool) -> Result<Media> {
-        let kappa = geometry.extinction as f64;
+        let kappa = geometry.extinction() as f64;
         if let Some(path) = &scene.cloud.optics_table {
             let t = PhaseTableFile::read(path)?;
             if t.wavelengths_nm.len() != 3 {

@@ -43,7 +43,7 @@ impl<'a> Tracker<'a> {
     pub fn new(geo: &'a CloudGeometry) -> Self {
         Tracker {
             geo,
-            homogeneous: geo.hypertexture.is_none(),
+            homogeneous: geo.hypertexture().is_none(),
         }
     }
 
@@ -52,7 +52,7 @@ impl<'a> Tracker<'a> {
     pub fn intervals(&self, o: DVec3, dir: DVec3, t_max: f64, s: &mut Scratch) {
         s.intervals.clear();
         let ray = Ray::new(o.as_vec3(), dir.as_vec3());
-        self.geo.bvh.crossings(&ray, &mut s.crossings);
+        self.geo.bvh().crossings(&ray, &mut s.crossings);
         let mut start: Option<f64> = None;
         for (i, c) in s.crossings.iter().enumerate() {
             let t = c.t as f64;

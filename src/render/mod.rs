@@ -302,8 +302,8 @@ impl Frame {
         let maps_s = t_maps.elapsed().as_secs_f64();
         let atm = &scene.atmosphere;
         let params = KernelParams {
-            kappa: cloud.extinction,
-            rho0: cloud.iso_level,
+            kappa: cloud.extinction(),
+            rho0: cloud.iso_level(),
             march_steps: scene.render.march_steps,
             iterations: scene.render.iterations,
             tolerance: scene.render.tolerance,
@@ -331,7 +331,7 @@ impl Frame {
             } else {
                 Vec3::ZERO
             },
-            camera_inside: cloud.bvh.contains(cam.position),
+            camera_inside: cloud.bvh().contains(cam.position),
             aov_group: settings.aov_group,
         };
         Ok(Frame {

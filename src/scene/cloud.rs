@@ -8,7 +8,7 @@ use super::{available_memory_bytes, Scene, Shape};
 use crate::geometry::distance::DistanceField;
 use crate::geometry::generate;
 use crate::geometry::hypertexture::{Hypertexture, HypertextureParams};
-use crate::geometry::{Bvh, CloudGeometry, Mesh};
+use crate::geometry::{CloudGeometry, Mesh};
 use crate::Result;
 
 /// The scene's cloud mesh at `time` (s): generated or loaded, scaled and
@@ -78,18 +78,26 @@ impl CloudGeometry {
     /// as the paper does (mesh, BVH and distance field).
     pub fn build_at(scene: &Scene, time: f32) -> Result<CloudGeometry> {
         let (mesh, warnings) = scene_mesh(scene, time)?;
-        let bvh = Bvh::build(&mesh);
+        let geometry = CloudGeometry::new(
+            mesh,
+            scene.cloud.iso_level,
+            scene.cloud.droplets().extinction(),
+            warnings,
+        );
         let ht = &scene.cloud.hypertexture;
-        let hypertexture = if ht.enabled {
+        if !ht.enabled {
+            return Ok(geometry);
+        }
+        geometry.with_hypertexture(|mesh, bvh| {
             let limit = available_memory_bytes().map_or(u64::MAX, |a| a / 10 * 9);
             let field = DistanceField::build(
-                &mesh,
-                &bvh,
+                mesh,
+                bvh,
                 ht.depth_m,
                 scene.render.distance_field_resolution,
                 limit,
             )?;
-            Some(Hypertexture::new(
+            Ok(Hypertexture::new(
                 field,
                 HypertextureParams {
                     depth: ht.depth_m,
@@ -101,16 +109,6 @@ impl CloudGeometry {
                     offset: ht.wind * time,
                 },
             ))
-        } else {
-            None
-        };
-        Ok(CloudGeometry {
-            mesh,
-            bvh,
-            hypertexture,
-            iso_level: scene.cloud.iso_level,
-            extinction: scene.cloud.droplets().extinction(),
-            warnings,
         })
     }
 
@@ -126,8 +124,8 @@ impl CloudGeometry {
     pub fn update_time(&mut self, scene: &Scene, time: f32) -> Result<()> {
         if Self::mesh_is_animated(scene) {
             *self = Self::build_at(scene, time)?;
-        } else if let Some(h) = &mut self.hypertexture {
-            h.set_offset(scene.cloud.hypertexture.wind * time);
+        } else {
+            self.set_noise_offset(scene.cloud.hypertexture.wind * time);
         }
         Ok(())
     }

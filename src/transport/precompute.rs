@@ -178,8 +178,8 @@ fn store(table: &mut TransportTable, out: &CellOut) {
                     let v = [est.t, cx, est.cz, est.sigma];
                     let s = [est.t_se, cx_se, est.cz_se, est.sigma_se];
                     for f in 0..4 {
-                        table.values[o + f] = v[f] as f32;
-                        table.stderr[o + f] = s[f] as f32;
+                        table.values_mut()[o + f] = v[f] as f32;
+                        table.stderr_mut()[o + f] = s[f] as f32;
                     }
                 }
             } else {
@@ -187,17 +187,18 @@ fn store(table: &mut TransportTable, out: &CellOut) {
                 let prev = table.entry(iv, ip, il - 1, id, it);
                 for gi in 0..N_GROUPS {
                     let o = e + gi * 4;
-                    table.values[o] = 0.0;
-                    table.stderr[o] = 0.0;
+                    table.values_mut()[o] = 0.0;
+                    table.stderr_mut()[o] = 0.0;
                     for f in 1..4 {
-                        table.values[o + f] = table.values[prev + gi * 4 + f];
-                        table.stderr[o + f] = table.stderr[prev + gi * 4 + f];
+                        let from = prev + gi * 4 + f;
+                        table.values_mut()[o + f] = table.values()[from];
+                        table.stderr_mut()[o + f] = table.stderr()[from];
                     }
                 }
             }
         }
     }
-    let rec = &mut table.cells[out.cell];
+    let rec = &mut table.cells_mut()[out.cell];
     rec.done = true;
     rec.converged = out.converged;
     rec.paths = out.paths;
@@ -217,7 +218,7 @@ pub fn precompute(
     let fresh = TransportTable::empty(grid, medium.id(), medium.truncation(), opts.seed);
     let mut table = match resume {
         Some(t) => {
-            if t.header != fresh.header {
+            if t.header() != fresh.header() {
                 return Err(Error::arg(
                     "--resume",
                     "the checkpoint was made with another grid, seed, phase function or generator version",
@@ -230,11 +231,11 @@ pub fn precompute(
     };
     let start = Instant::now();
     let mut pending: Vec<usize> = (0..grid.n_cells())
-        .filter(|&c| opts.shard.owns(c) && !table.cells[c].done)
+        .filter(|&c| opts.shard.owns(c) && !table.cells()[c].done)
         .collect();
     let mut summary = PrecomputeSummary {
         resumed: (0..grid.n_cells())
-            .filter(|&c| opts.shard.owns(c) && table.cells[c].done)
+            .filter(|&c| opts.shard.owns(c) && table.cells()[c].done)
             .count(),
         ..Default::default()
     };
@@ -306,7 +307,7 @@ pub fn merge_part(
     part: &TransportTable,
     path: &Path,
 ) -> Result<()> {
-    if part.header != acc.header {
+    if part.header() != acc.header() {
         return Err(Error::input(
             path,
             "header",
@@ -317,11 +318,11 @@ pub fn merge_part(
             "merge only shards of one precompute job",
         ));
     }
-    for c in 0..part.cells.len() {
-        if !part.cells[c].done {
+    for c in 0..part.cells().len() {
+        if !part.cells()[c].done {
             continue;
         }
-        if acc.cells[c].done {
+        if acc.cells()[c].done {
             if !same_cell(acc, part, c) {
                 return Err(Error::input(
                     path,
@@ -340,11 +341,11 @@ pub fn merge_part(
 /// The end of a merge: fails, naming how many, when cells are in no part
 /// (unless `allow_partial`).
 pub fn check_merged(t: &TransportTable, allow_partial: bool) -> Result<()> {
-    let missing = t.cells.iter().filter(|c| !c.done).count();
+    let missing = t.cells().iter().filter(|c| !c.done).count();
     if missing > 0 && !allow_partial {
         return Err(Error::arg(
             "PARTS",
-            format!("{missing} of {} cells are in no part", t.cells.len()),
+            format!("{missing} of {} cells are in no part", t.cells().len()),
             "pass every shard (or finish them with --resume)",
         ));
     }
@@ -364,16 +365,16 @@ fn cell_entries(t: &TransportTable, c: usize) -> Vec<usize> {
 }
 
 fn same_cell(a: &TransportTable, b: &TransportTable, c: usize) -> bool {
-    a.cells[c] == b.cells[c]
+    a.cells()[c] == b.cells()[c]
         && cell_entries(a, c).into_iter().all(|e| {
             let r = e..e + N_GROUPS * 4;
-            a.values[r.clone()]
+            a.values()[r.clone()]
                 .iter()
-                .zip(&b.values[r.clone()])
+                .zip(&b.values()[r.clone()])
                 .all(|(x, y)| x.to_bits() == y.to_bits())
-                && a.stderr[r.clone()]
+                && a.stderr()[r.clone()]
                     .iter()
-                    .zip(&b.stderr[r])
+                    .zip(&b.stderr()[r])
                     .all(|(x, y)| x.to_bits() == y.to_bits())
         })
 }
@@ -381,10 +382,10 @@ fn same_cell(a: &TransportTable, b: &TransportTable, c: usize) -> bool {
 fn copy_cell(dst: &mut TransportTable, src: &TransportTable, c: usize) {
     for e in cell_entries(src, c) {
         let r = e..e + N_GROUPS * 4;
-        dst.values[r.clone()].copy_from_slice(&src.values[r.clone()]);
-        dst.stderr[r.clone()].copy_from_slice(&src.stderr[r]);
+        dst.values_mut()[r.clone()].copy_from_slice(&src.values()[r.clone()]);
+        dst.stderr_mut()[r.clone()].copy_from_slice(&src.stderr()[r]);
     }
-    dst.cells[c] = src.cells[c];
+    dst.cells_mut()[c] = src.cells()[c];
 }
 
 /// Loads a checkpoint for `--resume` if `path` exists.

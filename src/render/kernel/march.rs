@@ -112,7 +112,7 @@ pub fn shade_segment(
     // cache only skips the hash chain: `Hypertexture::density_cached`).
     let mut cells = crate::geometry::noise::FbmCache::default();
     let mut dens = |p: Vec3| -> f32 {
-        match &k.cloud.hypertexture {
+        match k.cloud.hypertexture() {
             Some(h) => h.density_cached(p, &mut cells).clamp(0.0, 1.0),
             None => 1.0,
         }

@@ -94,7 +94,7 @@ pub fn shade_pixel(k: &Kernel, x: u32, y: u32) -> PixelOut {
             t
         } else {
             let ray = Ray::new(o + dir * t, dir);
-            match k.cloud.bvh.closest_hit(&ray, f32::INFINITY) {
+            match k.cloud.bvh().closest_hit(&ray, f32::INFINITY) {
                 Some(h) => t + h.t,
                 None => break,
             }
@@ -104,7 +104,7 @@ pub fn shade_pixel(k: &Kernel, x: u32, y: u32) -> PixelOut {
         }
         let eps = 1e-2 + 1e-5 * t_in;
         let ray = Ray::new(o + dir * (t_in + eps), dir);
-        let t_out = match k.cloud.bvh.closest_hit(&ray, f32::INFINITY) {
+        let t_out = match k.cloud.bvh().closest_hit(&ray, f32::INFINITY) {
             Some(h) => (t_in + eps + h.t).min(t_ground),
             None => (t_in + eps).min(t_ground),
         };

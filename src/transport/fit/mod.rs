@@ -198,18 +198,18 @@ pub struct GroupFit {
 }
 
 /// The compact canonical transport function: all groups' tables.
+///
+/// The fields are private: the name is derived from the form and the
+/// between-node rule, the t nodes from the axes, and the tables' shapes are
+/// checked against the axes once, by [`FitModel::new`] (which every other
+/// constructor goes through); they are read through accessors.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FitModel {
-    /// The analytic form.
-    pub form: Form,
-    /// How A, B1, C, D are read between their nodes.
-    pub interp: Interp,
-    /// Sampling axes.
-    pub axes: FitAxes,
-    /// Per group, in [`super::ORDER_GROUPS`] order.
-    pub groups: Vec<GroupFit>,
-    /// Slab thickness domain [t_min, t_max] (optical depths).
-    pub t_range: [f64; 2],
+    form: Form,
+    interp: Interp,
+    axes: FitAxes,
+    groups: Vec<GroupFit>,
+    t_range: [f64; 2],
     name: String,
     /// t at the nodes of the t axis (optical depths, f32), for `Interp::Nodes`.
     t_nodes: Vec<f32>,
@@ -315,6 +315,36 @@ impl FitModel {
             interp,
             ..self.clone()
         }
+    }
+
+    /// The analytic form.
+    #[inline]
+    pub fn form(&self) -> Form {
+        self.form
+    }
+
+    /// How A, B1, C, D are read between their nodes.
+    #[inline]
+    pub fn interp(&self) -> Interp {
+        self.interp
+    }
+
+    /// Sampling axes.
+    #[inline]
+    pub fn axes(&self) -> &FitAxes {
+        &self.axes
+    }
+
+    /// Per group, in [`super::ORDER_GROUPS`] order.
+    #[inline]
+    pub fn groups(&self) -> &[GroupFit] {
+        &self.groups
+    }
+
+    /// Slab thickness domain [t_min, t_max] (optical depths).
+    #[inline]
+    pub fn t_range(&self) -> [f64; 2] {
+        self.t_range
     }
 
     /// The t of the t axis' nodes (optical depths, f32): t_k = exp(ln t_min +

@@ -36,7 +36,7 @@ pub fn plot_fig8(
             let id = if dt == 0.0 { 0 } else { gr.n_d - 1 };
             for iv in 0..nv {
                 let e = table.entry(iv, 0, il, id, it) + g * 4;
-                let (v, se) = (table.values[e] as f64, table.stderr[e] as f64);
+                let (v, se) = (table.values()[e] as f64, table.stderr()[e] as f64);
                 let x = table.axes()[0].at(iv).to_degrees();
                 series.push(Series {
                     label: String::new(),

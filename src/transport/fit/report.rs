@@ -87,8 +87,9 @@ pub fn accuracy_report(model: &dyn CanonicalModel, table: &TransportTable) -> Ve
                                 (s[3] * s[4]) as f32,
                                 s[4] as f32,
                             );
-                            let v: [f64; 4] = std::array::from_fn(|k| table.values[e + k] as f64);
-                            let se: [f64; 4] = std::array::from_fn(|k| table.stderr[e + k] as f64);
+                            let v: [f64; 4] = std::array::from_fn(|k| table.values()[e + k] as f64);
+                            let se: [f64; 4] =
+                                std::array::from_fn(|k| table.stderr()[e + k] as f64);
                             rows.push((v, se, f));
                         }
                     }

@@ -136,8 +136,8 @@ fn points(table: &TransportTable, g: usize) -> Vec<Pt> {
                             d: s[3] * s[4],
                             t: s[4],
                             theta: cos_t.clamp(-1.0, 1.0).acos(),
-                            val: std::array::from_fn(|k| table.values[e + k] as f64),
-                            se: std::array::from_fn(|k| table.stderr[e + k] as f64),
+                            val: std::array::from_fn(|k| table.values()[e + k] as f64),
+                            se: std::array::from_fn(|k| table.stderr()[e + k] as f64),
                         });
                     }
                 }

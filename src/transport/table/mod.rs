@@ -97,17 +97,18 @@ pub struct Canonical {
 }
 
 /// A loaded (or freshly computed) transport table.
+///
+/// The fields are private: the axes, the lookup's texel axes, strides and
+/// corner offsets are derived from the header's grid, and the value arrays
+/// are sized by it, so the header is read-only ([`TransportTable::header`])
+/// and the arrays are written in place through slices
+/// ([`TransportTable::values_mut`], …), never resized.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TransportTable {
-    /// The header.
-    pub header: TableHeader,
-    /// Per-cell records (φ_V fastest, then d, then t).
-    pub cells: Vec<CellRecord>,
-    /// Values: layout `[t][d][phi_l][psi][phi_v][group][field]`.
-    pub values: Vec<f32>,
-    /// Standard errors, same layout; stored as f16 (relative for T, absolute
-    /// for c and σ), so after a load they carry f16 precision (3 digits).
-    pub stderr: Vec<f32>,
+    header: TableHeader,
+    cells: Vec<CellRecord>,
+    values: Vec<f32>,
+    stderr: Vec<f32>,
     axes: [TableAxis; 5],
     /// Derived from the grid: the axes in f32, the strides and the corner
     /// offsets of the lookup.
@@ -116,7 +117,7 @@ pub struct TransportTable {
     delta: [usize; 32],
 }
 
-/// The layout string of [`TransportTable::values`].
+/// The layout string of [`TransportTable::values()`].
 pub const LAYOUT: &str =
     "[t][d][phi_l][psi][phi_v][group][field] little-endian; values f32, stderr f16 (T: relative se/T; c, sigma: absolute)";
 
@@ -148,6 +149,50 @@ impl TransportTable {
             stride,
             delta,
         }
+    }
+
+    /// The header.
+    #[inline]
+    pub fn header(&self) -> &TableHeader {
+        &self.header
+    }
+
+    /// Per-cell records (φ_V fastest, then d, then t).
+    #[inline]
+    pub fn cells(&self) -> &[CellRecord] {
+        &self.cells
+    }
+
+    /// The per-cell records, to fill in.
+    #[inline]
+    pub fn cells_mut(&mut self) -> &mut [CellRecord] {
+        &mut self.cells
+    }
+
+    /// Values: layout `[t][d][phi_l][psi][phi_v][group][field]`.
+    #[inline]
+    pub fn values(&self) -> &[f32] {
+        &self.values
+    }
+
+    /// The values, to fill in.
+    #[inline]
+    pub fn values_mut(&mut self) -> &mut [f32] {
+        &mut self.values
+    }
+
+    /// Standard errors, same layout as [`TransportTable::values()`]; stored as
+    /// f16 (relative for T, absolute for c and σ), so after a load they
+    /// carry f16 precision (3 digits).
+    #[inline]
+    pub fn stderr(&self) -> &[f32] {
+        &self.stderr
+    }
+
+    /// The standard errors, to fill in.
+    #[inline]
+    pub fn stderr_mut(&mut self) -> &mut [f32] {
+        &mut self.stderr
     }
 
     /// The grid.
