@@ -17,7 +17,7 @@ use cloudref::render::kernel::{
 use cloudref::render::{Frame, RenderSettings};
 use cloudref::scene::Scene;
 use cloudref::transport::table::LookupArgs;
-use cloudref::transport::{Canonical, CanonicalModel, TransportTable, N_GROUPS};
+use cloudref::transport::{Canonical, CanonicalModel, Group, TransportTable};
 use glam::Vec3;
 use proptest::prelude::*;
 
@@ -35,7 +35,7 @@ fn table() -> &'static TransportTable {
 struct Opaque(&'static TransportTable);
 
 impl CanonicalModel for Opaque {
-    fn lookup(&self, g: usize, mu_v: f32, psi_v: f32, mu_l: f32, d: f32, t: f32) -> Canonical {
+    fn lookup(&self, g: Group, mu_v: f32, psi_v: f32, mu_l: f32, d: f32, t: f32) -> Canonical {
         self.0.lookup(g, mu_v, psi_v, mu_l, d, t)
     }
     fn name(&self) -> &str {
@@ -91,7 +91,7 @@ fn lookup_args() -> impl Strategy<Value = LookupArgs> {
         prop_oneof![Just(0.0f32), -1.0f32..1e4],
     )
         .prop_map(|(group, mu_v, psi_v, mu_l, d_tau, t_tau)| LookupArgs {
-            group,
+            group: Group::new(group),
             mu_v,
             psi_v,
             mu_l,
@@ -131,7 +131,7 @@ fn lookup_lanes_at_axis_ends_and_non_finite_inputs() {
         for (l, a) in args.iter_mut().enumerate() {
             let y = specials[(i + l) % specials.len()];
             *a = LookupArgs {
-                group: 1 + l % N_GROUPS,
+                group: Group::multiple(l),
                 mu_v: x,
                 psi_v: y,
                 mu_l: x,
@@ -185,7 +185,7 @@ fn check_search(model: &dyn CanonicalModel, k: usize, p: Vec3, u: Vec3, prm: &Ke
     let (to_light, m) = &maps[k];
     let lanes = collector_search_groups(model, m, *to_light, p, u, prm);
     for (g, r) in lanes.iter().enumerate() {
-        let want = collector_search(model, m, *to_light, g, p, u, prm);
+        let want = collector_search(model, m, *to_light, Group::multiple(g), p, u, prm);
         assert_eq!(
             result_bits(r),
             result_bits(&want),
@@ -215,7 +215,7 @@ proptest! {
         sigma0 in prop_oneof![Just(0.0f32), 1.0f32..3000.0],
         tolerance in prop_oneof![Just(0.0f32), Just(0.1f32), 0.01f32..1.0],
     ) {
-        let b = cumulus().0.bvh.bounds();
+        let b = cumulus().0.bvh().bounds();
         let p = b.0 + (b.1 - b.0) * Vec3::from(f);
         let u = unit(Vec3::from(v));
         let prm = params(iterations, sigma0, tolerance);
@@ -228,7 +228,7 @@ proptest! {
 fn lockstep_search_on_the_surface_and_outside_the_cloud() {
     // The scene's own uniforms (10 iterations, its σ₀ and tolerance).
     let (cloud, prm, maps) = cumulus();
-    let b = cloud.bvh.bounds();
+    let b = cloud.bvh().bounds();
     let centre = (b.0 + b.1) * 0.5;
     for (k, (to_light, _)) in maps.iter().enumerate() {
         let to_light = *to_light;
@@ -368,7 +368,7 @@ fn sigmas(texel: f32) -> Vec<f32> {
 #[test]
 fn tangent_slab_lanes_equal_the_scalar_query_on_the_cumulus_maps() {
     let (cloud, _, maps) = cumulus();
-    let b = cloud.bvh.bounds();
+    let b = cloud.bvh().bounds();
     let ext = b.1 - b.0;
     let mut rng = 0x2545_f491_4f6c_dd1du64;
     let mut next = move || {
@@ -550,7 +550,7 @@ fn atan2_lanes_equal_atan2_f32() {
 #[test]
 fn lockstep_search_at_extreme_scales_and_tolerances() {
     let (cloud, prm, maps) = cumulus();
-    let b = cloud.bvh.bounds();
+    let b = cloud.bvh().bounds();
     let centre = (b.0 + b.1) * 0.5;
     for k in 0..maps.len() {
         for sigma0 in [1e-30f32, 0.0, 1e30, f32::INFINITY] {

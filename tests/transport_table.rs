@@ -68,7 +68,7 @@ fn resume_from_a_checkpoint_loses_nothing() {
     half.save(&p).unwrap();
     let ck = TransportTable::load_any(&p).unwrap();
     let (done, s) = precompute(&grid, &PrecomputeOptions::default(), Some(ck)).unwrap();
-    assert_eq!(s.resumed, half.cells.iter().filter(|c| c.done).count());
+    assert_eq!(s.resumed, half.cells().iter().filter(|c| c.done).count());
     assert_eq!(s.computed + s.resumed, grid.n_cells());
     assert_eq!(done.to_bytes().unwrap(), full.to_bytes().unwrap());
     // a checkpoint of another seed is refused
@@ -109,9 +109,9 @@ fn loader_rejects_bad_files_with_clear_errors() {
     // and the good one round-trips (stderr at f16 precision)
     std::fs::write(&p, &good).unwrap();
     let back = TransportTable::load(&p).unwrap();
-    assert_eq!(back.values, t.values);
-    assert_eq!(back.header, t.header);
-    for (a, b) in back.stderr.iter().zip(&t.stderr) {
+    assert_eq!(back.values(), t.values());
+    assert_eq!(back.header(), t.header());
+    for (a, b) in back.stderr().iter().zip(t.stderr()) {
         assert!((a - b).abs() <= 1e-3 * b.abs() + 1e-7, "{a} vs {b}");
     }
 }
@@ -132,8 +132,8 @@ fn lookup_hits_samples_interpolates_and_clamps() {
                         let (tt, d) = (p[4] as f32, (p[3] * p[4]) as f32);
                         let e = t.entry(iv, ip, il, id, it);
                         for grp in 0..N_GROUPS {
-                            let c = t.lookup(grp, mu_v, psi, mu_l, d, tt);
-                            let v = t.values[e + grp * 4];
+                            let c = t.lookup(Group::new(grp), mu_v, psi, mu_l, d, tt);
+                            let v = t.values()[e + grp * 4];
                             assert!(
                                 (c.t - v).abs() <= 1e-4 * v.abs() + 1e-6,
                                 "T {grp} {iv}{ip}{il}{id}{it}: {} vs {v}",
@@ -146,28 +146,35 @@ fn lookup_hits_samples_interpolates_and_clamps() {
         }
     }
     // ψ symmetry applied by the lookup: c_x odd, the rest even
-    let a = t.lookup(2, 0.5, 1.0, 0.7, 1.0, 3.0);
-    let b = t.lookup(2, 0.5, -1.0, 0.7, 1.0, 3.0);
+    let a = t.lookup(Group::new(2), 0.5, 1.0, 0.7, 1.0, 3.0);
+    let b = t.lookup(Group::new(2), 0.5, -1.0, 0.7, 1.0, 3.0);
     assert!(a.cx != 0.0);
     assert_eq!(a.cx, -b.cx);
     // in the sun's plane c_x is exactly 0 (stored so), and continuous through ψ = 0
-    assert_eq!(t.lookup(2, 0.5, 0.0, 0.7, 1.0, 3.0).cx, 0.0);
+    assert_eq!(t.lookup(Group::new(2), 0.5, 0.0, 0.7, 1.0, 3.0).cx, 0.0);
     let c90 = t
-        .lookup(2, 0.5, std::f32::consts::FRAC_PI_2, 0.7, 1.0, 3.0)
+        .lookup(
+            Group::new(2),
+            0.5,
+            std::f32::consts::FRAC_PI_2,
+            0.7,
+            1.0,
+            3.0,
+        )
         .cx;
-    let near = t.lookup(2, 0.5, 1e-3, 0.7, 1.0, 3.0).cx;
+    let near = t.lookup(Group::new(2), 0.5, 1e-3, 0.7, 1.0, 3.0).cx;
     assert!(near.abs() <= 1e-3 * c90.abs() + 1e-7, "{near} vs {c90}");
     assert_eq!((a.t, a.cz, a.sigma), (b.t, b.cz, b.sigma));
     // clamping: beyond t_max equals t_max; μ_L → 0 gives T = 0 (grazing row)
-    let hi = t.lookup(3, 0.2, 0.3, 0.8, 4.0, 8.0);
-    let beyond = t.lookup(3, 0.2, 0.3, 0.8, 4.0 * 50.0, 8.0 * 50.0);
+    let hi = t.lookup(Group::new(3), 0.2, 0.3, 0.8, 4.0, 8.0);
+    let beyond = t.lookup(Group::new(3), 0.2, 0.3, 0.8, 4.0 * 50.0, 8.0 * 50.0);
     assert!((hi.t - beyond.t).abs() <= 1e-6 * hi.t.abs() + 1e-9);
-    assert_eq!(t.lookup(1, 0.2, 0.3, 0.0, 1.0, 2.0).t, 0.0);
+    assert_eq!(t.lookup(Group::new(1), 0.2, 0.3, 0.0, 1.0, 2.0).t, 0.0);
     // halfway between two φ_V samples, the blend is the mean of the two
     let (p0, p1) = (t.sample_point(0, 0, 0, 0, 0), t.sample_point(1, 0, 0, 0, 0));
     let mid = ((p0[0] + p1[0]) / 2.0).cos() as f32;
-    let c = t.lookup(0, mid, 0.0, 1.0, 0.0, p0[4] as f32);
-    let want = 0.5 * (t.values[t.entry(0, 0, 0, 0, 0)] + t.values[t.entry(1, 0, 0, 0, 0)]);
+    let c = t.lookup(Group::new(0), mid, 0.0, 1.0, 0.0, p0[4] as f32);
+    let want = 0.5 * (t.values()[t.entry(0, 0, 0, 0, 0)] + t.values()[t.entry(1, 0, 0, 0, 0)]);
     assert!(
         (c.t - want).abs() <= 1e-4 * want.abs() + 1e-7,
         "{} vs {want}",
@@ -220,8 +227,8 @@ fn table_samples_equal_direct_simulation() {
     let e = t.entry(iv, 1, 1, id, it);
     let k = g.n_psi + 1; // il = 1, ip = 1 (ψ = 90°: c_x kept)
     for grp in 0..N_GROUPS {
-        assert_eq!(t.values[e + grp * 4], r.groups[k][grp].t as f32);
-        assert_eq!(t.values[e + grp * 4 + 1], r.groups[k][grp].cx as f32);
-        assert_eq!(t.values[e + grp * 4 + 3], r.groups[k][grp].sigma as f32);
+        assert_eq!(t.values()[e + grp * 4], r.groups[k][grp].t as f32);
+        assert_eq!(t.values()[e + grp * 4 + 1], r.groups[k][grp].cx as f32);
+        assert_eq!(t.values()[e + grp * 4 + 3], r.groups[k][grp].sigma as f32);
     }
 }

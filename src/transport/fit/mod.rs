@@ -67,7 +67,7 @@ pub use report::{accuracy_report, GroupAccuracy};
 pub use solve::{fit_table, FitOptions, GroupFitStats};
 
 use super::model::CanonicalModel;
-use super::{Canonical, TableAxis, TransportTable, N_GROUPS};
+use super::{Canonical, Group, TableAxis, TransportTable, N_GROUPS};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -198,18 +198,18 @@ pub struct GroupFit {
 }
 
 /// The compact canonical transport function: all groups' tables.
+///
+/// The fields are private: the name is derived from the form and the
+/// between-node rule, the t nodes from the axes, and the tables' shapes are
+/// checked against the axes once, by [`FitModel::new`] (which every other
+/// constructor goes through); they are read through accessors.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FitModel {
-    /// The analytic form.
-    pub form: Form,
-    /// How A, B1, C, D are read between their nodes.
-    pub interp: Interp,
-    /// Sampling axes.
-    pub axes: FitAxes,
-    /// Per group, in [`super::ORDER_GROUPS`] order.
-    pub groups: Vec<GroupFit>,
-    /// Slab thickness domain [t_min, t_max] (optical depths).
-    pub t_range: [f64; 2],
+    form: Form,
+    interp: Interp,
+    axes: FitAxes,
+    groups: Vec<GroupFit>,
+    t_range: [f64; 2],
     name: String,
     /// t at the nodes of the t axis (optical depths, f32), for `Interp::Nodes`.
     t_nodes: Vec<f32>,
@@ -315,6 +315,36 @@ impl FitModel {
             interp,
             ..self.clone()
         }
+    }
+
+    /// The analytic form.
+    #[inline]
+    pub fn form(&self) -> Form {
+        self.form
+    }
+
+    /// How A, B1, C, D are read between their nodes.
+    #[inline]
+    pub fn interp(&self) -> Interp {
+        self.interp
+    }
+
+    /// Sampling axes.
+    #[inline]
+    pub fn axes(&self) -> &FitAxes {
+        &self.axes
+    }
+
+    /// Per group, in [`super::ORDER_GROUPS`] order.
+    #[inline]
+    pub fn groups(&self) -> &[GroupFit] {
+        &self.groups
+    }
+
+    /// Slab thickness domain [t_min, t_max] (optical depths).
+    #[inline]
+    pub fn t_range(&self) -> [f64; 2] {
+        self.t_range
     }
 
     /// The t of the t axis' nodes (optical depths, f32): t_k = exp(ln t_min +
@@ -449,10 +479,11 @@ impl FitModel {
         }
     }
 
-    /// Evaluates group `g` at prepared inputs (f32, the shader's arithmetic).
+    /// Evaluates group `group` at prepared inputs (f32, the shader's
+    /// arithmetic); an invalid group gives zeros.
     #[inline]
-    pub fn eval(&self, g: usize, x: &FitInputs) -> Canonical {
-        let Some(gf) = self.groups.get(g) else {
+    pub fn eval(&self, group: Group, x: &FitInputs) -> Canonical {
+        let Some(gf) = self.groups.get(group.index()) else {
             return Canonical::default();
         };
         let ax = &self.axes;
@@ -638,7 +669,7 @@ impl GroupFit {
 impl CanonicalModel for FitModel {
     fn lookup(
         &self,
-        group: usize,
+        group: Group,
         mu_v: f32,
         psi_v: f32,
         mu_l: f32,
@@ -658,7 +689,7 @@ impl CanonicalModel for FitModel {
         t_tau: f32,
     ) -> [Canonical; N_GROUPS] {
         let x = self.inputs(mu_v, psi_v, mu_l, d_tau, t_tau);
-        std::array::from_fn(|g| self.eval(g, &x))
+        std::array::from_fn(|g| self.eval(Group::new(g), &x))
     }
 
     fn name(&self) -> &str {

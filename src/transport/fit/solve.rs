@@ -23,7 +23,7 @@
 
 use super::lm::{solve, LmReport, System};
 use super::{FitAxes, FitModel, Form, GroupFit, Interp, DEFAULT_N_THETA};
-use crate::transport::{TransportTable, N_GROUPS};
+use crate::transport::{Group, TransportTable, N_GROUPS};
 use crate::{Error, Result};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -136,8 +136,8 @@ fn points(table: &TransportTable, g: usize) -> Vec<Pt> {
                             d: s[3] * s[4],
                             t: s[4],
                             theta: cos_t.clamp(-1.0, 1.0).acos(),
-                            val: std::array::from_fn(|k| table.values[e + k] as f64),
-                            se: std::array::from_fn(|k| table.stderr[e + k] as f64),
+                            val: std::array::from_fn(|k| table.values()[e + k] as f64),
+                            se: std::array::from_fn(|k| table.stderr()[e + k] as f64),
                         });
                     }
                 }
@@ -371,7 +371,7 @@ fn fit_t(
     let (nv, nl, nt, nth) = (axes.phi_v.n, axes.phi_l.n, axes.t.n, axes.theta.n);
     let nvt = nv * nt;
     let nlt = nl * nt;
-    let use_p = g + 1 < N_GROUPS;
+    let use_p = Group::new(g) != Group::LAST;
     let (oa, ob1, oc, od, ox, ob2, op) = (
         0,
         nvt,
