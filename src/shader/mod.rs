@@ -13,7 +13,7 @@
 //! | file | contents |
 //! |---|---|
 //! | [`lane`] | the lane type: `f32`, `Lanes<N>` |
-//! | [`math`] | `floor_small`, `clamp`, `acos_f32`, `atan2_f32`, `ln_f32`, `log2_ge1` |
+//! | [`math`] | `floor_small`, `clamp`, `acos_f32`, `atan2_f32`, `ln_f32`, `log2_ge1`; the transcendentals `exp_f32`, `exp_m1_f32`, `log_f32`, `ln_1p_f32`, `sin_cos_f32` |
 //! | [`vec3`] | `dot`, `cross`, `length`, `normalize`, `orthonormal_basis` (glam's order) |
 //! | [`texture`] | texel taps, clamp-to-edge, bilinear, `lod`, trilinear |
 //! | [`lightmap`] | light-view transform, texel layout, `resolve`, `tangent_slab` |
@@ -34,7 +34,10 @@ pub mod texture;
 pub mod vec3;
 
 pub use lane::{Lane, Lanes, Mask, MaskN};
-pub use math::{acos_f32, atan2_f32, clamp, floor_small, ln_f32, log2_ge1};
+pub use math::{
+    acos_f32, atan2_f32, clamp, exp_f32, exp_m1_f32, floor_small, ln_1p_f32, ln_f32, log2_ge1,
+    log_f32, sin_cos_f32,
+};
 pub use vec3::V3;
 
 #[cfg(test)]
