@@ -1,9 +1,15 @@
 //! The kernel's single-precision shader functions (`acos_f32` and `ln_f32`
-//! of the table lookup, `atan2_f32` of the view angles) against f64 libm:
-//! the error budgets their docs state, over dense sweeps and the special
-//! points (±1, 0, the axes, the octant boundaries).
+//! of the table lookup, `atan2_f32` of the view angles; the transcendentals
+//! `exp_f32`, `exp_m1_f32`, `log_f32`, `ln_1p_f32`, `sin_cos_f32` of the
+//! march, the density, aerial perspective and the fitted model) against f64
+//! libm: the error budgets their docs state, over dense sweeps and the
+//! special points (±1, 0, the axes, the octant boundaries, ±∞, NaN), and the
+//! monotonicity the march's cut-off test relies on.
 
 use cloudref::render::kernel::atan2_f32;
+use cloudref::render::kernel::march::cutoff_safe_depth;
+use cloudref::render::kernel::MIN_TRANSMITTANCE;
+use cloudref::shader::math::{exp_f32, exp_m1_f32, ln_1p_f32, log_f32, sin_cos_f32};
 use cloudref::transport::table::{acos_f32, ln_f32};
 use std::f64::consts::PI;
 
@@ -131,4 +137,200 @@ fn atan2_f32_is_within_5e_7_rad_all_around() {
     let r = atan2_f32(0.3, -0.8);
     assert!(r > 0.0 && r <= std::f32::consts::PI);
     assert!(atan2_f32(-0.3, -0.8) < 0.0);
+}
+
+/// The error of `got` against the exact value `exact`, in units in the last
+/// place of `exact` rounded to f32 (the spacing of the f32 binade `exact`
+/// lies in; 2⁻¹⁴⁹ in the subnormals). Infinite when one is zero and the
+/// other not.
+fn ulp_error(got: f32, exact: f64) -> f64 {
+    if exact == 0.0 {
+        return if got == 0.0 { 0.0 } else { f64::INFINITY };
+    }
+    let e = exact.abs().log2().floor().max(-126.0);
+    (got as f64 - exact).abs() / 2f64.powf(e - 23.0)
+}
+
+/// The worst ULP error of `f` against `exact` over `f32_sweep(lo, hi, step)`.
+fn worst_ulps(
+    lo: f32,
+    hi: f32,
+    step: u32,
+    f: impl Fn(f32) -> f32,
+    exact: impl Fn(f64) -> f64,
+) -> (f64, f32) {
+    let mut worst = (0.0f64, 0.0f32);
+    for x in f32_sweep(lo, hi, step) {
+        let u = ulp_error(f(x), exact(x as f64));
+        if u > worst.0 || u.is_nan() {
+            worst = (u, x);
+        }
+    }
+    worst
+}
+
+/// `f` is non-decreasing over 256 consecutive f32 values around each of
+/// the sweep's points (a neighbourhood of every point is where a reduction
+/// boundary or a rounding of the polynomial could step back).
+fn assert_monotone(lo: f32, hi: f32, step: u32, f: impl Fn(f32) -> f32, what: &str) {
+    for x in f32_sweep(lo, hi, step) {
+        let mut prev = f32::NEG_INFINITY;
+        let mut y = x;
+        for _ in 0..256 {
+            let v = f(y);
+            assert!(v >= prev, "{what} decreases at {y:e}: {v:e} < {prev:e}");
+            prev = v;
+            y = y.next_up();
+        }
+    }
+}
+
+#[test]
+fn exp_f32_is_within_1_ulp_wherever_the_result_is_finite() {
+    let (u, x) = worst_ulps(-104.0, 88.72, 97, exp_f32, f64::exp);
+    assert!(u <= 1.0, "exp_f32: {u:.3} ULP at {x:e}");
+    // The march's range (optical depths, e^{−τ}), densely.
+    let (u, x) = worst_ulps(-30.0, 0.0, 7, exp_f32, f64::exp);
+    assert!(u <= 1.0, "exp_f32: {u:.3} ULP at {x:e}");
+    assert_eq!(exp_f32(0.0), 1.0);
+    assert_eq!(exp_f32(-0.0), 1.0);
+    assert_eq!(exp_f32(f32::NEG_INFINITY), 0.0);
+    assert_eq!(exp_f32(-104.0), 0.0);
+    assert_eq!(exp_f32(-1e30), 0.0);
+    assert_eq!(exp_f32(f32::INFINITY), f32::INFINITY);
+    assert_eq!(exp_f32(88.8), f32::INFINITY);
+    assert!(exp_f32(88.72).is_finite());
+    assert!(exp_f32(f32::NAN).is_nan());
+    // The smallest subnormal and the rounding to zero below it.
+    assert_eq!(exp_f32(-103.28), f32::from_bits(1));
+    assert!(exp_f32(-87.0) > 0.0 && exp_f32(-87.0) < 2e-38);
+    assert_monotone(-104.0, 89.0, 1_000_003, exp_f32, "exp_f32");
+    assert_monotone(-1.0, 1.0, 100_003, exp_f32, "exp_f32");
+}
+
+#[test]
+fn exp_m1_f32_is_within_2_ulp_and_exact_at_zero() {
+    let (u, x) = worst_ulps(-20.0, 88.72, 97, exp_m1_f32, f64::exp_m1);
+    assert!(u <= 2.0, "exp_m1_f32: {u:.3} ULP at {x:e}");
+    // Small arguments (thin steps, thin air), densely.
+    let (u, x) = worst_ulps(-1.0, 1.0, 13, exp_m1_f32, f64::exp_m1);
+    assert!(u <= 2.0, "exp_m1_f32: {u:.3} ULP at {x:e}");
+    let (u, x) = worst_ulps(1e-30, 1e-3, 97, exp_m1_f32, f64::exp_m1);
+    assert!(u <= 1.0, "exp_m1_f32: {u:.3} ULP at {x:e}");
+    assert_eq!(exp_m1_f32(0.0).to_bits(), 0.0f32.to_bits());
+    assert_eq!(exp_m1_f32(-0.0).to_bits(), (-0.0f32).to_bits());
+    assert_eq!(exp_m1_f32(1e-30), 1e-30);
+    assert_eq!(exp_m1_f32(f32::from_bits(1)), f32::from_bits(1));
+    assert_eq!(exp_m1_f32(-17.5), -1.0);
+    assert_eq!(exp_m1_f32(f32::NEG_INFINITY), -1.0);
+    assert_eq!(exp_m1_f32(f32::INFINITY), f32::INFINITY);
+    assert_eq!(exp_m1_f32(88.8), f32::INFINITY);
+    assert!(exp_m1_f32(f32::NAN).is_nan());
+    assert_monotone(-20.0, 89.0, 1_000_003, exp_m1_f32, "exp_m1_f32");
+    assert_monotone(-1.0, 1.0, 100_003, exp_m1_f32, "exp_m1_f32");
+}
+
+#[test]
+fn log_f32_is_within_1_ulp_for_every_positive_float() {
+    let (u, x) = worst_ulps(f32::from_bits(1), f32::MAX, 197, log_f32, f64::ln);
+    assert!(u <= 1.0, "log_f32: {u:.3} ULP at {x:e}");
+    let (u, x) = worst_ulps(0.5, 2.0, 5, log_f32, f64::ln);
+    assert!(u <= 1.0, "log_f32: {u:.3} ULP at {x:e}");
+    assert_eq!(log_f32(1.0).to_bits(), 0.0f32.to_bits());
+    for k in -149..=127 {
+        let x = 2f64.powi(k);
+        assert_eq!(log_f32(x as f32), (x.ln()) as f32, "2^{k}");
+    }
+    assert_eq!(log_f32(0.0), f32::NEG_INFINITY);
+    assert_eq!(log_f32(-0.0), f32::NEG_INFINITY);
+    assert_eq!(log_f32(f32::INFINITY), f32::INFINITY);
+    assert!(log_f32(-1.0).is_nan());
+    assert!(log_f32(f32::NAN).is_nan());
+    assert_monotone(1e-40, 3e38, 1_000_003, log_f32, "log_f32");
+}
+
+#[test]
+fn ln_1p_f32_is_within_1_ulp_above_minus_1() {
+    let (u, x) = worst_ulps(-0.999_999_9, f32::MAX, 197, ln_1p_f32, f64::ln_1p);
+    assert!(u <= 1.0, "ln_1p_f32: {u:.3} ULP at {x:e}");
+    // Around the reduction boundaries 1 + x = √½, √2, 2, densely.
+    for (lo, hi) in [(-0.35, -0.25), (0.35, 0.45), (0.9, 1.1)] {
+        let (u, x) = worst_ulps(lo, hi, 3, ln_1p_f32, f64::ln_1p);
+        assert!(u <= 1.0, "ln_1p_f32: {u:.3} ULP at {x:e}");
+    }
+    let (u, x) = worst_ulps(1e-30, 1e-3, 97, ln_1p_f32, f64::ln_1p);
+    assert!(u <= 1.0, "ln_1p_f32: {u:.3} ULP at {x:e}");
+    assert_eq!(ln_1p_f32(0.0).to_bits(), 0.0f32.to_bits());
+    assert_eq!(ln_1p_f32(-0.0).to_bits(), (-0.0f32).to_bits());
+    assert_eq!(ln_1p_f32(1e-30), 1e-30);
+    assert_eq!(ln_1p_f32(1.0), std::f32::consts::LN_2);
+    assert_eq!(ln_1p_f32(-1.0), f32::NEG_INFINITY);
+    assert_eq!(ln_1p_f32(f32::INFINITY), f32::INFINITY);
+    assert!(ln_1p_f32(f32::MAX).is_finite());
+    assert!(ln_1p_f32(-2.0).is_nan());
+    assert!(ln_1p_f32(f32::NAN).is_nan());
+    assert_monotone(-0.999, 3e38, 1_000_003, ln_1p_f32, "ln_1p_f32");
+}
+
+#[test]
+fn sin_cos_f32_is_within_2_ulp_over_the_fitted_models_arguments() {
+    // The fit evaluates sin ψ_V, cos ψ_V (|ψ_V| ≤ π) and sin(G φ_L),
+    // sin(K φ_L) with |G|, |K| < 160 and φ_L ≤ π/2: |x| < 256.
+    let sin = |x: f32| sin_cos_f32(x).0;
+    let cos = |x: f32| sin_cos_f32(x).1;
+    let (u, x) = worst_ulps(-256.0, 256.0, 31, sin, f64::sin);
+    assert!(u <= 2.0, "sin: {u:.3} ULP at {x:e}");
+    let (u, x) = worst_ulps(-256.0, 256.0, 31, cos, f64::cos);
+    assert!(u <= 2.0, "cos: {u:.3} ULP at {x:e}");
+    let (u, x) = worst_ulps(-4.0, 4.0, 3, sin, f64::sin);
+    assert!(u <= 2.0, "sin: {u:.3} ULP at {x:e}");
+    let (u, x) = worst_ulps(-4.0, 4.0, 3, cos, f64::cos);
+    assert!(u <= 2.0, "cos: {u:.3} ULP at {x:e}");
+    // The f32 multiples of π/2 (zero crossings: the reduction's accuracy).
+    for k in -160i32..=160 {
+        let x = (k as f64 * std::f64::consts::FRAC_PI_2) as f32;
+        let (s, c) = sin_cos_f32(x);
+        let (us, uc) = (
+            ulp_error(s, (x as f64).sin()),
+            ulp_error(c, (x as f64).cos()),
+        );
+        assert!(us <= 2.0 && uc <= 2.0, "x = {x:e}: {us:.2}, {uc:.2} ULP");
+    }
+    assert_eq!(sin_cos_f32(0.0), (0.0, 1.0));
+    assert_eq!(sin_cos_f32(-0.0).0.to_bits(), (-0.0f32).to_bits());
+    assert_eq!(sin_cos_f32(1e-30), (1e-30, 1.0));
+    for x in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+        let (s, c) = sin_cos_f32(x);
+        assert!(s.is_nan() && c.is_nan());
+    }
+    // Far beyond the kernel's range: finite and bounded.
+    for x in [1e5f32, -3.3e7, 1e20, f32::MAX] {
+        let (s, c) = sin_cos_f32(x);
+        assert!(s.abs() <= 1.001 && c.abs() <= 1.001, "{x:e}: {s}, {c}");
+    }
+}
+
+#[test]
+fn march_cutoff_skip_never_skips_a_step_that_would_stop() {
+    // For every incoming transmittance a segment can start with
+    // (MIN ≤ trans ≤ 1), the largest τ the skip lets through untested,
+    // τ_safe, leaves the computed trans·e^{−τ} at or above MIN; exp_f32 is
+    // monotone, so every smaller τ does too: skipping the test changes no
+    // break.
+    for trans in f32_sweep(MIN_TRANSMITTANCE, 1.0, 977) {
+        let ts = cutoff_safe_depth(trans);
+        assert!(
+            trans * exp_f32(-ts) >= MIN_TRANSMITTANCE,
+            "trans = {trans:e}: τ_safe = {ts} stops the march"
+        );
+        // ...and the skip is not vacuous: τ_safe is within 2·10⁻³ of the
+        // exact depth at which the march stops.
+        let exact = (trans as f64 / MIN_TRANSMITTANCE as f64).ln();
+        assert!((ts as f64) > exact - 2e-3, "trans = {trans:e}");
+    }
+    assert_eq!(
+        cutoff_safe_depth(MIN_TRANSMITTANCE * 0.5),
+        f32::NEG_INFINITY
+    );
+    assert_eq!(cutoff_safe_depth(f32::NAN), f32::NEG_INFINITY);
 }

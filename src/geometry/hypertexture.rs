@@ -65,7 +65,7 @@ pub struct Hypertexture {
 
 #[inline(always)]
 fn logistic(x: f32) -> f32 {
-    1.0 / (1.0 + (-x).exp())
+    1.0 / (1.0 + crate::shader::math::exp_f32(-x))
 }
 
 impl Hypertexture {

@@ -23,8 +23,8 @@
 //!
 //! A shader port should filter in the shader (as above) rather than rely on
 //! the hardware linear filter, whose weights have only 8 fractional bits on
-//! most GPUs. From cos θ (as the renderer has it), θ = acos(clamp(c, −1, 1))
-//! in f32: f32 cannot represent cos θ closer to 1 than 6·10⁻⁸, so angles below
+//! most GPUs. From cos θ (as the renderer has it), θ = acos_f32(clamp(c, −1, 1))
+//! (the kernel's arc cosine, `crate::shader::math::acos_f32`): f32 cannot represent cos θ closer to 1 than 6·10⁻⁸, so angles below
 //! ~0.02° all read texel 0 — the same on CPU and GPU.
 
 use super::phase_fn::PhaseFunction;
@@ -136,9 +136,9 @@ impl RgbPhaseLut {
         ]
     }
 
-    /// p from cos θ (cos θ = 1 forward): θ = acos(clamp(cos θ)) in f32, then [`eval_theta`](Self::eval_theta).
+    /// p from cos θ (cos θ = 1 forward): θ = `acos_f32(clamp(cos θ, −1, 1))`, then [`eval_theta`](Self::eval_theta).
     pub fn eval_cos(&self, cos_theta: f32) -> [f32; 3] {
-        self.eval_theta(cos_theta.clamp(-1.0, 1.0).acos())
+        self.eval_theta(crate::shader::math::acos_f32(cos_theta.clamp(-1.0, 1.0)))
     }
 }
 

@@ -16,6 +16,7 @@
 //! cos θ = `view_dir · to_sun` (cos θ = 1: looking into the sun, forward
 //! scattering).
 
+use crate::shader::math::{exp_f32, exp_m1_f32};
 use glam::Vec3;
 use std::f32::consts::PI;
 
@@ -55,7 +56,8 @@ impl Default for AerialParams {
 ///
 /// (The (1 − g)² numerator is Hoffman & Preetham's Henyey–Greenstein form, not
 /// the normalised (1 − g²); it is kept as published.) `1 − F_ex` is computed
-/// as `−expm1(−τ)`, exact for thin air. Returns finite, non-negative values for
+/// as `−exp_m1_f32(−τ)`, exact for thin air; both exponentials are the
+/// kernel's [`exp_f32`] and [`exp_m1_f32`]. Returns finite, non-negative values for
 /// finite non-negative inputs; a negative or non-finite distance counts as 0.
 pub fn aerial_perspective(
     l0: Vec3,
@@ -72,8 +74,12 @@ pub fn aerial_perspective(
     };
     let beta = p.beta_rayleigh + p.beta_mie;
     let tau = beta * s;
-    let f_ex = Vec3::new((-tau.x).exp(), (-tau.y).exp(), (-tau.z).exp());
-    let one_minus = Vec3::new(-(-tau.x).exp_m1(), -(-tau.y).exp_m1(), -(-tau.z).exp_m1());
+    let f_ex = Vec3::new(exp_f32(-tau.x), exp_f32(-tau.y), exp_f32(-tau.z));
+    let one_minus = Vec3::new(
+        -exp_m1_f32(-tau.x),
+        -exp_m1_f32(-tau.y),
+        -exp_m1_f32(-tau.z),
+    );
     let c = view_dir.dot(to_sun).clamp(-1.0, 1.0);
     let ray = 3.0 / (16.0 * PI) * (1.0 + c * c);
     let g = p.g_mie.clamp(-0.999, 0.999);

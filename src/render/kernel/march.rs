@@ -8,6 +8,7 @@ use glam::Vec3;
 use super::collector::collector_search_groups;
 use super::shading_point::ShadingPoint;
 use super::{Kernel, PixelOut, MIN_TRANSMITTANCE};
+use crate::shader::math::{exp_f32, exp_m1_f32, ln_1p_f32, ln_f32};
 
 /// Exponentially spaced march abscissa: `x(u) = δ (e^{u ln(1 + L/δ)} − 1)`,
 /// u = k/N, δ = 1/κ (one mean free path): x(0) = 0, x(1) = L, steps grow
@@ -32,14 +33,14 @@ impl MarchScale {
         let delta = 1.0 / kappa.max(1e-12);
         MarchScale {
             delta,
-            a: (len / delta).ln_1p(),
+            a: ln_1p_f32(len / delta),
             len,
         }
     }
 
     #[inline]
     fn at(&self, u: f32) -> f32 {
-        (self.delta * (u * self.a).exp_m1()).min(self.len)
+        (self.delta * exp_m1_f32(u * self.a)).min(self.len)
     }
 }
 
@@ -55,9 +56,9 @@ impl MarchScale {
 pub fn segment_inscatter(kappa_rho: f32, len: f32, e0: f32, e1: f32) -> f32 {
     let ade = (e1 - e0).abs();
     if ade < 1e-4 {
-        kappa_rho * len * (-0.5 * (e0 + e1)).exp()
+        kappa_rho * len * exp_f32(-0.5 * (e0 + e1))
     } else if ade.is_finite() {
-        kappa_rho * len * (-e0.min(e1)).exp() * (-(-ade).exp_m1()) / ade
+        kappa_rho * len * exp_f32(-e0.min(e1)) * (-exp_m1_f32(-ade)) / ade
     } else {
         // One exponent infinite (no light) or both (NaN difference): the
         // integral is at most κρΔ e^{−min}/|ΔE| → 0.
@@ -75,10 +76,33 @@ pub fn step_optical_depth(kappa: f32, rho: f32, dx: f32) -> f32 {
 }
 
 /// The opacity of a segment of optical depth τ, `α_s = 1 − e^{−τ}`
-/// (evaluated as `−expm1(−τ)`).
+/// (evaluated as `−exp_m1_f32(−τ)`).
 #[inline(always)]
 pub fn segment_opacity(tau: f32) -> f32 {
-    -(-tau).exp_m1()
+    -exp_m1_f32(-tau)
+}
+
+/// The optical depth below which the march's cut-off test
+/// `trans · exp_f32(−τ) < MIN_TRANSMITTANCE` cannot fire, so that its exp
+/// is skipped: `τ_safe = ln_f32(trans / MIN) − 10⁻³` for `trans / MIN ≥ 1`,
+/// −∞ otherwise (NaN included: then every step is tested).
+///
+/// Why the skip never changes the result: for τ ≤ τ_safe the exact
+/// `trans·e^{−τ}` (`trans ≤ 1`, so `trans / MIN ≤ 10⁴`) is at least
+/// `MIN · e^{10⁻³ − ε}`, where ε ≤ 3·10⁻⁶ covers the rounding of the
+/// quotient (½ ULP), `ln_f32`'s error (2·10⁻⁷ + 2 ULP of a value ≤ 9.22)
+/// and that of the subtraction; the computed product is within
+/// 2 ULP (`exp_f32` ≤ 1 ULP, the product ½ ULP, relative ≤ 2.4·10⁻⁷) of
+/// it, far inside the factor `e^{10⁻³}` ≈ 1 + 10⁻³. `exp_f32` is monotone,
+/// so every τ ≤ τ_safe then passes the test (tests/kernel_math.rs sweeps it).
+#[inline]
+pub fn cutoff_safe_depth(trans: f32) -> f32 {
+    let ratio = trans / MIN_TRANSMITTANCE;
+    if ratio >= 1.0 {
+        ln_f32(ratio) - 1e-3
+    } else {
+        f32::NEG_INFINITY
+    }
 }
 
 /// One enter/exit segment [t0, t1] of the eye ray through the mesh: eqs. 1, 2
@@ -121,16 +145,7 @@ pub fn shade_segment(
     let mut sp = ShadingPoint::start(o + dir * t0, dens(o + dir * t0), prm.rho0);
     let mut single = 0.0f32;
     let scale = MarchScale::new(len, kappa);
-    // Below this optical depth the cut-off test `trans·e^{−τ} < MIN` cannot
-    // fire, so its exp is skipped: ln(trans/MIN) − 10⁻³ in f64 leaves a
-    // factor e^{10⁻³} over MIN, far above the ≤ 1.5 ULP f32 rounding of
-    // expf and of the product. NaN (never here) skips nothing.
-    let tau_safe = ((*trans as f64 / MIN_TRANSMITTANCE as f64).ln() - 1e-3) as f32;
-    let tau_safe = if tau_safe.is_nan() {
-        f32::NEG_INFINITY
-    } else {
-        tau_safe
-    };
+    let tau_safe = cutoff_safe_depth(*trans);
     for i in 1..=n {
         let x = scale.at(i as f32 / n as f32);
         let dx = x - x_prev;
@@ -152,7 +167,7 @@ pub fn shade_segment(
         }
         tau += dtau;
         x_prev = x;
-        if (tau > tau_safe || tau.is_nan()) && *trans * (-tau).exp() < MIN_TRANSMITTANCE {
+        if (tau > tau_safe || tau.is_nan()) && *trans * exp_f32(-tau) < MIN_TRANSMITTANCE {
             break;
         }
     }
@@ -182,5 +197,5 @@ pub fn shade_segment(
             }
         }
     }
-    *trans *= (-tau).exp();
+    *trans *= exp_f32(-tau);
 }

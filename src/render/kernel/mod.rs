@@ -44,7 +44,8 @@ pub use collector::{
 };
 pub use lights::{shade_ground, Light};
 pub use march::{
-    march_abscissa, segment_inscatter, segment_opacity, shade_segment, step_optical_depth,
+    cutoff_safe_depth, march_abscissa, segment_inscatter, segment_opacity, shade_segment,
+    step_optical_depth,
 };
 pub use pixel::{camera_ray, shade_pixel, CameraRig};
 pub use shading_point::ShadingPoint;

@@ -43,6 +43,10 @@
 //! [`crate::transport::TableAxis::locate`] (texel centres on the samples,
 //! clamp-to-edge) and bilinear weights; a 2D table `v[j][i]` (second axis
 //! slow) blends as `(1−w_j)((1−w_i)v00 + w_i v10) + w_j((1−w_i)v01 + w_i v11)`.
+//! The arc cosines, sines, cosines, logarithms and the exponential are the
+//! kernel's f32 functions of [`crate::shader::math`] (`acos_f32`,
+//! `sin_cos_f32`, `atan2_f32`, `log_f32`, `ln_1p_f32`, `exp_f32`), not the
+//! platform libm, so a GPU port reproduces them bit for bit.
 //!
 //! # Guards (why the result is always finite and ≥ 0)
 //! * A, X, P are clamped to ≥ 0 (they are fitted as exponentials, so > 0);
@@ -68,6 +72,7 @@ pub use solve::{fit_table, FitOptions, GroupFitStats};
 
 use super::model::CanonicalModel;
 use super::{Canonical, TableAxis, TransportTable, N_GROUPS};
+use crate::shader::math::{acos_f32, atan2_f32, exp_f32, ln_1p_f32, log_f32, sin_cos_f32};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -417,7 +422,8 @@ impl FitModel {
             mu_l.clamp(0.0, 1.0)
         };
         let psi = if psi_v.is_finite() {
-            psi_v.sin().atan2(psi_v.cos())
+            let (s, c) = sin_cos_f32(psi_v);
+            atan2_f32(s, c)
         } else {
             0.0
         };
@@ -432,11 +438,11 @@ impl FitModel {
         } else {
             d_tau.clamp(0.0, t)
         };
-        let phi_v = mu_v.acos();
-        let phi_l = mu_l.acos();
+        let phi_v = acos_f32(mu_v);
+        let phi_l = acos_f32(mu_l);
         let sv = (1.0 - mu_v * mu_v).max(0.0).sqrt();
         let sl = (1.0 - mu_l * mu_l).max(0.0).sqrt();
-        let cos_theta = (-(mu_l * mu_v + sl * sv * psi.cos())).clamp(-1.0, 1.0);
+        let cos_theta = (-(mu_l * mu_v + sl * sv * sin_cos_f32(psi).1)).clamp(-1.0, 1.0);
         FitInputs {
             phi_v,
             psi,
@@ -444,8 +450,8 @@ impl FitModel {
             mu_l,
             d,
             t,
-            ln_t: t.ln(),
-            theta: cos_theta.acos(),
+            ln_t: log_f32(t),
+            theta: acos_f32(cos_theta),
         }
     }
 
@@ -477,10 +483,11 @@ impl FitModel {
             f(8),
         );
         let n = lin2(&ax.phi_v, &ax.phi_l, &gf.n, x.phi_v, x.phi_l);
-        let lg = (e * x.d).ln_1p();
-        let (sp, cp) = x.psi.sin_cos();
-        let cx = ff * sp * (gg * x.phi_l).sin() * lg + h * sp * x.phi_l.sin();
-        let cz = (i + j * (cp * (kk * x.phi_l).sin() + l * x.phi_l)) * lg + m + n * cp;
+        let lg = ln_1p_f32(e * x.d);
+        let (sp, cp) = sin_cos_f32(x.psi);
+        let sin = |a: f32| sin_cos_f32(a).0;
+        let cx = ff * sp * sin(gg * x.phi_l) * lg + h * sp * sin(x.phi_l);
+        let cz = (i + j * (cp * sin(kk * x.phi_l) + l * x.phi_l)) * lg + m + n * cp;
         let s = &gf.sigma;
         let (o, ss) = if self.form == Form::Extended {
             (
@@ -491,7 +498,7 @@ impl FitModel {
             (s[0], s[3])
         };
         let sigma =
-            o + s[1] * x.t * (s[2].max(0.0) * x.d).ln_1p() + ss * (s[4].max(0.0) * x.t).ln_1p();
+            o + s[1] * x.t * ln_1p_f32(s[2].max(0.0) * x.d) + ss * ln_1p_f32(s[4].max(0.0) * x.t);
         Canonical {
             t,
             cx,
@@ -507,10 +514,10 @@ impl FitModel {
     fn depth_profile(a: f32, b1: f32, c: f32, dd: f32, xx: f32, b2: f32, d: f32) -> f32 {
         let (a, dd, xx) = (a.max(0.0), dd.max(1.0), xx.max(0.0));
         let b = b1 - b2;
-        let num = (d + dd).ln();
-        let den = (b + dd).max(1.0 + 1e-3).ln();
+        let num = log_f32(d + dd);
+        let den = log_f32((b + dd).max(1.0 + 1e-3));
         let two_c2 = (2.0 * c * c).max(1e-6);
-        let gauss = (-(d - b) * (d - b) / two_c2).exp();
+        let gauss = exp_f32(-(d - b) * (d - b) / two_c2);
         a * xx * (num / den) * gauss
     }
 

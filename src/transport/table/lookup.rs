@@ -251,12 +251,14 @@ pub(super) fn addressing(grid: &Grid) -> ([usize; 5], [usize; 32]) {
 }
 
 /// ψ_V wrapped to [−π, π]: as given when it already is (an atan2 result
-/// always is: no sin/cos/atan2 round trip), else `atan2(sin ψ, cos ψ)`.
+/// always is: no sin/cos/atan2 round trip), else
+/// `atan2_f32(sin_cos_f32(ψ))`.
 #[inline(always)]
 fn wrap_psi(psi_v: f32) -> f32 {
     if psi_v.abs() <= std::f32::consts::PI {
         psi_v
     } else {
-        psi_v.sin().atan2(psi_v.cos())
+        let (s, c) = crate::shader::math::sin_cos_f32(psi_v);
+        crate::shader::math::atan2_f32(s, c)
     }
 }

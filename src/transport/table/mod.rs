@@ -32,7 +32,7 @@
 //! given by the bits of the corner index (bit a set = upper sample of axis a).
 //! Inputs beyond an axis end are clamped to it. ψ_V in [−π, π] is used as
 //! given (its sign picks the sign of c_x); a ψ_V outside is first wrapped with
-//! atan2(sin ψ_V, cos ψ_V) (libm; the renderer never passes one). The arc
+//! `atan2_f32` of `sin_cos_f32(ψ_V)` (the renderer never passes one). The arc
 //! cosines of φ_V, φ_L and q and the logarithm of t are the f32 shader
 //! functions [`acos_f32`] and [`ln_f32`] (polynomials with documented
 //! coefficients and evaluation order, ≤ 5·10⁻⁷ from the exact values), not
