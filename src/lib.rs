@@ -12,6 +12,7 @@
 //! 3  lightmaps (geometry, scene, shader)    reference (film, geometry, optics, scene, transport)
 //!    export (film, optics, transport)
 //! 4  render (film, geometry, lightmaps, optics, scene, shader, transport, util)
+//!    gpu (render's GPU backend: the kernel's inputs and types, wgpu)
 //! 5  validate (film, geometry, reference, render, scene, transport)
 //! ```
 //!
@@ -22,6 +23,7 @@ pub mod error;
 pub mod export;
 pub mod film;
 pub mod geometry;
+pub mod gpu;
 pub mod lightmaps;
 pub mod optics;
 pub mod plot;

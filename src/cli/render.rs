@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use cloudref::film::Film;
 use cloudref::film::{write_exr, write_png_srgb8};
+use cloudref::gpu::{Backend, BackendInfo};
 use cloudref::render::sequence::{
     check_fps, frame_time, numbered_path, render_sequence, FrameRange, Shard, DEFAULT_FPS,
 };
@@ -70,6 +71,13 @@ pub struct Args {
     /// model and file, AOV group) after the scene file, --set and flags.
     #[arg(long)]
     pub json: bool,
+    /// Which processor runs the per-pixel kernel: `gpu` (the WGSL kernel on
+    /// a Vulkan, Metal or DX12 adapter; exit 2 when none is usable), `cpu`,
+    /// or `auto` (the GPU when usable for the scene, else the CPU, with a
+    /// one-line note on stderr). `--json` reports `backend`, `adapter`,
+    /// `driver` and `fallback`.
+    #[arg(long, default_value = "auto", value_name = "auto|cpu|gpu")]
+    pub backend: String,
     /// Compute the scene droplets' RGB phase texture and write it (with its
     /// parameters) to this file, e.g. data/phase-rgb-default.lut; renders
     /// only when -o/--exr are given too.
@@ -123,6 +131,7 @@ pub fn run(a: Args) -> Result<i32> {
         aov_group: parse_group(&a.aov_group)?,
         time: a.time,
         progress: !a.json,
+        backend: Backend::parse(&a.backend)?,
     };
     if let Some(fr) = &a.frames {
         return run_sequence(&a, &outputs, &scene, &settings, fr);
@@ -130,6 +139,7 @@ pub fn run(a: Args) -> Result<i32> {
     let t0 = std::time::Instant::now();
     let out = render(&scene, &settings)?;
     let secs = t0.elapsed().as_secs_f64();
+    note_fallback(&out.stats.backend);
     for (p, f) in &outputs {
         write_image(p, *f, &scene, &out.film)?;
     }
@@ -152,6 +162,12 @@ pub fn run(a: Args) -> Result<i32> {
                 "cloud_s": out.stats.cloud_s,
                 "maps_s": out.stats.maps_s,
                 "kernel_s": out.stats.kernel_s,
+                "backend": out.stats.backend.backend,
+                "backend_requested": out.stats.backend.requested,
+                "adapter": out.stats.backend.adapter,
+                "driver": out.stats.backend.driver,
+                "api": out.stats.backend.api,
+                "fallback": out.stats.backend.fallback,
                 "png": written(&outputs, OutputFormat::Png),
                 "exr": written(&outputs, OutputFormat::Exr),
                 "outputs": outputs_json(&outputs),
@@ -165,8 +181,11 @@ pub fn run(a: Args) -> Result<i32> {
             out.film.height()
         );
         println!(
-            "  cloud {:.2} s, light maps {:.2} s, kernel {:.2} s",
-            out.stats.cloud_s, out.stats.maps_s, out.stats.kernel_s
+            "  cloud {:.2} s, light maps {:.2} s, kernel {:.2} s ({})",
+            out.stats.cloud_s,
+            out.stats.maps_s,
+            out.stats.kernel_s,
+            backend_text(&out.stats.backend)
         );
         for (g, n) in names.iter().enumerate() {
             println!(
@@ -200,7 +219,12 @@ fn run_sequence(
     let assets = Assets::prepare(scene, settings.table.as_deref())?;
     let mut done = Vec::with_capacity(list.len());
     let mut last = std::time::Instant::now();
+    let mut noted = false;
     render_sequence(scene, settings, &assets, &list, fps, |frame, out| {
+        if !noted {
+            note_fallback(&out.stats.backend);
+            noted = true;
+        }
         let files: Vec<(PathBuf, OutputFormat)> = outputs
             .iter()
             .map(|(p, f)| (numbered_path(p, frame), *f))
@@ -221,6 +245,9 @@ fn run_sequence(
             "kernel_s": out.stats.kernel_s,
             "ms_pixels": out.stats.ms_pixels,
             "converged_share": out.stats.converged_share,
+            "backend": out.stats.backend.backend,
+            "adapter": out.stats.backend.adapter,
+            "fallback": out.stats.backend.fallback,
             "png": png,
             "exr": exr,
             "outputs": outputs_json(&files),
@@ -265,6 +292,21 @@ fn run_sequence(
         );
     }
     Ok(0)
+}
+
+/// The one-line stderr note of `--backend auto` rendering on the CPU.
+fn note_fallback(b: &BackendInfo) {
+    if let Some(why) = &b.fallback {
+        eprintln!("note: --backend auto rendered on the CPU: {why}");
+    }
+}
+
+/// `gpu: <adapter>` or `cpu`, for the text summary.
+fn backend_text(b: &BackendInfo) -> String {
+    match &b.adapter {
+        Some(name) => format!("{}: {name}", b.backend),
+        None => b.backend.clone(),
+    }
 }
 
 /// The image files to write, in order (the `--exr` file first, then `-o`),

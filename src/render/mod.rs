@@ -133,6 +133,9 @@ pub struct RenderSettings {
     pub time: Option<f32>,
     /// Show a progress bar (on a terminal).
     pub progress: bool,
+    /// Which processor runs the per-pixel kernel (default: the CPU;
+    /// [`crate::gpu`]).
+    pub backend: crate::gpu::Backend,
 }
 
 /// The multiple-scattering group names (`"2"`, `"3-4"`, …, `"31+"`).
@@ -169,6 +172,8 @@ pub struct RenderStats {
     pub maps_s: f64,
     /// Wall seconds spent in the per-pixel kernel.
     pub kernel_s: f64,
+    /// Which backend ran the kernel, and why `auto` fell back to the CPU.
+    pub backend: crate::gpu::BackendInfo,
 }
 
 /// A rendered frame: the film (layers below) and statistics.
@@ -400,10 +405,140 @@ pub fn render_cloud(
     assets: &Assets,
     cloud: &CloudGeometry,
 ) -> Result<RenderOutput> {
+    use crate::gpu::{Backend, BackendInfo};
     let frame = Frame::prepare(scene, settings, cloud)?;
     frame.with_kernel(cloud, assets, |k| {
-        shade_film(scene, settings, assets, &frame, k)
+        let fallback = match settings.backend {
+            Backend::Cpu => None,
+            b => match gpu_film(scene, settings, assets, &frame, k) {
+                Ok(out) => return Ok(out),
+                Err(e) if b == Backend::Auto => Some(e.why),
+                Err(e) => return Err(Error::arg("--backend", format!("gpu: {}", e.why), e.fix)),
+            },
+        };
+        let mut out = shade_film(scene, settings, assets, &frame, k)?;
+        out.stats.backend = BackendInfo::cpu(settings.backend, fallback);
+        Ok(out)
     })
+}
+
+/// The frame on the GPU backend; `Err` says why it cannot run there.
+#[cfg(feature = "gpu")]
+fn gpu_film(
+    scene: &Scene,
+    settings: &RenderSettings,
+    assets: &Assets,
+    frame: &Frame,
+    k: &Kernel,
+) -> std::result::Result<RenderOutput, crate::gpu::Unavailable> {
+    use crate::gpu::Unavailable;
+    if let Some(why) = crate::gpu::unsupported(scene, assets.model.as_ref()) {
+        return Err(Unavailable::scene(why));
+    }
+    let table = assets.model.as_table().ok_or_else(|| {
+        Unavailable::scene("the GPU kernel reads the raw transport table only".to_string())
+    })?;
+    crate::gpu::kernel::check_fits(k).map_err(Unavailable::scene)?;
+    let gpu = crate::gpu::device::open(crate::gpu::kernel::largest_buffer(k, table))
+        .map_err(Unavailable::adapter)?;
+    let (mut film, ids) = FilmLayers::new(scene, settings, assets, frame.width, frame.height)
+        .map_err(|e| Unavailable::scene(e.to_string()))?;
+    let t_kernel = std::time::Instant::now();
+    crate::gpu::kernel::shade(&gpu, k, table, &mut film, &ids).map_err(Unavailable::run)?;
+    let mut stats = stats_of(&film, ids.iters, ids.conv);
+    stats.maps_s = frame.maps_s;
+    stats.kernel_s = t_kernel.elapsed().as_secs_f64();
+    stats.backend = crate::gpu::device::info_of(&gpu.info, settings.backend);
+    Ok(RenderOutput { film, stats })
+}
+
+/// Without the `gpu` feature there is no GPU backend.
+#[cfg(not(feature = "gpu"))]
+fn gpu_film(
+    _scene: &Scene,
+    _settings: &RenderSettings,
+    _assets: &Assets,
+    _frame: &Frame,
+    _k: &Kernel,
+) -> std::result::Result<RenderOutput, crate::gpu::Unavailable> {
+    Err(crate::gpu::Unavailable {
+        why: "this build has no GPU backend (built without the gpu cargo feature)".to_string(),
+        fix: "build with the default features (cargo build --release), or use --backend cpu",
+    })
+}
+
+/// The layers of a rendered film (the [`RenderOutput`] docs), as both
+/// backends write them.
+pub(crate) struct FilmLayers {
+    pub rgba: crate::film::LayerId,
+    pub single: crate::film::LayerId,
+    pub groups: Vec<crate::film::LayerId>,
+    pub iters: crate::film::LayerId,
+    pub step: crate::film::LayerId,
+    pub conv: crate::film::LayerId,
+    pub coll: crate::film::LayerId,
+}
+
+impl FilmLayers {
+    /// A `w`×`h` film with every layer and the attributes of the render.
+    pub(crate) fn new(
+        scene: &Scene,
+        settings: &RenderSettings,
+        assets: &Assets,
+        w: u32,
+        h: u32,
+    ) -> Result<(Film, FilmLayers)> {
+        let names = ms_group_names();
+        let mut film = Film::new(w as usize, h as usize)?;
+        let rgba = film.add_layer(DEFAULT_LAYER, &["R", "G", "B", "A"])?;
+        let single = film.add_layer("single", &["R", "G", "B"])?;
+        let mut groups = Vec::with_capacity(MS_GROUPS);
+        for n in names {
+            groups.push(film.add_layer(&format!("group.{n}"), &["R", "G", "B"])?);
+        }
+        let iters = film.add_layer("iters", &names)?;
+        let step = film.add_layer("step", &names)?;
+        let conv = film.add_layer("converged", &names)?;
+        let coll = film.add_layer("collector", &["cx", "cy", "cz", "sigma", "d", "t"])?;
+        film.set_attribute("cloudref.scene", &scene.source.display().to_string());
+        film.set_attribute("cloudref.transport", assets.model.name());
+        film.set_attribute("cloudref.aov_group", names[settings.aov_group]);
+        Ok((
+            film,
+            FilmLayers {
+                rgba,
+                single,
+                groups,
+                iters,
+                step,
+                conv,
+                coll,
+            },
+        ))
+    }
+
+    /// Writes one pixel of the GPU kernel's output words (RGBA, single, the
+    /// 8 groups' RGB, iters, step, converged, collector, in that order).
+    #[cfg(feature = "gpu")]
+    pub(crate) fn write(&self, film: &mut Film, x: usize, y: usize, px: &[f32]) {
+        film.layer_mut(self.rgba).set_pixel(x, y, &px[0..4]);
+        film.layer_mut(self.single).set_pixel(x, y, &px[4..7]);
+        for (g, id) in self.groups.iter().enumerate() {
+            film.layer_mut(*id)
+                .set_pixel(x, y, &px[7 + 3 * g..10 + 3 * g]);
+        }
+        let o = 7 + 3 * MS_GROUPS;
+        film.layer_mut(self.iters)
+            .set_pixel(x, y, &px[o..o + MS_GROUPS]);
+        let o = o + MS_GROUPS;
+        film.layer_mut(self.step)
+            .set_pixel(x, y, &px[o..o + MS_GROUPS]);
+        let o = o + MS_GROUPS;
+        film.layer_mut(self.conv)
+            .set_pixel(x, y, &px[o..o + MS_GROUPS]);
+        let o = o + MS_GROUPS;
+        film.layer_mut(self.coll).set_pixel(x, y, &px[o..o + 6]);
+    }
 }
 
 fn shade_film(
@@ -415,21 +550,16 @@ fn shade_film(
 ) -> Result<RenderOutput> {
     let (w, h) = (frame.width, frame.height);
     let maps_s = frame.maps_s;
-    let names = ms_group_names();
-    let mut film = Film::new(w as usize, h as usize)?;
-    let rgba = film.add_layer(DEFAULT_LAYER, &["R", "G", "B", "A"])?;
-    let single = film.add_layer("single", &["R", "G", "B"])?;
-    let mut groups = Vec::with_capacity(MS_GROUPS);
-    for n in names {
-        groups.push(film.add_layer(&format!("group.{n}"), &["R", "G", "B"])?);
-    }
-    let iters = film.add_layer("iters", &names)?;
-    let step = film.add_layer("step", &names)?;
-    let conv = film.add_layer("converged", &names)?;
-    let coll = film.add_layer("collector", &["cx", "cy", "cz", "sigma", "d", "t"])?;
-    film.set_attribute("cloudref.scene", &scene.source.display().to_string());
-    film.set_attribute("cloudref.transport", assets.model.name());
-    film.set_attribute("cloudref.aov_group", names[settings.aov_group]);
+    let (mut film, ids) = FilmLayers::new(scene, settings, assets, w, h)?;
+    let FilmLayers {
+        rgba,
+        single,
+        groups,
+        iters,
+        step,
+        conv,
+        coll,
+    } = ids;
     let tile = scene.render.tile_size.max(1) as usize;
     let n_tiles = film.tile_rects(tile).len() as u64;
     let progress = if settings.progress {

@@ -54,6 +54,12 @@ pub trait CanonicalModel: Send + Sync {
 
     /// A short name for reports and file metadata ("table", "fit:paper", ...).
     fn name(&self) -> &str;
+
+    /// The raw table behind this model, when it is one (the GPU backend
+    /// uploads its values and addressing); `None` for the fit.
+    fn as_table(&self) -> Option<&TransportTable> {
+        None
+    }
 }
 
 impl CanonicalModel for TransportTable {
@@ -86,5 +92,9 @@ impl CanonicalModel for TransportTable {
 
     fn name(&self) -> &str {
         "table"
+    }
+
+    fn as_table(&self) -> Option<&TransportTable> {
+        Some(self)
     }
 }

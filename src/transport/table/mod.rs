@@ -121,6 +121,13 @@ pub const LAYOUT: &str =
     "[t][d][phi_l][psi][phi_v][group][field] little-endian; values f32, stderr f16 (T: relative se/T; c, sigma: absolute)";
 
 impl TransportTable {
+    /// The lookup's addressing (the axes in f32, the strides in quads, the
+    /// corner offsets), for a port that reads [`TransportTable::values`] as
+    /// quads with the same rule (the GPU backend).
+    pub fn addressing(&self) -> (&[TexelAxis; 5], &[usize; 5], &[usize; 32]) {
+        (&self.texel, &self.stride, &self.delta)
+    }
+
     /// An empty (all cells not done) table for `grid`.
     pub fn empty(grid: &Grid, phase_id: &str, truncation: f64, seed: u64) -> Self {
         let axes = grid.axes();

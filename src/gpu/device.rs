@@ -1,0 +1,68 @@
+//! Adapter selection: wgpu's native backends only (Vulkan, Metal, DX12).
+//! Its GL backend is never requested: where Vulkan is missing it would
+//! silently pick an OpenGL software adapter.
+
+/// An opened adapter: the device, its queue and what it is.
+pub(crate) struct Gpu {
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    pub info: wgpu::AdapterInfo,
+}
+
+/// The backends ever requested.
+pub(crate) fn native_backends() -> wgpu::Backends {
+    wgpu::Backends::VULKAN | wgpu::Backends::METAL | wgpu::Backends::DX12
+}
+
+/// Opens the first native adapter (a discrete or integrated GPU before a
+/// CPU one: wgpu's high-performance preference), with the storage-buffer
+/// limits the kernel needs; `Err` says why none is usable.
+pub(crate) fn open(storage_bytes: u64) -> Result<Gpu, String> {
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+    desc.backends = native_backends();
+    let instance = wgpu::Instance::new(desc);
+    let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+        power_preference: wgpu::PowerPreference::HighPerformance,
+        force_fallback_adapter: false,
+        compatible_surface: None,
+        apply_limit_buckets: false,
+    }))
+    .map_err(|e| format!("no GPU adapter on the Vulkan, Metal or DX12 backends ({e})"))?;
+    let info = adapter.get_info();
+    let have = adapter.limits();
+    if have.max_storage_buffer_binding_size < storage_bytes {
+        return Err(format!(
+            "the adapter {} binds storage buffers of at most {} bytes, the frame needs {storage_bytes}",
+            info.name, have.max_storage_buffer_binding_size
+        ));
+    }
+    // The adapter's own limits (the kernel's buffers are checked above).
+    let limits = have;
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        label: Some("cloudref"),
+        required_limits: limits,
+        ..Default::default()
+    }))
+    .map_err(|e| format!("the adapter {} refused a device ({e})", info.name))?;
+    Ok(Gpu {
+        device,
+        queue,
+        info,
+    })
+}
+
+/// The [`super::BackendInfo`] of a render on `info`'s adapter.
+pub(crate) fn info_of(info: &wgpu::AdapterInfo, requested: super::Backend) -> super::BackendInfo {
+    super::BackendInfo {
+        requested: requested.name().to_string(),
+        backend: "gpu".to_string(),
+        adapter: Some(info.name.clone()),
+        driver: Some(
+            format!("{} {}", info.driver, info.driver_info)
+                .trim()
+                .to_string(),
+        ),
+        api: Some(format!("{:?}", info.backend)),
+        fallback: None,
+    }
+}

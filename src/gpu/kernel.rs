@@ -1,0 +1,470 @@
+//! The host side of the GPU kernel: the inputs the CPU builds (light maps,
+//! canonical table, phase texture, the eye-ray segments of every pixel),
+//! the compute pipeline, and the readback into the render's [`Film`].
+//!
+//! Buffers (bindings of `wgsl/bindings.wgsl`):
+//!
+//! | binding | contents |
+//! |---|---|
+//! | 0 `prm` | the uniforms: camera, [`KernelParams`], table addressing, per light its view and MIP levels |
+//! | 1 `chunk` | first pixel and pixel count of one dispatch |
+//! | 2 `segs` | per pixel [`SEG_WORDS`] words: `count \| ground << 8` (bits), `t_ground`, then `MAX_SEGMENTS` (t_in, t_out) |
+//! | 3 `maps` | every light's MIP levels, two `vec4` per texel ([`channel`] order) |
+//! | 4 `quads` | the table's values as quads (T, c_x, c_z, σ) |
+//! | 5 `phase` | the RGB phase texture, one `vec4` (R, G, B, 0) per texel |
+//! | 6 `out` | per pixel [`OUT_WORDS`] words: the AOVs in layer order |
+
+use rayon::prelude::*;
+use wgpu::util::DeviceExt;
+
+use super::device::Gpu;
+use crate::film::Film;
+use crate::geometry::bvh::Ray;
+use crate::render::kernel::{camera_ray, Kernel, MAX_SEGMENTS, MS_GROUPS};
+use crate::render::FilmLayers;
+use crate::shader::lightmap::channel;
+use crate::transport::TransportTable;
+
+/// Words per pixel of the segment buffer.
+pub(crate) const SEG_WORDS: usize = 2 + 2 * MAX_SEGMENTS;
+
+/// Words per pixel of the output: RGBA, single, 8 groups (RGB), iters,
+/// step, converged (8 each), collector (6).
+pub(crate) const OUT_WORDS: usize = 4 + 3 + 3 * MS_GROUPS + 3 * MS_GROUPS + 6;
+
+/// Pixels per dispatch (bounds one command's run time on a real GPU's watchdog).
+const CHUNK: usize = 1 << 15;
+
+/// Threads per workgroup (`@workgroup_size` of `pixel.wgsl`).
+const WORKGROUP: usize = 64;
+
+/// MIP levels per light the uniforms hold (16384² maps have 15).
+const MAX_LEVELS: usize = 16;
+
+/// Lights the uniforms hold (sun, sky, ground).
+const MAX_LIGHTS: usize = 3;
+
+/// The shader: the generated constants, then the files in dependency order.
+pub(crate) fn shader_source() -> String {
+    let mut s = constants();
+    for part in [
+        include_str!("wgsl/bindings.wgsl"),
+        include_str!("wgsl/shader/math.wgsl"),
+        include_str!("wgsl/shader/vec3.wgsl"),
+        include_str!("wgsl/shader/texture.wgsl"),
+        include_str!("wgsl/shader/lightmap.wgsl"),
+        include_str!("wgsl/shader/slab.wgsl"),
+        include_str!("wgsl/shader/lookup.wgsl"),
+        include_str!("wgsl/shader/collector.wgsl"),
+        include_str!("wgsl/lut.wgsl"),
+        include_str!("wgsl/post.wgsl"),
+        include_str!("wgsl/kernel/lights.wgsl"),
+        include_str!("wgsl/kernel/shading_point.wgsl"),
+        include_str!("wgsl/kernel/collector.wgsl"),
+        include_str!("wgsl/kernel/march.wgsl"),
+        include_str!("wgsl/kernel/pixel.wgsl"),
+    ] {
+        s.push_str(part);
+        s.push('\n');
+    }
+    s
+}
+
+/// The f32 constants of the kernel, written from the CPU's own constants as
+/// exact decimals, and
+/// the f32 products the CPU folds at compile time, folded here in f32.
+fn constants() -> String {
+    use crate::shader::math::{ACOS_COEFFS, ATAN_COEFFS, LN_COEFFS, LOG2_COEFFS, TAN_PI_8};
+    use std::f32::consts::{FRAC_1_PI, FRAC_PI_2, FRAC_PI_4, LN_2, PI, SQRT_2};
+    let mut c: Vec<(String, f32)> = vec![
+        ("PI".into(), PI),
+        ("FRAC_PI_2".into(), FRAC_PI_2),
+        ("FRAC_PI_4".into(), FRAC_PI_4),
+        ("FRAC_1_PI".into(), FRAC_1_PI),
+        ("LN_2".into(), LN_2),
+        ("SQRT_2".into(), SQRT_2),
+        ("TAN_PI_8".into(), TAN_PI_8),
+        ("MIN_COVERAGE".into(), crate::shader::lightmap::MIN_COVERAGE),
+        (
+            "MIN_TRANSMITTANCE".into(),
+            crate::render::kernel::MIN_TRANSMITTANCE,
+        ),
+        ("C_1EM4".into(), 1e-4),
+        ("C_1EM6".into(), 1e-6),
+        ("C_1EM10".into(), 1e-10),
+        ("C_1EM12".into(), 1e-12),
+        ("C_1EM30".into(), 1e-30),
+        ("C_0_999".into(), 0.999),
+        // shade_ground: 0.75·(1 − 0.86), as the CPU evaluates it in f32.
+        ("GROUND_K".into(), 0.75f32 * (1.0f32 - 0.86f32)),
+        // aerial_perspective: 3/(16π) and 4π in f32.
+        ("AP_RAY".into(), 3.0f32 / (16.0f32 * PI)),
+        ("FOUR_PI".into(), 4.0f32 * PI),
+    ];
+    for (i, x) in ACOS_COEFFS.iter().enumerate() {
+        c.push((format!("ACOS_C{i}"), *x));
+    }
+    for (i, x) in ATAN_COEFFS.iter().enumerate() {
+        c.push((format!("ATAN_C{i}"), *x));
+    }
+    for (i, x) in LN_COEFFS.iter().enumerate() {
+        c.push((format!("LN_C{i}"), *x));
+    }
+    for (i, x) in LOG2_COEFFS.iter().enumerate() {
+        c.push((format!("LOG2_C{i}"), *x));
+    }
+    // Each f32 is written as the shortest f64 decimal of its exact value:
+    // the literal is that f32 exactly, so no compiler rounding applies.
+    let mut s = String::from("// Generated from the CPU's constants (src/gpu/kernel.rs).\n");
+    for (n, x) in c {
+        s.push_str(&format!(
+            "const {n}: f32 = {:?}; // bits {:#010x}\n",
+            x as f64,
+            x.to_bits()
+        ));
+    }
+    s.push_str(&format!(
+        "const MAX_SEGMENTS: u32 = {MAX_SEGMENTS}u;\nconst MS_GROUPS: u32 = {MS_GROUPS}u;\n\
+         const SEG_WORDS: u32 = {SEG_WORDS}u;\nconst OUT_WORDS: u32 = {OUT_WORDS}u;\n\
+         const MAX_LEVELS: u32 = {MAX_LEVELS}u;\n"
+    ));
+    s
+}
+
+/// The eye-ray segments of pixel (x, y) through the mesh, exactly as
+/// [`crate::render::kernel::shade_pixel`] finds them, without its
+/// transmittance cut-off (the shader applies it): [`SEG_WORDS`] words.
+fn pixel_segments(k: &Kernel, x: u32, y: u32, out: &mut [f32]) {
+    let prm = &k.params;
+    let o = k.camera.origin;
+    let dir = camera_ray(&k.camera, x, y);
+    let t_ground = match prm.ground {
+        Some((h, _)) if dir.y != 0.0 => {
+            let t = (h - o.y) / dir.y;
+            if t > 0.0 {
+                t
+            } else {
+                f32::INFINITY
+            }
+        }
+        _ => f32::INFINITY,
+    };
+    let mut n = 0usize;
+    let mut t = 0.0f32;
+    let mut inside = prm.camera_inside;
+    for _ in 0..MAX_SEGMENTS {
+        let t_in = if inside {
+            t
+        } else {
+            let ray = Ray::new(o + dir * t, dir);
+            match k.cloud.bvh.closest_hit(&ray, f32::INFINITY) {
+                Some(h) => t + h.t,
+                None => break,
+            }
+        };
+        if t_in >= t_ground {
+            break;
+        }
+        let eps = 1e-2 + 1e-5 * t_in;
+        let ray = Ray::new(o + dir * (t_in + eps), dir);
+        let t_out = match k.cloud.bvh.closest_hit(&ray, f32::INFINITY) {
+            Some(h) => (t_in + eps + h.t).min(t_ground),
+            None => (t_in + eps).min(t_ground),
+        };
+        out[2 + 2 * n] = t_in;
+        out[3 + 2 * n] = t_out;
+        n += 1;
+        t = t_out + eps;
+        inside = false;
+    }
+    let ground = t_ground.is_finite() as u32;
+    out[0] = f32::from_bits(n as u32 | (ground << 8));
+    out[1] = if t_ground.is_finite() { t_ground } else { 0.0 };
+}
+
+fn v4(v: glam::Vec3, w: f32) -> [u32; 4] {
+    [v.x.to_bits(), v.y.to_bits(), v.z.to_bits(), w.to_bits()]
+}
+
+/// The uniforms (binding 0, the layout of `Params` in `bindings.wgsl`) and
+/// the light maps (binding 3).
+fn params_and_maps(k: &Kernel, table: &TransportTable, phase_n: usize) -> (Vec<u32>, Vec<f32>) {
+    let prm = &k.params;
+    let cam = &k.camera;
+    let mut p: Vec<u32> = Vec::new();
+    p.extend(v4(cam.origin, cam.tan_half_fov));
+    p.extend(v4(cam.forward, 0.0));
+    p.extend(v4(cam.right, 0.0));
+    p.extend(v4(cam.up, 0.0));
+    p.extend([cam.width, cam.height, k.lights.len() as u32, phase_n as u32]);
+    p.extend([
+        prm.kappa.to_bits(),
+        prm.rho0.to_bits(),
+        prm.tolerance.to_bits(),
+        prm.sigma0.to_bits(),
+    ]);
+    let flags = prm.extend_slab as u32
+        | (prm.single_scattering as u32) << 1
+        | (prm.multiple_scattering as u32) << 2
+        | (prm.aerial.is_some() as u32) << 3
+        | (prm.ground.is_some() as u32) << 4;
+    p.extend([prm.march_steps, prm.iterations, flags, prm.aov_group as u32]);
+    let ap = prm.aerial.unwrap_or_default();
+    let (gh, albedo) = prm.ground.unwrap_or((0.0, glam::Vec3::ZERO));
+    p.extend(v4(ap.beta_rayleigh, ap.g_mie));
+    p.extend(v4(ap.beta_mie, gh));
+    p.extend(v4(albedo, f32::INFINITY));
+    p.extend(v4(prm.background, 0.0));
+    p.extend(v4(prm.sky_irradiance, 0.0));
+    let (axes, stride, delta) = table.addressing();
+    let mut lo = [0u32; 8];
+    let mut span = [0u32; 8];
+    let mut n = [0u32; 8];
+    let mut st = [0u32; 8];
+    for a in 0..5 {
+        lo[a] = axes[a].lo.to_bits();
+        span[a] = axes[a].span.to_bits();
+        n[a] = axes[a].n as u32;
+        st[a] = stride[a] as u32;
+    }
+    p.extend(lo);
+    p.extend(span);
+    p.extend(n);
+    p.extend(st);
+    p.extend(delta.iter().map(|d| *d as u32));
+    let mut maps: Vec<f32> = Vec::new();
+    for li in 0..MAX_LIGHTS {
+        let Some(light) = k.lights.get(li) else {
+            p.extend(std::iter::repeat_n(0u32, 7 * 4 + MAX_LEVELS * 4));
+            continue;
+        };
+        let view = light.maps.frame().view();
+        let levels = light.maps.pyramid().levels();
+        p.extend(v4(light.to_light, if light.single { 1.0 } else { 0.0 }));
+        p.extend(v4(light.irradiance, levels.len() as f32));
+        p.extend(v4(view.origin, view.inv_extent_x));
+        p.extend(v4(view.x_axis, view.inv_extent_y));
+        p.extend(v4(view.y_axis, view.inv_texel));
+        p.extend(v4(view.z_axis, 0.0));
+        p.extend(v4(view.to_sun, 0.0));
+        for l in 0..MAX_LEVELS {
+            match levels.get(l) {
+                Some(lv) => {
+                    p.extend([
+                        (maps.len() / channel::COUNT) as u32,
+                        lv.width as u32,
+                        lv.height as u32,
+                        0,
+                    ]);
+                    for t in &lv.texels {
+                        maps.extend_from_slice(t);
+                    }
+                }
+                None => p.extend([0u32; 4]),
+            }
+        }
+    }
+    (p, maps)
+}
+
+/// Whether the kernel's inputs fit the shader's fixed sizes.
+pub(crate) fn check_fits(k: &Kernel) -> Result<(), String> {
+    if k.lights.len() > MAX_LIGHTS {
+        return Err(format!(
+            "{} lights, the GPU kernel holds {MAX_LIGHTS}",
+            k.lights.len()
+        ));
+    }
+    for l in k.lights {
+        if l.maps.pyramid().len() > MAX_LEVELS {
+            return Err(format!(
+                "{} MIP levels, the GPU kernel holds {MAX_LEVELS}",
+                l.maps.pyramid().len()
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Bytes of the largest storage buffer a frame binds (for the adapter check).
+pub(crate) fn largest_buffer(k: &Kernel, table: &TransportTable) -> u64 {
+    let maps: usize = k
+        .lights
+        .iter()
+        .map(|l| {
+            l.maps
+                .pyramid()
+                .levels()
+                .iter()
+                .map(|v| v.texels.len() * channel::COUNT * 4)
+                .sum::<usize>()
+        })
+        .sum();
+    let px = k.camera.width as usize * k.camera.height as usize;
+    [
+        maps,
+        table.values.len() * 4,
+        px * SEG_WORDS * 4,
+        CHUNK * OUT_WORDS * 4,
+    ]
+    .into_iter()
+    .max()
+    .unwrap_or(0) as u64
+}
+
+/// Runs the kernel of `k` on `gpu` into the layers `ids` of `film`.
+pub(crate) fn shade(
+    gpu: &Gpu,
+    k: &Kernel,
+    table: &TransportTable,
+    film: &mut Film,
+    ids: &FilmLayers,
+) -> Result<(), String> {
+    let (w, h) = (k.camera.width as usize, k.camera.height as usize);
+    let npx = w * h;
+    // The eye-ray segments: the BVH part of shade_pixel, row-parallel
+    // (each pixel's words depend on that pixel only).
+    let mut segs = vec![0f32; npx * SEG_WORDS];
+    segs.par_chunks_mut(w * SEG_WORDS)
+        .enumerate()
+        .for_each(|(y, row)| {
+            for (x, px) in row.chunks_mut(SEG_WORDS).enumerate() {
+                pixel_segments(k, x as u32, y as u32, px);
+            }
+        });
+    let phase: Vec<f32> = k
+        .phase
+        .texels
+        .iter()
+        .flat_map(|t| [t[0], t[1], t[2], 0.0])
+        .collect();
+    let (params, maps) = params_and_maps(k, table, k.phase.texels.len());
+    let dev = &gpu.device;
+    let storage = |label: &str, bytes: &[u8]| {
+        // wgpu refuses empty bindings: at least one word.
+        let pad = [0u8; 16];
+        let contents = if bytes.is_empty() { &pad[..] } else { bytes };
+        dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(label),
+            contents,
+            usage: wgpu::BufferUsages::STORAGE,
+        })
+    };
+    let b_params = storage("params", bytemuck::cast_slice(&params));
+    let b_segs = storage("segs", bytemuck::cast_slice(&segs));
+    let b_maps = storage("maps", bytemuck::cast_slice(&maps));
+    let b_quads = storage("quads", bytemuck::cast_slice(&table.values));
+    let b_phase = storage("phase", bytemuck::cast_slice(&phase));
+    let out_bytes = (CHUNK.min(npx) * OUT_WORDS * 4) as u64;
+    let b_out = dev.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("out"),
+        size: out_bytes,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    let b_read = dev.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("readback"),
+        size: out_bytes,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let b_chunk = dev.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("chunk"),
+        size: 16,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let src = shader_source();
+    let scope = dev.push_error_scope(wgpu::ErrorFilter::Validation);
+    let module = dev.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("cloudref kernel"),
+        source: wgpu::ShaderSource::Wgsl(src.into()),
+    });
+    let info = pollster::block_on(module.get_compilation_info());
+    if let Some(m) = info
+        .messages
+        .iter()
+        .find(|m| m.message_type == wgpu::CompilationMessageType::Error)
+    {
+        let at = m
+            .location
+            .map(|l| format!(" at line {}:{}", l.line_number, l.line_position))
+            .unwrap_or_default();
+        return Err(format!("the shader did not compile{at}: {}", m.message));
+    }
+    let pipeline = dev.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("shade_pixel"),
+        layout: None,
+        module: &module,
+        entry_point: Some("main"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    if let Some(e) = pollster::block_on(scope.pop()) {
+        return Err(format!("the shader did not compile: {e}"));
+    }
+    let layout = pipeline.get_bind_group_layout(0);
+    fn entry(binding: u32, b: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+        wgpu::BindGroupEntry {
+            binding,
+            resource: b.as_entire_binding(),
+        }
+    }
+    let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("kernel"),
+        layout: &layout,
+        entries: &[
+            entry(0, &b_params),
+            entry(1, &b_chunk),
+            entry(2, &b_segs),
+            entry(3, &b_maps),
+            entry(4, &b_quads),
+            entry(5, &b_phase),
+            entry(6, &b_out),
+        ],
+    });
+    let mut first = 0usize;
+    while first < npx {
+        let count = CHUNK.min(npx - first);
+        gpu.queue.write_buffer(
+            &b_chunk,
+            0,
+            bytemuck::cast_slice(&[first as u32, count as u32, 0, 0]),
+        );
+        let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor::default());
+            pass.set_pipeline(&pipeline);
+            pass.set_bind_group(0, &bind, &[]);
+            pass.dispatch_workgroups(count.div_ceil(WORKGROUP) as u32, 1, 1);
+        }
+        let bytes = (count * OUT_WORDS * 4) as u64;
+        enc.copy_buffer_to_buffer(&b_out, 0, &b_read, 0, bytes);
+        gpu.queue.submit([enc.finish()]);
+        let slice = b_read.slice(0..bytes);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        dev.poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| format!("the GPU did not finish: {e}"))?;
+        match rx.recv() {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => return Err(format!("the readback failed: {e}")),
+            Err(e) => return Err(format!("the readback failed: {e}")),
+        }
+        {
+            let data = slice
+                .get_mapped_range()
+                .map_err(|e| format!("the readback failed: {e}"))?;
+            let words: &[f32] = bytemuck::cast_slice(&data);
+            for (i, px) in words.chunks_exact(OUT_WORDS).enumerate() {
+                let p = first + i;
+                ids.write(film, p % w, p / w, px);
+            }
+        }
+        b_read.unmap();
+        first += count;
+    }
+    Ok(())
+}

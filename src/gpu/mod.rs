@@ -1,0 +1,173 @@
+//! The GPU backend: the per-pixel kernel of [`crate::render::kernel`] as a
+//! WGSL compute shader on wgpu, fed the inputs the CPU builds (`docs/gpu.md`).
+//!
+//! | file | contents |
+//! |---|---|
+//! | [`mod@self`] | [`Backend`] (the choice), [`BackendInfo`] (what ran, and why) |
+//! | `device` | adapter selection (native backends only: Vulkan, Metal, DX12) |
+//! | `kernel` | the inputs (light maps, table, phase texture, eye-ray segments), the pipeline, the readback into the [`crate::film::Film`] |
+//! | `wgsl/` | the shader: one `.wgsl` per file of [`crate::shader`], `render/kernel` and `render/post.rs`, same function names, same f32 operations in the same order |
+//!
+//! The GPU runs the kernel in its "stage" form: the CPU builds the light
+//! maps (every MIP level), the phase texture, the canonical table and each
+//! pixel's eye-ray segments through the mesh (the BVH part of
+//! [`crate::render::kernel::shade_pixel`]); the shader does everything else
+//! (the march, eq. 1, eq. 2, the shading point, the collector searches,
+//! the sky and ground lights, the ground plane, aerial perspective, the
+//! composite and every AOV). Scenes the shader does not evaluate yet (a
+//! Hypertexture, the compact fit) are refused with the reason, and
+//! [`Backend::Auto`] renders them on the CPU.
+//!
+//! Without the `gpu` cargo feature the module keeps [`Backend`] and
+//! [`BackendInfo`]; [`Backend::Gpu`] is then an error and [`Backend::Auto`]
+//! the CPU.
+
+#[cfg(feature = "gpu")]
+pub(crate) mod device;
+#[cfg(feature = "gpu")]
+pub(crate) mod kernel;
+
+use crate::{Error, Result};
+
+/// How to install a Vulkan driver where none is found (the CPU one).
+pub const INSTALL_HINT: &str = "install a Vulkan driver, e.g. the CPU one (lavapipe): \
+     apt-get install -y --no-install-recommends mesa-vulkan-drivers; or use --backend cpu";
+
+/// Which processor runs the per-pixel kernel.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Backend {
+    /// The CPU kernel (the library's default: the reference).
+    #[default]
+    Cpu,
+    /// The WGSL kernel on a GPU adapter; an error when none is usable.
+    Gpu,
+    /// The GPU when an adapter is usable for the scene, else the CPU (the
+    /// command line's default).
+    Auto,
+}
+
+impl Backend {
+    /// Parses `auto`, `cpu` or `gpu` (the `--backend` flag).
+    pub fn parse(s: &str) -> Result<Backend> {
+        match s {
+            "auto" => Ok(Backend::Auto),
+            "cpu" => Ok(Backend::Cpu),
+            "gpu" => Ok(Backend::Gpu),
+            _ => Err(Error::arg(
+                "--backend",
+                format!("unknown backend {s:?}"),
+                "use auto, cpu or gpu",
+            )),
+        }
+    }
+
+    /// The flag's spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Cpu => "cpu",
+            Backend::Gpu => "gpu",
+            Backend::Auto => "auto",
+        }
+    }
+}
+
+/// What ran a render's kernel (the `--json` fields `backend`, `adapter`,
+/// `driver`, `fallback`).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct BackendInfo {
+    /// The backend asked for (`auto`, `cpu`, `gpu`).
+    pub requested: String,
+    /// The backend that ran the kernel (`cpu` or `gpu`).
+    pub backend: String,
+    /// The GPU adapter's name, when the GPU ran it.
+    pub adapter: Option<String>,
+    /// The adapter's driver and its version, when the GPU ran it.
+    pub driver: Option<String>,
+    /// The graphics API of the adapter (`Vulkan`, `Metal`, `Dx12`).
+    pub api: Option<String>,
+    /// Why `auto` rendered on the CPU (no adapter, or a scene feature the
+    /// GPU kernel does not evaluate yet).
+    pub fallback: Option<String>,
+}
+
+impl BackendInfo {
+    /// The CPU ran the kernel, as asked (`requested`) or after `fallback`.
+    pub fn cpu(requested: Backend, fallback: Option<String>) -> BackendInfo {
+        BackendInfo {
+            requested: requested.name().to_string(),
+            backend: "cpu".to_string(),
+            fallback,
+            ..BackendInfo::default()
+        }
+    }
+}
+
+/// Why the GPU backend could not render a frame, and how to fix it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Unavailable {
+    /// What stopped it.
+    pub why: String,
+    /// The fix to suggest.
+    pub fix: &'static str,
+}
+
+impl Unavailable {
+    /// No usable adapter: install a driver.
+    pub fn adapter(why: String) -> Unavailable {
+        Unavailable {
+            why,
+            fix: INSTALL_HINT,
+        }
+    }
+
+    /// A scene the GPU kernel does not evaluate.
+    pub fn scene(why: String) -> Unavailable {
+        Unavailable {
+            why,
+            fix: "render it with --backend cpu (or auto, which falls back to the CPU)",
+        }
+    }
+
+    /// The adapter failed while running the kernel.
+    pub fn run(why: String) -> Unavailable {
+        Unavailable {
+            why,
+            fix: "use --backend cpu, and report the adapter and driver with the scene",
+        }
+    }
+}
+
+/// Why the GPU kernel cannot render `scene` with `model` as it stands, if
+/// it cannot (checked before any adapter is opened).
+pub fn unsupported(
+    scene: &crate::scene::Scene,
+    model: &dyn crate::transport::CanonicalModel,
+) -> Option<String> {
+    if scene.cloud.hypertexture.enabled {
+        return Some(
+            "the GPU kernel does not evaluate the Hypertexture yet (cloud.hypertexture.enabled = true)"
+                .to_string(),
+        );
+    }
+    if model.as_table().is_none() {
+        return Some(format!(
+            "the GPU kernel reads the raw transport table only, not the {} model (render.transport)",
+            model.name()
+        ));
+    }
+    None
+}
+
+/// The GPU adapter [`Backend::Gpu`] would use, or why there is none
+/// (opens and closes a device: for tests and diagnostics).
+pub fn probe() -> std::result::Result<BackendInfo, String> {
+    #[cfg(feature = "gpu")]
+    {
+        let gpu = device::open(0)?;
+        Ok(device::info_of(&gpu.info, Backend::Gpu))
+    }
+    #[cfg(not(feature = "gpu"))]
+    {
+        Err("this build has no GPU backend (built without the gpu cargo feature)".to_string())
+    }
+}

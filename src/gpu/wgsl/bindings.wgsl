@@ -1,0 +1,53 @@
+// The kernel's resources (src/gpu/kernel.rs writes them; its module docs
+// give the layout). Vectors are vec4 (xyz used; w carries a scalar).
+
+// One directional light and its light maps (lightmap.rs: LightView).
+struct Light {
+    to_light: vec4<f32>,    // w: 1 when single-scattered (the sun)
+    irradiance: vec4<f32>,  // w: MIP levels
+    origin: vec4<f32>,      // w: inv_extent_x
+    x_axis: vec4<f32>,      // w: inv_extent_y
+    y_axis: vec4<f32>,      // w: inv_texel
+    z_axis: vec4<f32>,
+    to_sun: vec4<f32>,
+    level: array<vec4<u32>, 16>, // first texel in `maps`, width, height
+}
+
+struct Params {
+    cam_origin: vec4<f32>,  // w: tan(fov_y / 2)
+    cam_forward: vec4<f32>,
+    cam_right: vec4<f32>,
+    cam_up: vec4<f32>,
+    size: vec4<u32>,        // width, height, lights, phase texels
+    k0: vec4<f32>,          // kappa, rho0, tolerance, sigma0
+    k1: vec4<u32>,          // march_steps, iterations, flags, aov_group
+    beta_r: vec4<f32>,      // w: g_mie
+    beta_m: vec4<f32>,      // w: ground height
+    albedo: vec4<f32>,      // w: +inf
+    background: vec4<f32>,
+    sky_irradiance: vec4<f32>,
+    ax_lo: array<f32, 8>,
+    ax_span: array<f32, 8>,
+    ax_n: array<u32, 8>,
+    stride: array<u32, 8>,
+    delta: array<u32, 32>,
+    lights: array<Light, 3>,
+}
+
+const FLAG_EXTEND: u32 = 1u;
+const FLAG_SINGLE: u32 = 2u;
+const FLAG_MS: u32 = 4u;
+const FLAG_AERIAL: u32 = 8u;
+const FLAG_GROUND: u32 = 16u;
+
+@group(0) @binding(0) var<storage, read> prm: Params;
+@group(0) @binding(1) var<uniform> chunk: vec4<u32>; // first pixel, count
+@group(0) @binding(2) var<storage, read> segs: array<f32>;
+@group(0) @binding(3) var<storage, read> maps: array<vec4<f32>>;
+@group(0) @binding(4) var<storage, read> quads: array<vec4<f32>>;
+@group(0) @binding(5) var<storage, read> phase_lut: array<vec4<f32>>;
+@group(0) @binding(6) var<storage, read_write> out_px: array<f32>;
+
+fn has_flag(f: u32) -> bool {
+    return (prm.k1.z & f) != 0u;
+}

@@ -1,0 +1,120 @@
+// render/kernel/march.rs: one enter/exit segment of the eye ray: the
+// exponentially spaced march, eq. 1, eq. 2, the shading point p and the
+// collector searches of every light. The density is 1 (a mesh without a
+// Hypertexture: the only clouds the GPU kernel is given).
+
+struct PixelOut {
+    rgb: vec3<f32>,
+    alpha: f32,
+    single: vec3<f32>,
+    groups: array<vec3<f32>, 8>,
+    search: array<CollectorResult, 8>,
+    has_ms: bool,
+    ms_point: vec3<f32>,
+}
+
+var<private> px: PixelOut;
+
+// MarchScale: delta = 1/κ, a = ln(1 + L/δ); at(u) = min(δ·expm1(u·a), L).
+struct MarchScale {
+    delta: f32,
+    a: f32,
+    len: f32,
+}
+
+fn march_scale(len: f32, kappa: f32) -> MarchScale {
+    let delta = 1.0 / max(kappa, C_1EM12);
+    return MarchScale(delta, ln_1p_f32(len / delta), len);
+}
+
+fn march_at(s: MarchScale, u: f32) -> f32 {
+    return min(s.delta * exp_m1_f32(u * s.a), s.len);
+}
+
+fn march_abscissa(u: f32, len: f32, kappa: f32) -> f32 {
+    return march_at(march_scale(len, kappa), u);
+}
+
+fn segment_inscatter(kappa_rho: f32, len: f32, e0: f32, e1: f32) -> f32 {
+    let ade = abs(e1 - e0);
+    if (ade < C_1EM4) {
+        return kappa_rho * len * exp_f32(-0.5 * (e0 + e1));
+    } else if (is_finite_f32(ade)) {
+        return kappa_rho * len * exp_f32(-min(e0, e1)) * (-exp_m1_f32(-ade)) / ade;
+    }
+    return 0.0;
+}
+
+fn step_optical_depth(kappa: f32, rho: f32, dx: f32) -> f32 {
+    return kappa * rho * dx;
+}
+
+fn segment_opacity(tau: f32) -> f32 {
+    return -exp_m1_f32(-tau);
+}
+
+fn shade_segment(o: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32, trans: ptr<function, f32>) {
+    let kappa = prm.k0.x;
+    let len = max(t1 - t0, 0.0);
+    let n = max(prm.k1.x, 1u);
+    let single_on = has_flag(FLAG_SINGLE);
+    let sun_single = prm.lights[0].to_light.w != 0.0;
+    var ph = vec3<f32>(0.0, 0.0, 0.0);
+    if (sun_single) {
+        ph = eval_cos(dot3(dir, prm.lights[0].to_light.xyz));
+    }
+    var tau = 0.0;
+    var x_prev = 0.0;
+    var l_prev = 0.0;
+    if (sun_single && single_on) {
+        l_prev = sun_distance(0u, o + dir * t0);
+    }
+    var sp = shading_point_start(o + dir * t0, 1.0, prm.k0.y);
+    var single = 0.0;
+    let scale = march_scale(len, kappa);
+    for (var i = 1u; i <= n; i = i + 1u) {
+        let x = march_at(scale, f32(i) / f32(n));
+        let dx = x - x_prev;
+        let pe = o + dir * (t0 + x);
+        let rho = 1.0;
+        let dtau = step_optical_depth(kappa, rho, dx);
+        if (!sp.found) {
+            shading_point_step(&sp, 1.0, pe, x_prev, dx, o, dir, t0);
+        }
+        if (single_on && sun_single) {
+            let l = sun_distance(0u, pe);
+            let e0 = tau + kappa * l_prev;
+            let e1 = tau + dtau + kappa * l;
+            single = single + segment_inscatter(kappa * rho, dx, e0, e1);
+            l_prev = l;
+        }
+        tau = tau + dtau;
+        x_prev = x;
+        if (*trans * exp_f32(-tau) < MIN_TRANSMITTANCE) {
+            break;
+        }
+    }
+    let w_in = *trans;
+    if (sun_single) {
+        px.single = px.single + ph * prm.lights[0].irradiance.xyz * (single * w_in);
+    }
+    if (has_flag(FLAG_MS)) {
+        let p = shading_point_point(sp);
+        let u = -dir;
+        let w = w_in * segment_opacity(tau);
+        if (w > 0.0) {
+            px.has_ms = true;
+            px.ms_point = p;
+            for (var li = 0u; li < prm.size.z; li = li + 1u) {
+                for (var g = 0u; g < MS_GROUPS; g = g + 1u) {
+                    let r = collector_search(li, g, p, u);
+                    px.groups[g] = px.groups[g] + prm.lights[li].irradiance.xyz * (r.t * w);
+                    if (li == 0u) {
+                        px.search[g] = r;
+                    }
+                }
+            }
+        }
+    }
+    *trans = *trans * exp_f32(-tau);
+}

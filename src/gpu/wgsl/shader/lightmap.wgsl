@@ -1,0 +1,106 @@
+// src/shader/lightmap.rs: the light-view transform, the texel resolve and
+// the tangent slab; then the two queries of lightmaps/maps.rs the kernel
+// makes besides it (`sun_distance`, `surface`).
+
+fn to_light(li: u32, p: vec3<f32>) -> vec3<f32> {
+    let q = p - prm.lights[li].origin.xyz;
+    return vec3<f32>(
+        dot3(q, prm.lights[li].x_axis.xyz),
+        dot3(q, prm.lights[li].y_axis.xyz),
+        dot3(q, prm.lights[li].z_axis.xyz));
+}
+
+fn to_world(li: u32, l: vec3<f32>) -> vec3<f32> {
+    return prm.lights[li].origin.xyz + prm.lights[li].x_axis.xyz * l.x
+        + prm.lights[li].y_axis.xyz * l.y + prm.lights[li].z_axis.xyz * l.z;
+}
+
+fn light_uv(li: u32, l: vec3<f32>) -> vec2<f32> {
+    return vec2<f32>(l.x * prm.lights[li].origin.w, l.y * prm.lights[li].x_axis.w);
+}
+
+struct Surface {
+    coverage: f32,
+    z_min: f32,
+    z_max: f32,
+    normal: vec3<f32>,
+    crossings: f32,
+    covered: bool,
+}
+
+fn resolve(t: Texel, to_sun: vec3<f32>) -> Surface {
+    let a = t.a.w;
+    let covered = a >= MIN_COVERAGE;
+    let n = t.b.xyz;
+    let len2 = dot3(n, n);
+    let fl = a * C_1EM6;
+    let keep = len2 > fl * fl;
+    let normal = select(to_sun, n * (1.0 / sqrt(len2)), keep);
+    return Surface(
+        select(max(a, 0.0), a, covered),
+        select(0.0, t.a.x / a, covered),
+        select(0.0, t.a.y / a, covered),
+        select(to_sun, normal, covered),
+        select(0.0, t.a.z / a, covered),
+        covered);
+}
+
+fn along_light_to_normal(len_along_light: f32, mu_l: f32) -> f32 {
+    return len_along_light * min(max(mu_l, 0.0), 1.0);
+}
+
+struct Slab {
+    point: vec3<f32>,
+    normal: vec3<f32>,
+    mu_l: f32,
+    thickness: f32,
+    covered: bool,
+}
+
+fn tangent_slab(li: u32, c: vec3<f32>, sigma: f32) -> Slab {
+    let l = to_light(li, c);
+    let uv = light_uv(li, l);
+    let lambda = lod(sigma, prm.lights[li].y_axis.w, u32(prm.lights[li].irradiance.w));
+    let t = trilinear(li, uv.x, uv.y, lambda);
+    let to_sun = prm.lights[li].to_sun.xyz;
+    let s = resolve(t, to_sun);
+    let mu_l = clamp_f32(dot3(s.normal, to_sun), 0.0, 1.0);
+    return Slab(
+        to_world(li, vec3<f32>(l.x, l.y, s.z_min)),
+        s.normal,
+        mu_l,
+        along_light_to_normal(s.z_max - s.z_min, mu_l),
+        s.covered);
+}
+
+// lightmaps/maps.rs `LightMaps::sun_distance`: max(0, z(p) − Zmin) read
+// bilinearly at level 0 (channels A·Zmin and A only).
+fn sun_distance(li: u32, p: vec3<f32>) -> f32 {
+    let l = to_light(li, p);
+    let uv = light_uv(li, l);
+    let lv = prm.lights[li].level[0];
+    let tx = axis_taps(uv.x, f32(lv.y));
+    let ty = axis_taps(uv.y, f32(lv.z));
+    let i0 = u32(i32(tx.i0));
+    let i1 = u32(i32(tx.i1));
+    let j0 = u32(i32(ty.i0));
+    let j1 = u32(i32(ty.i1));
+    let t00 = texel_at(lv.x, lv.y, i0, j0).a;
+    let t01 = texel_at(lv.x, lv.y, i1, j0).a;
+    let t10 = texel_at(lv.x, lv.y, i0, j1).a;
+    let t11 = texel_at(lv.x, lv.y, i1, j1).a;
+    let a = lerp_f(lerp_f(t00.w, t01.w, tx.f), lerp_f(t10.w, t11.w, tx.f), ty.f);
+    if (is_nan_f32(a) || a < MIN_COVERAGE) {
+        return 0.0;
+    }
+    let az = lerp_f(lerp_f(t00.x, t01.x, tx.f), lerp_f(t10.x, t11.x, tx.f), ty.f);
+    return max(l.z - az / a, 0.0);
+}
+
+// lightmaps/maps.rs `LightMaps::surface`: the surface filtered at sigma.
+fn surface(li: u32, p: vec3<f32>, sigma: f32) -> Surface {
+    let l = to_light(li, p);
+    let uv = light_uv(li, l);
+    let lambda = lod(sigma, prm.lights[li].y_axis.w, u32(prm.lights[li].irradiance.w));
+    return resolve(trilinear(li, uv.x, uv.y, lambda), prm.lights[li].to_sun.xyz);
+}

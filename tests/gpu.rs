@@ -1,0 +1,289 @@
+//! The GPU backend (docs/gpu.md): the stage test (the WGSL kernel fed the
+//! CPU-built inputs against the CPU kernel, every shipped scene at 96×72,
+//! layer by layer), the scenes the GPU kernel refuses, and the fallback of
+//! `--backend auto` with no Vulkan driver.
+//!
+//! A test that needs an adapter fails when `CI` is set and none is found;
+//! elsewhere it prints how to install one (lavapipe) and returns.
+
+use std::path::Path;
+use std::process::Command;
+use std::sync::OnceLock;
+
+use cloudref::film::Film;
+use cloudref::gpu::Backend;
+use cloudref::render::{render_with, Assets, RenderOutput, RenderSettings};
+use cloudref::scene::Scene;
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Whether a GPU adapter is usable: panics under `CI` when not.
+fn have_gpu() -> bool {
+    static P: OnceLock<Result<String, String>> = OnceLock::new();
+    let p = P.get_or_init(|| {
+        cloudref::gpu::probe().map(|i| {
+            format!(
+                "{} ({})",
+                i.adapter.unwrap_or_default(),
+                i.driver.unwrap_or_default()
+            )
+        })
+    });
+    match p {
+        Ok(name) => {
+            eprintln!("GPU adapter: {name}");
+            true
+        }
+        Err(why) if std::env::var_os("CI").is_some() => {
+            panic!(
+                "CI is set and no GPU adapter is usable: {why}; {}",
+                cloudref::gpu::INSTALL_HINT
+            )
+        }
+        Err(why) => {
+            eprintln!(
+                "skipped: no GPU adapter ({why}); {}",
+                cloudref::gpu::INSTALL_HINT
+            );
+            false
+        }
+    }
+}
+
+fn assets(s: &Scene) -> Assets {
+    Assets::prepare(s, None).unwrap()
+}
+
+fn scene(name: &str) -> Scene {
+    Scene::load(root().join("scenes").join(name)).unwrap()
+}
+
+fn render(s: &Scene, a: &Assets, backend: Backend) -> cloudref::Result<RenderOutput> {
+    let st = RenderSettings {
+        width: Some(96),
+        height: Some(72),
+        backend,
+        ..RenderSettings::default()
+    };
+    render_with(s, &st, a)
+}
+
+/// Distance in units in the last place between two f32 (0 for equal bits).
+fn ulps(a: f32, b: f32) -> u64 {
+    let key = |x: f32| {
+        let b = x.to_bits() as i64;
+        if b < 0x8000_0000 {
+            b
+        } else {
+            0x8000_0000 - b
+        }
+    };
+    (key(a) - key(b)).unsigned_abs()
+}
+
+/// Per layer: (name, values that differ, max ULP).
+fn layer_diffs(cpu: &Film, gpu: &Film) -> Vec<(String, usize, u64)> {
+    let mut v = Vec::new();
+    for l in cpu.layers() {
+        let g = gpu
+            .layer_by_name(l.name())
+            .unwrap_or_else(|| panic!("the GPU film lacks layer {:?}", l.name()));
+        assert_eq!(g.channels(), l.channels(), "layer {:?}", l.name());
+        let (mut n, mut worst) = (0usize, 0u64);
+        for (a, b) in l.data().iter().zip(g.data()) {
+            if a.to_bits() != b.to_bits() {
+                n += 1;
+                worst = worst.max(ulps(*a, *b));
+            }
+        }
+        v.push((l.name().to_string(), n, worst));
+    }
+    v
+}
+
+/// The stage test: every layer of every scene the GPU kernel renders,
+/// against the CPU kernel, as (differing values, max ULP). Until the
+/// kernel's transcendentals (exp, expm1, ln_1p, the phase's acos) are
+/// explicit f32 functions on both backends, the GPU's built-ins make the
+/// radiance layers differ by a few ULP; the search layers (iterations,
+/// convergence) and the collector must agree wherever the radiance does
+/// not steer them.
+#[test]
+fn stage_gpu_kernel_matches_the_cpu_kernel() {
+    if !have_gpu() {
+        return;
+    }
+    for name in [
+        "slab.toml",
+        "sphere.toml",
+        "thick-box.toml",
+        "stratocumulus.toml",
+    ] {
+        let s = scene(name);
+        let a = assets(&s);
+        let cpu = render(&s, &a, Backend::Cpu).unwrap();
+        let gpu = render(&s, &a, Backend::Gpu).unwrap();
+        assert_eq!(gpu.stats.backend.backend, "gpu");
+        assert_eq!(cpu.stats.backend.backend, "cpu");
+        let d = layer_diffs(&cpu.film, &gpu.film);
+        for (layer, n, worst) in &d {
+            eprintln!("{name} {layer}: {n} values differ, max {worst} ULP");
+        }
+        // Budget while the transcendentals are the platform's (docs/gpu.md).
+        for (layer, n, worst) in &d {
+            let total = cpu.film.layer_by_name(layer).unwrap().data().len();
+            assert!(
+                *n == 0 || (*worst <= 64 && *n * 100 <= total) || *worst <= 16,
+                "{name} {layer}: {n} of {total} values differ, max {worst} ULP"
+            );
+        }
+    }
+}
+
+/// A Hypertexture is refused by `gpu` (with the reason) and rendered on the
+/// CPU by `auto`, which says why.
+#[test]
+fn scenes_the_gpu_kernel_does_not_evaluate_fall_back() {
+    let s = Scene::load_with_overrides(
+        root().join("scenes/sphere.toml"),
+        &[
+            ("cloud.hypertexture.enabled", "true"),
+            ("render.distance_field_resolution", "32"),
+        ],
+    )
+    .unwrap();
+    let a = assets(&s);
+    let err = render(&s, &a, Backend::Gpu)
+        .err()
+        .expect("gpu must refuse a Hypertexture");
+    assert!(err.to_string().contains("Hypertexture"), "{err}");
+    let out = render(&s, &a, Backend::Auto).unwrap();
+    assert_eq!(out.stats.backend.backend, "cpu");
+    let why = out.stats.backend.fallback.unwrap_or_default();
+    assert!(why.contains("Hypertexture"), "{why}");
+    // the CPU result, bit for bit
+    let cpu = render(&s, &a, Backend::Cpu).unwrap();
+    assert!(layer_diffs(&cpu.film, &out.film)
+        .iter()
+        .all(|(_, n, _)| *n == 0));
+}
+
+fn cloudref(args: &[&str], no_vulkan: bool) -> std::process::Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_cloudref"));
+    c.args(args).current_dir(root());
+    if no_vulkan {
+        let missing = root().join("target/no-such-vulkan-icd.json");
+        c.env("VK_ICD_FILENAMES", &missing)
+            .env("VK_DRIVER_FILES", &missing);
+    }
+    c.output().unwrap()
+}
+
+/// With no Vulkan driver: `auto` renders on the CPU, exits 0, says so on
+/// stderr and in `--json`; `gpu` exits 2 saying how to install one.
+#[test]
+fn no_vulkan_driver_auto_falls_back_and_gpu_exits_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("s.png");
+    let png = png.to_str().unwrap();
+    let base = [
+        "render",
+        "scenes/sphere.toml",
+        "--width",
+        "16",
+        "--height",
+        "12",
+        "-o",
+        png,
+    ];
+    let auto = cloudref(
+        &[&base[..], &["--backend", "auto", "--json"]].concat(),
+        true,
+    );
+    let err = String::from_utf8_lossy(&auto.stderr);
+    assert_eq!(auto.status.code(), Some(0), "{err}");
+    assert!(err.contains("--backend auto rendered on the CPU"), "{err}");
+    let j: serde_json::Value = serde_json::from_slice(&auto.stdout).unwrap();
+    assert_eq!(j["backend"], "cpu");
+    assert_eq!(j["backend_requested"], "auto");
+    assert!(
+        j["fallback"]
+            .as_str()
+            .unwrap_or_default()
+            .contains("no GPU adapter"),
+        "{j}"
+    );
+    assert!(Path::new(png).exists());
+    let gpu = cloudref(&[&base[..], &["--backend", "gpu"]].concat(), true);
+    let err = String::from_utf8_lossy(&gpu.stderr);
+    assert_eq!(gpu.status.code(), Some(2), "{err}");
+    assert!(err.contains("mesa-vulkan-drivers"), "{err}");
+    let cpu = cloudref(&[&base[..], &["--backend", "cpu", "--json"]].concat(), true);
+    assert_eq!(cpu.status.code(), Some(0));
+    let j: serde_json::Value = serde_json::from_slice(&cpu.stdout).unwrap();
+    assert_eq!(j["backend"], "cpu");
+    assert!(j["fallback"].is_null());
+    let bad = cloudref(&[&base[..], &["--backend", "opengl"]].concat(), false);
+    assert_eq!(bad.status.code(), Some(2));
+}
+
+/// `--backend gpu` renders a shipped scene end to end (PNG and EXR with
+/// every layer) and reports the adapter.
+#[test]
+fn backend_gpu_renders_a_scene_to_png_and_exr() {
+    if !have_gpu() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("s.png");
+    let exr = dir.path().join("s.exr");
+    let out = cloudref(
+        &[
+            "render",
+            "scenes/sphere.toml",
+            "--width",
+            "24",
+            "--height",
+            "18",
+            "--backend",
+            "gpu",
+            "--json",
+            "-o",
+            png.to_str().unwrap(),
+            "--exr",
+            exr.to_str().unwrap(),
+        ],
+        false,
+    );
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["backend"], "gpu");
+    assert!(j["adapter"].as_str().is_some_and(|a| !a.is_empty()), "{j}");
+    let film = cloudref::film::read_exr(&exr).unwrap();
+    for l in [
+        "single",
+        "group.2",
+        "iters",
+        "step",
+        "converged",
+        "collector",
+    ] {
+        assert!(film.layer_by_name(l).is_some(), "layer {l}");
+    }
+    // the sphere is in the frame: some pixel is opaque, lit by both terms
+    let a = film.layer_by_name("").unwrap();
+    assert!(a.plane(3).iter().any(|x| *x > 0.9));
+    assert!(film
+        .layer_by_name("group.2")
+        .unwrap()
+        .plane(1)
+        .iter()
+        .any(|x| *x > 0.0));
+}
