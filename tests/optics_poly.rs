@@ -311,7 +311,7 @@ fn bad_inputs_are_errors_not_panics() {
     assert!(polydisperse(&Dsd::default(), -1.0, Complex::new(1.33, 0.0), 0.0, &s).is_err());
     assert!(polydisperse(&Dsd::default(), 550.0, Complex::new(1.33, 0.1), 0.0, &s).is_err());
     assert!(polydisperse(&Dsd::default(), 550.0, Complex::new(1.33, 0.0), 120.0, &s).is_err());
-    assert!(water_cloud(&Dsd::default(), 300.0, 0.0, &s).is_err());
+    assert!(water_cloud(&Dsd::default(), 150.0, 0.0, &s).is_err());
 }
 
 #[test]
@@ -371,7 +371,7 @@ fn table_file_round_trip_of_the_rgb_cloud() {
 }
 
 /// Thorough variant (about a minute): the default dx = 0.05 against dx = 0.0125 at all three
-/// RGB wavelengths. Run with `cargo test --release --test optics_poly -- --ignored`.
+/// RGB wavelengths. Run with `cargo test --release --test suite -- --ignored optics_poly::`.
 #[test]
 #[ignore]
 fn thorough_default_dx_is_converged_at_every_wavelength() {
