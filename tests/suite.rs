@@ -7,7 +7,6 @@
 //! (or one test: `cargo test --release --test suite render::slab_single`).
 //! A new test file gets a `mod` line below (`Cargo.toml` sets
 //! `autotests = false`, so a file not listed here is not built).
-
 mod cli_outputs;
 mod cluster_slurm;
 mod compare_cli;
@@ -22,6 +21,7 @@ mod fit;
 mod geometry_bvh;
 mod geometry_field;
 mod geometry_mesh;
+mod gpu;
 mod kernel_math;
 mod lightmaps_build;
 mod lightmaps_geometry;
