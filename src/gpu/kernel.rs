@@ -157,7 +157,7 @@ fn pixel_segments(k: &Kernel, x: u32, y: u32, out: &mut [f32]) {
             t
         } else {
             let ray = Ray::new(o + dir * t, dir);
-            match k.cloud.bvh.closest_hit(&ray, f32::INFINITY) {
+            match k.cloud.bvh().closest_hit(&ray, f32::INFINITY) {
                 Some(h) => t + h.t,
                 None => break,
             }
@@ -167,7 +167,7 @@ fn pixel_segments(k: &Kernel, x: u32, y: u32, out: &mut [f32]) {
         }
         let eps = 1e-2 + 1e-5 * t_in;
         let ray = Ray::new(o + dir * (t_in + eps), dir);
-        let t_out = match k.cloud.bvh.closest_hit(&ray, f32::INFINITY) {
+        let t_out = match k.cloud.bvh().closest_hit(&ray, f32::INFINITY) {
             Some(h) => (t_in + eps + h.t).min(t_ground),
             None => (t_in + eps).min(t_ground),
         };
@@ -303,7 +303,7 @@ pub(crate) fn largest_buffer(k: &Kernel, table: &TransportTable) -> u64 {
     let px = k.camera.width as usize * k.camera.height as usize;
     [
         maps,
-        table.values.len() * 4,
+        table.values().len() * 4,
         px * SEG_WORDS * 4,
         CHUNK * OUT_WORDS * 4,
     ]
@@ -353,7 +353,7 @@ pub(crate) fn shade(
     let b_params = storage("params", bytemuck::cast_slice(&params));
     let b_segs = storage("segs", bytemuck::cast_slice(&segs));
     let b_maps = storage("maps", bytemuck::cast_slice(&maps));
-    let b_quads = storage("quads", bytemuck::cast_slice(&table.values));
+    let b_quads = storage("quads", bytemuck::cast_slice(table.values()));
     let b_phase = storage("phase", bytemuck::cast_slice(&phase));
     let out_bytes = (CHUNK.min(npx) * OUT_WORDS * 4) as u64;
     let b_out = dev.create_buffer(&wgpu::BufferDescriptor {
