@@ -331,6 +331,21 @@ impl<const N: usize> Neg for Lanes<N> {
     }
 }
 
+/// The ordered compares of `Lanes<N>` (inside its `Lane` impl): the SSE2
+/// compare where there is one, else the per-lane loop.
+macro_rules! lane_compares {
+    ($($f:ident $op:tt),*) => {$(
+        #[inline(always)]
+        fn $f(self, o: Self) -> MaskN<N> {
+            #[cfg(all(target_arch = "x86_64", not(feature = "portable")))]
+            if let Some(m) = sse::test(&self.0, &o.0, sse::$f) {
+                return MaskN(m);
+            }
+            self.test(o, |a, b| a $op b)
+        }
+    )*};
+}
+
 impl<const N: usize> Lane for Lanes<N> {
     type M = MaskN<N>;
     const WIDTH: usize = N;
@@ -382,38 +397,7 @@ impl<const N: usize> Lane for Lanes<N> {
     fn min(self, o: Self) -> Self {
         self.zip(o, f32::min)
     }
-    #[inline(always)]
-    fn lt(self, o: Self) -> MaskN<N> {
-        #[cfg(all(target_arch = "x86_64", not(feature = "portable")))]
-        if let Some(m) = sse::test(&self.0, &o.0, sse::lt) {
-            return MaskN(m);
-        }
-        self.test(o, |a, b| a < b)
-    }
-    #[inline(always)]
-    fn gt(self, o: Self) -> MaskN<N> {
-        #[cfg(all(target_arch = "x86_64", not(feature = "portable")))]
-        if let Some(m) = sse::test(&self.0, &o.0, sse::gt) {
-            return MaskN(m);
-        }
-        self.test(o, |a, b| a > b)
-    }
-    #[inline(always)]
-    fn ge(self, o: Self) -> MaskN<N> {
-        #[cfg(all(target_arch = "x86_64", not(feature = "portable")))]
-        if let Some(m) = sse::test(&self.0, &o.0, sse::ge) {
-            return MaskN(m);
-        }
-        self.test(o, |a, b| a >= b)
-    }
-    #[inline(always)]
-    fn eq(self, o: Self) -> MaskN<N> {
-        #[cfg(all(target_arch = "x86_64", not(feature = "portable")))]
-        if let Some(m) = sse::test(&self.0, &o.0, sse::eq) {
-            return MaskN(m);
-        }
-        self.test(o, |a, b| a == b)
-    }
+    lane_compares!(lt <, gt >, ge >=, eq ==);
     #[inline(always)]
     fn is_finite(self) -> MaskN<N> {
         self.test(self, |a, _| a.is_finite())
@@ -467,41 +451,28 @@ mod sse {
     // baseline; loads and stores touch `[f32; N]` / `[u32; N]` arrays at
     // offsets k..k + 4 with k + 4 ≤ N (N a multiple of 4), unaligned.
 
-    #[inline(always)]
-    pub fn add(a: __m128, b: __m128) -> __m128 {
-        unsafe { _mm_add_ps(a, b) }
+    /// The packed forms, one per IEEE operation (`sqrt` ignores `b`).
+    macro_rules! packed {
+        ($($f:ident => $intr:ident),* $(,)?) => {$(
+            #[inline(always)]
+            pub fn $f(a: __m128, b: __m128) -> __m128 {
+                unsafe { $intr(a, b) }
+            }
+        )*};
     }
-    #[inline(always)]
-    pub fn sub(a: __m128, b: __m128) -> __m128 {
-        unsafe { _mm_sub_ps(a, b) }
-    }
-    #[inline(always)]
-    pub fn mul(a: __m128, b: __m128) -> __m128 {
-        unsafe { _mm_mul_ps(a, b) }
-    }
-    #[inline(always)]
-    pub fn div(a: __m128, b: __m128) -> __m128 {
-        unsafe { _mm_div_ps(a, b) }
-    }
+    packed!(
+        add => _mm_add_ps,
+        sub => _mm_sub_ps,
+        mul => _mm_mul_ps,
+        div => _mm_div_ps,
+        lt => _mm_cmplt_ps,
+        gt => _mm_cmpgt_ps,
+        ge => _mm_cmpge_ps,
+        eq => _mm_cmpeq_ps,
+    );
     #[inline(always)]
     pub fn sqrt(a: __m128, _b: __m128) -> __m128 {
         unsafe { _mm_sqrt_ps(a) }
-    }
-    #[inline(always)]
-    pub fn lt(a: __m128, b: __m128) -> __m128 {
-        unsafe { _mm_cmplt_ps(a, b) }
-    }
-    #[inline(always)]
-    pub fn gt(a: __m128, b: __m128) -> __m128 {
-        unsafe { _mm_cmpgt_ps(a, b) }
-    }
-    #[inline(always)]
-    pub fn ge(a: __m128, b: __m128) -> __m128 {
-        unsafe { _mm_cmpge_ps(a, b) }
-    }
-    #[inline(always)]
-    pub fn eq(a: __m128, b: __m128) -> __m128 {
-        unsafe { _mm_cmpeq_ps(a, b) }
     }
 
     /// `f` on each group of 4 lanes.

@@ -48,6 +48,24 @@ impl TransportTable {
         if !group.is_valid() {
             return Canonical::default();
         }
+        let (base, flip, wt) = self.address_one(mu_v, psi_v, mu_l, d_tau, t_tau);
+        let base = group.index() + base;
+        let acc = lookup::blend::<1>(self.quads(), &[base], &self.delta, |_, k| wt[k]);
+        canonical(acc[0], flip)
+    }
+
+    /// The 1-lane addressing of one input (ψ wrapped first): the quad index
+    /// of its lower corner for group 0, the sign applied to c_x and the 32
+    /// corner weights.
+    #[inline(always)]
+    fn address_one(
+        &self,
+        mu_v: f32,
+        psi_v: f32,
+        mu_l: f32,
+        d_tau: f32,
+        t_tau: f32,
+    ) -> (usize, f32, [f32; 32]) {
         let mut wt = [0.0f32; 32];
         let (i0, flip) = lookup::address(
             &self.texel,
@@ -58,9 +76,7 @@ impl TransportTable {
             t_tau,
             &mut wt,
         );
-        let base = group.index() + self.base_of(|ax| i0[ax] as i32);
-        let acc = lookup::blend::<1>(self.quads(), &[base], &self.delta, |_, k| wt[k]);
-        canonical(acc[0], flip)
+        (self.base_of(|ax| i0[ax] as i32), flip, wt)
     }
 
     /// The values as quads (one group's T, c_x, c_z, σ).
@@ -193,17 +209,7 @@ impl TransportTable {
         d_tau: f32,
         t_tau: f32,
     ) -> [Canonical; N_GROUPS] {
-        let mut wt = [0.0f32; 32];
-        let (i0, flip) = lookup::address(
-            &self.texel,
-            mu_v,
-            wrap_psi(psi_v),
-            mu_l,
-            d_tau,
-            t_tau,
-            &mut wt,
-        );
-        let base = self.base_of(|ax| i0[ax] as i32);
+        let (base, flip, wt) = self.address_one(mu_v, psi_v, mu_l, d_tau, t_tau);
         let mut bases = [0usize; N_GROUPS];
         for (g, b) in bases.iter_mut().enumerate() {
             *b = base + g;
