@@ -83,33 +83,58 @@ fn ulps(a: f32, b: f32) -> u64 {
     (key(a) - key(b)).unsigned_abs()
 }
 
-/// Per layer: (name, values that differ, max ULP).
-fn layer_diffs(cpu: &Film, gpu: &Film) -> Vec<(String, usize, u64)> {
+/// One layer's comparison: values that differ, max ULP, values more than
+/// 64 ULP apart, max relative difference (over max(|a|, |b|, 10⁻⁶)), and
+/// the layer's value count.
+struct Diff {
+    layer: String,
+    differ: usize,
+    max_ulps: u64,
+    far: usize,
+    max_rel: f64,
+    total: usize,
+}
+
+fn layer_diffs(cpu: &Film, gpu: &Film) -> Vec<Diff> {
     let mut v = Vec::new();
     for l in cpu.layers() {
         let g = gpu
             .layer_by_name(l.name())
             .unwrap_or_else(|| panic!("the GPU film lacks layer {:?}", l.name()));
         assert_eq!(g.channels(), l.channels(), "layer {:?}", l.name());
-        let (mut n, mut worst) = (0usize, 0u64);
+        let mut d = Diff {
+            layer: l.name().to_string(),
+            differ: 0,
+            max_ulps: 0,
+            far: 0,
+            max_rel: 0.0,
+            total: l.data().len(),
+        };
         for (a, b) in l.data().iter().zip(g.data()) {
             if a.to_bits() != b.to_bits() {
-                n += 1;
-                worst = worst.max(ulps(*a, *b));
+                let u = ulps(*a, *b);
+                d.differ += 1;
+                d.max_ulps = d.max_ulps.max(u);
+                d.far += (u > 64) as usize;
+                let (a, b) = (*a as f64, *b as f64);
+                d.max_rel = d
+                    .max_rel
+                    .max((a - b).abs() / a.abs().max(b.abs()).max(1e-6));
             }
         }
-        v.push((l.name().to_string(), n, worst));
+        v.push(d);
     }
     v
 }
 
 /// The stage test: every layer of every scene the GPU kernel renders,
-/// against the CPU kernel, as (differing values, max ULP). Until the
-/// kernel's transcendentals (exp, expm1, ln_1p, the phase's acos) are
-/// explicit f32 functions on both backends, the GPU's built-ins make the
-/// radiance layers differ by a few ULP; the search layers (iterations,
-/// convergence) and the collector must agree wherever the radiance does
-/// not steer them.
+/// against the CPU kernel. What holds on lavapipe today (docs/gpu.md):
+/// the search layers `iters` and `converged` are byte-identical on every
+/// scene, and every layer but `single` and the composite is byte-identical
+/// on the box scenes; `single` differs by at most a few ULP, and where a
+/// search's path branches on such a difference (the sphere's limb, the
+/// stratocumulus) a few groups and `step` values move further. The
+/// budget below pins that, so a regression of the port fails it.
 #[test]
 fn stage_gpu_kernel_matches_the_cpu_kernel() {
     if !have_gpu() {
@@ -117,8 +142,8 @@ fn stage_gpu_kernel_matches_the_cpu_kernel() {
     }
     for name in [
         "slab.toml",
-        "sphere.toml",
         "thick-box.toml",
+        "sphere.toml",
         "stratocumulus.toml",
     ] {
         let s = scene(name);
@@ -127,17 +152,22 @@ fn stage_gpu_kernel_matches_the_cpu_kernel() {
         let gpu = render(&s, &a, Backend::Gpu).unwrap();
         assert_eq!(gpu.stats.backend.backend, "gpu");
         assert_eq!(cpu.stats.backend.backend, "cpu");
-        let d = layer_diffs(&cpu.film, &gpu.film);
-        for (layer, n, worst) in &d {
-            eprintln!("{name} {layer}: {n} values differ, max {worst} ULP");
-        }
-        // Budget while the transcendentals are the platform's (docs/gpu.md).
-        for (layer, n, worst) in &d {
-            let total = cpu.film.layer_by_name(layer).unwrap().data().len();
-            assert!(
-                *n == 0 || (*worst <= 64 && *n * 100 <= total) || *worst <= 16,
-                "{name} {layer}: {n} of {total} values differ, max {worst} ULP"
+        let boxes = name.contains("box") || name == "slab.toml";
+        for d in layer_diffs(&cpu.film, &gpu.film) {
+            let what = format!(
+                "{name} layer {:?}: {} of {} values differ (max {} ULP, {} beyond 64 ULP, max relative {:.2e})",
+                d.layer, d.differ, d.total, d.max_ulps, d.far, d.max_rel
             );
+            eprintln!("{what}");
+            match d.layer.as_str() {
+                "iters" | "converged" => assert_eq!(d.differ, 0, "{what}"),
+                "single" | "" => {
+                    assert!(d.max_rel <= 2e-5 && (!boxes || d.max_ulps <= 4), "{what}")
+                }
+                "step" => assert!(d.differ * 50 <= d.total && d.max_rel <= 0.05, "{what}"),
+                _ if boxes => assert_eq!(d.differ, 0, "{what}"),
+                _ => assert!(d.far * 200 <= d.total && d.max_rel <= 1e-3, "{what}"),
+            }
         }
     }
 }
@@ -167,7 +197,7 @@ fn scenes_the_gpu_kernel_does_not_evaluate_fall_back() {
     let cpu = render(&s, &a, Backend::Cpu).unwrap();
     assert!(layer_diffs(&cpu.film, &out.film)
         .iter()
-        .all(|(_, n, _)| *n == 0));
+        .all(|d| d.differ == 0));
 }
 
 fn cloudref(args: &[&str], no_vulkan: bool) -> std::process::Output {

@@ -74,8 +74,11 @@ pub(crate) fn shader_source() -> String {
 /// exact decimals, and
 /// the f32 products the CPU folds at compile time, folded here in f32.
 fn constants() -> String {
-    use crate::shader::math::{ACOS_COEFFS, ATAN_COEFFS, LN_COEFFS, LOG2_COEFFS, TAN_PI_8};
-    use std::f32::consts::{FRAC_1_PI, FRAC_PI_2, FRAC_PI_4, LN_2, PI, SQRT_2};
+    use crate::shader::math::{
+        ACOS_COEFFS, ATAN_COEFFS, EXP_ARG_MAX, EXP_ARG_MIN, EXP_COEFFS, EXP_LN2_HI, EXP_LN2_LO,
+        LN_COEFFS, LOG2_COEFFS, LOG_COEFFS, LOG_LN2_HI, LOG_LN2_LO, TAN_PI_8,
+    };
+    use std::f32::consts::{FRAC_1_PI, FRAC_PI_2, FRAC_PI_4, LN_2, LOG2_E, PI, SQRT_2};
     let mut c: Vec<(String, f32)> = vec![
         ("PI".into(), PI),
         ("FRAC_PI_2".into(), FRAC_PI_2),
@@ -84,6 +87,13 @@ fn constants() -> String {
         ("LN_2".into(), LN_2),
         ("SQRT_2".into(), SQRT_2),
         ("TAN_PI_8".into(), TAN_PI_8),
+        ("LOG2_E".into(), LOG2_E),
+        ("EXP_LN2_HI".into(), EXP_LN2_HI),
+        ("EXP_LN2_LO".into(), EXP_LN2_LO),
+        ("EXP_ARG_MIN".into(), EXP_ARG_MIN),
+        ("EXP_ARG_MAX".into(), EXP_ARG_MAX),
+        ("LOG_LN2_HI".into(), LOG_LN2_HI),
+        ("LOG_LN2_LO".into(), LOG_LN2_LO),
         ("MIN_COVERAGE".into(), crate::shader::lightmap::MIN_COVERAGE),
         (
             "MIN_TRANSMITTANCE".into(),
@@ -106,6 +116,12 @@ fn constants() -> String {
     }
     for (i, x) in ATAN_COEFFS.iter().enumerate() {
         c.push((format!("ATAN_C{i}"), *x));
+    }
+    for (i, x) in EXP_COEFFS.iter().enumerate() {
+        c.push((format!("EXP_C{i}"), *x));
+    }
+    for (i, x) in LOG_COEFFS.iter().enumerate() {
+        c.push((format!("LOG_C{i}"), *x));
     }
     for (i, x) in LN_COEFFS.iter().enumerate() {
         c.push((format!("LN_C{i}"), *x));

@@ -15,5 +15,5 @@ fn eval_theta(theta_in: f32) -> vec3<f32> {
 }
 
 fn eval_cos(cos_theta: f32) -> vec3<f32> {
-    return eval_theta(acos_platform(clamp_f32(cos_theta, -1.0, 1.0)));
+    return eval_theta(acos_f32(clamp_f32(cos_theta, -1.0, 1.0)));
 }

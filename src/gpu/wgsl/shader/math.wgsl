@@ -1,9 +1,8 @@
 // src/shader/math.rs: the floor, the clamp and the polynomial acos_f32,
 // atan2_f32, ln_f32, log2_ge1, each in the CPU's order of f32 operations.
-// `clamp` is `clamp_f32` here (WGSL's built-in has that name). The last
-// section holds the transcendentals the kernel still takes from the
-// platform (exp, exp_m1, ln_1p, acos): wrappers of the CPU's names around
-// WGSL built-ins, not bit-equal to the CPU's libm (docs/gpu.md).
+// `clamp` is `clamp_f32` here (WGSL's built-in has that name). No WGSL
+// built-in transcendental is used: lavapipe's exp, log and atan2 are not
+// the CPU's bits and change between Mesa versions (docs/gpu.md).
 
 fn is_nan_f32(x: f32) -> bool {
     let b = bitcast<u32>(x);
@@ -83,23 +82,67 @@ fn log2_ge1(r: f32) -> f32 {
     return select(v, prm.albedo.w, r >= prm.albedo.w);
 }
 
-// The platform transcendentals of the kernel (f32::exp, exp_m1, ln_1p, acos).
+// The f32 transcendentals (exp_f32, exp_m1_f32, ln_1p_f32 and their
+// reductions), in the CPU's order; ±∞ and NaN results are formed at run
+// time from `prm.albedo.w` (+∞), as WGSL has no constant for them.
+
+fn pow2i(k: f32) -> f32 {
+    return bitcast<f32>(u32(i32(k) + 127) << 23u);
+}
+
+// (n, r, q) with e^r − 1 ≈ r + q.
+fn exp_reduce(x_in: f32) -> vec3<f32> {
+    let x = clamp_f32(x_in, EXP_ARG_MIN, EXP_ARG_MAX);
+    let n = floor_small(x * LOG2_E + 0.5);
+    let r = (x - n * EXP_LN2_HI) - n * EXP_LN2_LO;
+    let p = ((((EXP_C0 * r + EXP_C1) * r + EXP_C2) * r + EXP_C3) * r + EXP_C4) * r + EXP_C5;
+    return vec3<f32>(n, r, p * (r * r));
+}
+
 fn exp_f32(x: f32) -> f32 {
-    return exp(x);
+    let nrq = exp_reduce(x);
+    let n = nrq.x;
+    let p = (nrq.z + nrq.y) + 1.0;
+    let n1 = floor_small(n * 0.5);
+    let n2 = n - n1;
+    return (p * pow2i(n1)) * pow2i(n2);
 }
 
 fn exp_m1_f32(x: f32) -> f32 {
-    // e^x − 1 without cancellation for small |x| (Taylor to x⁴ below 2⁻⁷).
-    let small = x + x * x * (0.5 + x * (0.16666667 + x * 0.041666668));
-    return select(exp(x) - 1.0, small, abs(x) < 0.0078125);
+    let nrq = exp_reduce(x);
+    let n = nrq.x;
+    let p = nrq.y + nrq.z;
+    let nc = max(n, -125.0);
+    let h = pow2i(nc - 1.0);
+    let s = h * 2.0;
+    let v = select((h * p + h) * 2.0, s * p + (s - 1.0), n < 25.0);
+    return select(v, x, x == 0.0);
+}
+
+fn log_core(k: f32, f: f32, c: f32) -> f32 {
+    let s = f / (2.0 + f);
+    let z = s * s;
+    let r = z * (LOG_C0 + z * (LOG_C1 + z * (LOG_C2 + z * LOG_C3)));
+    let hfsq = 0.5 * f * f;
+    return k * LOG_LN2_HI - ((hfsq - (s * (hfsq + r) + (k * LOG_LN2_LO + c))) - f);
 }
 
 fn ln_1p_f32(x: f32) -> f32 {
-    // ln(1 + x) without cancellation: ln(u)·x/(u − 1), u = 1 + x (Goldberg).
+    let inf = prm.albedo.w;
     let u = 1.0 + x;
-    return select(log(u) * (x / (u - 1.0)), x, u == 1.0);
-}
-
-fn acos_platform(x: f32) -> f32 {
-    return acos(x);
+    let km = split_exponent(u);
+    let k = km.x;
+    let f = select(km.y - 1.0, x, k == 0.0);
+    let c = select((x - (u - 1.0)) / u, 0.0, k == 0.0 || k >= 25.0);
+    let v = log_core(k, f, c);
+    if (x == 0.0) {
+        return x;
+    } else if (x == -1.0) {
+        return -inf;
+    } else if (x == inf) {
+        return inf;
+    } else if (x > -1.0) {
+        return v;
+    }
+    return inf - inf;
 }
