@@ -200,6 +200,34 @@ fn scenes_the_gpu_kernel_does_not_evaluate_fall_back() {
         .all(|d| d.differ == 0));
 }
 
+/// `auto` takes a hardware adapter, never a software one (lavapipe is
+/// slower than the CPU kernel): with only lavapipe it renders on the CPU and
+/// says why; `gpu` takes whichever adapter there is.
+#[test]
+fn auto_takes_hardware_adapters_only() {
+    if !have_gpu() {
+        return;
+    }
+    let info = cloudref::gpu::probe().unwrap();
+    let s = scene("slab.toml");
+    let a = assets(&s);
+    let auto = render(&s, &a, Backend::Auto).unwrap();
+    if info.device_type.as_deref() == Some("Cpu") {
+        assert_eq!(auto.stats.backend.backend, "cpu");
+        let why = auto.stats.backend.fallback.unwrap_or_default();
+        assert!(why.contains("software"), "{why}");
+        let cpu = render(&s, &a, Backend::Cpu).unwrap();
+        assert!(layer_diffs(&cpu.film, &auto.film)
+            .iter()
+            .all(|d| d.differ == 0));
+    } else {
+        assert_eq!(auto.stats.backend.backend, "gpu");
+    }
+    let gpu = render(&s, &a, Backend::Gpu).unwrap();
+    assert_eq!(gpu.stats.backend.backend, "gpu");
+    assert_eq!(gpu.stats.backend.device_type, info.device_type);
+}
+
 fn cloudref(args: &[&str], no_vulkan: bool) -> std::process::Output {
     let mut c = Command::new(env!("CARGO_BIN_EXE_cloudref"));
     c.args(args).current_dir(root());

@@ -167,6 +167,7 @@ pub fn run(a: Args) -> Result<i32> {
                 "adapter": out.stats.backend.adapter,
                 "driver": out.stats.backend.driver,
                 "api": out.stats.backend.api,
+                "device_type": out.stats.backend.device_type,
                 "fallback": out.stats.backend.fallback,
                 "png": written(&outputs, OutputFormat::Png),
                 "exr": written(&outputs, OutputFormat::Exr),

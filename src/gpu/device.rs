@@ -16,8 +16,11 @@ pub(crate) fn native_backends() -> wgpu::Backends {
 
 /// Opens the first native adapter (a discrete or integrated GPU before a
 /// CPU one: wgpu's high-performance preference), with the storage-buffer
-/// limits the kernel needs; `Err` says why none is usable.
-pub(crate) fn open(storage_bytes: u64) -> Result<Gpu, String> {
+/// limits the kernel needs; `Err` says why none is usable. A software
+/// adapter (a CPU Vulkan driver such as lavapipe) is taken only with
+/// `allow_software` (`--backend gpu`, the tests): for `--backend auto` it
+/// is slower than the CPU kernel, so auto renders on the CPU instead.
+pub(crate) fn open(storage_bytes: u64, allow_software: bool) -> Result<Gpu, String> {
     let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
     desc.backends = native_backends();
     let instance = wgpu::Instance::new(desc);
@@ -29,6 +32,13 @@ pub(crate) fn open(storage_bytes: u64) -> Result<Gpu, String> {
     }))
     .map_err(|e| format!("no GPU adapter on the Vulkan, Metal or DX12 backends ({e})"))?;
     let info = adapter.get_info();
+    if info.device_type == wgpu::DeviceType::Cpu && !allow_software {
+        return Err(format!(
+            "the only adapter, {} ({}), is a software one, slower than the CPU kernel; \
+             --backend gpu uses it",
+            info.name, info.driver
+        ));
+    }
     let have = adapter.limits();
     if have.max_storage_buffer_binding_size < storage_bytes {
         return Err(format!(
@@ -63,6 +73,7 @@ pub(crate) fn info_of(info: &wgpu::AdapterInfo, requested: super::Backend) -> su
                 .to_string(),
         ),
         api: Some(format!("{:?}", info.backend)),
+        device_type: Some(format!("{:?}", info.device_type)),
         fallback: None,
     }
 }

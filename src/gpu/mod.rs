@@ -41,8 +41,9 @@ pub enum Backend {
     Cpu,
     /// The WGSL kernel on a GPU adapter; an error when none is usable.
     Gpu,
-    /// The GPU when an adapter is usable for the scene, else the CPU (the
-    /// command line's default).
+    /// The GPU when a hardware adapter is usable for the scene, else the
+    /// CPU (the command line's default). A software adapter (lavapipe) is
+    /// not taken: it is slower than the CPU kernel.
     Auto,
 }
 
@@ -85,6 +86,9 @@ pub struct BackendInfo {
     pub driver: Option<String>,
     /// The graphics API of the adapter (`Vulkan`, `Metal`, `Dx12`).
     pub api: Option<String>,
+    /// The adapter's kind (`DiscreteGpu`, `IntegratedGpu`, `VirtualGpu`,
+    /// `Cpu` for a software driver such as lavapipe, `Other`).
+    pub device_type: Option<String>,
     /// Why `auto` rendered on the CPU (no adapter, or a scene feature the
     /// GPU kernel does not evaluate yet).
     pub fallback: Option<String>,
@@ -163,7 +167,7 @@ pub fn unsupported(
 pub fn probe() -> std::result::Result<BackendInfo, String> {
     #[cfg(feature = "gpu")]
     {
-        let gpu = device::open(0)?;
+        let gpu = device::open(0, true)?;
         Ok(device::info_of(&gpu.info, Backend::Gpu))
     }
     #[cfg(not(feature = "gpu"))]

@@ -439,8 +439,11 @@ fn gpu_film(
         Unavailable::scene("the GPU kernel reads the raw transport table only".to_string())
     })?;
     crate::gpu::kernel::check_fits(k).map_err(Unavailable::scene)?;
-    let gpu = crate::gpu::device::open(crate::gpu::kernel::largest_buffer(k, table))
-        .map_err(Unavailable::adapter)?;
+    let gpu = crate::gpu::device::open(
+        crate::gpu::kernel::largest_buffer(k, table),
+        settings.backend == crate::gpu::Backend::Gpu,
+    )
+    .map_err(Unavailable::adapter)?;
     let (mut film, ids) = FilmLayers::new(scene, settings, assets, frame.width, frame.height)
         .map_err(|e| Unavailable::scene(e.to_string()))?;
     let t_kernel = std::time::Instant::now();
