@@ -12,7 +12,9 @@
 //! - [`stratocumulus`]: a layer whose top and bottom are displaced by fBm noise,
 //!   with time as the noise's third coordinate for animation (§9: 130 000 triangles).
 //! - [`cumulus`]: a smooth union of seeded spheres cut by a flat base, turned into a
-//!   mesh by marching tetrahedra (§9: about 5 000 triangles).
+//!   mesh by marching tetrahedra (§9: about 5 000 triangles); with
+//!   [`CumulusParams::turrets`] > 0, cauliflower turrets at up to three scales
+//!   sprout from the upper surface ([`cumulus_turret_spheres`]).
 
 use std::collections::HashMap;
 
@@ -256,6 +258,9 @@ pub struct CumulusParams {
     pub cells: u32,
     /// Seed of the sphere placement.
     pub seed: u64,
+    /// Levels of cauliflower turrets, 0..=3 (0: the smooth union of
+    /// [`cumulus_spheres`] alone, the shape of every version before turrets).
+    pub turrets: u32,
 }
 
 impl Default for CumulusParams {
@@ -266,8 +271,123 @@ impl Default for CumulusParams {
             spheres: 14,
             cells: 18,
             seed: 1,
+            turrets: 0,
         }
     }
+}
+
+/// Vertical stretch of the [`cumulus_spheres`] under turrets: their centres'
+/// heights above the base are multiplied by it (a taller, narrower tower).
+pub const TOWER: f32 = 1.3;
+/// Children per parent sphere at each turret level.
+pub const TURRET_CHILDREN: u32 = 3;
+/// Radius of a turret relative to its parent: `TURRET_RATIO + 0.15·u`, u ∈ [0, 1).
+pub const TURRET_RATIO: f32 = 0.45;
+
+/// The spheres (centre, radius, blend width) of a cumulus with turrets: the
+/// [`cumulus_spheres`] with their heights above the base stretched by
+/// [`TOWER`] (level 0, blend 0.15·radius) and `turrets` levels of
+/// smaller spheres. At level l each sphere of level l − 1 carries
+/// [`TURRET_CHILDREN`] turrets of radius r_c = r_p·(TURRET_RATIO + 0.15 u).
+/// A turret's direction d is drawn on the upper cap (d_y = 0.3 … 1, uniform
+/// in azimuth: turrets grow up and out, never down); walking from the
+/// parent's centre along d to where the cloud built so far ends (the first
+/// zero of [`cumulus_turret_field`], found in steps of r_c/4 and refined by
+/// 8 bisections) gives the surface point s, and the turret's centre is
+/// s − 0.3 r_c·d: it stands 0.7 r_c proud of the cloud's surface, not of its
+/// parent's (which may be buried). Turrets with no surface within 3 r_p or
+/// whose centre falls below the base are dropped. Each turret's blend width
+/// is 0.2 r_c, so it meets the cloud in a crease, as the florets of a
+/// cauliflower do. Every draw comes from `Rng::for_item(seed, [level,
+/// parent, child])` and the spheres are placed one at a time in that order:
+/// the same parameters give the same spheres.
+pub fn cumulus_turret_spheres(p: &CumulusParams) -> Vec<(Vec3, f32, f32)> {
+    let mut all: Vec<(Vec3, f32, f32)> = cumulus_spheres(p)
+        .into_iter()
+        .map(|(c, r)| {
+            let lift = Vec3::new(c.x, p.base + TOWER * (c.y - p.base), c.z);
+            (lift, r, 0.15 * p.radius)
+        })
+        .collect();
+    let mut parents: Vec<(Vec3, f32)> = all.iter().map(|&(c, r, _)| (c, r)).collect();
+    for level in 1..=p.turrets.min(3) {
+        let mut next = Vec::with_capacity(parents.len() * TURRET_CHILDREN as usize);
+        for (k, &(cp, rp)) in parents.iter().enumerate() {
+            for j in 0..TURRET_CHILDREN {
+                let mut rng =
+                    Rng::for_item(p.seed, &[0x5455_5252, level as u64, k as u64, j as u64]);
+                let az = rng.f32() * std::f32::consts::TAU;
+                let dy = 0.3 + 0.7 * rng.f32();
+                let horiz = (1.0 - dy * dy).max(0.0).sqrt();
+                let d = Vec3::new(horiz * az.cos(), dy, horiz * az.sin());
+                let rc = rp * (TURRET_RATIO + 0.15 * rng.f32());
+                let Some(t) = surface_along(&all, p.base, cp, d, 0.25 * rc, 3.0 * rp) else {
+                    continue;
+                };
+                let c = cp + d * (t - 0.3 * rc);
+                if c.y > p.base {
+                    next.push((c, rc));
+                    all.push((c, rc, 0.2 * rc));
+                }
+            }
+        }
+        parents = next;
+    }
+    all
+}
+
+/// The distance t ∈ (0, reach] along `d` from `o` (inside the cloud) to the
+/// first zero of [`cumulus_turret_field`], or `None` when the walk in steps
+/// of `step` finds none (or starts outside).
+fn surface_along(
+    spheres: &[(Vec3, f32, f32)],
+    base: f32,
+    o: Vec3,
+    d: Vec3,
+    step: f32,
+    reach: f32,
+) -> Option<f32> {
+    let f = |t: f32| cumulus_turret_field(spheres, base, o + d * t);
+    if f(0.0) <= 0.0 {
+        return None;
+    }
+    let mut t0 = 0.0f32;
+    while t0 < reach {
+        let t1 = t0 + step;
+        if f(t1) <= 0.0 {
+            let (mut a, mut b) = (t0, t1);
+            for _ in 0..8 {
+                let m = 0.5 * (a + b);
+                if f(m) > 0.0 {
+                    a = m;
+                } else {
+                    b = m;
+                }
+            }
+            return Some(0.5 * (a + b));
+        }
+        t0 = t1;
+    }
+    None
+}
+
+/// The implicit function of a cumulus with turrets (positive inside,
+/// metres): the polynomial smooth maximum of the spheres' signed distances
+/// in their order, each with its own blend width, intersected with the
+/// half-space above the base. With one blend width for every sphere this is
+/// [`cumulus_field`].
+pub fn cumulus_turret_field(spheres: &[(Vec3, f32, f32)], base: f32, q: Vec3) -> f32 {
+    let mut f = f32::NEG_INFINITY;
+    for &(c, r, blend) in spheres {
+        let d = r - (q - c).length();
+        f = if f == f32::NEG_INFINITY {
+            d
+        } else {
+            let h = (blend - (f - d).abs()).max(0.0) / blend;
+            f.max(d) + h * h * blend * 0.25
+        };
+    }
+    f.min(q.y - base)
 }
 
 /// The spheres (centre, radius) of a [`cumulus`]: one central sphere and
@@ -314,6 +434,9 @@ pub fn cumulus_field(spheres: &[(Vec3, f32)], blend: f32, base: f32, q: Vec3) ->
 /// on a grid edge are shared through an edge map). Each triangle is oriented
 /// from the inside corners toward the outside ones (outward normals).
 pub fn cumulus(p: &CumulusParams) -> Mesh {
+    if p.turrets > 0 {
+        return cumulus_with_turrets(p);
+    }
     let spheres = cumulus_spheres(p);
     let blend = 0.15 * p.radius;
     let mut lo = Vec3::splat(f32::INFINITY);
@@ -324,6 +447,21 @@ pub fn cumulus(p: &CumulusParams) -> Mesh {
     }
     lo.y = lo.y.max(p.base - 0.01 * p.radius);
     let field = |q: Vec3| cumulus_field(&spheres, blend, p.base, q);
+    marching_tetrahedra(&field, lo, hi, p.cells.max(2))
+}
+
+/// The iso-surface f = 0 of [`cumulus_turret_field`] over
+/// [`cumulus_turret_spheres`], meshed as [`cumulus`] is.
+fn cumulus_with_turrets(p: &CumulusParams) -> Mesh {
+    let spheres = cumulus_turret_spheres(p);
+    let mut lo = Vec3::splat(f32::INFINITY);
+    let mut hi = Vec3::splat(f32::NEG_INFINITY);
+    for &(c, r, blend) in &spheres {
+        lo = lo.min(c - Vec3::splat(r + blend));
+        hi = hi.max(c + Vec3::splat(r + blend));
+    }
+    lo.y = lo.y.max(p.base - 0.01 * p.radius);
+    let field = |q: Vec3| cumulus_turret_field(&spheres, p.base, q);
     marching_tetrahedra(&field, lo, hi, p.cells.max(2))
 }
 
@@ -489,5 +627,57 @@ mod tests {
         // The base is flat at p.base (within a grid cell).
         let (lo, _) = a.bounds();
         assert!((lo.y - 1000.0).abs() < 100.0, "{lo}");
+    }
+
+    #[test]
+    fn cumulus_turrets_are_closed_deterministic_taller_and_keep_the_flat_base() {
+        let smooth = CumulusParams::default();
+        let p = CumulusParams {
+            turrets: 2,
+            cells: 16,
+            ..smooth.clone()
+        };
+        let a = cumulus(&p);
+        assert_closed(&a);
+        let n = a.triangle_count();
+        assert!((4_500..6_000).contains(&n), "{n} triangles");
+        assert_eq!(a.to_bytes(), cumulus(&p).to_bytes());
+        assert_ne!(
+            a.to_bytes(),
+            cumulus(&CumulusParams {
+                seed: 2,
+                ..p.clone()
+            })
+            .to_bytes()
+        );
+        let (lo, hi) = a.bounds();
+        let (_, hi0) = cumulus(&smooth).bounds();
+        assert!((lo.y - 1000.0).abs() < 100.0, "{lo}");
+        assert!(hi.y > hi0.y + 200.0, "a tower: top {} vs {}", hi.y, hi0.y);
+        // Every level adds spheres, each smaller than its parent level's.
+        let s1 = cumulus_turret_spheres(&CumulusParams {
+            turrets: 1,
+            ..p.clone()
+        });
+        let s2 = cumulus_turret_spheres(&p);
+        let base = cumulus_spheres(&p).len();
+        assert!(
+            s1.len() > base && s2.len() > s1.len(),
+            "{base} {} {}",
+            s1.len(),
+            s2.len()
+        );
+        let max_r = |s: &[(Vec3, f32, f32)]| s.iter().map(|t| t.1).fold(0.0, f32::max);
+        assert!(max_r(&s2[s1.len()..]) < max_r(&s1[base..]));
+        assert!(max_r(&s1[base..]) < max_r(&s1[..base]));
+        // Turrets stand proud of the cloud: each adds volume outside the
+        // cloud built before it (its centre is 0.3 r inside that surface).
+        for (i, &(c, r, _)) in s2.iter().enumerate().skip(base) {
+            let before = cumulus_turret_field(&s2[..i], p.base, c);
+            assert!(
+                before > 0.0 && before < r,
+                "turret {i}: field {before}, r {r}"
+            );
+        }
     }
 }

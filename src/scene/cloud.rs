@@ -37,6 +37,7 @@ pub fn scene_mesh(scene: &Scene, time: f32) -> Result<(Mesh, Vec<String>)> {
                 spheres: s.spheres,
                 cells: s.cells,
                 seed: s.seed,
+                turrets: s.turrets,
             })
         }
         Shape::Stratocumulus => {

@@ -384,6 +384,9 @@ pub struct CumulusShape {
     pub cells: u32,
     /// Seed. Default 1.
     pub seed: u64,
+    /// Levels of cauliflower turrets on the upper surface, 0..=3. Default 0
+    /// (the smooth union of spheres alone).
+    pub turrets: u32,
 }
 
 impl Default for CumulusShape {
@@ -395,6 +398,7 @@ impl Default for CumulusShape {
             spheres: p.spheres,
             cells: p.cells,
             seed: p.seed,
+            turrets: p.turrets,
         }
     }
 }

@@ -328,6 +328,13 @@ pub(super) fn validate(s: &mut Scene, text: &str, overrides: &[(&str, &str)]) ->
         }
         c.range_u("cloud.cumulus.spheres", cu.spheres, 0, 200, "e.g. 14")?;
         c.range_u("cloud.cumulus.cells", cu.cells, 2, 256, "e.g. 18")?;
+        c.range_u(
+            "cloud.cumulus.turrets",
+            cu.turrets,
+            0,
+            3,
+            "0 for the smooth shape, 2 or 3 for cauliflower turrets",
+        )?;
     }
     if let Some(st) = &cl.stratocumulus {
         c.positive("cloud.stratocumulus.size", st.size, "e.g. 8000")?;
