@@ -45,8 +45,17 @@ fn every_shipped_scene_has_a_closed_consistent_mesh() {
         );
         assert!(warnings.is_empty(), "{}: {warnings:?}", f.display());
         let n = mesh.triangle_count();
+        let file = f.file_name().unwrap().to_string_lossy();
         match s.cloud.shape {
-            Shape::Stratocumulus => assert!((125_000..=135_000).contains(&n), "{n}"),
+            // The paper's 130 000-triangle layer (§9); other layers are
+            // smaller grids of the same generator (4n² + 8n triangles).
+            Shape::Stratocumulus if file == "stratocumulus.toml" => {
+                assert!((125_000..=135_000).contains(&n), "{n}")
+            }
+            Shape::Stratocumulus => {
+                let c = s.cloud.stratocumulus.as_ref().map_or(180, |st| st.cells) as usize;
+                assert_eq!(n, 4 * c * c + 8 * c, "{file}")
+            }
             Shape::Cumulus => assert!((4_000..=6_000).contains(&n), "{n}"),
             _ => assert!(n >= 12),
         }

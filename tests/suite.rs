@@ -46,6 +46,7 @@ mod scene_cli;
 mod scene_doc;
 mod scene_errors;
 mod scene_shipped;
+mod scenes_gallery;
 mod table_lanes;
 mod tradeoff;
 mod transport_c1;
