@@ -19,8 +19,9 @@ use wgpu::util::DeviceExt;
 
 use super::device::Gpu;
 use crate::film::Film;
-use crate::geometry::bvh::Ray;
-use crate::render::kernel::{camera_ray, Kernel, MAX_SEGMENTS, MS_GROUPS};
+use crate::render::kernel::{
+    camera_ray, eye_segments, ground_distance, Kernel, MAX_SEGMENTS, MS_GROUPS,
+};
 use crate::render::FilmLayers;
 use crate::shader::lightmap::channel;
 use crate::transport::TransportTable;
@@ -151,48 +152,16 @@ fn constants() -> String {
 /// [`crate::render::kernel::shade_pixel`] finds them, without its
 /// transmittance cut-off (the shader applies it): [`SEG_WORDS`] words.
 fn pixel_segments(k: &Kernel, x: u32, y: u32, out: &mut [f32]) {
-    let prm = &k.params;
     let o = k.camera.origin;
     let dir = camera_ray(&k.camera, x, y);
-    let t_ground = match prm.ground {
-        Some((h, _)) if dir.y != 0.0 => {
-            let t = (h - o.y) / dir.y;
-            if t > 0.0 {
-                t
-            } else {
-                f32::INFINITY
-            }
-        }
-        _ => f32::INFINITY,
-    };
+    let t_ground = ground_distance(k, o, dir);
     let mut n = 0usize;
-    let mut t = 0.0f32;
-    let mut inside = prm.camera_inside;
-    for _ in 0..MAX_SEGMENTS {
-        let t_in = if inside {
-            t
-        } else {
-            let ray = Ray::new(o + dir * t, dir);
-            match k.cloud.bvh().closest_hit(&ray, f32::INFINITY) {
-                Some(h) => t + h.t,
-                None => break,
-            }
-        };
-        if t_in >= t_ground {
-            break;
-        }
-        let eps = 1e-2 + 1e-5 * t_in;
-        let ray = Ray::new(o + dir * (t_in + eps), dir);
-        let t_out = match k.cloud.bvh().closest_hit(&ray, f32::INFINITY) {
-            Some(h) => (t_in + eps + h.t).min(t_ground),
-            None => (t_in + eps).min(t_ground),
-        };
+    eye_segments(k, o, dir, t_ground, |t_in, t_out| {
         out[2 + 2 * n] = t_in;
         out[3 + 2 * n] = t_out;
         n += 1;
-        t = t_out + eps;
-        inside = false;
-    }
+        true
+    });
     let ground = t_ground.is_finite() as u32;
     out[0] = f32::from_bits(n as u32 | (ground << 8));
     out[1] = if t_ground.is_finite() { t_ground } else { 0.0 };

@@ -3,7 +3,7 @@
 //!
 //! | section | file | functions |
 //! |---|---|---|
-//! | §8.1 Pixel | [`pixel`] | `camera_ray`, `shade_pixel` |
+//! | §8.1 Pixel | [`pixel`] | `camera_ray`, `ground_distance`, `eye_segments`, `shade_pixel` |
 //! | §6.2–6.3 Eye-ray march | [`march`] | `shade_segment`, `march_abscissa`, `segment_inscatter` (eq. 1), `step_optical_depth` (eq. 2), `segment_opacity` |
 //! | §6.1 The shading point p | [`shading_point`] | `ShadingPoint` |
 //! | §6.1 / figure 9 Collector search | [`collector`] | `collector_search`, `collector_search_groups`, `slab_frame`, `view_angles`, `collector_world` |
@@ -47,7 +47,7 @@ pub use march::{
     cutoff_safe_depth, march_abscissa, segment_inscatter, segment_opacity, shade_segment,
     step_optical_depth,
 };
-pub use pixel::{camera_ray, shade_pixel, CameraRig};
+pub use pixel::{camera_ray, eye_segments, ground_distance, shade_pixel, CameraRig};
 pub use shading_point::ShadingPoint;
 
 /// Number of multiple-scattering order groups (table groups 1..=8:

@@ -67,14 +67,11 @@ pub fn camera_ray(cam: &CameraRig, x: u32, y: u32) -> Vec3 {
     (cam.forward + cam.right * sx + cam.up * sy).normalize()
 }
 
-/// The whole pixel: eye ray, ground plane first, cloud segments, aerial
-/// perspective, composite over the background.
-pub fn shade_pixel(k: &Kernel, x: u32, y: u32) -> PixelOut {
-    let prm = &k.params;
-    let o = k.camera.origin;
-    let dir = camera_ray(&k.camera, x, y);
-    let mut out = PixelOut::default();
-    let t_ground = match prm.ground {
+/// Distance along the eye ray `o + t·dir` to the ground plane, `∞` when
+/// there is none or the ray does not reach it (`t ≤ 0`).
+#[inline]
+pub fn ground_distance(k: &Kernel, o: Vec3, dir: Vec3) -> f32 {
+    match k.params.ground {
         Some((h, _)) if dir.y != 0.0 => {
             let t = (h - o.y) / dir.y;
             if t > 0.0 {
@@ -84,11 +81,23 @@ pub fn shade_pixel(k: &Kernel, x: u32, y: u32) -> PixelOut {
             }
         }
         _ => f32::INFINITY,
-    };
-    let mut trans = 1.0f32;
-    let mut t_first = f32::INFINITY;
+    }
+}
+
+/// The eye ray's segments through the mesh, front to back: up to
+/// [`MAX_SEGMENTS`] `(t_in, t_out)` pairs, each ended at `t_ground`. `visit`
+/// receives each pair and returns whether the walk goes on (the kernel stops
+/// at its transmittance cut-off; the GPU's input builder takes them all).
+#[inline]
+pub fn eye_segments(
+    k: &Kernel,
+    o: Vec3,
+    dir: Vec3,
+    t_ground: f32,
+    mut visit: impl FnMut(f32, f32) -> bool,
+) {
     let mut t = 0.0f32;
-    let mut inside = prm.camera_inside;
+    let mut inside = k.params.camera_inside;
     for _ in 0..MAX_SEGMENTS {
         let t_in = if inside {
             t
@@ -108,14 +117,29 @@ pub fn shade_pixel(k: &Kernel, x: u32, y: u32) -> PixelOut {
             Some(h) => (t_in + eps + h.t).min(t_ground),
             None => (t_in + eps).min(t_ground),
         };
-        t_first = t_first.min(t_in);
-        shade_segment(k, o, dir, t_in, t_out, &mut trans, &mut out);
-        if trans < MIN_TRANSMITTANCE {
+        if !visit(t_in, t_out) {
             break;
         }
         t = t_out + eps;
         inside = false;
     }
+}
+
+/// The whole pixel: eye ray, ground plane first, cloud segments, aerial
+/// perspective, composite over the background.
+pub fn shade_pixel(k: &Kernel, x: u32, y: u32) -> PixelOut {
+    let prm = &k.params;
+    let o = k.camera.origin;
+    let dir = camera_ray(&k.camera, x, y);
+    let mut out = PixelOut::default();
+    let t_ground = ground_distance(k, o, dir);
+    let mut trans = 1.0f32;
+    let mut t_first = f32::INFINITY;
+    eye_segments(k, o, dir, t_ground, |t_in, t_out| {
+        t_first = t_first.min(t_in);
+        shade_segment(k, o, dir, t_in, t_out, &mut trans, &mut out);
+        trans >= MIN_TRANSMITTANCE
+    });
     out.alpha = 1.0 - trans;
     let cloud: Vec3 = out.single + out.groups.iter().copied().sum::<Vec3>();
     let (to_sun, e_sun) = k
