@@ -127,48 +127,60 @@ fn layer_diffs(cpu: &Film, gpu: &Film) -> Vec<Diff> {
     v
 }
 
-/// The stage test: every layer of every scene the GPU kernel renders,
-/// against the CPU kernel. What holds on lavapipe today (docs/gpu.md):
-/// the search layers `iters` and `converged` are byte-identical on every
-/// scene, and every layer but `single` and the composite is byte-identical
-/// on the box scenes; `single` differs by at most a few ULP, and where a
-/// search's path branches on such a difference (the sphere's limb, the
-/// stratocumulus) a few groups and `step` values move further. The
-/// budget below pins that, so a regression of the port fails it.
+/// The stage test: every layer of every shipped scene the GPU kernel
+/// evaluates, against the CPU kernel, must be byte-identical. On Vulkan the
+/// kernel reaches the driver as SPIR-V whose every float operation is
+/// `NoContraction` (`gpu_shader` = `spirv-exact`), so the driver may not
+/// fuse or regroup the CPU's order of operations.
 #[test]
-fn stage_gpu_kernel_matches_the_cpu_kernel() {
+fn stage_gpu_kernel_matches_the_cpu_kernel_bit_for_bit() {
     if !have_gpu() {
         return;
     }
-    for name in [
-        "slab.toml",
-        "thick-box.toml",
-        "sphere.toml",
-        "stratocumulus.toml",
-    ] {
+    let mut names: Vec<String> = std::fs::read_dir(root().join("scenes"))
+        .unwrap()
+        .filter_map(|e| {
+            let n = e.unwrap().file_name().into_string().unwrap();
+            n.ends_with(".toml").then_some(n)
+        })
+        .collect();
+    names.sort();
+    let mut evaluated = Vec::new();
+    for name in &names {
         let s = scene(name);
         let a = assets(&s);
+        if let Some(why) = cloudref::gpu::unsupported(&s, a.model.as_ref()) {
+            eprintln!("{name}: not evaluated by the GPU kernel: {why}");
+            continue;
+        }
         let cpu = render(&s, &a, Backend::Cpu).unwrap();
         let gpu = render(&s, &a, Backend::Gpu).unwrap();
         assert_eq!(gpu.stats.backend.backend, "gpu");
         assert_eq!(cpu.stats.backend.backend, "cpu");
-        let boxes = name.contains("box") || name == "slab.toml";
+        if gpu.stats.backend.api.as_deref() == Some("Vulkan") {
+            assert_eq!(gpu.stats.backend.shader.as_deref(), Some("spirv-exact"));
+        }
+        let mut bad = Vec::new();
         for d in layer_diffs(&cpu.film, &gpu.film) {
             let what = format!(
                 "{name} layer {:?}: {} of {} values differ (max {} ULP, {} beyond 64 ULP, max relative {:.2e})",
                 d.layer, d.differ, d.total, d.max_ulps, d.far, d.max_rel
             );
             eprintln!("{what}");
-            match d.layer.as_str() {
-                "iters" | "converged" => assert_eq!(d.differ, 0, "{what}"),
-                "single" | "" => {
-                    assert!(d.max_rel <= 2e-5 && (!boxes || d.max_ulps <= 4), "{what}")
-                }
-                "step" => assert!(d.differ * 50 <= d.total && d.max_rel <= 0.05, "{what}"),
-                _ if boxes => assert_eq!(d.differ, 0, "{what}"),
-                _ => assert!(d.far * 200 <= d.total && d.max_rel <= 1e-3, "{what}"),
+            if d.differ > 0 {
+                bad.push(what);
             }
         }
+        assert!(bad.is_empty(), "not byte-identical:\n{}", bad.join("\n"));
+        evaluated.push(name.as_str());
+    }
+    for must in [
+        "slab.toml",
+        "thick-box.toml",
+        "sphere.toml",
+        "stratocumulus.toml",
+    ] {
+        assert!(evaluated.contains(&must), "{must} was not evaluated");
     }
 }
 

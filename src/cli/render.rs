@@ -168,6 +168,7 @@ pub fn run(a: Args) -> Result<i32> {
                 "driver": out.stats.backend.driver,
                 "api": out.stats.backend.api,
                 "device_type": out.stats.backend.device_type,
+                "gpu_shader": out.stats.backend.shader,
                 "fallback": out.stats.backend.fallback,
                 "png": written(&outputs, OutputFormat::Png),
                 "exr": written(&outputs, OutputFormat::Exr),

@@ -7,6 +7,10 @@ pub(crate) struct Gpu {
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
     pub info: wgpu::AdapterInfo,
+    /// The kernel goes to the driver as SPIR-V whose float operations are
+    /// all `NoContraction` (Vulkan with passthrough shaders: see
+    /// `spirv.rs`); otherwise as WGSL, which the driver may rewrite.
+    pub exact_spirv: bool,
 }
 
 /// The backends ever requested.
@@ -48,8 +52,22 @@ pub(crate) fn open(storage_bytes: u64, allow_software: bool) -> Result<Gpu, Stri
     }
     // The adapter's own limits (the kernel's buffers are checked above).
     let limits = have;
+    // `CLOUDREF_GPU_SHADER=wgsl` hands the driver the WGSL instead, to
+    // measure what its rewrites cost (docs/gpu.md).
+    let wgsl_asked = std::env::var("CLOUDREF_GPU_SHADER").is_ok_and(|v| v == "wgsl");
+    let exact_spirv = info.backend == wgpu::Backend::Vulkan
+        && !wgsl_asked
+        && adapter
+            .features()
+            .contains(wgpu::Features::PASSTHROUGH_SHADERS);
+    let required_features = if exact_spirv {
+        wgpu::Features::PASSTHROUGH_SHADERS
+    } else {
+        wgpu::Features::empty()
+    };
     let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
         label: Some("cloudref"),
+        required_features,
         required_limits: limits,
         ..Default::default()
     }))
@@ -58,11 +76,13 @@ pub(crate) fn open(storage_bytes: u64, allow_software: bool) -> Result<Gpu, Stri
         device,
         queue,
         info,
+        exact_spirv,
     })
 }
 
 /// The [`super::BackendInfo`] of a render on `info`'s adapter.
-pub(crate) fn info_of(info: &wgpu::AdapterInfo, requested: super::Backend) -> super::BackendInfo {
+pub(crate) fn info_of(gpu: &Gpu, requested: super::Backend) -> super::BackendInfo {
+    let info = &gpu.info;
     super::BackendInfo {
         requested: requested.name().to_string(),
         backend: "gpu".to_string(),
@@ -74,6 +94,14 @@ pub(crate) fn info_of(info: &wgpu::AdapterInfo, requested: super::Backend) -> su
         ),
         api: Some(format!("{:?}", info.backend)),
         device_type: Some(format!("{:?}", info.device_type)),
+        shader: Some(
+            if gpu.exact_spirv {
+                "spirv-exact"
+            } else {
+                "wgsl"
+            }
+            .to_string(),
+        ),
         fallback: None,
     }
 }

@@ -297,6 +297,63 @@ pub(crate) fn largest_buffer(k: &Kernel, table: &TransportTable) -> u64 {
     .unwrap_or(0) as u64
 }
 
+/// The bindings of `bindings.wgsl`: storage buffers read-only except the
+/// output (6), the chunk (1) a uniform.
+const BINDINGS: [(u32, wgpu::BufferBindingType); 7] = {
+    use wgpu::BufferBindingType::{Storage, Uniform};
+    [
+        (0, Storage { read_only: true }),
+        (1, Uniform),
+        (2, Storage { read_only: true }),
+        (3, Storage { read_only: true }),
+        (4, Storage { read_only: true }),
+        (5, Storage { read_only: true }),
+        (6, Storage { read_only: false }),
+    ]
+};
+
+/// The kernel's shader module: on Vulkan SPIR-V whose float operations are
+/// all exact (`spirv.rs`), handed to the driver as it is; elsewhere WGSL.
+fn kernel_module(gpu: &Gpu) -> Result<wgpu::ShaderModule, String> {
+    let src = shader_source();
+    let dev = &gpu.device;
+    if gpu.exact_spirv {
+        let words = super::spirv::compile(&src, "main")?;
+        let entry = [wgpu::PassthroughShaderEntryPoint {
+            name: "main".into(),
+            workgroup_size: (WORKGROUP as u32, 1, 1),
+        }];
+        // SAFETY: the words are naga's translation of the validated WGSL
+        // kernel (`spirv::compile` validates it first), changed only by
+        // decorations; the bindings match `BINDINGS`.
+        return Ok(unsafe {
+            dev.create_shader_module_passthrough(wgpu::ShaderModuleDescriptorPassthrough {
+                label: Some("cloudref kernel (SPIR-V, exact)"),
+                entry_points: std::borrow::Cow::Borrowed(&entry),
+                spirv: Some(std::borrow::Cow::Owned(words)),
+                ..Default::default()
+            })
+        });
+    }
+    let module = dev.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("cloudref kernel"),
+        source: wgpu::ShaderSource::Wgsl(src.into()),
+    });
+    let info = pollster::block_on(module.get_compilation_info());
+    if let Some(m) = info
+        .messages
+        .iter()
+        .find(|m| m.message_type == wgpu::CompilationMessageType::Error)
+    {
+        let at = m
+            .location
+            .map(|l| format!(" at line {}:{}", l.line_number, l.line_position))
+            .unwrap_or_default();
+        return Err(format!("the shader did not compile{at}: {}", m.message));
+    }
+    Ok(module)
+}
+
 /// Runs the kernel of `k` on `gpu` into the layers `ids` of `film`.
 pub(crate) fn shade(
     gpu: &Gpu,
@@ -359,27 +416,29 @@ pub(crate) fn shade(
         usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
-    let src = shader_source();
     let scope = dev.push_error_scope(wgpu::ErrorFilter::Validation);
-    let module = dev.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("cloudref kernel"),
-        source: wgpu::ShaderSource::Wgsl(src.into()),
+    let module = kernel_module(gpu)?;
+    let layout = dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("kernel"),
+        entries: &BINDINGS.map(|(binding, ty)| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }),
     });
-    let info = pollster::block_on(module.get_compilation_info());
-    if let Some(m) = info
-        .messages
-        .iter()
-        .find(|m| m.message_type == wgpu::CompilationMessageType::Error)
-    {
-        let at = m
-            .location
-            .map(|l| format!(" at line {}:{}", l.line_number, l.line_position))
-            .unwrap_or_default();
-        return Err(format!("the shader did not compile{at}: {}", m.message));
-    }
+    let pipeline_layout = dev.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("kernel"),
+        bind_group_layouts: &[Some(&layout)],
+        immediate_size: 0,
+    });
     let pipeline = dev.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some("shade_pixel"),
-        layout: None,
+        layout: Some(&pipeline_layout),
         module: &module,
         entry_point: Some("main"),
         compilation_options: Default::default(),
@@ -388,7 +447,6 @@ pub(crate) fn shade(
     if let Some(e) = pollster::block_on(scope.pop()) {
         return Err(format!("the shader did not compile: {e}"));
     }
-    let layout = pipeline.get_bind_group_layout(0);
     fn entry(binding: u32, b: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
         wgpu::BindGroupEntry {
             binding,

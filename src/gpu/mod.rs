@@ -26,6 +26,8 @@
 pub(crate) mod device;
 #[cfg(feature = "gpu")]
 pub(crate) mod kernel;
+#[cfg(feature = "gpu")]
+pub(crate) mod spirv;
 
 use crate::{Error, Result};
 
@@ -89,6 +91,12 @@ pub struct BackendInfo {
     /// The adapter's kind (`DiscreteGpu`, `IntegratedGpu`, `VirtualGpu`,
     /// `Cpu` for a software driver such as lavapipe, `Other`).
     pub device_type: Option<String>,
+    /// How the kernel reached the driver, when the GPU ran it:
+    /// `spirv-exact` (SPIR-V whose every float operation is
+    /// `NoContraction`, so the driver may neither fuse nor regroup it: the
+    /// Vulkan path) or `wgsl` (WGSL, which the driver may rewrite: Metal,
+    /// DX12, or a Vulkan driver without passthrough shaders).
+    pub shader: Option<String>,
     /// Why `auto` rendered on the CPU (no adapter, or a scene feature the
     /// GPU kernel does not evaluate yet).
     pub fallback: Option<String>,
@@ -168,7 +176,7 @@ pub fn probe() -> std::result::Result<BackendInfo, String> {
     #[cfg(feature = "gpu")]
     {
         let gpu = device::open(0, true)?;
-        Ok(device::info_of(&gpu.info, Backend::Gpu))
+        Ok(device::info_of(&gpu, Backend::Gpu))
     }
     #[cfg(not(feature = "gpu"))]
     {

@@ -451,7 +451,7 @@ fn gpu_film(
     let mut stats = stats_of(&film, ids.iters, ids.conv);
     stats.maps_s = frame.maps_s;
     stats.kernel_s = t_kernel.elapsed().as_secs_f64();
-    stats.backend = crate::gpu::device::info_of(&gpu.info, settings.backend);
+    stats.backend = crate::gpu::device::info_of(&gpu, settings.backend);
     Ok(RenderOutput { film, stats })
 }
 
