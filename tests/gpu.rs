@@ -184,27 +184,24 @@ fn stage_gpu_kernel_matches_the_cpu_kernel_bit_for_bit() {
     }
 }
 
-/// A Hypertexture is refused by `gpu` (with the reason) and rendered on the
+/// The compact fit is refused by `gpu` (with the reason) and rendered on the
 /// CPU by `auto`, which says why.
 #[test]
 fn scenes_the_gpu_kernel_does_not_evaluate_fall_back() {
     let s = Scene::load_with_overrides(
         root().join("scenes/sphere.toml"),
-        &[
-            ("cloud.hypertexture.enabled", "true"),
-            ("render.distance_field_resolution", "32"),
-        ],
+        &[("render.transport", "\"fit\"")],
     )
     .unwrap();
     let a = assets(&s);
     let err = render(&s, &a, Backend::Gpu)
         .err()
-        .expect("gpu must refuse a Hypertexture");
-    assert!(err.to_string().contains("Hypertexture"), "{err}");
+        .expect("gpu must refuse the fit");
+    assert!(err.to_string().contains("render.transport"), "{err}");
     let out = render(&s, &a, Backend::Auto).unwrap();
     assert_eq!(out.stats.backend.backend, "cpu");
     let why = out.stats.backend.fallback.unwrap_or_default();
-    assert!(why.contains("Hypertexture"), "{why}");
+    assert!(why.contains("render.transport"), "{why}");
     // the CPU result, bit for bit
     let cpu = render(&s, &a, Backend::Cpu).unwrap();
     assert!(layer_diffs(&cpu.film, &out.film)

@@ -401,6 +401,13 @@ impl DistanceField {
         self.outside
     }
 
+    /// What a GPU port of [`DistanceField::sample`] reads: bricks per axis,
+    /// the upper clamp (`dims + 1`), the brick table (a data slot per brick)
+    /// and the data (`BRICK³` texels per slot, x fastest).
+    pub(crate) fn gpu_layout(&self) -> (UVec3, Vec3, &[u32], &[f32]) {
+        (self.bdims, self.clamp_hi, &self.table, &self.data)
+    }
+
     /// Build statistics (sizes, bricks, bytes).
     pub fn stats(&self) -> &DistanceFieldStats {
         &self.stats

@@ -86,6 +86,12 @@ impl Hypertexture {
         }
     }
 
+    /// The derived constants a GPU port of the density reads:
+    /// `(1/h, s_lo, 1/(s_hi − s_lo))` and the noise.
+    pub(crate) fn gpu_constants(&self) -> ([f32; 3], &Perlin) {
+        ([self.inv_depth, self.s_lo, self.inv_range], &self.noise)
+    }
+
     /// The distance field D.
     pub fn field(&self) -> &DistanceField {
         &self.field

@@ -30,6 +30,10 @@ use glam::{Mat4, Vec3, Vec4};
 
 use crate::rng::Rng;
 
+/// The improved noise's output scale, 2/√3 in f32, applied before the
+/// clamp to [−1, 1].
+pub const NOISE_SCALE: f32 = 1.154_700_5;
+
 /// Octave gain (amplitude ratio between successive octaves).
 pub const FBM_GAIN: f32 = 0.5;
 /// Octave lacunarity (frequency ratio between successive octaves).
@@ -232,7 +236,7 @@ impl Perlin {
         let (u, v, w) = (f.x, f.y, f.z);
         let lz = b * Vec4::splat(w) + a * Vec4::splat(1.0 - w);
         let lerp = |a: f32, b: f32, t: f32| b * t + a * (1.0 - t);
-        let r = lerp(lerp(lz.x, lz.y, v), lerp(lz.z, lz.w, v), u) * 1.154_700_5;
+        let r = lerp(lerp(lz.x, lz.y, v), lerp(lz.z, lz.w, v), u) * NOISE_SCALE;
         r.clamp(-1.0, 1.0)
     }
 
@@ -406,7 +410,7 @@ mod tests {
             lerp(lerp(g000, g001, w), lerp(g010, g011, w), v),
             lerp(lerp(g100, g101, w), lerp(g110, g111, w), v),
             u,
-        ) * 1.154_700_5;
+        ) * NOISE_SCALE;
         r.clamp(-1.0, 1.0)
     }
 

@@ -13,6 +13,8 @@
 //! | 4 `quads` | the table's values as quads (T, c_x, c_z, σ) |
 //! | 5 `phase` | the RGB phase texture, one `vec4` (R, G, B, 0) per texel |
 //! | 6 `out` | per pixel [`OUT_WORDS`] words: the AOVs in layer order |
+//! | 7 `ht_words` | the Hypertexture's noise permutation (256 words), then its distance field's brick table |
+//! | 8 `ht_data` | the distance field's bricks (8³ texels each) |
 
 use rayon::prelude::*;
 use wgpu::util::DeviceExt;
@@ -57,6 +59,9 @@ pub(crate) fn shader_source() -> String {
         include_str!("wgsl/shader/slab.wgsl"),
         include_str!("wgsl/shader/lookup.wgsl"),
         include_str!("wgsl/shader/collector.wgsl"),
+        include_str!("wgsl/geometry/noise.wgsl"),
+        include_str!("wgsl/geometry/distance.wgsl"),
+        include_str!("wgsl/geometry/hypertexture.wgsl"),
         include_str!("wgsl/lut.wgsl"),
         include_str!("wgsl/post.wgsl"),
         include_str!("wgsl/kernel/lights.wgsl"),
@@ -111,6 +116,19 @@ fn constants() -> String {
         // aerial_perspective: 3/(16π) and 4π in f32.
         ("AP_RAY".into(), 3.0f32 / (16.0f32 * PI)),
         ("FOUR_PI".into(), 4.0f32 * PI),
+        ("NOISE_SCALE".into(), crate::geometry::noise::NOISE_SCALE),
+        (
+            "FBM_OFFSET_X".into(),
+            crate::geometry::noise::FBM_OCTAVE_OFFSET.x,
+        ),
+        (
+            "FBM_OFFSET_Y".into(),
+            crate::geometry::noise::FBM_OCTAVE_OFFSET.y,
+        ),
+        (
+            "FBM_OFFSET_Z".into(),
+            crate::geometry::noise::FBM_OCTAVE_OFFSET.z,
+        ),
     ];
     for (i, x) in ACOS_COEFFS.iter().enumerate() {
         c.push((format!("ACOS_C{i}"), *x));
@@ -192,7 +210,8 @@ fn params_and_maps(k: &Kernel, table: &TransportTable, phase_n: usize) -> (Vec<u
         | (prm.single_scattering as u32) << 1
         | (prm.multiple_scattering as u32) << 2
         | (prm.aerial.is_some() as u32) << 3
-        | (prm.ground.is_some() as u32) << 4;
+        | (prm.ground.is_some() as u32) << 4
+        | (k.cloud.hypertexture().is_some() as u32) << 5;
     p.extend([prm.march_steps, prm.iterations, flags, prm.aov_group as u32]);
     let ap = prm.aerial.unwrap_or_default();
     let (gh, albedo) = prm.ground.unwrap_or((0.0, glam::Vec3::ZERO));
@@ -249,7 +268,52 @@ fn params_and_maps(k: &Kernel, table: &TransportTable, phase_n: usize) -> (Vec<u
             }
         }
     }
+    p.extend(hypertexture_params(k));
     (p, maps)
+}
+
+/// The Hypertexture's uniforms (`ht0`…`ht6` of `bindings.wgsl`); zeros
+/// without one.
+fn hypertexture_params(k: &Kernel) -> Vec<u32> {
+    let Some(h) = k.cloud.hypertexture() else {
+        return vec![0u32; 7 * 4];
+    };
+    let prm = h.params();
+    let ([inv_depth, s_lo, inv_range], _) = h.gpu_constants();
+    let f = h.field();
+    let (bdims, clamp_hi, _, _) = f.gpu_layout();
+    let mut p = Vec::with_capacity(7 * 4);
+    p.extend(v4f([
+        inv_depth,
+        prm.amplitude,
+        prm.frequency,
+        prm.sharpness,
+    ]));
+    p.extend(v4(prm.offset, s_lo));
+    p.extend(v4f([inv_range, 0.0, 0.0, f.voxel()]));
+    p.extend(v4(f.origin(), 0.0));
+    p.extend(v4(clamp_hi, 0.0));
+    let d = f.dims();
+    p.extend([d.x, d.y, d.z, prm.octaves]);
+    p.extend([bdims.x, bdims.y, 256, 0]);
+    p
+}
+
+fn v4f(v: [f32; 4]) -> [u32; 4] {
+    v.map(f32::to_bits)
+}
+
+/// The Hypertexture's buffers: the noise permutation (256 words) then the
+/// distance field's brick table (binding 7), and its bricks (binding 8).
+fn hypertexture_words<'k>(k: &'k Kernel) -> (Vec<u32>, &'k [f32]) {
+    let Some(h) = k.cloud.hypertexture() else {
+        return (Vec::new(), &[]);
+    };
+    let (_, noise) = h.gpu_constants();
+    let (_, _, table, data) = h.field().gpu_layout();
+    let mut w: Vec<u32> = noise.permutation().iter().map(|&b| b as u32).collect();
+    w.extend_from_slice(table);
+    (w, data)
 }
 
 /// Whether the kernel's inputs fit the shader's fixed sizes.
@@ -291,6 +355,10 @@ pub(crate) fn largest_buffer(k: &Kernel, table: &TransportTable) -> u64 {
         table.values().len() * 4,
         px * SEG_WORDS * 4,
         CHUNK * OUT_WORDS * 4,
+        k.cloud.hypertexture().map_or(0, |h| {
+            let (_, _, table, data) = h.field().gpu_layout();
+            (256 + table.len()).max(data.len()) * 4
+        }),
     ]
     .into_iter()
     .max()
@@ -299,7 +367,7 @@ pub(crate) fn largest_buffer(k: &Kernel, table: &TransportTable) -> u64 {
 
 /// The bindings of `bindings.wgsl`: storage buffers read-only except the
 /// output (6), the chunk (1) a uniform.
-const BINDINGS: [(u32, wgpu::BufferBindingType); 7] = {
+const BINDINGS: [(u32, wgpu::BufferBindingType); 9] = {
     use wgpu::BufferBindingType::{Storage, Uniform};
     [
         (0, Storage { read_only: true }),
@@ -309,6 +377,8 @@ const BINDINGS: [(u32, wgpu::BufferBindingType); 7] = {
         (4, Storage { read_only: true }),
         (5, Storage { read_only: true }),
         (6, Storage { read_only: false }),
+        (7, Storage { read_only: true }),
+        (8, Storage { read_only: true }),
     ]
 };
 
@@ -397,6 +467,9 @@ pub(crate) fn shade(
     let b_maps = storage("maps", bytemuck::cast_slice(&maps));
     let b_quads = storage("quads", bytemuck::cast_slice(table.values()));
     let b_phase = storage("phase", bytemuck::cast_slice(&phase));
+    let (ht_words, ht_data) = hypertexture_words(k);
+    let b_ht_words = storage("hypertexture words", bytemuck::cast_slice(&ht_words));
+    let b_ht_data = storage("distance bricks", bytemuck::cast_slice(ht_data));
     let out_bytes = (CHUNK.min(npx) * OUT_WORDS * 4) as u64;
     let b_out = dev.create_buffer(&wgpu::BufferDescriptor {
         label: Some("out"),
@@ -464,6 +537,8 @@ pub(crate) fn shade(
             entry(4, &b_quads),
             entry(5, &b_phase),
             entry(6, &b_out),
+            entry(7, &b_ht_words),
+            entry(8, &b_ht_data),
         ],
     });
     let mut first = 0usize;

@@ -152,15 +152,9 @@ impl Unavailable {
 /// Why the GPU kernel cannot render `scene` with `model` as it stands, if
 /// it cannot (checked before any adapter is opened).
 pub fn unsupported(
-    scene: &crate::scene::Scene,
+    _scene: &crate::scene::Scene,
     model: &dyn crate::transport::CanonicalModel,
 ) -> Option<String> {
-    if scene.cloud.hypertexture.enabled {
-        return Some(
-            "the GPU kernel does not evaluate the Hypertexture yet (cloud.hypertexture.enabled = true)"
-                .to_string(),
-        );
-    }
     if model.as_table().is_none() {
         return Some(format!(
             "the GPU kernel reads the raw transport table only, not the {} model (render.transport)",

@@ -32,6 +32,14 @@ struct Params {
     stride: array<u32, 8>,
     delta: array<u32, 32>,
     lights: array<Light, 3>,
+    // the Hypertexture (geometry/hypertexture.wgsl, distance.wgsl)
+    ht0: vec4<f32>,         // 1/h, amplitude, frequency, sharpness
+    ht1: vec4<f32>,         // offset, s_lo
+    ht2: vec4<f32>,         // 1/(s_hi - s_lo), 0, 0, voxel
+    ht3: vec4<f32>,         // field origin
+    ht4: vec4<f32>,         // field clamp_hi (dims + 1)
+    ht5: vec4<u32>,         // field dims, octaves
+    ht6: vec4<u32>,         // bricks x, bricks y, first table word in ht_words
 }
 
 const FLAG_EXTEND: u32 = 1u;
@@ -39,6 +47,7 @@ const FLAG_SINGLE: u32 = 2u;
 const FLAG_MS: u32 = 4u;
 const FLAG_AERIAL: u32 = 8u;
 const FLAG_GROUND: u32 = 16u;
+const FLAG_HYPER: u32 = 32u;
 
 @group(0) @binding(0) var<storage, read> prm: Params;
 @group(0) @binding(1) var<uniform> chunk: vec4<u32>; // first pixel, count
@@ -47,6 +56,8 @@ const FLAG_GROUND: u32 = 16u;
 @group(0) @binding(4) var<storage, read> quads: array<vec4<f32>>;
 @group(0) @binding(5) var<storage, read> phase_lut: array<vec4<f32>>;
 @group(0) @binding(6) var<storage, read_write> out_px: array<f32>;
+@group(0) @binding(7) var<storage, read> ht_words: array<u32>; // permutation, brick table
+@group(0) @binding(8) var<storage, read> ht_data: array<f32>;  // distance bricks
 
 fn has_flag(f: u32) -> bool {
     return (prm.k1.z & f) != 0u;

@@ -1,7 +1,7 @@
 // render/kernel/march.rs: one enter/exit segment of the eye ray: the
 // exponentially spaced march, eq. 1, eq. 2, the shading point p and the
-// collector searches of every light. The density is 1 (a mesh without a
-// Hypertexture: the only clouds the GPU kernel is given).
+// collector searches of every light. The density is the Hypertexture's
+// (`density`, geometry/hypertexture.wgsl), 1 without one.
 
 struct PixelOut {
     rgb: vec3<f32>,
@@ -69,17 +69,18 @@ fn shade_segment(o: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32, trans: ptr<func
     if (sun_single && single_on) {
         l_prev = sun_distance(0u, o + dir * t0);
     }
-    var sp = shading_point_start(o + dir * t0, 1.0, prm.k0.y);
+    var sp = shading_point_start(o + dir * t0, density(o + dir * t0), prm.k0.y);
     var single = 0.0;
     let scale = march_scale(len, kappa);
     for (var i = 1u; i <= n; i = i + 1u) {
         let x = march_at(scale, f32(i) / f32(n));
         let dx = x - x_prev;
+        let pm = o + dir * (t0 + 0.5 * (x + x_prev));
         let pe = o + dir * (t0 + x);
-        let rho = 1.0;
+        let rho = density(pm);
         let dtau = step_optical_depth(kappa, rho, dx);
         if (!sp.found) {
-            shading_point_step(&sp, 1.0, pe, x_prev, dx, o, dir, t0);
+            shading_point_step(&sp, density(pe), pe, x_prev, dx, o, dir, t0);
         }
         if (single_on && sun_single) {
             let l = sun_distance(0u, pe);
