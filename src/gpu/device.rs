@@ -11,6 +11,37 @@ pub(crate) struct Gpu {
     /// all `NoContraction` (Vulkan with passthrough shaders: see
     /// `spirv.rs`); otherwise as WGSL, which the driver may rewrite.
     pub exact_spirv: bool,
+    /// Whether a software adapter was allowed when this one was opened.
+    allow_software: bool,
+    /// The kernel's compiled pipeline and its bind group layout, built on
+    /// the first frame and kept for the next (an animation, a bench).
+    pub kernel: std::sync::OnceLock<(wgpu::ComputePipeline, wgpu::BindGroupLayout)>,
+}
+
+/// The adapter of the last GPU frame of this process, kept open with its
+/// compiled kernel: opening a device and compiling the shader take about
+/// 2 s on lavapipe, per frame of an animation otherwise.
+static SHARED: std::sync::Mutex<Option<std::sync::Arc<Gpu>>> = std::sync::Mutex::new(None);
+
+/// [`open`], or the adapter a previous frame opened when it serves this one
+/// (its storage-buffer limit is large enough, and it is a software adapter
+/// only where `allow_software`).
+pub(crate) fn shared(
+    storage_bytes: u64,
+    allow_software: bool,
+) -> Result<std::sync::Arc<Gpu>, String> {
+    let mut slot = SHARED.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(g) = slot.as_ref() {
+        let fits = g.device.limits().max_storage_buffer_binding_size >= storage_bytes;
+        let kind_ok =
+            allow_software || !g.allow_software || g.info.device_type != wgpu::DeviceType::Cpu;
+        if fits && kind_ok {
+            return Ok(g.clone());
+        }
+    }
+    let g = std::sync::Arc::new(open(storage_bytes, allow_software)?);
+    *slot = Some(g.clone());
+    Ok(g)
 }
 
 /// The backends ever requested.
@@ -77,6 +108,8 @@ pub(crate) fn open(storage_bytes: u64, allow_software: bool) -> Result<Gpu, Stri
         queue,
         info,
         exact_spirv,
+        allow_software,
+        kernel: std::sync::OnceLock::new(),
     })
 }
 

@@ -424,6 +424,43 @@ fn kernel_module(gpu: &Gpu) -> Result<wgpu::ShaderModule, String> {
     Ok(module)
 }
 
+/// The kernel's compute pipeline and its bind group layout ([`BINDINGS`]).
+fn build_pipeline(gpu: &Gpu) -> Result<(wgpu::ComputePipeline, wgpu::BindGroupLayout), String> {
+    let dev = &gpu.device;
+    let scope = dev.push_error_scope(wgpu::ErrorFilter::Validation);
+    let module = kernel_module(gpu)?;
+    let layout = dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("kernel"),
+        entries: &BINDINGS.map(|(binding, ty)| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }),
+    });
+    let pipeline_layout = dev.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("kernel"),
+        bind_group_layouts: &[Some(&layout)],
+        immediate_size: 0,
+    });
+    let pipeline = dev.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("shade_pixel"),
+        layout: Some(&pipeline_layout),
+        module: &module,
+        entry_point: Some("main"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    if let Some(e) = pollster::block_on(scope.pop()) {
+        return Err(format!("the shader did not compile: {e}"));
+    }
+    Ok((pipeline, layout))
+}
+
 /// Runs the kernel of `k` on `gpu` into the layers `ids` of `film`.
 pub(crate) fn shade(
     gpu: &Gpu,
@@ -489,37 +526,13 @@ pub(crate) fn shade(
         usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
-    let scope = dev.push_error_scope(wgpu::ErrorFilter::Validation);
-    let module = kernel_module(gpu)?;
-    let layout = dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some("kernel"),
-        entries: &BINDINGS.map(|(binding, ty)| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty,
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        }),
-    });
-    let pipeline_layout = dev.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-        label: Some("kernel"),
-        bind_group_layouts: &[Some(&layout)],
-        immediate_size: 0,
-    });
-    let pipeline = dev.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some("shade_pixel"),
-        layout: Some(&pipeline_layout),
-        module: &module,
-        entry_point: Some("main"),
-        compilation_options: Default::default(),
-        cache: None,
-    });
-    if let Some(e) = pollster::block_on(scope.pop()) {
-        return Err(format!("the shader did not compile: {e}"));
-    }
+    let (pipeline, layout) = match gpu.kernel.get() {
+        Some(k) => k,
+        None => {
+            let built = build_pipeline(gpu)?;
+            gpu.kernel.get_or_init(|| built)
+        }
+    };
     fn entry(binding: u32, b: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
         wgpu::BindGroupEntry {
             binding,
@@ -528,7 +541,7 @@ pub(crate) fn shade(
     }
     let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("kernel"),
-        layout: &layout,
+        layout,
         entries: &[
             entry(0, &b_params),
             entry(1, &b_chunk),
@@ -552,7 +565,7 @@ pub(crate) fn shade(
         let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor::default());
-            pass.set_pipeline(&pipeline);
+            pass.set_pipeline(pipeline);
             pass.set_bind_group(0, &bind, &[]);
             pass.dispatch_workgroups(count.div_ceil(WORKGROUP) as u32, 1, 1);
         }

@@ -439,7 +439,7 @@ fn gpu_film(
         Unavailable::scene("the GPU kernel reads the raw transport table only".to_string())
     })?;
     crate::gpu::kernel::check_fits(k).map_err(Unavailable::scene)?;
-    let gpu = crate::gpu::device::open(
+    let gpu = crate::gpu::device::shared(
         crate::gpu::kernel::largest_buffer(k, table),
         settings.backend == crate::gpu::Backend::Gpu,
     )
