@@ -354,3 +354,66 @@ fn backend_gpu_renders_a_scene_to_png_and_exr() {
         .iter()
         .any(|x| *x > 0.0));
 }
+
+/// An animation renders on the GPU frame by frame (the device and the
+/// compiled kernel are kept after the first), each frame byte-identical to
+/// the CPU's frame of the same time.
+#[test]
+fn animation_frames_on_the_gpu_match_the_cpu_frames() {
+    if !have_gpu() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let run = |backend: &str| {
+        let exr = dir.path().join(format!("{backend}.exr"));
+        let out = cloudref(
+            &[
+                "render",
+                "scenes/stratocumulus.toml",
+                "--width",
+                "32",
+                "--height",
+                "24",
+                "--frames",
+                "0..2",
+                "--backend",
+                backend,
+                "--json",
+                "--exr",
+                exr.to_str().unwrap(),
+            ],
+            false,
+        );
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let frames = j["frames"].as_array().unwrap().clone();
+        assert_eq!(frames.len(), 3, "{j}");
+        for f in &frames {
+            assert_eq!(f["backend"], backend, "{f}");
+        }
+        (0..3)
+            .map(|i| {
+                cloudref::film::read_exr(dir.path().join(format!("{backend}.{i:04}.exr"))).unwrap()
+            })
+            .collect::<Vec<Film>>()
+    };
+    let (gpu, cpu) = (run("gpu"), run("cpu"));
+    for (i, (g, c)) in gpu.iter().zip(&cpu).enumerate() {
+        let bad: Vec<String> = layer_diffs(c, g)
+            .into_iter()
+            .filter(|d| d.differ > 0)
+            .map(|d| format!("{}: {} values", d.layer, d.differ))
+            .collect();
+        assert!(bad.is_empty(), "frame {i} differs: {bad:?}");
+    }
+    // the stratocumulus surface moves with time: the frames differ
+    assert_ne!(
+        cpu[0].layer_by_name("single").unwrap().data(),
+        cpu[2].layer_by_name("single").unwrap().data()
+    );
+}
