@@ -127,72 +127,81 @@ fn layer_diffs(cpu: &Film, gpu: &Film) -> Vec<Diff> {
     v
 }
 
-/// The stage test: every layer of every scene the GPU kernel renders,
-/// against the CPU kernel. What holds on lavapipe today (docs/gpu.md):
-/// the search layers `iters` and `converged` are byte-identical on every
-/// scene, and every layer but `single` and the composite is byte-identical
-/// on the box scenes; `single` differs by at most a few ULP, and where a
-/// search's path branches on such a difference (the sphere's limb, the
-/// stratocumulus) a few groups and `step` values move further. The
-/// budget below pins that, so a regression of the port fails it.
+/// The stage test: every layer of every shipped scene the GPU kernel
+/// evaluates, against the CPU kernel, must be byte-identical. On Vulkan the
+/// kernel reaches the driver as SPIR-V whose every float operation is
+/// `NoContraction` (`gpu_shader` = `spirv-exact`), so the driver may not
+/// fuse or regroup the CPU's order of operations.
 #[test]
-fn stage_gpu_kernel_matches_the_cpu_kernel() {
+fn stage_gpu_kernel_matches_the_cpu_kernel_bit_for_bit() {
     if !have_gpu() {
         return;
     }
-    for name in [
-        "slab.toml",
-        "thick-box.toml",
-        "sphere.toml",
-        "stratocumulus.toml",
-    ] {
+    let mut names: Vec<String> = std::fs::read_dir(root().join("scenes"))
+        .unwrap()
+        .filter_map(|e| {
+            let n = e.unwrap().file_name().into_string().unwrap();
+            n.ends_with(".toml").then_some(n)
+        })
+        .collect();
+    names.sort();
+    let mut evaluated = Vec::new();
+    for name in &names {
         let s = scene(name);
         let a = assets(&s);
+        if let Some(why) = cloudref::gpu::unsupported(&s, a.model.as_ref()) {
+            eprintln!("{name}: not evaluated by the GPU kernel: {why}");
+            continue;
+        }
         let cpu = render(&s, &a, Backend::Cpu).unwrap();
         let gpu = render(&s, &a, Backend::Gpu).unwrap();
         assert_eq!(gpu.stats.backend.backend, "gpu");
         assert_eq!(cpu.stats.backend.backend, "cpu");
-        let boxes = name.contains("box") || name == "slab.toml";
+        if gpu.stats.backend.api.as_deref() == Some("Vulkan") {
+            assert_eq!(gpu.stats.backend.shader.as_deref(), Some("spirv-exact"));
+        }
+        let mut bad = Vec::new();
         for d in layer_diffs(&cpu.film, &gpu.film) {
             let what = format!(
                 "{name} layer {:?}: {} of {} values differ (max {} ULP, {} beyond 64 ULP, max relative {:.2e})",
                 d.layer, d.differ, d.total, d.max_ulps, d.far, d.max_rel
             );
             eprintln!("{what}");
-            match d.layer.as_str() {
-                "iters" | "converged" => assert_eq!(d.differ, 0, "{what}"),
-                "single" | "" => {
-                    assert!(d.max_rel <= 2e-5 && (!boxes || d.max_ulps <= 4), "{what}")
-                }
-                "step" => assert!(d.differ * 50 <= d.total && d.max_rel <= 0.05, "{what}"),
-                _ if boxes => assert_eq!(d.differ, 0, "{what}"),
-                _ => assert!(d.far * 200 <= d.total && d.max_rel <= 1e-3, "{what}"),
+            if d.differ > 0 {
+                bad.push(what);
             }
         }
+        assert!(bad.is_empty(), "not byte-identical:\n{}", bad.join("\n"));
+        evaluated.push(name.as_str());
+    }
+    for must in [
+        "slab.toml",
+        "thick-box.toml",
+        "sphere.toml",
+        "stratocumulus.toml",
+    ] {
+        assert!(evaluated.contains(&must), "{must} was not evaluated");
     }
 }
 
-/// A Hypertexture is refused by `gpu` (with the reason) and rendered on the
+/// The compact fit is refused by `gpu` (with the reason) and rendered on the
 /// CPU by `auto`, which says why.
 #[test]
 fn scenes_the_gpu_kernel_does_not_evaluate_fall_back() {
     let s = Scene::load_with_overrides(
         root().join("scenes/sphere.toml"),
-        &[
-            ("cloud.hypertexture.enabled", "true"),
-            ("render.distance_field_resolution", "32"),
-        ],
+        &[("render.transport", "\"fit\"")],
     )
     .unwrap();
     let a = assets(&s);
     let err = render(&s, &a, Backend::Gpu)
         .err()
-        .expect("gpu must refuse a Hypertexture");
-    assert!(err.to_string().contains("Hypertexture"), "{err}");
+        .expect("gpu must refuse the fit");
+    assert!(err.to_string().contains("render.transport"), "{err}");
     let out = render(&s, &a, Backend::Auto).unwrap();
     assert_eq!(out.stats.backend.backend, "cpu");
     let why = out.stats.backend.fallback.unwrap_or_default();
-    assert!(why.contains("Hypertexture"), "{why}");
+    assert!(why.contains("render.transport"), "{why}");
     // the CPU result, bit for bit
     let cpu = render(&s, &a, Backend::Cpu).unwrap();
     assert!(layer_diffs(&cpu.film, &out.film)
@@ -344,4 +353,67 @@ fn backend_gpu_renders_a_scene_to_png_and_exr() {
         .plane(1)
         .iter()
         .any(|x| *x > 0.0));
+}
+
+/// An animation renders on the GPU frame by frame (the device and the
+/// compiled kernel are kept after the first), each frame byte-identical to
+/// the CPU's frame of the same time.
+#[test]
+fn animation_frames_on_the_gpu_match_the_cpu_frames() {
+    if !have_gpu() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let run = |backend: &str| {
+        let exr = dir.path().join(format!("{backend}.exr"));
+        let out = cloudref(
+            &[
+                "render",
+                "scenes/stratocumulus.toml",
+                "--width",
+                "32",
+                "--height",
+                "24",
+                "--frames",
+                "0..2",
+                "--backend",
+                backend,
+                "--json",
+                "--exr",
+                exr.to_str().unwrap(),
+            ],
+            false,
+        );
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let frames = j["frames"].as_array().unwrap().clone();
+        assert_eq!(frames.len(), 3, "{j}");
+        for f in &frames {
+            assert_eq!(f["backend"], backend, "{f}");
+        }
+        (0..3)
+            .map(|i| {
+                cloudref::film::read_exr(dir.path().join(format!("{backend}.{i:04}.exr"))).unwrap()
+            })
+            .collect::<Vec<Film>>()
+    };
+    let (gpu, cpu) = (run("gpu"), run("cpu"));
+    for (i, (g, c)) in gpu.iter().zip(&cpu).enumerate() {
+        let bad: Vec<String> = layer_diffs(c, g)
+            .into_iter()
+            .filter(|d| d.differ > 0)
+            .map(|d| format!("{}: {} values", d.layer, d.differ))
+            .collect();
+        assert!(bad.is_empty(), "frame {i} differs: {bad:?}");
+    }
+    // the stratocumulus surface moves with time: the frames differ
+    assert_ne!(
+        cpu[0].layer_by_name("single").unwrap().data(),
+        cpu[2].layer_by_name("single").unwrap().data()
+    );
 }

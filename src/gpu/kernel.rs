@@ -13,14 +13,17 @@
 //! | 4 `quads` | the table's values as quads (T, c_x, c_z, σ) |
 //! | 5 `phase` | the RGB phase texture, one `vec4` (R, G, B, 0) per texel |
 //! | 6 `out` | per pixel [`OUT_WORDS`] words: the AOVs in layer order |
+//! | 7 `ht_words` | the Hypertexture's noise permutation (256 words), then its distance field's brick table |
+//! | 8 `ht_data` | the distance field's bricks (8³ texels each) |
 
 use rayon::prelude::*;
 use wgpu::util::DeviceExt;
 
 use super::device::Gpu;
 use crate::film::Film;
-use crate::geometry::bvh::Ray;
-use crate::render::kernel::{camera_ray, Kernel, MAX_SEGMENTS, MS_GROUPS};
+use crate::render::kernel::{
+    camera_ray, eye_segments, ground_distance, Kernel, MAX_SEGMENTS, MS_GROUPS,
+};
 use crate::render::FilmLayers;
 use crate::shader::lightmap::channel;
 use crate::transport::TransportTable;
@@ -56,6 +59,9 @@ pub(crate) fn shader_source() -> String {
         include_str!("wgsl/shader/slab.wgsl"),
         include_str!("wgsl/shader/lookup.wgsl"),
         include_str!("wgsl/shader/collector.wgsl"),
+        include_str!("wgsl/geometry/noise.wgsl"),
+        include_str!("wgsl/geometry/distance.wgsl"),
+        include_str!("wgsl/geometry/hypertexture.wgsl"),
         include_str!("wgsl/lut.wgsl"),
         include_str!("wgsl/post.wgsl"),
         include_str!("wgsl/kernel/lights.wgsl"),
@@ -110,6 +116,19 @@ fn constants() -> String {
         // aerial_perspective: 3/(16π) and 4π in f32.
         ("AP_RAY".into(), 3.0f32 / (16.0f32 * PI)),
         ("FOUR_PI".into(), 4.0f32 * PI),
+        ("NOISE_SCALE".into(), crate::geometry::noise::NOISE_SCALE),
+        (
+            "FBM_OFFSET_X".into(),
+            crate::geometry::noise::FBM_OCTAVE_OFFSET.x,
+        ),
+        (
+            "FBM_OFFSET_Y".into(),
+            crate::geometry::noise::FBM_OCTAVE_OFFSET.y,
+        ),
+        (
+            "FBM_OFFSET_Z".into(),
+            crate::geometry::noise::FBM_OCTAVE_OFFSET.z,
+        ),
     ];
     for (i, x) in ACOS_COEFFS.iter().enumerate() {
         c.push((format!("ACOS_C{i}"), *x));
@@ -151,48 +170,16 @@ fn constants() -> String {
 /// [`crate::render::kernel::shade_pixel`] finds them, without its
 /// transmittance cut-off (the shader applies it): [`SEG_WORDS`] words.
 fn pixel_segments(k: &Kernel, x: u32, y: u32, out: &mut [f32]) {
-    let prm = &k.params;
     let o = k.camera.origin;
     let dir = camera_ray(&k.camera, x, y);
-    let t_ground = match prm.ground {
-        Some((h, _)) if dir.y != 0.0 => {
-            let t = (h - o.y) / dir.y;
-            if t > 0.0 {
-                t
-            } else {
-                f32::INFINITY
-            }
-        }
-        _ => f32::INFINITY,
-    };
+    let t_ground = ground_distance(k, o, dir);
     let mut n = 0usize;
-    let mut t = 0.0f32;
-    let mut inside = prm.camera_inside;
-    for _ in 0..MAX_SEGMENTS {
-        let t_in = if inside {
-            t
-        } else {
-            let ray = Ray::new(o + dir * t, dir);
-            match k.cloud.bvh().closest_hit(&ray, f32::INFINITY) {
-                Some(h) => t + h.t,
-                None => break,
-            }
-        };
-        if t_in >= t_ground {
-            break;
-        }
-        let eps = 1e-2 + 1e-5 * t_in;
-        let ray = Ray::new(o + dir * (t_in + eps), dir);
-        let t_out = match k.cloud.bvh().closest_hit(&ray, f32::INFINITY) {
-            Some(h) => (t_in + eps + h.t).min(t_ground),
-            None => (t_in + eps).min(t_ground),
-        };
+    eye_segments(k, o, dir, t_ground, |t_in, t_out| {
         out[2 + 2 * n] = t_in;
         out[3 + 2 * n] = t_out;
         n += 1;
-        t = t_out + eps;
-        inside = false;
-    }
+        true
+    });
     let ground = t_ground.is_finite() as u32;
     out[0] = f32::from_bits(n as u32 | (ground << 8));
     out[1] = if t_ground.is_finite() { t_ground } else { 0.0 };
@@ -223,7 +210,8 @@ fn params_and_maps(k: &Kernel, table: &TransportTable, phase_n: usize) -> (Vec<u
         | (prm.single_scattering as u32) << 1
         | (prm.multiple_scattering as u32) << 2
         | (prm.aerial.is_some() as u32) << 3
-        | (prm.ground.is_some() as u32) << 4;
+        | (prm.ground.is_some() as u32) << 4
+        | (k.cloud.hypertexture().is_some() as u32) << 5;
     p.extend([prm.march_steps, prm.iterations, flags, prm.aov_group as u32]);
     let ap = prm.aerial.unwrap_or_default();
     let (gh, albedo) = prm.ground.unwrap_or((0.0, glam::Vec3::ZERO));
@@ -280,7 +268,52 @@ fn params_and_maps(k: &Kernel, table: &TransportTable, phase_n: usize) -> (Vec<u
             }
         }
     }
+    p.extend(hypertexture_params(k));
     (p, maps)
+}
+
+/// The Hypertexture's uniforms (`ht0`…`ht6` of `bindings.wgsl`); zeros
+/// without one.
+fn hypertexture_params(k: &Kernel) -> Vec<u32> {
+    let Some(h) = k.cloud.hypertexture() else {
+        return vec![0u32; 7 * 4];
+    };
+    let prm = h.params();
+    let ([inv_depth, s_lo, inv_range], _) = h.gpu_constants();
+    let f = h.field();
+    let (bdims, clamp_hi, _, _) = f.gpu_layout();
+    let mut p = Vec::with_capacity(7 * 4);
+    p.extend(v4f([
+        inv_depth,
+        prm.amplitude,
+        prm.frequency,
+        prm.sharpness,
+    ]));
+    p.extend(v4(prm.offset, s_lo));
+    p.extend(v4f([inv_range, 0.0, 0.0, f.voxel()]));
+    p.extend(v4(f.origin(), 0.0));
+    p.extend(v4(clamp_hi, 0.0));
+    let d = f.dims();
+    p.extend([d.x, d.y, d.z, prm.octaves]);
+    p.extend([bdims.x, bdims.y, 256, 0]);
+    p
+}
+
+fn v4f(v: [f32; 4]) -> [u32; 4] {
+    v.map(f32::to_bits)
+}
+
+/// The Hypertexture's buffers: the noise permutation (256 words) then the
+/// distance field's brick table (binding 7), and its bricks (binding 8).
+fn hypertexture_words<'k>(k: &'k Kernel) -> (Vec<u32>, &'k [f32]) {
+    let Some(h) = k.cloud.hypertexture() else {
+        return (Vec::new(), &[]);
+    };
+    let (_, noise) = h.gpu_constants();
+    let (_, _, table, data) = h.field().gpu_layout();
+    let mut w: Vec<u32> = noise.permutation().iter().map(|&b| b as u32).collect();
+    w.extend_from_slice(table);
+    (w, data)
 }
 
 /// Whether the kernel's inputs fit the shader's fixed sizes.
@@ -322,10 +355,110 @@ pub(crate) fn largest_buffer(k: &Kernel, table: &TransportTable) -> u64 {
         table.values().len() * 4,
         px * SEG_WORDS * 4,
         CHUNK * OUT_WORDS * 4,
+        k.cloud.hypertexture().map_or(0, |h| {
+            let (_, _, table, data) = h.field().gpu_layout();
+            (256 + table.len()).max(data.len()) * 4
+        }),
     ]
     .into_iter()
     .max()
     .unwrap_or(0) as u64
+}
+
+/// The bindings of `bindings.wgsl`: storage buffers read-only except the
+/// output (6), the chunk (1) a uniform.
+const BINDINGS: [(u32, wgpu::BufferBindingType); 9] = {
+    use wgpu::BufferBindingType::{Storage, Uniform};
+    [
+        (0, Storage { read_only: true }),
+        (1, Uniform),
+        (2, Storage { read_only: true }),
+        (3, Storage { read_only: true }),
+        (4, Storage { read_only: true }),
+        (5, Storage { read_only: true }),
+        (6, Storage { read_only: false }),
+        (7, Storage { read_only: true }),
+        (8, Storage { read_only: true }),
+    ]
+};
+
+/// The kernel's shader module: on Vulkan SPIR-V whose float operations are
+/// all exact (`spirv.rs`), handed to the driver as it is; elsewhere WGSL.
+fn kernel_module(gpu: &Gpu) -> Result<wgpu::ShaderModule, String> {
+    let src = shader_source();
+    let dev = &gpu.device;
+    if gpu.exact_spirv {
+        let words = super::spirv::compile(&src, "main")?;
+        let entry = [wgpu::PassthroughShaderEntryPoint {
+            name: "main".into(),
+            workgroup_size: (WORKGROUP as u32, 1, 1),
+        }];
+        // SAFETY: the words are naga's translation of the validated WGSL
+        // kernel (`spirv::compile` validates it first), changed only by
+        // decorations; the bindings match `BINDINGS`.
+        return Ok(unsafe {
+            dev.create_shader_module_passthrough(wgpu::ShaderModuleDescriptorPassthrough {
+                label: Some("cloudref kernel (SPIR-V, exact)"),
+                entry_points: std::borrow::Cow::Borrowed(&entry),
+                spirv: Some(std::borrow::Cow::Owned(words)),
+                ..Default::default()
+            })
+        });
+    }
+    let module = dev.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("cloudref kernel"),
+        source: wgpu::ShaderSource::Wgsl(src.into()),
+    });
+    let info = pollster::block_on(module.get_compilation_info());
+    if let Some(m) = info
+        .messages
+        .iter()
+        .find(|m| m.message_type == wgpu::CompilationMessageType::Error)
+    {
+        let at = m
+            .location
+            .map(|l| format!(" at line {}:{}", l.line_number, l.line_position))
+            .unwrap_or_default();
+        return Err(format!("the shader did not compile{at}: {}", m.message));
+    }
+    Ok(module)
+}
+
+/// The kernel's compute pipeline and its bind group layout ([`BINDINGS`]).
+fn build_pipeline(gpu: &Gpu) -> Result<(wgpu::ComputePipeline, wgpu::BindGroupLayout), String> {
+    let dev = &gpu.device;
+    let scope = dev.push_error_scope(wgpu::ErrorFilter::Validation);
+    let module = kernel_module(gpu)?;
+    let layout = dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("kernel"),
+        entries: &BINDINGS.map(|(binding, ty)| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }),
+    });
+    let pipeline_layout = dev.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("kernel"),
+        bind_group_layouts: &[Some(&layout)],
+        immediate_size: 0,
+    });
+    let pipeline = dev.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("shade_pixel"),
+        layout: Some(&pipeline_layout),
+        module: &module,
+        entry_point: Some("main"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    if let Some(e) = pollster::block_on(scope.pop()) {
+        return Err(format!("the shader did not compile: {e}"));
+    }
+    Ok((pipeline, layout))
 }
 
 /// Runs the kernel of `k` on `gpu` into the layers `ids` of `film`.
@@ -371,6 +504,9 @@ pub(crate) fn shade(
     let b_maps = storage("maps", bytemuck::cast_slice(&maps));
     let b_quads = storage("quads", bytemuck::cast_slice(table.values()));
     let b_phase = storage("phase", bytemuck::cast_slice(&phase));
+    let (ht_words, ht_data) = hypertexture_words(k);
+    let b_ht_words = storage("hypertexture words", bytemuck::cast_slice(&ht_words));
+    let b_ht_data = storage("distance bricks", bytemuck::cast_slice(ht_data));
     let out_bytes = (CHUNK.min(npx) * OUT_WORDS * 4) as u64;
     let b_out = dev.create_buffer(&wgpu::BufferDescriptor {
         label: Some("out"),
@@ -390,36 +526,13 @@ pub(crate) fn shade(
         usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
-    let src = shader_source();
-    let scope = dev.push_error_scope(wgpu::ErrorFilter::Validation);
-    let module = dev.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("cloudref kernel"),
-        source: wgpu::ShaderSource::Wgsl(src.into()),
-    });
-    let info = pollster::block_on(module.get_compilation_info());
-    if let Some(m) = info
-        .messages
-        .iter()
-        .find(|m| m.message_type == wgpu::CompilationMessageType::Error)
-    {
-        let at = m
-            .location
-            .map(|l| format!(" at line {}:{}", l.line_number, l.line_position))
-            .unwrap_or_default();
-        return Err(format!("the shader did not compile{at}: {}", m.message));
-    }
-    let pipeline = dev.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some("shade_pixel"),
-        layout: None,
-        module: &module,
-        entry_point: Some("main"),
-        compilation_options: Default::default(),
-        cache: None,
-    });
-    if let Some(e) = pollster::block_on(scope.pop()) {
-        return Err(format!("the shader did not compile: {e}"));
-    }
-    let layout = pipeline.get_bind_group_layout(0);
+    let (pipeline, layout) = match gpu.kernel.get() {
+        Some(k) => k,
+        None => {
+            let built = build_pipeline(gpu)?;
+            gpu.kernel.get_or_init(|| built)
+        }
+    };
     fn entry(binding: u32, b: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
         wgpu::BindGroupEntry {
             binding,
@@ -428,7 +541,7 @@ pub(crate) fn shade(
     }
     let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("kernel"),
-        layout: &layout,
+        layout,
         entries: &[
             entry(0, &b_params),
             entry(1, &b_chunk),
@@ -437,6 +550,8 @@ pub(crate) fn shade(
             entry(4, &b_quads),
             entry(5, &b_phase),
             entry(6, &b_out),
+            entry(7, &b_ht_words),
+            entry(8, &b_ht_data),
         ],
     });
     let mut first = 0usize;
@@ -450,7 +565,7 @@ pub(crate) fn shade(
         let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor::default());
-            pass.set_pipeline(&pipeline);
+            pass.set_pipeline(pipeline);
             pass.set_bind_group(0, &bind, &[]);
             pass.dispatch_workgroups(count.div_ceil(WORKGROUP) as u32, 1, 1);
         }

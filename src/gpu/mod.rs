@@ -26,6 +26,8 @@
 pub(crate) mod device;
 #[cfg(feature = "gpu")]
 pub(crate) mod kernel;
+#[cfg(feature = "gpu")]
+pub(crate) mod spirv;
 
 use crate::{Error, Result};
 
@@ -89,6 +91,12 @@ pub struct BackendInfo {
     /// The adapter's kind (`DiscreteGpu`, `IntegratedGpu`, `VirtualGpu`,
     /// `Cpu` for a software driver such as lavapipe, `Other`).
     pub device_type: Option<String>,
+    /// How the kernel reached the driver, when the GPU ran it:
+    /// `spirv-exact` (SPIR-V whose every float operation is
+    /// `NoContraction`, so the driver may neither fuse nor regroup it: the
+    /// Vulkan path) or `wgsl` (WGSL, which the driver may rewrite: Metal,
+    /// DX12, or a Vulkan driver without passthrough shaders).
+    pub shader: Option<String>,
     /// Why `auto` rendered on the CPU (no adapter, or a scene feature the
     /// GPU kernel does not evaluate yet).
     pub fallback: Option<String>,
@@ -144,15 +152,9 @@ impl Unavailable {
 /// Why the GPU kernel cannot render `scene` with `model` as it stands, if
 /// it cannot (checked before any adapter is opened).
 pub fn unsupported(
-    scene: &crate::scene::Scene,
+    _scene: &crate::scene::Scene,
     model: &dyn crate::transport::CanonicalModel,
 ) -> Option<String> {
-    if scene.cloud.hypertexture.enabled {
-        return Some(
-            "the GPU kernel does not evaluate the Hypertexture yet (cloud.hypertexture.enabled = true)"
-                .to_string(),
-        );
-    }
     if model.as_table().is_none() {
         return Some(format!(
             "the GPU kernel reads the raw transport table only, not the {} model (render.transport)",
@@ -168,7 +170,7 @@ pub fn probe() -> std::result::Result<BackendInfo, String> {
     #[cfg(feature = "gpu")]
     {
         let gpu = device::open(0, true)?;
-        Ok(device::info_of(&gpu.info, Backend::Gpu))
+        Ok(device::info_of(&gpu, Backend::Gpu))
     }
     #[cfg(not(feature = "gpu"))]
     {

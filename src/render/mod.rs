@@ -439,7 +439,7 @@ fn gpu_film(
         Unavailable::scene("the GPU kernel reads the raw transport table only".to_string())
     })?;
     crate::gpu::kernel::check_fits(k).map_err(Unavailable::scene)?;
-    let gpu = crate::gpu::device::open(
+    let gpu = crate::gpu::device::shared(
         crate::gpu::kernel::largest_buffer(k, table),
         settings.backend == crate::gpu::Backend::Gpu,
     )
@@ -451,7 +451,7 @@ fn gpu_film(
     let mut stats = stats_of(&film, ids.iters, ids.conv);
     stats.maps_s = frame.maps_s;
     stats.kernel_s = t_kernel.elapsed().as_secs_f64();
-    stats.backend = crate::gpu::device::info_of(&gpu.info, settings.backend);
+    stats.backend = crate::gpu::device::info_of(&gpu, settings.backend);
     Ok(RenderOutput { film, stats })
 }
 
