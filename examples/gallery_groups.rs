@@ -1,4 +1,4 @@
-//! Helper of `scripts/gallery.sh`: for one scene's collector render and
+//! Used by `scripts/gallery.sh`: for one scene's collector render and
 //! Monte-Carlo reference (EXRs of the same size), writes the reference
 //! tone-mapped as the scene says (the same operator as `cloudref render`'s
 //! PNG) and a bar chart of the per-order-group ratio Σ render / Σ reference

@@ -61,9 +61,19 @@ fn scene(name: &str) -> Scene {
 }
 
 fn render(s: &Scene, a: &Assets, backend: Backend) -> cloudref::Result<RenderOutput> {
+    render_sized(s, a, backend, 96, 72)
+}
+
+fn render_sized(
+    s: &Scene,
+    a: &Assets,
+    backend: Backend,
+    width: u32,
+    height: u32,
+) -> cloudref::Result<RenderOutput> {
     let st = RenderSettings {
-        width: Some(96),
-        height: Some(72),
+        width: Some(width),
+        height: Some(height),
         backend,
         ..RenderSettings::default()
     };
@@ -128,7 +138,8 @@ fn layer_diffs(cpu: &Film, gpu: &Film) -> Vec<Diff> {
 }
 
 /// The stage test: every layer of every shipped scene the GPU kernel
-/// evaluates, against the CPU kernel, must be byte-identical. On Vulkan the
+/// evaluates, against the CPU kernel, must be byte-identical (96×72, the
+/// scenes with a Hypertexture 48×36). On Vulkan the
 /// kernel reaches the driver as SPIR-V whose every float operation is
 /// `NoContraction` (`gpu_shader` = `spirv-exact`), so the driver may not
 /// fuse or regroup the CPU's order of operations.
@@ -153,8 +164,15 @@ fn stage_gpu_kernel_matches_the_cpu_kernel_bit_for_bit() {
             eprintln!("{name}: not evaluated by the GPU kernel: {why}");
             continue;
         }
-        let cpu = render(&s, &a, Backend::Cpu).unwrap();
-        let gpu = render(&s, &a, Backend::Gpu).unwrap();
+        // 96×72; 48×36 for the Hypertexture's scenes, whose noise makes
+        // the WGSL kernel on a CPU Vulkan driver about 10× slower per pixel
+        let (w, h) = if s.cloud.hypertexture.enabled {
+            (48, 36)
+        } else {
+            (96, 72)
+        };
+        let cpu = render_sized(&s, &a, Backend::Cpu, w, h).unwrap();
+        let gpu = render_sized(&s, &a, Backend::Gpu, w, h).unwrap();
         assert_eq!(gpu.stats.backend.backend, "gpu");
         assert_eq!(cpu.stats.backend.backend, "cpu");
         if gpu.stats.backend.api.as_deref() == Some("Vulkan") {
