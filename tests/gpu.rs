@@ -417,3 +417,96 @@ fn animation_frames_on_the_gpu_match_the_cpu_frames() {
         cpu[2].layer_by_name("single").unwrap().data()
     );
 }
+
+/// The exactness contract at its root: each f32 function of the shader
+/// module (`src/shader/math.rs`), as the adapter evaluates the kernel's
+/// SPIR-V, gives the CPU's bits on a sweep of ordinary, tiny, huge and
+/// special inputs (NaN matches any NaN: the kernel never outputs one).
+#[cfg(feature = "gpu")]
+#[test]
+fn shader_math_functions_match_the_cpu_bit_for_bit() {
+    use cloudref::shader::math::{
+        acos_f32, atan2_f32, exp_f32, exp_m1_f32, ln_1p_f32, ln_f32, log2_ge1, log_f32, sin_cos_f32,
+    };
+    if !have_gpu() {
+        return;
+    }
+    let mut rng = cloudref::rng::Rng::new(0x6d61_7468);
+    let mut xs: Vec<[f32; 2]> = Vec::new();
+    let specials = [
+        0.0f32,
+        -0.0,
+        1.0,
+        -1.0,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        f32::NAN,
+        f32::MIN_POSITIVE,
+        1e-45,
+        -1e-45,
+        f32::MAX,
+        -f32::MAX,
+        88.72,
+        -87.3,
+        -103.9,
+        1e-7,
+        -0.999_999_9,
+        std::f32::consts::PI,
+        16_777_216.0,
+    ];
+    for &a in &specials {
+        for &b in &specials {
+            xs.push([a, b]);
+        }
+    }
+    for k in 0..200_000 {
+        let u = rng.f32();
+        let x = match k % 5 {
+            0 => (u - 0.5) * 220.0,         // the exponentials' whole range
+            1 => (u * 2.0 - 1.0) * 1.2,     // acos, ln_1p near 0 and −1
+            2 => (u * 80.0 - 40.0).exp2(),  // logarithms over decades
+            3 => (u - 0.5) * 4096.0,        // sine and cosine
+            _ => -(u * 60.0 - 30.0).exp2(), // negative decades
+        };
+        let y = (rng.f32() - 0.5) * 8.0;
+        xs.push([x, y]);
+    }
+    let got = cloudref::gpu::probe::math_probe(&xs).unwrap();
+    let mut bad = vec![0usize; 10];
+    let mut first: Vec<Option<String>> = vec![None; 10];
+    for (&[x, y], g) in xs.iter().zip(&got) {
+        let (s, c) = sin_cos_f32(x);
+        let want = [
+            exp_f32(x),
+            exp_m1_f32(x),
+            ln_1p_f32(x),
+            ln_f32(x.abs().max(1e-30)),
+            log_f32(x),
+            acos_f32(x.clamp(-1.0, 1.0)),
+            atan2_f32(x, y),
+            s,
+            c,
+            log2_ge1(x.abs().max(1.0)),
+        ];
+        for f in 0..10 {
+            let (a, b) = (g[f], want[f]);
+            if a.to_bits() != b.to_bits() && !(a.is_nan() && b.is_nan()) {
+                bad[f] += 1;
+                first[f].get_or_insert(format!("x = {x:e}, y = {y:e}: GPU {a:e}, CPU {b:e}"));
+            }
+        }
+    }
+    let report: Vec<String> = (0..10)
+        .filter(|&f| bad[f] > 0)
+        .map(|f| {
+            format!(
+                "{}: {} of {} differ, e.g. {}",
+                cloudref::gpu::probe::PROBE_FUNCTIONS[f],
+                bad[f],
+                xs.len(),
+                first[f].as_deref().unwrap_or_default()
+            )
+        })
+        .collect();
+    assert!(report.is_empty(), "{}", report.join("\n"));
+}

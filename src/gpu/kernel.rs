@@ -44,6 +44,10 @@ const WORKGROUP: usize = 64;
 /// MIP levels per light the uniforms hold (16384² maps have 15).
 const MAX_LEVELS: usize = 16;
 
+/// The word of the uniforms that holds +∞ (`prm.albedo.w`, which the
+/// shader's functions read for their infinite and NaN results).
+pub(crate) const INF_WORD: usize = 39;
+
 /// Lights the uniforms hold (sun, sky, ground).
 const MAX_LIGHTS: usize = 3;
 
@@ -79,7 +83,7 @@ pub(crate) fn shader_source() -> String {
 /// The f32 constants of the kernel, written from the CPU's own constants as
 /// exact decimals, and
 /// the f32 products the CPU folds at compile time, folded here in f32.
-fn constants() -> String {
+pub(crate) fn constants() -> String {
     use crate::shader::math::{
         ACOS_COEFFS, ATAN_COEFFS, EXP_ARG_MAX, EXP_ARG_MIN, EXP_COEFFS, EXP_LN2_HI, EXP_LN2_LO,
         LN_COEFFS, LOG2_COEFFS, LOG_COEFFS, LOG_LN2_HI, LOG_LN2_LO, TAN_PI_8,
@@ -130,6 +134,17 @@ fn constants() -> String {
             crate::geometry::noise::FBM_OCTAVE_OFFSET.z,
         ),
     ];
+    c.push(("MIN_POSITIVE".into(), f32::MIN_POSITIVE));
+    c.push(("FOUR_OVER_PI".into(), crate::shader::math::FOUR_OVER_PI));
+    for (i, x) in crate::shader::math::SIN_PI4.iter().enumerate() {
+        c.push((format!("SIN_PI4_{i}"), *x));
+    }
+    for (i, x) in crate::shader::math::SIN_COEFFS.iter().enumerate() {
+        c.push((format!("SIN_C{i}"), *x));
+    }
+    for (i, x) in crate::shader::math::COS_COEFFS.iter().enumerate() {
+        c.push((format!("COS_C{i}"), *x));
+    }
     for (i, x) in ACOS_COEFFS.iter().enumerate() {
         c.push((format!("ACOS_C{i}"), *x));
     }
@@ -218,6 +233,7 @@ fn params_and_maps(k: &Kernel, table: &TransportTable, phase_n: usize) -> (Vec<u
     p.extend(v4(ap.beta_rayleigh, ap.g_mie));
     p.extend(v4(ap.beta_mie, gh));
     p.extend(v4(albedo, f32::INFINITY));
+    debug_assert_eq!(p.len(), INF_WORD + 1);
     p.extend(v4(prm.background, 0.0));
     p.extend(v4(prm.sky_irradiance, 0.0));
     let (axes, stride, delta) = table.addressing();
@@ -382,31 +398,36 @@ const BINDINGS: [(u32, wgpu::BufferBindingType); 9] = {
     ]
 };
 
-/// The kernel's shader module: on Vulkan SPIR-V whose float operations are
-/// all exact (`spirv.rs`), handed to the driver as it is; elsewhere WGSL.
-fn kernel_module(gpu: &Gpu) -> Result<wgpu::ShaderModule, String> {
-    let src = shader_source();
+/// A shader module of `src` (entry point `entry`): on Vulkan SPIR-V whose
+/// float operations are all exact (`spirv.rs`), handed to the driver as it
+/// is; elsewhere WGSL.
+pub(crate) fn shader_module(
+    gpu: &Gpu,
+    src: &str,
+    entry: &str,
+    label: &str,
+) -> Result<wgpu::ShaderModule, String> {
     let dev = &gpu.device;
     if gpu.exact_spirv {
-        let words = super::spirv::compile(&src, "main")?;
-        let entry = [wgpu::PassthroughShaderEntryPoint {
-            name: "main".into(),
+        let words = super::spirv::compile(src, entry)?;
+        let entries = [wgpu::PassthroughShaderEntryPoint {
+            name: entry.to_string().into(),
             workgroup_size: (WORKGROUP as u32, 1, 1),
         }];
         // SAFETY: the words are naga's translation of the validated WGSL
-        // kernel (`spirv::compile` validates it first), changed only by
-        // decorations; the bindings match `BINDINGS`.
+        // (`spirv::compile` validates it first), changed only by
+        // decorations; the caller's bind group layout matches its bindings.
         return Ok(unsafe {
             dev.create_shader_module_passthrough(wgpu::ShaderModuleDescriptorPassthrough {
-                label: Some("cloudref kernel (SPIR-V, exact)"),
-                entry_points: std::borrow::Cow::Borrowed(&entry),
+                label: Some(label),
+                entry_points: std::borrow::Cow::Borrowed(&entries),
                 spirv: Some(std::borrow::Cow::Owned(words)),
                 ..Default::default()
             })
         });
     }
     let module = dev.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("cloudref kernel"),
+        label: Some(label),
         source: wgpu::ShaderSource::Wgsl(src.into()),
     });
     let info = pollster::block_on(module.get_compilation_info());
@@ -424,14 +445,28 @@ fn kernel_module(gpu: &Gpu) -> Result<wgpu::ShaderModule, String> {
     Ok(module)
 }
 
-/// The kernel's compute pipeline and its bind group layout ([`BINDINGS`]).
-fn build_pipeline(gpu: &Gpu) -> Result<(wgpu::ComputePipeline, wgpu::BindGroupLayout), String> {
+/// A compute pipeline of `src`'s `entry` (workgroups of [`WORKGROUP`]) over
+/// one bind group of storage or uniform buffers `bindings`, numbered 0, 1,
+/// 2, … in order: wgpu's Vulkan backend numbers a layout's descriptors
+/// consecutively and renumbers only the shaders it translates itself, so a
+/// passthrough shader's bindings must already be those numbers.
+pub(crate) fn compute_pipeline(
+    gpu: &Gpu,
+    src: &str,
+    entry: &str,
+    bindings: &[(u32, wgpu::BufferBindingType)],
+) -> Result<(wgpu::ComputePipeline, wgpu::BindGroupLayout), String> {
+    if bindings.iter().enumerate().any(|(i, b)| b.0 != i as u32) {
+        return Err(format!(
+            "the bindings of {entry} are not 0, 1, 2, … in order"
+        ));
+    }
     let dev = &gpu.device;
     let scope = dev.push_error_scope(wgpu::ErrorFilter::Validation);
-    let module = kernel_module(gpu)?;
-    let layout = dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some("kernel"),
-        entries: &BINDINGS.map(|(binding, ty)| wgpu::BindGroupLayoutEntry {
+    let module = shader_module(gpu, src, entry, entry)?;
+    let entries: Vec<wgpu::BindGroupLayoutEntry> = bindings
+        .iter()
+        .map(|&(binding, ty)| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::COMPUTE,
             ty: wgpu::BindingType::Buffer {
@@ -440,18 +475,22 @@ fn build_pipeline(gpu: &Gpu) -> Result<(wgpu::ComputePipeline, wgpu::BindGroupLa
                 min_binding_size: None,
             },
             count: None,
-        }),
+        })
+        .collect();
+    let layout = dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(entry),
+        entries: &entries,
     });
     let pipeline_layout = dev.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-        label: Some("kernel"),
+        label: Some(entry),
         bind_group_layouts: &[Some(&layout)],
         immediate_size: 0,
     });
     let pipeline = dev.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some("shade_pixel"),
+        label: Some(entry),
         layout: Some(&pipeline_layout),
         module: &module,
-        entry_point: Some("main"),
+        entry_point: Some(entry),
         compilation_options: Default::default(),
         cache: None,
     });
@@ -529,7 +568,7 @@ pub(crate) fn shade(
     let (pipeline, layout) = match gpu.kernel.get() {
         Some(k) => k,
         None => {
-            let built = build_pipeline(gpu)?;
+            let built = compute_pipeline(gpu, &shader_source(), "main", &BINDINGS)?;
             gpu.kernel.get_or_init(|| built)
         }
     };

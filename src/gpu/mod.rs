@@ -27,6 +27,8 @@ pub(crate) mod device;
 #[cfg(feature = "gpu")]
 pub(crate) mod kernel;
 #[cfg(feature = "gpu")]
+pub mod probe;
+#[cfg(feature = "gpu")]
 pub(crate) mod spirv;
 
 use crate::{Error, Result};

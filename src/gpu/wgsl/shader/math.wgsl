@@ -146,3 +146,56 @@ fn ln_1p_f32(x: f32) -> f32 {
     }
     return inf - inf;
 }
+
+// `log_f32`: ln(x) to 1 ULP, subnormals included (the fit's logarithm).
+fn log_f32(x: f32) -> f32 {
+    let inf = prm.albedo.w;
+    let sub = x < MIN_POSITIVE;
+    let xs = select(x, x * 33554432.0, sub);
+    let km = split_exponent(xs);
+    let k = select(km.x, km.x - 25.0, sub);
+    let v = log_core(k, km.y - 1.0, 0.0);
+    if (x == 0.0) {
+        return -inf;
+    } else if (x == inf) {
+        return inf;
+    } else if (x > 0.0) {
+        return v;
+    }
+    return inf - inf;
+}
+
+// `sin_cos_f32`: (sin x, cos x), Cephes' reduction by π/4 in four parts.
+fn sin_cos_f32(x: f32) -> vec2<f32> {
+    let inf = prm.albedo.w;
+    let a = min(abs(x), 16777216.0);
+    let j = floor_small(a * FOUR_OVER_PI);
+    let y = j + (j - 2.0 * floor_small(j * 0.5));
+    let q = y * 0.5 - 4.0 * floor_small(y * 0.125);
+    let r = (((a - y * SIN_PI4_0) - y * SIN_PI4_1) - y * SIN_PI4_2) - y * SIN_PI4_3;
+    let z = r * r;
+    let sp = ((SIN_C0 * z + SIN_C1) * z + SIN_C2) * z * r + r;
+    let cp = ((COS_C0 * z + COS_C1) * z + COS_C2) * z * z - 0.5 * z + 1.0;
+    var sa = -cp;
+    var ca = sp;
+    if (q == 0.0) {
+        sa = sp;
+        ca = cp;
+    } else if (q == 1.0) {
+        sa = cp;
+        ca = -sp;
+    } else if (q == 2.0) {
+        sa = -sp;
+        ca = -cp;
+    }
+    if (!is_finite_f32(x)) {
+        return vec2<f32>(inf - inf, inf - inf);
+    }
+    var s = sa;
+    if (x == 0.0) {
+        s = x;
+    } else if (x < 0.0) {
+        s = -sa;
+    }
+    return vec2<f32>(s, ca);
+}
