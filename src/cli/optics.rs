@@ -81,6 +81,19 @@ pub struct DsdArgs {
     /// Draw log p(θ) (the paper's figure 2, with a polar inset) to this PNG.
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    /// Size-parameter step of the radius quadrature where the DSD weight is large (convergence
+    /// studies; default 0.05).
+    #[arg(long, allow_hyphen_values = true)]
+    pub dx: Option<String>,
+    /// Fraction of the DSD weight left out at each end of the radius range (default 1e-7).
+    #[arg(long, allow_hyphen_values = true)]
+    pub tail: Option<String>,
+    /// Divide every step of the angular grid by this factor (convergence studies; default 1).
+    #[arg(long, allow_hyphen_values = true)]
+    pub angle_refine: Option<String>,
+    /// A refractive index N,K (m = N − iK) for every wavelength instead of the water index.
+    #[arg(long, allow_hyphen_values = true)]
+    pub index: Option<String>,
 }
 
 pub fn run(args: Args) -> Result<i32> {
@@ -108,6 +121,48 @@ fn list(flag: &str, s: &str, fix: &str) -> Result<Vec<f64>> {
         return Err(Error::arg(flag, "empty list", fix));
     }
     Ok(v)
+}
+
+/// The integration settings of `optics dsd`: the defaults, with `--dx`, `--tail` and
+/// `--angle-refine` applied (checked by `Settings`' own validation too).
+fn dsd_settings(a: &DsdArgs) -> Result<Settings> {
+    let mut s = Settings::default();
+    if let Some(v) = &a.dx {
+        let dx = number("--dx", v, "e.g. --dx 0.025")?;
+        if !(1e-3..=10.0).contains(&dx) {
+            return Err(Error::arg(
+                "--dx",
+                format!("must be in [0.001, 10], got {dx}"),
+                "e.g. --dx 0.025 (the default is 0.05)",
+            ));
+        }
+        s.dx = dx;
+    }
+    if let Some(v) = &a.tail {
+        let tail = number("--tail", v, "e.g. --tail 1e-9")?;
+        if !(tail > 0.0 && tail < 0.01) {
+            return Err(Error::arg(
+                "--tail",
+                format!("must be in (0, 0.01), got {tail}"),
+                "e.g. --tail 1e-9 (the default is 1e-7)",
+            ));
+        }
+        s.tail = tail;
+    }
+    if let Some(v) = &a.angle_refine {
+        let f = number("--angle-refine", v, "e.g. --angle-refine 2")?;
+        if !(1.0..=16.0).contains(&f) {
+            return Err(Error::arg(
+                "--angle-refine",
+                format!("must be in [1, 16], got {f}"),
+                "e.g. --angle-refine 2 (halves every angular step)",
+            ));
+        }
+        for seg in &mut s.grid_deg {
+            seg.1 /= f;
+        }
+    }
+    Ok(s)
 }
 
 fn angles(flag: &str, s: &str) -> Result<Vec<f64>> {
@@ -283,16 +338,39 @@ fn dsd(a: DsdArgs) -> Result<i32> {
         .as_deref()
         .map(|s| angles("--angles-deg", s))
         .transpose()?;
+    let settings = dsd_settings(&a)?;
+    let index = a
+        .index
+        .as_deref()
+        .map(|s| {
+            let fix = "N,K with N > 0 and K ≥ 0 (m = N − iK), e.g. --index 1.3346,1.1e-9";
+            let v = list("--index", s, fix)?;
+            match v[..] {
+                [n, k] if n > 0.0 && k >= 0.0 => Ok(Complex::new(n, -k)),
+                _ => Err(Error::arg("--index", format!("'{s}' is not N,K"), fix)),
+            }
+        })
+        .transpose()?;
     let progress = Progress::new(wl.len() as u64, "Mie");
-    let optics = water_cloud_spectrum(&dsd, &wl, truncate, &Settings::default(), &progress)
-        .map_err(|e| match e {
-            Error::Argument { name, message, fix } if name == "wavelength" => Error::Argument {
-                name: "--wavelengths-nm".into(),
-                message,
-                fix,
-            },
-            e => e,
-        })?;
+    let optics = match index {
+        None => water_cloud_spectrum(&dsd, &wl, truncate, &settings, &progress),
+        Some(m) => wl
+            .iter()
+            .map(|&w| {
+                let o = cloudref::optics::polydisperse(&dsd, w, m, truncate, &settings);
+                progress.inc(1);
+                o
+            })
+            .collect(),
+    }
+    .map_err(|e| match e {
+        Error::Argument { name, message, fix } if name == "wavelength" => Error::Argument {
+            name: "--wavelengths-nm".into(),
+            message,
+            fix,
+        },
+        e => e,
+    })?;
     progress.finish();
     if let Some(path) = &a.output {
         PhaseTableFile::from_optics(&optics)?.write(path)?;
