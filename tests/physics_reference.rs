@@ -13,7 +13,9 @@
 //!   wide as thick is already an infinite slab for both;
 //! - seen from below (transmission), the totals agree but the low orders are
 //!   far too bright: the table's linear interpolation between its ln t
-//!   nodes of exponentially small values.
+//!   nodes of exponentially small values;
+//! - the reference's order 1 is the single-scattering integral of a
+//!   homogeneous sphere to 0.1 %.
 //!
 //! 8×6 pixels, 128–256 samples per pixel: ≈ 10 s in release on 2 cores.
 
@@ -239,4 +241,145 @@ fn extended_slab_changes_only_points_beyond_the_slab() {
     let (sc, se) = (sum(&c.film), sum(&e.film));
     println!("sphere, sun at 90°: groups Σ G clamp {sc:.5}, extend {se:.5}");
     assert!(se <= sc, "extend brightened: {se} > {sc}");
+}
+
+/// Order 1 of a homogeneous sphere lit by the sun, seen through the centre
+/// of pixel (px, py): the single-scattering integral (eq. 1 of one
+/// scattering, exact geometry)
+///
+///   L₁ = E ∫ κ p(u·s) e^{−κ (x − x_in)} e^{−κ l(x)} dx   over the chord,
+///
+/// u the eye ray's direction, s the unit vector toward the sun, l(x) the
+/// distance from the point at x to the sphere's surface toward the sun; by
+/// 64-point Gauss–Legendre quadrature on the chord (the integrand is smooth
+/// there: the error is far below 10⁻⁶).
+#[allow(clippy::too_many_arguments)]
+fn sphere_order1(
+    eye: glam::DVec3,
+    u: glam::DVec3,
+    centre: glam::DVec3,
+    radius: f64,
+    to_sun: glam::DVec3,
+    kappa: f64,
+    phase: &dyn cloudref::optics::PhaseFunction,
+) -> f64 {
+    // chord: |eye + x u − centre| = R
+    let oc = eye - centre;
+    let b = oc.dot(u);
+    let disc = b * b - (oc.length_squared() - radius * radius);
+    if disc <= 0.0 {
+        return 0.0;
+    }
+    let (x0, x1) = (-b - disc.sqrt(), -b + disc.sqrt());
+    let (nodes, weights) = gauss_legendre(64);
+    let p = phase.eval(u.dot(to_sun));
+    let mut sum = 0.0;
+    for (z, w) in nodes.iter().zip(&weights) {
+        let x = x0 + (x1 - x0) * 0.5 * (z + 1.0);
+        let q = eye + u * x - centre;
+        let bs = q.dot(to_sun);
+        let l = -bs
+            + (bs * bs - (q.length_squared() - radius * radius))
+                .max(0.0)
+                .sqrt();
+        sum += w * kappa * p * (-kappa * (x - x0) - kappa * l).exp();
+    }
+    sum * 0.5 * (x1 - x0)
+}
+
+/// Gauss–Legendre nodes and weights on [−1, 1] (Newton on P_n).
+fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut x = vec![0.0; n];
+    let mut w = vec![0.0; n];
+    for i in 0..n {
+        let mut z = (std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
+        let mut dp = 0.0;
+        for _ in 0..100 {
+            let (mut p0, mut p1) = (1.0, z);
+            for k in 2..=n {
+                let p2 = ((2 * k - 1) as f64 * z * p1 - (k - 1) as f64 * p0) / k as f64;
+                p0 = p1;
+                p1 = p2;
+            }
+            dp = n as f64 * (z * p1 - p0) / (z * z - 1.0);
+            let dz = p1 / dp;
+            z -= dz;
+            if dz.abs() < 1e-15 {
+                break;
+            }
+        }
+        x[i] = z;
+        w[i] = 2.0 / ((1.0 - z * z) * dp * dp);
+    }
+    (x, w)
+}
+
+#[test]
+fn reference_order_one_matches_the_single_scattering_integral_of_a_sphere() {
+    // A 500 m sphere of optical radius 1 (thin: the icosphere's facets,
+    // ≤ 5·10⁻⁵ R inside the sphere, change the chords by < 10⁻⁴), the full
+    // Mie phase of the default droplets, sun at 90° to the view (scattering
+    // angles 82–98°: the side angles), pixel centres only (no jitter).
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/sphere.toml");
+    let s = Scene::load_with_overrides(
+        path,
+        &[
+            ("camera.width", "4"),
+            ("camera.height", "3"),
+            ("camera.fov_deg", "8"),
+            ("cloud.sphere.subdivisions", "6"),
+            ("sun.direction", "[1,0,0]"),
+        ],
+    )
+    .unwrap();
+    let g = CloudGeometry::build(&s).unwrap();
+    let kappa = 0.002;
+    let phase = cloudref::optics::default_cloud_550nm(0.0)
+        .unwrap()
+        .phase_full;
+    let media = Media::uniform(std::sync::Arc::new(phase.clone()), kappa).unwrap();
+    let set = ReferenceSettings {
+        stop: Stop::Spp(1 << 17),
+        ..Default::default()
+    };
+    let film = render_reference_with(&s, &g, &media, &set).unwrap().film;
+    let cam = cloudref::reference::Camera::from_scene(&s);
+    let sp = s.cloud.sphere.as_ref().unwrap();
+    let (w, h) = (s.camera.width as usize, s.camera.height as usize);
+    let to_sun = s.sun.to_sun().as_dvec3().normalize();
+    let e = s.sun.irradiance.as_dvec3();
+    let (mut want, mut got, mut var) = (0.0, 0.0, 0.0);
+    let layer = film.layer_by_name("group.1").unwrap();
+    let layer_var = film.layer_by_name("group.1.var").unwrap();
+    for c in 0..3 {
+        let (m, v) = (layer.plane(c), layer_var.plane(c));
+        for y in 0..h {
+            for x in 0..w {
+                let u = cam.direction(x as f64 + 0.5, y as f64 + 0.5);
+                let l1 = sphere_order1(
+                    cam.position,
+                    u,
+                    sp.center.as_dvec3(),
+                    sp.radius as f64,
+                    to_sun,
+                    kappa,
+                    &phase,
+                );
+                want += e[c] * l1;
+                got += m[y * w + x] as f64;
+                var += v[y * w + x] as f64;
+            }
+        }
+    }
+    let se = var.sqrt() / want;
+    println!(
+        "sphere order 1: reference {got:.6e} ± {:.6e}, integral {want:.6e}, ratio {:.5} (rel. se {se:.2e})",
+        var.sqrt(),
+        got / want
+    );
+    assert!(se < 3e-4, "reference too noisy for the bound: rel. se {se}");
+    assert!(
+        (got / want - 1.0).abs() < 1e-3,
+        "order 1 {got} vs the single-scattering integral {want}"
+    );
 }
