@@ -490,8 +490,8 @@ fn shader_math_functions_match_the_cpu_bit_for_bit() {
         xs.push([x, y]);
     }
     let got = cloudref::gpu::probe::math_probe(&xs).unwrap();
-    let mut bad = vec![0usize; 10];
-    let mut first: Vec<Option<String>> = vec![None; 10];
+    let mut bad = [0usize; 10];
+    let mut first: [Option<String>; 10] = Default::default();
     for (&[x, y], g) in xs.iter().zip(&got) {
         let (s, c) = sin_cos_f32(x);
         let want = [
