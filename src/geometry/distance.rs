@@ -404,6 +404,7 @@ impl DistanceField {
     /// What a GPU port of [`DistanceField::sample`] reads: bricks per axis,
     /// the upper clamp (`dims + 1`), the brick table (a data slot per brick)
     /// and the data (`BRICK³` texels per slot, x fastest).
+    #[cfg(feature = "gpu")]
     pub(crate) fn gpu_layout(&self) -> (UVec3, Vec3, &[u32], &[f32]) {
         (self.bdims, self.clamp_hi, &self.table, &self.data)
     }

@@ -88,6 +88,7 @@ impl Hypertexture {
 
     /// The derived constants a GPU port of the density reads:
     /// `(1/h, s_lo, 1/(s_hi − s_lo))` and the noise.
+    #[cfg(feature = "gpu")]
     pub(crate) fn gpu_constants(&self) -> ([f32; 3], &Perlin) {
         ([self.inv_depth, self.s_lo, self.inv_range], &self.noise)
     }

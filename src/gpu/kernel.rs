@@ -500,6 +500,55 @@ pub(crate) fn compute_pipeline(
     Ok((pipeline, layout))
 }
 
+/// A storage buffer of `bytes` a shader writes and the mappable buffer it
+/// is copied to for [`read_back`].
+pub(crate) fn output_buffers(gpu: &Gpu, label: &str, bytes: u64) -> (wgpu::Buffer, wgpu::Buffer) {
+    let out = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: bytes,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    let read = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: bytes,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    (out, read)
+}
+
+/// Waits for the submitted work, maps the first `bytes` of `read` and
+/// hands its words to `f`, then unmaps it.
+pub(crate) fn read_back<T>(
+    gpu: &Gpu,
+    read: &wgpu::Buffer,
+    bytes: u64,
+    f: impl FnOnce(&[f32]) -> T,
+) -> Result<T, String> {
+    let slice = read.slice(0..bytes);
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    gpu.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| format!("the GPU did not finish: {e}"))?;
+    match rx.recv() {
+        Ok(Ok(())) => {}
+        Ok(Err(e)) => return Err(format!("the readback failed: {e}")),
+        Err(e) => return Err(format!("the readback failed: {e}")),
+    }
+    let out = {
+        let data = slice
+            .get_mapped_range()
+            .map_err(|e| format!("the readback failed: {e}"))?;
+        f(bytemuck::cast_slice(&data))
+    };
+    read.unmap();
+    Ok(out)
+}
+
 /// Runs the kernel of `k` on `gpu` into the layers `ids` of `film`.
 pub(crate) fn shade(
     gpu: &Gpu,
@@ -546,19 +595,7 @@ pub(crate) fn shade(
     let (ht_words, ht_data) = hypertexture_words(k);
     let b_ht_words = storage("hypertexture words", bytemuck::cast_slice(&ht_words));
     let b_ht_data = storage("distance bricks", bytemuck::cast_slice(ht_data));
-    let out_bytes = (CHUNK.min(npx) * OUT_WORDS * 4) as u64;
-    let b_out = dev.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("out"),
-        size: out_bytes,
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-        mapped_at_creation: false,
-    });
-    let b_read = dev.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("readback"),
-        size: out_bytes,
-        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
+    let (b_out, b_read) = output_buffers(gpu, "out", (CHUNK.min(npx) * OUT_WORDS * 4) as u64);
     let b_chunk = dev.create_buffer(&wgpu::BufferDescriptor {
         label: Some("chunk"),
         size: 16,
@@ -611,29 +648,12 @@ pub(crate) fn shade(
         let bytes = (count * OUT_WORDS * 4) as u64;
         enc.copy_buffer_to_buffer(&b_out, 0, &b_read, 0, bytes);
         gpu.queue.submit([enc.finish()]);
-        let slice = b_read.slice(0..bytes);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        dev.poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| format!("the GPU did not finish: {e}"))?;
-        match rx.recv() {
-            Ok(Ok(())) => {}
-            Ok(Err(e)) => return Err(format!("the readback failed: {e}")),
-            Err(e) => return Err(format!("the readback failed: {e}")),
-        }
-        {
-            let data = slice
-                .get_mapped_range()
-                .map_err(|e| format!("the readback failed: {e}"))?;
-            let words: &[f32] = bytemuck::cast_slice(&data);
+        read_back(gpu, &b_read, bytes, |words| {
             for (i, px) in words.chunks_exact(OUT_WORDS).enumerate() {
                 let p = first + i;
                 ids.write(film, p % w, p / w, px);
             }
-        }
-        b_read.unmap();
+        })?;
         first += count;
     }
     Ok(())

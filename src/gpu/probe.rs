@@ -6,7 +6,7 @@
 use wgpu::util::DeviceExt;
 
 use super::device::Gpu;
-use super::kernel::{compute_pipeline, INF_WORD};
+use super::kernel::{compute_pipeline, output_buffers, read_back, INF_WORD};
 
 /// The functions [`math_probe`] evaluates, in the order of its output, with
 /// the argument each receives from an input pair `(x, y)`.
@@ -99,18 +99,7 @@ pub fn math_probe(inputs: &[[f32; 2]]) -> Result<Vec<[f32; 10]>, String> {
     let b_prm = init("probe params", bytemuck::cast_slice(&prm));
     let b_in = init("probe in", bytemuck::cast_slice(inputs));
     let bytes = (n * 10 * 4) as u64;
-    let b_out = dev.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("probe out"),
-        size: bytes,
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-        mapped_at_creation: false,
-    });
-    let b_read = dev.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("probe readback"),
-        size: bytes,
-        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
+    let (b_out, b_read) = output_buffers(&gpu, "probe out", bytes);
     let scope = dev.push_error_scope(wgpu::ErrorFilter::Validation);
     let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("probe"),
@@ -142,23 +131,7 @@ pub fn math_probe(inputs: &[[f32; 2]]) -> Result<Vec<[f32; 10]>, String> {
     if let Some(e) = pollster::block_on(scope.pop()) {
         return Err(format!("the probe did not run: {e}"));
     }
-    let slice = b_read.slice(..);
-    let (tx, rx) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
-    dev.poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| format!("the GPU did not finish: {e}"))?;
-    match rx.recv() {
-        Ok(Ok(())) => {}
-        Ok(Err(e)) => return Err(format!("the readback failed: {e}")),
-        Err(e) => return Err(format!("the readback failed: {e}")),
-    }
-    let out = {
-        let data = slice
-            .get_mapped_range()
-            .map_err(|e| format!("the readback failed: {e}"))?;
-        let words: &[f32] = bytemuck::cast_slice(&data);
+    read_back(&gpu, &b_read, bytes, |words| {
         words
             .chunks_exact(10)
             .map(|c| {
@@ -167,7 +140,5 @@ pub fn math_probe(inputs: &[[f32; 2]]) -> Result<Vec<[f32; 10]>, String> {
                 a
             })
             .collect()
-    };
-    b_read.unmap();
-    Ok(out)
+    })
 }
