@@ -255,6 +255,17 @@ fn auto_takes_hardware_adapters_only() {
     assert_eq!(gpu.stats.backend.device_type, info.device_type);
 }
 
+/// The `--json` summary of a `cloudref` run that must exit 0.
+fn json_of(out: &std::process::Output) -> serde_json::Value {
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
 fn cloudref(args: &[&str], no_vulkan: bool) -> std::process::Output {
     let mut c = Command::new(env!("CARGO_BIN_EXE_cloudref"));
     c.args(args).current_dir(root());
@@ -342,13 +353,7 @@ fn backend_gpu_renders_a_scene_to_png_and_exr() {
         ],
         false,
     );
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let j = json_of(&out);
     assert_eq!(j["backend"], "gpu");
     assert!(j["adapter"].as_str().is_some_and(|a| !a.is_empty()), "{j}");
     let film = cloudref::film::read_exr(&exr).unwrap();
@@ -402,13 +407,7 @@ fn animation_frames_on_the_gpu_match_the_cpu_frames() {
             ],
             false,
         );
-        assert_eq!(
-            out.status.code(),
-            Some(0),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let j = json_of(&out);
         let frames = j["frames"].as_array().unwrap().clone();
         assert_eq!(frames.len(), 3, "{j}");
         for f in &frames {
