@@ -75,6 +75,8 @@ fn render_sized(
         width: Some(width),
         height: Some(height),
         backend,
+        // the stage form: the GPU kernel fed the CPU's light maps
+        gpu_maps: cloudref::gpu::MapsOn::Cpu,
         ..RenderSettings::default()
     };
     render_with(s, &st, a)
@@ -355,6 +357,10 @@ fn backend_gpu_renders_a_scene_to_png_and_exr() {
     );
     let j = json_of(&out);
     assert_eq!(j["backend"], "gpu");
+    assert_eq!(
+        j["maps"], "gpu",
+        "the default builds the light maps on the GPU: {j}"
+    );
     assert!(j["adapter"].as_str().is_some_and(|a| !a.is_empty()), "{j}");
     let film = cloudref::film::read_exr(&exr).unwrap();
     for l in [
@@ -401,6 +407,8 @@ fn animation_frames_on_the_gpu_match_the_cpu_frames() {
                 "0..2",
                 "--backend",
                 backend,
+                "--gpu-maps",
+                "cpu",
                 "--json",
                 "--exr",
                 exr.to_str().unwrap(),
@@ -526,4 +534,323 @@ fn shader_math_functions_match_the_cpu_bit_for_bit() {
         })
         .collect();
     assert!(report.is_empty(), "{}", report.join("\n"));
+}
+
+/// Level-0 differences of the GPU-built light maps from the CPU's.
+#[derive(Debug, Default)]
+struct MapDiff {
+    /// Texels covered on the CPU.
+    covered: usize,
+    /// Texels covered on one side only.
+    coverage_differs: usize,
+    /// Texels covered on both sides whose crossing counts differ.
+    crossings_differ: usize,
+    /// The depth extent of the map (largest Zmax), metres.
+    extent: f32,
+    /// Largest |ΔZmax| over texels covered on both sides, in units of
+    /// `extent·2⁻²³` (the map's f32 depth precision).
+    zmax_units: f32,
+    /// The same for Zmin.
+    zmin_units: f32,
+    /// Texels covered on both sides whose Zmin differs by more than 1 cm.
+    zmin_far: usize,
+    /// Largest angle between the normals, degrees.
+    normal_deg: f32,
+    /// Texels covered on both sides whose normals differ by more than 0.1°.
+    normal_far: usize,
+}
+
+fn map_diff(cpu: &cloudref::lightmaps::LightMaps, gpu: &cloudref::lightmaps::LightMaps) -> MapDiff {
+    use cloudref::shader::lightmap::channel;
+    let (a, b) = (cpu.pyramid().level(0), gpu.pyramid().level(0));
+    assert_eq!((a.width, a.height), (b.width, b.height));
+    let mut d = MapDiff {
+        extent: a
+            .texels
+            .iter()
+            .map(|t| t[channel::AZ_MAX])
+            .fold(0.0, f32::max),
+        ..MapDiff::default()
+    };
+    let unit = d.extent.max(1.0) * f32::EPSILON / 2.0;
+    for (k, (s, t)) in a.texels.iter().zip(&b.texels).enumerate() {
+        let (ca, cb) = (s[channel::A] > 0.0, t[channel::A] > 0.0);
+        d.covered += ca as usize;
+        if ca != cb {
+            d.coverage_differs += 1;
+            continue;
+        }
+        if !ca {
+            continue;
+        }
+        if cpu.crossings()[k] != gpu.crossings()[k] {
+            d.crossings_differ += 1;
+        }
+        let dz0 = (s[channel::AZ_MIN] - t[channel::AZ_MIN]).abs();
+        let dz1 = (s[channel::AZ_MAX] - t[channel::AZ_MAX]).abs();
+        d.zmin_units = d.zmin_units.max(dz0 / unit);
+        d.zmax_units = d.zmax_units.max(dz1 / unit);
+        d.zmin_far += (dz0 > 0.01) as usize;
+        let n0 = glam::Vec3::new(s[4], s[5], s[6]);
+        let n1 = glam::Vec3::new(t[4], t[5], t[6]);
+        let ang = n0.dot(n1).clamp(-1.0, 1.0).acos().to_degrees();
+        d.normal_deg = d.normal_deg.max(ang);
+        d.normal_far += (ang > 0.1) as usize;
+    }
+    d
+}
+
+/// The maps test: the light maps the GPU rasterises, marches and MIP-maps
+/// against the CPU's, for the sun of every shipped scene and the sky and
+/// ground of the cumulus, within the budget of docs/gpu.md ("Light maps on
+/// the GPU"): the rasteriser's (coverage and crossings equal but at edge
+/// ties, depths within 1024 units of the map's f32 precision, normals within
+/// 0.1°) and, with a Hypertexture, the march's (coverage on at most 2 % of
+/// the covered texels, Zmin beyond 1 cm and normals beyond 0.1° on at most
+/// 10 % may differ: the march starts from a depth that differs by the
+/// rasteriser's rounding, and past the first mesh interval the GPU keeps the
+/// first entry's normal).
+#[test]
+fn gpu_light_maps_match_the_cpu_maps_within_the_budget() {
+    if !have_gpu() {
+        return;
+    }
+    let mut names: Vec<String> = std::fs::read_dir(root().join("scenes"))
+        .unwrap()
+        .filter_map(|e| {
+            let n = e.ok()?.file_name().into_string().ok()?;
+            n.ends_with(".toml").then_some(n)
+        })
+        .collect();
+    names.sort();
+    let mut checked = 0;
+    for name in names {
+        let s = scene(&name);
+        let cloud = cloudref::geometry::CloudGeometry::build_at(&s, s.time).unwrap();
+        let settings = cloudref::lightmaps::LightMapSettings::from_scene(&s).unwrap();
+        let mut lights = vec![("sun", s.sun.to_sun())];
+        if name == "cumulus.toml" {
+            lights.push(("sky", glam::Vec3::Y));
+            lights.push(("ground", -glam::Vec3::Y));
+        }
+        for (light, dir) in lights {
+            let cpu = cloudref::lightmaps::LightMaps::build_cloud(&cloud, dir, &settings).unwrap();
+            let gpu = cloudref::gpu::light_maps(&cloud, dir, &settings).unwrap();
+            // The levels above 0 follow from level 0 by the same rule.
+            assert_eq!(
+                gpu.pyramid(),
+                &cloudref::lightmaps::Pyramid::from_base(gpu.pyramid().level(0).clone()).unwrap(),
+                "{name} {light}: the GPU's MIP levels are not its level 0's"
+            );
+            let d = map_diff(&cpu, &gpu);
+            eprintln!("{name} {light}: {d:?}");
+            let hyper = cloud.hypertexture().is_some();
+            let covered = d.covered.max(1) as f64;
+            assert!(
+                d.crossings_differ as f64 <= 1e-3 * covered,
+                "{name} {light}: crossings {d:?}"
+            );
+            assert!(d.zmax_units <= 1024.0, "{name} {light}: Zmax {d:?}");
+            if hyper {
+                // the normal of the interval where the march found Zmin:
+                // after the first, the GPU keeps the first entry's
+                assert!(
+                    d.normal_far as f64 <= 0.1 * covered,
+                    "{name} {light}: normals {d:?}"
+                );
+                assert!(
+                    d.coverage_differs as f64 <= 0.02 * covered,
+                    "{name} {light}: coverage {d:?}"
+                );
+                assert!(
+                    d.zmin_far as f64 <= 0.1 * covered,
+                    "{name} {light}: Zmin {d:?}"
+                );
+            } else {
+                assert!(d.normal_deg <= 0.1, "{name} {light}: normals {d:?}");
+                assert!(
+                    d.coverage_differs as f64 <= 1e-3 * covered,
+                    "{name} {light}: coverage {d:?}"
+                );
+                assert!(d.zmin_units <= 1024.0, "{name} {light}: Zmin {d:?}");
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked >= 12, "only {checked} maps checked");
+}
+
+/// The MIP passes reproduce the CPU's pyramid bit for bit, at a power-of-two
+/// size and at odd sizes (the folded last row and column).
+#[test]
+fn gpu_mip_passes_match_the_cpu_pyramid_bit_for_bit() {
+    if !have_gpu() {
+        return;
+    }
+    use cloudref::lightmaps::{Level, Pyramid};
+    let mut rng = cloudref::rng::Rng::new(7);
+    for (w, h) in [(64usize, 64usize), (37, 20), (1, 9), (5, 1)] {
+        let texels = (0..w * h)
+            .map(|_| {
+                let a = if rng.f32() < 0.3 { 0.0 } else { rng.f32() };
+                std::array::from_fn(|c| {
+                    if c == 3 || c == 7 {
+                        a
+                    } else {
+                        a * (rng.f32() * 2000.0 - 500.0)
+                    }
+                })
+            })
+            .collect();
+        let base = Level {
+            width: w,
+            height: h,
+            texels,
+        };
+        let cpu = Pyramid::from_base(base.clone()).unwrap();
+        let gpu = cloudref::gpu::mip_pyramid(&base).unwrap();
+        assert_eq!(cpu.len(), gpu.len());
+        for l in 0..cpu.len() {
+            let (a, b) = (cpu.level(l), gpu.level(l));
+            for (s, t) in a.texels.iter().zip(&b.texels) {
+                assert_eq!(
+                    s.map(f32::to_bits),
+                    t.map(f32::to_bits),
+                    "{w}×{h} level {l}"
+                );
+            }
+        }
+    }
+}
+
+/// Per layer of a `cloudref compare --all-layers --json` report: the largest
+/// relative error and its 95th and 99th percentiles over the channels (the
+/// tool's relative errors: the denominator floored at 10⁻³), and the most
+/// values of one channel that fail `--rel`.
+fn layer_errors(report: &serde_json::Value) -> Vec<(String, [f64; 3], u64)> {
+    report["layers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|l| {
+            let mut e = [0f64; 3];
+            let mut failing = 0;
+            for c in l["channels"].as_array().unwrap() {
+                let r = &c["rel"];
+                let p = |q: f64| {
+                    r["percentiles"]
+                        .as_array()
+                        .unwrap()
+                        .iter()
+                        .find(|x| x["p"].as_f64() == Some(q))
+                        .and_then(|x| x["value"].as_f64())
+                        .unwrap()
+                };
+                e[0] = e[0].max(r["max"].as_f64().unwrap());
+                e[1] = e[1].max(p(95.0));
+                e[2] = e[2].max(p(99.0));
+                failing = failing.max(c["failing"].as_u64().unwrap());
+            }
+            (l["layer"].as_str().unwrap_or("").to_string(), e, failing)
+        })
+        .collect()
+}
+
+/// The whole-pipeline test: the GPU's light maps and kernel against the CPU
+/// render, layer by layer through `cloudref compare --all-layers`, within
+/// the budget of docs/gpu.md ("The whole pipeline"): every scene without a
+/// Hypertexture at 96×72, and the cumulus (Hypertexture) at 48×36.
+#[test]
+fn whole_gpu_pipeline_matches_the_cpu_render_within_the_budget() {
+    if !have_gpu() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    // (scene, size, [RGBA max, RGBA p95, RGBA p99], single max, groups p95,
+    // groups p99, share of pixels whose iteration counts differ)
+    let plain = ([1e-2, 1e-3, 2e-3], 1e-3, 2e-3, 5e-3, 0.01);
+    let hyper = ([0.3, 2e-2, 6e-2], 5e-2, 5e-2, 0.3, 0.06);
+    let mut cases: Vec<(&str, u32, u32, _)> = [
+        "sphere",
+        "slab",
+        "thick-box",
+        "stratocumulus",
+        "stratocumulus-below",
+        "glory",
+    ]
+    .iter()
+    .map(|s| (*s, 96, 72, plain))
+    .collect();
+    cases.push(("cumulus", 48, 36, hyper));
+    for (name, w, h, (rgba, single, g95, g99, iters)) in cases {
+        let scene = format!("scenes/{name}.toml");
+        let (ws, hs) = (w.to_string(), h.to_string());
+        let exr = |b: &str| dir.path().join(format!("{name}-{b}.exr"));
+        for b in ["cpu", "gpu"] {
+            let out = cloudref(
+                &[
+                    "render",
+                    &scene,
+                    "--width",
+                    &ws,
+                    "--height",
+                    &hs,
+                    "--backend",
+                    b,
+                    "--json",
+                    "--exr",
+                    exr(b).to_str().unwrap(),
+                ],
+                false,
+            );
+            let j = json_of(&out);
+            assert_eq!(j["backend"], b, "{j}");
+            if b == "gpu" {
+                assert_eq!(j["maps"], "gpu", "{j}");
+            }
+        }
+        let out = cloudref(
+            &[
+                "compare",
+                exr("gpu").to_str().unwrap(),
+                exr("cpu").to_str().unwrap(),
+                "--all-layers",
+                "--rel",
+                "1e-3",
+                "--json",
+            ],
+            false,
+        );
+        let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let layers = layer_errors(&report);
+        assert!(layers.len() >= 14, "{name}: {} layers", layers.len());
+        let px = (w * h) as f64;
+        for (layer, e, failing) in layers {
+            eprintln!(
+                "{name} {layer:>12}: max {:.1e} p95 {:.1e} p99 {:.1e}, {failing} beyond 1e-3",
+                e[0], e[1], e[2]
+            );
+            let within = |ok: bool, what: &str| {
+                assert!(
+                    ok,
+                    "{name} layer {layer:?}: {what} (max {:.2e}, p95 {:.2e}, p99 {:.2e})",
+                    e[0], e[1], e[2]
+                )
+            };
+            match layer.as_str() {
+                "" => {
+                    within(e[0] <= rgba[0], "RGBA max");
+                    within(e[1] <= rgba[1], "RGBA p95");
+                    within(e[2] <= rgba[2], "RGBA p99");
+                }
+                "single" => within(e[0] <= single, "single max"),
+                l if l.starts_with("group.") => {
+                    within(e[1] <= g95, "group p95");
+                    within(e[2] <= g99, "group p99");
+                }
+                "iters" => within(failing as f64 <= iters * px, "iteration counts"),
+                _ => {}
+            }
+        }
+    }
 }

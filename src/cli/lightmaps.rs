@@ -30,6 +30,15 @@ pub struct Args {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Who builds the maps: `cpu` (the reference) or `gpu` (rasterised,
+    /// marched and MIP-mapped on a GPU adapter; exit 2 when none is usable).
+    #[arg(long, default_value = "cpu", value_name = "cpu|gpu")]
+    pub backend: String,
+    /// Write level 0 as an EXR with the layers zmin, zmax, normal (X, Y, Z),
+    /// coverage and crossings, to compare two builds with
+    /// `cloudref compare A.exr B.exr --all-layers`.
+    #[arg(long, value_name = "FILE")]
+    pub exr: Option<PathBuf>,
 }
 
 /// Runs the command.
@@ -40,10 +49,23 @@ pub fn run(a: Args) -> Result<i32> {
     if !time.is_finite() {
         return Err(Error::arg("--time", "must be finite", "seconds, e.g. 0"));
     }
+    if let Some(path) = &a.exr {
+        cloudref::util::atomic::check_output_path(path, "--exr")?;
+    }
     let settings = LightMapSettings::from_scene(&scene)?;
     let cloud = CloudGeometry::build_at(&scene, time)?;
     let t0 = std::time::Instant::now();
-    let maps = LightMaps::build_cloud(&cloud, scene.sun.to_sun(), &settings)?;
+    let maps = match a.backend.as_str() {
+        "cpu" => LightMaps::build_cloud(&cloud, scene.sun.to_sun(), &settings)?,
+        "gpu" => cloudref::gpu::light_maps(&cloud, scene.sun.to_sun(), &settings)?,
+        other => {
+            return Err(Error::arg(
+                "--backend",
+                format!("unknown backend {other:?}"),
+                "use cpu or gpu",
+            ))
+        }
+    };
     let build_ms = t0.elapsed().as_secs_f64() * 1e3;
     let mut written = Vec::new();
     if let Some(dir) = &a.output {
@@ -54,6 +76,10 @@ pub fn run(a: Args) -> Result<i32> {
             written.push(path.display().to_string());
         }
     }
+    if let Some(path) = &a.exr {
+        write_level0_exr(&maps, path)?;
+        written.push(path.display().to_string());
+    }
     let f = maps.frame();
     let st = maps.stats();
     let frac = st.non_convex as f64 / st.covered.max(1) as f64;
@@ -63,6 +89,7 @@ pub fn run(a: Args) -> Result<i32> {
             "{}",
             serde_json::json!({
                 "scene": a.scene.display().to_string(),
+                "backend": a.backend,
                 "resolution": [f.width, f.height],
                 "levels": maps.pyramid().len(),
                 "texel_m": f.texel,
@@ -108,4 +135,27 @@ pub fn run(a: Args) -> Result<i32> {
         }
     }
     Ok(0)
+}
+
+/// Level 0 of `maps` as an EXR (the layers of [`Args::exr`]; depths in
+/// metres along the light, zero where the texel is empty).
+fn write_level0_exr(maps: &LightMaps, path: &std::path::Path) -> Result<()> {
+    use cloudref::shader::lightmap::channel;
+    let lv = maps.pyramid().level(0);
+    let mut film = cloudref::film::Film::new(lv.width, lv.height)?;
+    let zmin = film.add_layer("zmin", &["Z"])?;
+    let zmax = film.add_layer("zmax", &["Z"])?;
+    let normal = film.add_layer("normal", &["X", "Y", "Z"])?;
+    let coverage = film.add_layer("coverage", &["A"])?;
+    let crossings = film.add_layer("crossings", &["N"])?;
+    for (k, t) in lv.texels.iter().enumerate() {
+        let (x, y) = (k % lv.width, k / lv.width);
+        film.set(zmin, x, y, &[t[channel::AZ_MIN]]);
+        film.set(zmax, x, y, &[t[channel::AZ_MAX]]);
+        film.set(normal, x, y, &[t[4], t[5], t[6]]);
+        film.set(coverage, x, y, &[t[channel::A]]);
+        let n = maps.crossings().get(k).copied().unwrap_or(0);
+        film.set(crossings, x, y, &[n as f32]);
+    }
+    cloudref::film::write_exr(path, &film)
 }

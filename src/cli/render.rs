@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use cloudref::film::Film;
 use cloudref::film::{write_exr, write_png_srgb8};
-use cloudref::gpu::{Backend, BackendInfo};
+use cloudref::gpu::{Backend, BackendInfo, MapsOn};
 use cloudref::render::sequence::{
     check_fps, frame_time, numbered_path, render_sequence, FrameRange, Shard, DEFAULT_FPS,
 };
@@ -78,6 +78,13 @@ pub struct Args {
     /// `driver` and `fallback`.
     #[arg(long, default_value = "auto", value_name = "auto|cpu|gpu")]
     pub backend: String,
+    /// With the GPU backend, who builds the light maps: `gpu` (rasterised,
+    /// marched and MIP-mapped on the GPU: the whole pipeline there) or
+    /// `cpu` (the CPU's maps fed to the GPU kernel: the stage form, whose
+    /// every layer equals `--backend cpu` on an exact adapter). `--json`
+    /// reports it as `maps`.
+    #[arg(long, default_value = "gpu", value_name = "gpu|cpu")]
+    pub gpu_maps: String,
     /// Compute the scene droplets' RGB phase texture and write it (with its
     /// parameters) to this file, e.g. data/phase-rgb-default.lut; renders
     /// only when -o/--exr are given too.
@@ -132,6 +139,7 @@ pub fn run(a: Args) -> Result<i32> {
         time: a.time,
         progress: !a.json,
         backend: Backend::parse(&a.backend)?,
+        gpu_maps: MapsOn::parse(&a.gpu_maps)?,
     };
     if let Some(fr) = &a.frames {
         return run_sequence(&a, &outputs, &scene, &settings, fr);
@@ -170,6 +178,7 @@ pub fn run(a: Args) -> Result<i32> {
                 "device_type": out.stats.backend.device_type,
                 "gpu_shader": out.stats.backend.shader,
                 "fallback": out.stats.backend.fallback,
+                "maps": out.stats.backend.maps,
                 "png": written(&outputs, OutputFormat::Png),
                 "exr": written(&outputs, OutputFormat::Exr),
                 "outputs": outputs_json(&outputs),
@@ -250,6 +259,7 @@ fn run_sequence(
             "backend": out.stats.backend.backend,
             "adapter": out.stats.backend.adapter,
             "fallback": out.stats.backend.fallback,
+            "maps": out.stats.backend.maps,
             "png": png,
             "exr": exr,
             "outputs": outputs_json(&files),

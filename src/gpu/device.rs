@@ -16,6 +16,8 @@ pub(crate) struct Gpu {
     /// The kernel's compiled pipeline and its bind group layout, built on
     /// the first frame and kept for the next (an animation, a bench).
     pub kernel: std::sync::OnceLock<(wgpu::ComputePipeline, wgpu::BindGroupLayout)>,
+    /// The light-map pipelines (`maps.rs`), built on the first GPU-built maps.
+    pub maps: std::sync::OnceLock<super::maps::Pipelines>,
 }
 
 /// The adapter of the last GPU frame of this process, kept open with its
@@ -110,6 +112,7 @@ pub(crate) fn open(storage_bytes: u64, allow_software: bool) -> Result<Gpu, Stri
         exact_spirv,
         allow_software,
         kernel: std::sync::OnceLock::new(),
+        maps: std::sync::OnceLock::new(),
     })
 }
 
@@ -136,5 +139,6 @@ pub(crate) fn info_of(gpu: &Gpu, requested: super::Backend) -> super::BackendInf
             .to_string(),
         ),
         fallback: None,
+        maps: None,
     }
 }

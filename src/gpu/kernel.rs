@@ -39,7 +39,7 @@ pub(crate) const OUT_WORDS: usize = 4 + 3 + 3 * MS_GROUPS + 3 * MS_GROUPS + 6;
 const CHUNK: usize = 1 << 15;
 
 /// Threads per workgroup (`@workgroup_size` of `pixel.wgsl`).
-const WORKGROUP: usize = 64;
+pub(crate) const WORKGROUP: usize = 64;
 
 /// MIP levels per light the uniforms hold (16384² maps have 15).
 const MAX_LEVELS: usize = 16;
@@ -200,7 +200,7 @@ fn pixel_segments(k: &Kernel, x: u32, y: u32, out: &mut [f32]) {
     out[1] = if t_ground.is_finite() { t_ground } else { 0.0 };
 }
 
-fn v4(v: glam::Vec3, w: f32) -> [u32; 4] {
+pub(crate) fn v4(v: glam::Vec3, w: f32) -> [u32; 4] {
     [v.x.to_bits(), v.y.to_bits(), v.z.to_bits(), w.to_bits()]
 }
 
@@ -284,14 +284,14 @@ fn params_and_maps(k: &Kernel, table: &TransportTable, phase_n: usize) -> (Vec<u
             }
         }
     }
-    p.extend(hypertexture_params(k));
+    p.extend(hypertexture_params(k.cloud.hypertexture()));
     (p, maps)
 }
 
 /// The Hypertexture's uniforms (`ht0`…`ht6` of `bindings.wgsl`); zeros
 /// without one.
-fn hypertexture_params(k: &Kernel) -> Vec<u32> {
-    let Some(h) = k.cloud.hypertexture() else {
+pub(crate) fn hypertexture_params(h: Option<&crate::geometry::Hypertexture>) -> Vec<u32> {
+    let Some(h) = h else {
         return vec![0u32; 7 * 4];
     };
     let prm = h.params();
@@ -321,8 +321,8 @@ fn v4f(v: [f32; 4]) -> [u32; 4] {
 
 /// The Hypertexture's buffers: the noise permutation (256 words) then the
 /// distance field's brick table (binding 7), and its bricks (binding 8).
-fn hypertexture_words<'k>(k: &'k Kernel) -> (Vec<u32>, &'k [f32]) {
-    let Some(h) = k.cloud.hypertexture() else {
+pub(crate) fn hypertexture_words(h: Option<&crate::geometry::Hypertexture>) -> (Vec<u32>, &[f32]) {
+    let Some(h) = h else {
         return (Vec::new(), &[]);
     };
     let (_, noise) = h.gpu_constants();
@@ -592,7 +592,7 @@ pub(crate) fn shade(
     let b_maps = storage("maps", bytemuck::cast_slice(&maps));
     let b_quads = storage("quads", bytemuck::cast_slice(table.values()));
     let b_phase = storage("phase", bytemuck::cast_slice(&phase));
-    let (ht_words, ht_data) = hypertexture_words(k);
+    let (ht_words, ht_data) = hypertexture_words(k.cloud.hypertexture());
     let b_ht_words = storage("hypertexture words", bytemuck::cast_slice(&ht_words));
     let b_ht_data = storage("distance bricks", bytemuck::cast_slice(ht_data));
     let (b_out, b_read) = output_buffers(gpu, "out", (CHUNK.min(npx) * OUT_WORDS * 4) as u64);

@@ -7,15 +7,18 @@
 //! | `device` | adapter selection (native backends only: Vulkan, Metal, DX12) |
 //! | `kernel` | the inputs (light maps, table, phase texture, eye-ray segments), the pipeline, the readback into the [`crate::film::Film`] |
 //! | `wgsl/` | the shader: one `.wgsl` per file of [`crate::shader`], `render/kernel` and `render/post.rs`, same function names, same f32 operations in the same order |
+//! | `maps` | the light maps built on the GPU: the mesh rasterised from the light, the Hypertexture's Zmin march and the MIP pyramid in compute passes |
 //!
-//! The GPU runs the kernel in its "stage" form: the CPU builds the light
-//! maps (every MIP level), the phase texture, the canonical table and each
-//! pixel's eye-ray segments through the mesh (the BVH part of
-//! [`crate::render::kernel::shade_pixel`]); the shader does everything else
-//! (the march, eq. 1, eq. 2, the shading point, the collector searches,
-//! the sky and ground lights, the ground plane, aerial perspective, the
-//! composite and every AOV). Scenes the shader does not evaluate yet (a
-//! Hypertexture, the compact fit) are refused with the reason, and
+//! The CPU finds each pixel's eye-ray segments through the mesh (the BVH
+//! part of [`crate::render::kernel::shade_pixel`]) and uploads them with the
+//! phase texture, the canonical table and the Hypertexture's distance field;
+//! the light maps come from the GPU's own passes ([`MapsOn::Gpu`], the
+//! default) or from the CPU ([`MapsOn::Cpu`], the "stage" form, whose every
+//! layer equals the CPU render on an exact adapter); the shader does
+//! everything else (the march, eq. 1, eq. 2, the shading point, the
+//! collector searches, the sky and ground lights, the ground plane, aerial
+//! perspective, the composite and every AOV). Scenes the shader does not
+//! evaluate yet (the compact fit) are refused with the reason, and
 //! [`Backend::Auto`] renders them on the CPU.
 //!
 //! Without the `gpu` cargo feature the module keeps [`Backend`] and
@@ -26,6 +29,8 @@
 pub(crate) mod device;
 #[cfg(feature = "gpu")]
 pub(crate) mod kernel;
+#[cfg(feature = "gpu")]
+pub(crate) mod maps;
 #[cfg(feature = "gpu")]
 pub mod probe;
 #[cfg(feature = "gpu")]
@@ -76,6 +81,41 @@ impl Backend {
     }
 }
 
+/// Who builds the light maps when the GPU runs the kernel (`--gpu-maps`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum MapsOn {
+    /// The GPU rasterises, marches and MIP-maps them (the whole pipeline on
+    /// the GPU; `docs/gpu.md`, "Light maps on the GPU").
+    #[default]
+    Gpu,
+    /// The CPU builds them and the GPU kernel reads them: the stage form,
+    /// byte-identical to the CPU backend on an exact adapter.
+    Cpu,
+}
+
+impl MapsOn {
+    /// Parses `gpu` or `cpu` (the `--gpu-maps` flag).
+    pub fn parse(s: &str) -> Result<MapsOn> {
+        match s {
+            "gpu" => Ok(MapsOn::Gpu),
+            "cpu" => Ok(MapsOn::Cpu),
+            _ => Err(Error::arg(
+                "--gpu-maps",
+                format!("unknown choice {s:?}"),
+                "use gpu (the maps built on the GPU) or cpu (the CPU's maps fed to the GPU kernel)",
+            )),
+        }
+    }
+
+    /// The flag's spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            MapsOn::Gpu => "gpu",
+            MapsOn::Cpu => "cpu",
+        }
+    }
+}
+
 /// What ran a render's kernel (the `--json` fields `backend`, `adapter`,
 /// `driver`, `fallback`).
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
@@ -102,6 +142,9 @@ pub struct BackendInfo {
     /// Why `auto` rendered on the CPU (no adapter, or a scene feature the
     /// GPU kernel does not evaluate yet).
     pub fallback: Option<String>,
+    /// Who built the light maps, when the GPU ran the kernel: `gpu` or
+    /// `cpu` (`--gpu-maps`).
+    pub maps: Option<String>,
 }
 
 impl BackendInfo {
@@ -178,4 +221,51 @@ pub fn probe() -> std::result::Result<BackendInfo, String> {
     {
         Err("this build has no GPU backend (built without the gpu cargo feature)".to_string())
     }
+}
+
+/// The light maps of `cloud` for a sun toward `to_sun` built on the GPU
+/// adapter `--backend gpu` uses (rasterised, marched and MIP-mapped there:
+/// `docs/gpu.md`, "Light maps on the GPU"); the CPU's are
+/// [`crate::lightmaps::LightMaps::build_cloud`].
+pub fn light_maps(
+    cloud: &crate::geometry::CloudGeometry,
+    to_sun: glam::Vec3,
+    settings: &crate::lightmaps::LightMapSettings,
+) -> Result<crate::lightmaps::LightMaps> {
+    #[cfg(feature = "gpu")]
+    {
+        let gpu = device::shared(0, true).map_err(gpu_error)?;
+        maps::build_cloud(&gpu, cloud, to_sun, settings).map_err(gpu_error)
+    }
+    #[cfg(not(feature = "gpu"))]
+    {
+        let _ = (cloud, to_sun, settings);
+        Err(gpu_error(
+            "this build has no GPU backend (built without the gpu cargo feature)".to_string(),
+        ))
+    }
+}
+
+/// The MIP pyramid over `base` built by the GPU's MIP passes alone (the
+/// rule of [`crate::lightmaps::Pyramid::from_base`], which it must match bit
+/// for bit).
+pub fn mip_pyramid(
+    base: &crate::lightmaps::Level<{ crate::shader::lightmap::channel::COUNT }>,
+) -> Result<crate::lightmaps::Pyramid<{ crate::shader::lightmap::channel::COUNT }>> {
+    #[cfg(feature = "gpu")]
+    {
+        let gpu = device::shared(0, true).map_err(gpu_error)?;
+        maps::pyramid(&gpu, base).map_err(gpu_error)
+    }
+    #[cfg(not(feature = "gpu"))]
+    {
+        let _ = base;
+        Err(gpu_error(
+            "this build has no GPU backend (built without the gpu cargo feature)".to_string(),
+        ))
+    }
+}
+
+fn gpu_error(why: String) -> Error {
+    Error::arg("--backend gpu", why, INSTALL_HINT)
 }

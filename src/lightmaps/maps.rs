@@ -244,6 +244,44 @@ impl LightMaps {
         })
     }
 
+    /// Wraps a complete pyramid (e.g. built by a GPU) with its frame;
+    /// `crossings` may be empty or hold `width·height` counts. Errors when
+    /// the base level is not the frame's size.
+    pub fn from_pyramid(
+        frame: LightFrame,
+        pyramid: Pyramid<{ channel::COUNT }>,
+        crossings: Vec<u32>,
+    ) -> crate::Result<Self> {
+        let base = pyramid.level(0);
+        let n = frame.width * frame.height;
+        if base.width != frame.width
+            || base.height != frame.height
+            || (!crossings.is_empty() && crossings.len() != n)
+        {
+            return Err(crate::Error::arg(
+                "light map pyramid",
+                format!(
+                    "a {}×{} base and {} crossings for a {}×{} frame",
+                    base.width,
+                    base.height,
+                    crossings.len(),
+                    frame.width,
+                    frame.height
+                ),
+                "give the frame's size (and width·height crossings or none)",
+            ));
+        }
+        let stats = stats_of(&base.texels, &crossings);
+        Ok(LightMaps {
+            inv_texel: frame.inv_texel(),
+            view: frame.view(),
+            frame,
+            pyramid,
+            crossings,
+            stats,
+        })
+    }
+
     /// The light camera.
     #[inline]
     pub fn frame(&self) -> &LightFrame {

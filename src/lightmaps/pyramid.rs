@@ -124,6 +124,45 @@ impl<const C: usize> Pyramid<C> {
         Ok(Pyramid { levels })
     }
 
+    /// A pyramid from all its levels, built elsewhere (e.g. by a GPU's MIP
+    /// passes): checks that there are [`level_count`] levels whose sizes
+    /// follow [`next_size`] and whose texel counts match them.
+    pub fn from_levels(levels: Vec<Level<C>>) -> crate::Result<Self> {
+        let bad = |why: String| {
+            crate::Error::arg(
+                "pyramid levels",
+                why,
+                "give every level, finest first, with the sizes of the module docs",
+            )
+        };
+        let Some(base) = levels.first() else {
+            return Err(bad("no level".to_string()));
+        };
+        let n = level_count(base.width, base.height);
+        if base.width == 0 || base.height == 0 || levels.len() != n {
+            return Err(bad(format!(
+                "{} levels over a {}×{} base, which has {n}",
+                levels.len(),
+                base.width,
+                base.height
+            )));
+        }
+        let (mut w, mut h) = (base.width, base.height);
+        for (l, lv) in levels.iter().enumerate() {
+            if lv.width != w || lv.height != h || lv.texels.len() != w * h {
+                return Err(bad(format!(
+                    "level {l} is {}×{} with {} texels, the rule gives {w}×{h}",
+                    lv.width,
+                    lv.height,
+                    lv.texels.len()
+                )));
+            }
+            w = next_size(w);
+            h = next_size(h);
+        }
+        Ok(Pyramid { levels })
+    }
+
     /// Number of levels (≥ 1); the last one is 1×1 along its longer axis.
     #[inline]
     pub fn len(&self) -> usize {

@@ -136,6 +136,9 @@ pub struct RenderSettings {
     /// Which processor runs the per-pixel kernel (default: the CPU;
     /// [`crate::gpu`]).
     pub backend: crate::gpu::Backend,
+    /// Who builds the light maps when the GPU runs the kernel (default:
+    /// the GPU; [`crate::gpu::MapsOn::Cpu`] is the stage form).
+    pub gpu_maps: crate::gpu::MapsOn,
 }
 
 /// The multiple-scattering group names (`"2"`, `"3-4"`, …, `"31+"`).
@@ -266,6 +269,18 @@ impl Frame {
         settings: &RenderSettings,
         cloud: &CloudGeometry,
     ) -> Result<Frame> {
+        Frame::prepare_with(scene, settings, cloud, &LightMaps::build_cloud)
+    }
+
+    /// [`Frame::prepare`] with the light maps of each light built by `build`
+    /// (cloud, direction toward the light, resolution): the CPU's
+    /// [`LightMaps::build_cloud`], or the GPU's.
+    pub fn prepare_with(
+        scene: &Scene,
+        settings: &RenderSettings,
+        cloud: &CloudGeometry,
+        build: &(dyn Fn(&CloudGeometry, Vec3, &LightMapSettings) -> Result<LightMaps> + Sync),
+    ) -> Result<Frame> {
         let (w, h) = check_settings(scene, settings)?;
         let cam = &scene.camera;
         let rig = CameraRig::new(cam.position, cam.look_at, cam.up, cam.fov_deg, w, h).ok_or_else(
@@ -287,13 +302,13 @@ impl Frame {
         // deterministic, so the maps are the same bits as built in turn.
         let build_opt = |on: bool, dir: Vec3| -> Result<Option<LightMaps>> {
             if on {
-                LightMaps::build_cloud(cloud, dir, &lm).map(Some)
+                build(cloud, dir, &lm).map(Some)
             } else {
                 Ok(None)
             }
         };
         let (sun_maps, (sky_maps, ground_maps)) = rayon::join(
-            || LightMaps::build_cloud(cloud, sun_dir, &lm),
+            || build(cloud, sun_dir, &lm),
             || {
                 rayon::join(
                     || build_opt(scene.sky.enabled, Vec3::Y),
@@ -406,10 +421,22 @@ pub fn render_cloud(
     cloud: &CloudGeometry,
 ) -> Result<RenderOutput> {
     use crate::gpu::{Backend, BackendInfo};
-    let frame = Frame::prepare(scene, settings, cloud)?;
+    let mut fallback = None;
+    let frame = match settings.backend {
+        Backend::Cpu => Frame::prepare(scene, settings, cloud)?,
+        b => match gpu_frame(scene, settings, assets, cloud) {
+            Ok(f) => f,
+            Err(e) if b == Backend::Auto => {
+                fallback = Some(e.why);
+                Frame::prepare(scene, settings, cloud)?
+            }
+            Err(e) => return Err(Error::arg("--backend", format!("gpu: {}", e.why), e.fix)),
+        },
+    };
     frame.with_kernel(cloud, assets, |k| {
         let fallback = match settings.backend {
             Backend::Cpu => None,
+            _ if fallback.is_some() => fallback,
             b => match gpu_film(scene, settings, assets, &frame, k) {
                 Ok(out) => return Ok(out),
                 Err(e) if b == Backend::Auto => Some(e.why),
@@ -419,6 +446,47 @@ pub fn render_cloud(
         let mut out = shade_film(scene, settings, assets, &frame, k)?;
         out.stats.backend = BackendInfo::cpu(settings.backend, fallback);
         Ok(out)
+    })
+}
+
+/// The frame with its light maps built where `settings.gpu_maps` says: on
+/// the GPU (after the checks that the GPU kernel can render the scene at
+/// all), or on the CPU; `Err` says why the GPU cannot.
+#[cfg(feature = "gpu")]
+fn gpu_frame(
+    scene: &Scene,
+    settings: &RenderSettings,
+    assets: &Assets,
+    cloud: &CloudGeometry,
+) -> std::result::Result<Frame, crate::gpu::Unavailable> {
+    use crate::gpu::{MapsOn, Unavailable};
+    if settings.gpu_maps == MapsOn::Cpu {
+        return Frame::prepare(scene, settings, cloud)
+            .map_err(|e| Unavailable::scene(e.to_string()));
+    }
+    if let Some(why) = crate::gpu::unsupported(scene, assets.model.as_ref()) {
+        return Err(Unavailable::scene(why));
+    }
+    let gpu = crate::gpu::device::shared(0, settings.backend == crate::gpu::Backend::Gpu)
+        .map_err(Unavailable::adapter)?;
+    let build = |c: &CloudGeometry, dir: Vec3, lm: &LightMapSettings| {
+        crate::gpu::maps::build_cloud(&gpu, c, dir, lm)
+            .map_err(|e| Error::arg("--gpu-maps gpu", e, "use --gpu-maps cpu"))
+    };
+    Frame::prepare_with(scene, settings, cloud, &build).map_err(|e| Unavailable::run(e.to_string()))
+}
+
+/// Without the `gpu` feature there is no GPU backend.
+#[cfg(not(feature = "gpu"))]
+fn gpu_frame(
+    _scene: &Scene,
+    _settings: &RenderSettings,
+    _assets: &Assets,
+    _cloud: &CloudGeometry,
+) -> std::result::Result<Frame, crate::gpu::Unavailable> {
+    Err(crate::gpu::Unavailable {
+        why: "this build has no GPU backend (built without the gpu cargo feature)".to_string(),
+        fix: "build with the default features (cargo build --release), or use --backend cpu",
     })
 }
 
@@ -452,6 +520,7 @@ fn gpu_film(
     stats.maps_s = frame.maps_s;
     stats.kernel_s = t_kernel.elapsed().as_secs_f64();
     stats.backend = crate::gpu::device::info_of(&gpu, settings.backend);
+    stats.backend.maps = Some(settings.gpu_maps.name().to_string());
     Ok(RenderOutput { film, stats })
 }
 

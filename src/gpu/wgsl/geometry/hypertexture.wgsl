@@ -15,7 +15,11 @@ fn sigmoid(u: f32) -> f32 {
 }
 
 fn ht_density(p: vec3<f32>) -> f32 {
-    let d = field_sample(p);
+    return ht_density_at(p, field_sample(p));
+}
+
+// ht_density with the distance field's value at p, D(p), already sampled.
+fn ht_density_at(p: vec3<f32>, d: f32) -> f32 {
     let s = d * prm.ht0.x;
     if (s <= 0.0) {
         return 0.0;
