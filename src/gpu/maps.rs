@@ -20,7 +20,7 @@
 //! CPU's is after its alternation repair) and the march through the gaps
 //! (the CPU marches each interval from its own entry).
 
-use glam::{DVec3, Vec3};
+use glam::Vec3;
 use wgpu::util::DeviceExt;
 
 use super::device::Gpu;
@@ -257,26 +257,8 @@ fn pipelines(gpu: &Gpu) -> Result<&Pipelines, String> {
 /// entering ones first, then the leaving ones, three vertices each
 /// ([`VERTEX_FLOATS`] floats), and how many of each.
 fn vertices(mesh: &Mesh, frame: &LightFrame, mode: NormalMode) -> (Vec<f32>, u32, u32) {
-    let o = frame.origin.as_dvec3();
-    let (ax, ay, az) = (
-        frame.x_axis.as_dvec3(),
-        frame.y_axis.as_dvec3(),
-        frame.z_axis.as_dvec3(),
-    );
-    let scale = SUBTEXEL as f64 / frame.texel as f64;
     // raster.rs: x, y snapped to the sub-texel grid, z in f64.
-    let proj: Vec<(i64, i64, f64)> = mesh
-        .positions
-        .iter()
-        .map(|p| {
-            let q: DVec3 = p.as_dvec3() - o;
-            (
-                (q.dot(ax) * scale).round() as i64,
-                (q.dot(ay) * scale).round() as i64,
-                q.dot(az),
-            )
-        })
-        .collect();
+    let proj = crate::lightmaps::raster::project(mesh, frame);
     let (mut zlo, mut zhi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in &proj {
         zlo = zlo.min(v.2);

@@ -228,20 +228,12 @@ impl LightMaps {
                 "give width·height texels (and width·height crossings or none)",
             ));
         }
-        let stats = stats_of(&texels, &crossings);
         let pyramid = Pyramid::from_base(Level {
             width: frame.width,
             height: frame.height,
             texels,
         })?;
-        Ok(LightMaps {
-            inv_texel: frame.inv_texel(),
-            view: frame.view(),
-            frame,
-            pyramid,
-            crossings,
-            stats,
-        })
+        Self::from_pyramid(frame, pyramid, crossings)
     }
 
     /// Wraps a complete pyramid (e.g. built by a GPU) with its frame;

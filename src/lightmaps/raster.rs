@@ -93,6 +93,30 @@ fn ceil_div(n: i64, d: i64) -> i64 {
     -((-n).div_euclid(d))
 }
 
+/// The mesh vertices on `frame`: x and y in level-0 texels snapped to
+/// 1/[`SUBTEXEL`] (as integers), the depth z along the light in f64 (the
+/// module docs' first rule; the GPU's raster passes start from the same).
+pub fn project(mesh: &Mesh, frame: &LightFrame) -> Vec<(i64, i64, f64)> {
+    let o = frame.origin.as_dvec3();
+    let (ax, ay, az) = (
+        frame.x_axis.as_dvec3(),
+        frame.y_axis.as_dvec3(),
+        frame.z_axis.as_dvec3(),
+    );
+    let scale = SUBTEXEL as f64 / frame.texel as f64;
+    mesh.positions
+        .iter()
+        .map(|p| {
+            let q = p.as_dvec3() - o;
+            (
+                (q.dot(ax) * scale).round() as i64,
+                (q.dot(ay) * scale).round() as i64,
+                q.dot(az),
+            )
+        })
+        .collect()
+}
+
 /// Rasterises `mesh` into level-0 texels and the crossings map for `frame`
 /// (see the module docs). `frame` should be fitted to the mesh vertices.
 pub fn rasterize(
@@ -103,24 +127,9 @@ pub fn rasterize(
 ) -> (Vec<Texel>, Vec<u32>) {
     use rayon::prelude::*;
     let (w, h) = (frame.width, frame.height);
-    let o = frame.origin.as_dvec3();
-    let (ax, ay, az) = (
-        frame.x_axis.as_dvec3(),
-        frame.y_axis.as_dvec3(),
-        frame.z_axis.as_dvec3(),
-    );
-    let scale = SUBTEXEL as f64 / frame.texel as f64;
-    let verts: Vec<Vert> = mesh
-        .positions
-        .iter()
-        .map(|p| {
-            let q = p.as_dvec3() - o;
-            Vert {
-                x: (q.dot(ax) * scale).round() as i64,
-                y: (q.dot(ay) * scale).round() as i64,
-                z: q.dot(az),
-            }
-        })
+    let verts: Vec<Vert> = project(mesh, frame)
+        .into_iter()
+        .map(|(x, y, z)| Vert { x, y, z })
         .collect();
     let vn = match mode {
         NormalMode::Smooth => corner_normals(mesh),
