@@ -204,29 +204,78 @@ fn stage_gpu_kernel_matches_the_cpu_kernel_bit_for_bit() {
     }
 }
 
-/// The compact fit is refused by `gpu` (with the reason) and rendered on the
-/// CPU by `auto`, which says why.
+/// The stage test with the compact fit (`render.transport = "fit"`): the
+/// GPU kernel evaluates the fit's tables (`wgsl/shader/fit.wgsl`) and gives
+/// the CPU's bits on every layer, for both forms and both between-node
+/// rules, on a scene without and one with a Hypertexture.
 #[test]
-fn scenes_the_gpu_kernel_does_not_evaluate_fall_back() {
-    let s = Scene::load_with_overrides(
-        root().join("scenes/sphere.toml"),
-        &[("render.transport", "\"fit\"")],
-    )
-    .unwrap();
-    let a = assets(&s);
-    let err = render(&s, &a, Backend::Gpu)
-        .err()
-        .expect("gpu must refuse the fit");
-    assert!(err.to_string().contains("render.transport"), "{err}");
-    let out = render(&s, &a, Backend::Auto).unwrap();
-    assert_eq!(out.stats.backend.backend, "cpu");
-    let why = out.stats.backend.fallback.unwrap_or_default();
-    assert!(why.contains("render.transport"), "{why}");
-    // the CPU result, bit for bit
-    let cpu = render(&s, &a, Backend::Cpu).unwrap();
-    assert!(layer_diffs(&cpu.film, &out.film)
+fn stage_gpu_kernel_with_the_compact_fit_matches_the_cpu_bit_for_bit() {
+    if !have_gpu() {
+        return;
+    }
+    use cloudref::transport::fit::{Form, Interp};
+    use cloudref::transport::{CanonicalModel, FitModel};
+    let fit = cloudref::render::load_fit(None).unwrap();
+    // the extended form's tables (C2, O_v, S_v) on the shipped fit: smooth
+    // made-up values, to exercise the shader's extended path
+    let ax = fit.axes().clone();
+    let groups = fit
+        .groups()
         .iter()
-        .all(|d| d.differ == 0));
+        .map(|g| {
+            let mut g = g.clone();
+            g.c2 = (0..ax.t.n * ax.phi_l.n)
+                .map(|k| 1.0 + 0.1 * (k as f32 * 0.37).sin())
+                .collect();
+            g.o_v = (0..ax.phi_v.n)
+                .map(|k| 0.02 * (k as f32 * 0.5).cos())
+                .collect();
+            g.s_v = (0..ax.phi_v.n).map(|k| 0.01 * k as f32).collect();
+            g
+        })
+        .collect();
+    let extended =
+        FitModel::new(Form::Extended, Interp::Params, ax, groups, fit.t_range()).unwrap();
+    let models = [
+        fit.with_interp(Interp::Params),
+        fit.with_interp(Interp::Nodes),
+        extended.with_interp(Interp::Params),
+        extended.with_interp(Interp::Nodes),
+    ];
+    for (name, w, h) in [("sphere.toml", 96, 72), ("cumulus.toml", 48, 36)] {
+        let s = Scene::load_with_overrides(
+            root().join("scenes").join(name),
+            &[("render.transport", "\"fit\"")],
+        )
+        .unwrap();
+        for model in &models {
+            let mut a = assets(&s);
+            a.model = std::sync::Arc::new(model.clone());
+            let gpu = render_sized(&s, &a, Backend::Gpu, w, h).unwrap();
+            assert_eq!(gpu.stats.backend.backend, "gpu");
+            let cpu = render_sized(&s, &a, Backend::Cpu, w, h).unwrap();
+            assert_eq!(
+                gpu.film
+                    .attributes()
+                    .get("cloudref.transport")
+                    .map(String::as_str),
+                Some(a.model.name()),
+                "the fit, not the table"
+            );
+            for d in layer_diffs(&cpu.film, &gpu.film) {
+                assert_eq!(
+                    d.differ,
+                    0,
+                    "{name} {} layer {:?}: {} of {} values differ (max {} ULP)",
+                    model.name(),
+                    d.layer,
+                    d.differ,
+                    d.total,
+                    d.max_ulps
+                );
+            }
+        }
+    }
 }
 
 /// `auto` takes a hardware adapter, never a software one (lavapipe is

@@ -10,7 +10,7 @@
 //! | 1 `chunk` | first pixel and pixel count of one dispatch |
 //! | 2 `segs` | per pixel [`SEG_WORDS`] words: `count \| ground << 8` (bits), `t_ground`, then `MAX_SEGMENTS` (t_in, t_out) |
 //! | 3 `maps` | every light's MIP levels, two `vec4` per texel ([`channel`] order) |
-//! | 4 `quads` | the table's values as quads (T, c_x, c_z, σ) |
+//! | 4 `quads` | the table's values as quads (T, c_x, c_z, σ), or the fit's words (`fit.rs`) |
 //! | 5 `phase` | the RGB phase texture, one `vec4` (R, G, B, 0) per texel |
 //! | 6 `out` | per pixel [`OUT_WORDS`] words: the AOVs in layer order |
 //! | 7 `ht_words` | the Hypertexture's noise permutation (256 words), then its distance field's brick table |
@@ -26,7 +26,32 @@ use crate::render::kernel::{
 };
 use crate::render::FilmLayers;
 use crate::shader::lightmap::channel;
-use crate::transport::TransportTable;
+use crate::transport::{CanonicalModel, FitModel, TransportTable};
+
+/// The canonical transport function the kernel reads: the raw table (its
+/// quads and addressing) or the compact fit (`fit.rs`'s words).
+#[derive(Clone, Copy)]
+pub(crate) enum Model<'a> {
+    Table(&'a TransportTable),
+    Fit(&'a FitModel),
+}
+
+impl<'a> Model<'a> {
+    /// The model behind `m`, when the GPU kernel evaluates it.
+    pub(crate) fn of(m: &'a dyn CanonicalModel) -> Option<Model<'a>> {
+        m.as_table()
+            .map(Model::Table)
+            .or_else(|| m.as_fit().map(Model::Fit))
+    }
+
+    /// The words bound as `quads` (binding 4).
+    fn words(self) -> std::borrow::Cow<'a, [f32]> {
+        match self {
+            Model::Table(t) => std::borrow::Cow::Borrowed(t.values()),
+            Model::Fit(f) => std::borrow::Cow::Owned(super::fit::fit_words(f)),
+        }
+    }
+}
 
 /// Words per pixel of the segment buffer.
 pub(crate) const SEG_WORDS: usize = 2 + 2 * MAX_SEGMENTS;
@@ -62,6 +87,7 @@ pub(crate) fn shader_source() -> String {
         include_str!("wgsl/shader/lightmap.wgsl"),
         include_str!("wgsl/shader/slab.wgsl"),
         include_str!("wgsl/shader/lookup.wgsl"),
+        include_str!("wgsl/shader/fit.wgsl"),
         include_str!("wgsl/shader/collector.wgsl"),
         include_str!("wgsl/geometry/noise.wgsl"),
         include_str!("wgsl/geometry/distance.wgsl"),
@@ -115,6 +141,8 @@ pub(crate) fn constants() -> String {
         ("C_1EM12".into(), 1e-12),
         ("C_1EM30".into(), 1e-30),
         ("C_0_999".into(), 0.999),
+        // FitModel::depth_profile's floor of ln's argument, 1 + 10⁻³ in f32.
+        ("FIT_DEN_MIN".into(), 1.0f32 + 1e-3f32),
         // shade_ground: 0.75·(1 − 0.86), as the CPU evaluates it in f32.
         ("GROUND_K".into(), 0.75f32 * (1.0f32 - 0.86f32)),
         // aerial_perspective: 3/(16π) and 4π in f32.
@@ -206,7 +234,7 @@ pub(crate) fn v4(v: glam::Vec3, w: f32) -> [u32; 4] {
 
 /// The uniforms (binding 0, the layout of `Params` in `bindings.wgsl`) and
 /// the light maps (binding 3).
-fn params_and_maps(k: &Kernel, table: &TransportTable, phase_n: usize) -> (Vec<u32>, Vec<f32>) {
+fn params_and_maps(k: &Kernel, model: Model<'_>, phase_n: usize) -> (Vec<u32>, Vec<f32>) {
     let prm = &k.params;
     let cam = &k.camera;
     let mut p: Vec<u32> = Vec::new();
@@ -226,7 +254,8 @@ fn params_and_maps(k: &Kernel, table: &TransportTable, phase_n: usize) -> (Vec<u
         | (prm.multiple_scattering as u32) << 2
         | (prm.aerial.is_some() as u32) << 3
         | (prm.ground.is_some() as u32) << 4
-        | (k.cloud.hypertexture().is_some() as u32) << 5;
+        | (k.cloud.hypertexture().is_some() as u32) << 5
+        | (matches!(model, Model::Fit(_)) as u32) << 6;
     p.extend([prm.march_steps, prm.iterations, flags, prm.aov_group as u32]);
     let ap = prm.aerial.unwrap_or_default();
     let (gh, albedo) = prm.ground.unwrap_or((0.0, glam::Vec3::ZERO));
@@ -236,22 +265,29 @@ fn params_and_maps(k: &Kernel, table: &TransportTable, phase_n: usize) -> (Vec<u
     debug_assert_eq!(p.len(), INF_WORD + 1);
     p.extend(v4(prm.background, 0.0));
     p.extend(v4(prm.sky_irradiance, 0.0));
-    let (axes, stride, delta) = table.addressing();
     let mut lo = [0u32; 8];
     let mut span = [0u32; 8];
     let mut n = [0u32; 8];
     let mut st = [0u32; 8];
-    for a in 0..5 {
-        lo[a] = axes[a].lo.to_bits();
-        span[a] = axes[a].span.to_bits();
-        n[a] = axes[a].n as u32;
-        st[a] = stride[a] as u32;
+    let mut dl = [0u32; 32];
+    // the table's addressing (zeros for the fit, which carries its own)
+    if let Model::Table(table) = model {
+        let (axes, stride, delta) = table.addressing();
+        for a in 0..5 {
+            lo[a] = axes[a].lo.to_bits();
+            span[a] = axes[a].span.to_bits();
+            n[a] = axes[a].n as u32;
+            st[a] = stride[a] as u32;
+        }
+        for (o, d) in dl.iter_mut().zip(delta.iter()) {
+            *o = *d as u32;
+        }
     }
     p.extend(lo);
     p.extend(span);
     p.extend(n);
     p.extend(st);
-    p.extend(delta.iter().map(|d| *d as u32));
+    p.extend(dl);
     let mut maps: Vec<f32> = Vec::new();
     for li in 0..MAX_LIGHTS {
         let Some(light) = k.lights.get(li) else {
@@ -352,7 +388,7 @@ pub(crate) fn check_fits(k: &Kernel) -> Result<(), String> {
 }
 
 /// Bytes of the largest storage buffer a frame binds (for the adapter check).
-pub(crate) fn largest_buffer(k: &Kernel, table: &TransportTable) -> u64 {
+pub(crate) fn largest_buffer(k: &Kernel, model: Model<'_>) -> u64 {
     let maps: usize = k
         .lights
         .iter()
@@ -368,7 +404,7 @@ pub(crate) fn largest_buffer(k: &Kernel, table: &TransportTable) -> u64 {
     let px = k.camera.width as usize * k.camera.height as usize;
     [
         maps,
-        table.values().len() * 4,
+        model.words().len() * 4,
         px * SEG_WORDS * 4,
         CHUNK * OUT_WORDS * 4,
         k.cloud.hypertexture().map_or(0, |h| {
@@ -553,7 +589,7 @@ pub(crate) fn read_back<T>(
 pub(crate) fn shade(
     gpu: &Gpu,
     k: &Kernel,
-    table: &TransportTable,
+    model: Model<'_>,
     film: &mut Film,
     ids: &FilmLayers,
 ) -> Result<(), String> {
@@ -575,7 +611,7 @@ pub(crate) fn shade(
         .iter()
         .flat_map(|t| [t[0], t[1], t[2], 0.0])
         .collect();
-    let (params, maps) = params_and_maps(k, table, k.phase.texels.len());
+    let (params, maps) = params_and_maps(k, model, k.phase.texels.len());
     let dev = &gpu.device;
     let storage = |label: &str, bytes: &[u8]| {
         // wgpu refuses empty bindings: at least one word.
@@ -590,7 +626,7 @@ pub(crate) fn shade(
     let b_params = storage("params", bytemuck::cast_slice(&params));
     let b_segs = storage("segs", bytemuck::cast_slice(&segs));
     let b_maps = storage("maps", bytemuck::cast_slice(&maps));
-    let b_quads = storage("quads", bytemuck::cast_slice(table.values()));
+    let b_quads = storage("quads", bytemuck::cast_slice(&model.words()));
     let b_phase = storage("phase", bytemuck::cast_slice(&phase));
     let (ht_words, ht_data) = hypertexture_words(k.cloud.hypertexture());
     let b_ht_words = storage("hypertexture words", bytemuck::cast_slice(&ht_words));

@@ -18,8 +18,9 @@
 //! everything else (the march, eq. 1, eq. 2, the shading point, the
 //! collector searches, the sky and ground lights, the ground plane, aerial
 //! perspective, the composite and every AOV). Scenes the shader does not
-//! evaluate yet (the compact fit) are refused with the reason, and
-//! [`Backend::Auto`] renders them on the CPU.
+//! evaluate (a transport model other than the raw table and the compact
+//! fit) are refused with the reason, and [`Backend::Auto`] renders them on
+//! the CPU.
 //!
 //! Without the `gpu` cargo feature the module keeps [`Backend`] and
 //! [`BackendInfo`]; [`Backend::Gpu`] is then an error and [`Backend::Auto`]
@@ -27,6 +28,8 @@
 
 #[cfg(feature = "gpu")]
 pub(crate) mod device;
+#[cfg(feature = "gpu")]
+pub(crate) mod fit;
 #[cfg(feature = "gpu")]
 pub(crate) mod kernel;
 #[cfg(feature = "gpu")]
@@ -200,9 +203,9 @@ pub fn unsupported(
     _scene: &crate::scene::Scene,
     model: &dyn crate::transport::CanonicalModel,
 ) -> Option<String> {
-    if model.as_table().is_none() {
+    if model.as_table().is_none() && model.as_fit().is_none() {
         return Some(format!(
-            "the GPU kernel reads the raw transport table only, not the {} model (render.transport)",
+            "the GPU kernel evaluates the raw table and the compact fit, not the {} model (render.transport)",
             model.name()
         ));
     }

@@ -503,19 +503,22 @@ fn gpu_film(
     if let Some(why) = crate::gpu::unsupported(scene, assets.model.as_ref()) {
         return Err(Unavailable::scene(why));
     }
-    let table = assets.model.as_table().ok_or_else(|| {
-        Unavailable::scene("the GPU kernel reads the raw transport table only".to_string())
+    let model = crate::gpu::kernel::Model::of(assets.model.as_ref()).ok_or_else(|| {
+        Unavailable::scene(format!(
+            "the GPU kernel evaluates the raw table and the compact fit, not the {} model",
+            assets.model.name()
+        ))
     })?;
     crate::gpu::kernel::check_fits(k).map_err(Unavailable::scene)?;
     let gpu = crate::gpu::device::shared(
-        crate::gpu::kernel::largest_buffer(k, table),
+        crate::gpu::kernel::largest_buffer(k, model),
         settings.backend == crate::gpu::Backend::Gpu,
     )
     .map_err(Unavailable::adapter)?;
     let (mut film, ids) = FilmLayers::new(scene, settings, assets, frame.width, frame.height)
         .map_err(|e| Unavailable::scene(e.to_string()))?;
     let t_kernel = std::time::Instant::now();
-    crate::gpu::kernel::shade(&gpu, k, table, &mut film, &ids).map_err(Unavailable::run)?;
+    crate::gpu::kernel::shade(&gpu, k, model, &mut film, &ids).map_err(Unavailable::run)?;
     let mut stats = stats_of(&film, ids.iters, ids.conv);
     stats.maps_s = frame.maps_s;
     stats.kernel_s = t_kernel.elapsed().as_secs_f64();

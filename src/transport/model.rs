@@ -60,6 +60,12 @@ pub trait CanonicalModel: Send + Sync {
     fn as_table(&self) -> Option<&TransportTable> {
         None
     }
+
+    /// The compact fit behind this model, when it is one (the GPU backend
+    /// uploads its tables); `None` for the raw table.
+    fn as_fit(&self) -> Option<&crate::transport::FitModel> {
+        None
+    }
 }
 
 impl CanonicalModel for TransportTable {

@@ -48,6 +48,7 @@ const FLAG_MS: u32 = 4u;
 const FLAG_AERIAL: u32 = 8u;
 const FLAG_GROUND: u32 = 16u;
 const FLAG_HYPER: u32 = 32u;
+const FLAG_FIT: u32 = 64u;
 
 @group(0) @binding(0) var<storage, read> prm: Params;
 @group(0) @binding(1) var<uniform> chunk: vec4<u32>; // first pixel, count

@@ -702,4 +702,8 @@ impl CanonicalModel for FitModel {
     fn name(&self) -> &str {
         &self.name
     }
+
+    fn as_fit(&self) -> Option<&FitModel> {
+        Some(self)
+    }
 }

@@ -32,7 +32,7 @@ fn collector_search(li: u32, g: u32, p: vec3<f32>, u: vec3<f32>) -> CollectorRes
         return res;
     }
     let i0 = slab_inputs(s0, tl, p, u, kappa, extend);
-    let can0 = table_lookup(group, i0.mu_v, i0.psi_v, s0.mu_l, i0.d_tau, i0.t_tau);
+    let can0 = model_lookup(group, i0.mu_v, i0.psi_v, s0.mu_l, i0.d_tau, i0.t_tau);
     let a0 = advance(s0, i0, can0, p, sigma0, kappa, tol);
     res = result_of(a0, i0, 0u);
     var searching = iterations > 1u && !a0.converged;
@@ -47,7 +47,7 @@ fn collector_search(li: u32, g: u32, p: vec3<f32>, u: vec3<f32>) -> CollectorRes
             break;
         }
         let inp = slab_inputs(slab, tl, p, u, kappa, extend);
-        let can = table_lookup(group, inp.mu_v, inp.psi_v, slab.mu_l, inp.d_tau, inp.t_tau);
+        let can = model_lookup(group, inp.mu_v, inp.psi_v, slab.mu_l, inp.d_tau, inp.t_tau);
         let a = advance(slab, inp, can, p, sigma, kappa, tol);
         res = result_of(a, inp, i);
         searching = !a.converged;
