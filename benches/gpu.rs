@@ -1,7 +1,9 @@
 //! Criterion bench of the GPU backend against the CPU one, same machine,
 //! same run: the shipped cumulus (Hypertexture on) and stratocumulus at
 //! 64×48, each backend rendering the frame's maps and kernel
-//! ([`render_cloud`]) from a cloud built once outside the timing. The GPU's
+//! ([`render_cloud`]) from a cloud built once outside the timing: `cpu`,
+//! `gpu` (the GPU kernel fed the CPU's light maps, `--gpu-maps cpu`) and
+//! `gpu_maps` (the maps built on the GPU too, the default of `--backend gpu`). The GPU's
 //! device and compiled kernel are opened on the first frame and kept, as in
 //! an animation. On lavapipe (a CPU Vulkan driver) this measures the WGSL
 //! kernel as a CPU program; on a hardware adapter, the GPU.
@@ -13,7 +15,7 @@ use std::path::Path;
 use std::time::Duration;
 
 use cloudref::geometry::CloudGeometry;
-use cloudref::gpu::Backend;
+use cloudref::gpu::{Backend, MapsOn};
 use cloudref::render::{render_cloud, Assets, RenderSettings};
 use cloudref::scene::Scene;
 
@@ -38,16 +40,21 @@ fn bench(c: &mut Criterion) {
         let scene = Scene::load(root.join(format!("scenes/{name}.toml"))).expect("shipped scene");
         let assets = Assets::prepare(&scene, None).expect("shipped table");
         let cloud = CloudGeometry::build(&scene).expect("cloud");
-        for backend in [Backend::Cpu, Backend::Gpu] {
+        for (label, backend, gpu_maps) in [
+            ("cpu", Backend::Cpu, MapsOn::Cpu),
+            ("gpu", Backend::Gpu, MapsOn::Cpu),
+            ("gpu_maps", Backend::Gpu, MapsOn::Gpu),
+        ] {
             let settings = RenderSettings {
                 width: Some(64),
                 height: Some(48),
                 backend,
+                gpu_maps,
                 ..RenderSettings::default()
             };
             // the first frame opens the device and compiles the kernel
             render_cloud(&scene, &settings, &assets, &cloud).expect("render");
-            g.bench_function(format!("{name}_64x48_{}", backend.name()), |b| {
+            g.bench_function(format!("{name}_64x48_{label}"), |b| {
                 b.iter(|| render_cloud(&scene, &settings, &assets, &cloud).expect("render"))
             });
         }

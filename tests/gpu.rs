@@ -903,3 +903,95 @@ fn whole_gpu_pipeline_matches_the_cpu_render_within_the_budget() {
         }
     }
 }
+
+/// The tone map on the GPU (`wgsl/tonemap.wgsl`, the PNG of a GPU render)
+/// gives the CPU's bits: Reinhard with a finite and an infinite white point,
+/// and exposure-and-clamp, on values from black to far beyond white.
+#[test]
+fn gpu_tone_map_matches_the_cpu_bit_for_bit() {
+    if !have_gpu() {
+        return;
+    }
+    let (w, h) = (61usize, 37usize);
+    let mut film = Film::new(w, h).unwrap();
+    let id = film
+        .add_layer(cloudref::film::DEFAULT_LAYER, &["R", "G", "B", "A"])
+        .unwrap();
+    let mut rng = cloudref::rng::Rng::new(11);
+    for y in 0..h {
+        for x in 0..w {
+            let scale = 10f32.powf(rng.f32() * 8.0 - 5.0);
+            let v =
+                [rng.f32(), rng.f32(), rng.f32()].map(|c| if c < 0.05 { 0.0 } else { c * scale });
+            film.set(id, x, y, &[v[0], v[1], v[2], 1.0]);
+        }
+    }
+    let base = scene("sphere.toml");
+    let mut checked = 0;
+    for (tone, white, exposure) in [
+        ("reinhard", 2.0f32, 1.0f32),
+        ("reinhard", f32::INFINITY, 0.7),
+        ("none", 1.0, 3.0),
+    ] {
+        let mut s = base.clone();
+        s.output.tone_map = if tone == "reinhard" {
+            cloudref::scene::ToneMap::Reinhard
+        } else {
+            cloudref::scene::ToneMap::None
+        };
+        s.output.white = white;
+        s.output.exposure = exposure;
+        let cpu = cloudref::render::tonemapped(&s, &film).unwrap();
+        let gpu = cloudref::gpu::tonemapped(&s, &film).unwrap();
+        let bad = cpu
+            .data()
+            .iter()
+            .zip(gpu.data())
+            .filter(|(a, b)| a.to_bits() != b.to_bits())
+            .count();
+        assert_eq!(
+            bad, 0,
+            "{tone} white {white} exposure {exposure}: {bad} values differ"
+        );
+        // the operator does something: not all black, not all clipped
+        assert!(cpu.data().iter().any(|v| *v > 0.0 && *v < 1.0), "{tone}");
+        checked += 1;
+    }
+    assert_eq!(checked, 3);
+}
+
+/// The PNG of a GPU render (kernel fed the CPU's maps, tone map on the GPU)
+/// is the CPU's PNG byte for byte.
+#[test]
+fn gpu_png_equals_the_cpu_png_in_the_stage_form() {
+    if !have_gpu() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let png = |b: &str| {
+        let p = dir.path().join(format!("{b}.png"));
+        let out = cloudref(
+            &[
+                "render",
+                "scenes/sphere.toml",
+                "--width",
+                "40",
+                "--height",
+                "30",
+                "--backend",
+                b,
+                "--gpu-maps",
+                "cpu",
+                "--json",
+                "-o",
+                p.to_str().unwrap(),
+            ],
+            false,
+        );
+        assert_eq!(json_of(&out)["backend"], b);
+        std::fs::read(p).unwrap()
+    };
+    let (cpu, gpu) = (png("cpu"), png("gpu"));
+    assert!(cpu.len() > 100);
+    assert!(cpu == gpu, "the PNGs differ");
+}

@@ -3,7 +3,6 @@
 
 use std::path::PathBuf;
 
-use cloudref::film::Film;
 use cloudref::film::{write_exr, write_png_srgb8};
 use cloudref::gpu::{Backend, BackendInfo, MapsOn};
 use cloudref::render::sequence::{
@@ -149,7 +148,7 @@ pub fn run(a: Args) -> Result<i32> {
     let secs = t0.elapsed().as_secs_f64();
     note_fallback(&out.stats.backend);
     for (p, f) in &outputs {
-        write_image(p, *f, &scene, &out.film)?;
+        write_image(p, *f, &scene, &out)?;
     }
     let names = cloudref::render::ms_group_names();
     if a.json {
@@ -241,7 +240,7 @@ fn run_sequence(
             .map(|(p, f)| (numbered_path(p, frame), *f))
             .collect();
         for (p, f) in &files {
-            write_image(p, *f, scene, &out.film)?;
+            write_image(p, *f, scene, &out)?;
         }
         let png = written(&files, OutputFormat::Png);
         let exr = written(&files, OutputFormat::Exr);
@@ -347,15 +346,20 @@ fn outputs(a: &Args) -> Result<Vec<(PathBuf, OutputFormat)>> {
 }
 
 /// Writes the film as `format`: the linear multi-layer EXR, or the
-/// tone-mapped 8-bit sRGB PNG.
+/// tone-mapped 8-bit sRGB PNG (tone-mapped on the GPU when its kernel ran
+/// there).
 fn write_image(
     path: &std::path::Path,
     format: OutputFormat,
     scene: &Scene,
-    film: &Film,
+    out: &cloudref::render::RenderOutput,
 ) -> Result<()> {
+    let film = &out.film;
     match format {
         OutputFormat::Exr => write_exr(path, film),
+        _ if out.stats.backend.backend == "gpu" => {
+            write_png_srgb8(path, &cloudref::gpu::tonemapped(scene, film)?)
+        }
         _ => write_png_srgb8(path, &tonemapped(scene, film)?),
     }
 }

@@ -18,6 +18,8 @@ pub(crate) struct Gpu {
     pub kernel: std::sync::OnceLock<(wgpu::ComputePipeline, wgpu::BindGroupLayout)>,
     /// The light-map pipelines (`maps.rs`), built on the first GPU-built maps.
     pub maps: std::sync::OnceLock<super::maps::Pipelines>,
+    /// The tone map's pipeline (`tonemap.rs`).
+    pub tonemap: std::sync::OnceLock<(wgpu::ComputePipeline, wgpu::BindGroupLayout)>,
 }
 
 /// The adapter of the last GPU frame of this process, kept open with its
@@ -113,6 +115,7 @@ pub(crate) fn open(storage_bytes: u64, allow_software: bool) -> Result<Gpu, Stri
         allow_software,
         kernel: std::sync::OnceLock::new(),
         maps: std::sync::OnceLock::new(),
+        tonemap: std::sync::OnceLock::new(),
     })
 }
 

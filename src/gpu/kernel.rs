@@ -141,6 +141,10 @@ pub(crate) fn constants() -> String {
         ("C_1EM12".into(), 1e-12),
         ("C_1EM30".into(), 1e-30),
         ("C_0_999".into(), 0.999),
+        // post.rs `luminance`'s weights
+        ("LUM_R".into(), 0.2126),
+        ("LUM_G".into(), 0.7152),
+        ("LUM_B".into(), 0.0722),
         // FitModel::depth_profile's floor of ln's argument, 1 + 10⁻³ in f32.
         ("FIT_DEN_MIN".into(), 1.0f32 + 1e-3f32),
         // shade_ground: 0.75·(1 − 0.86), as the CPU evaluates it in f32.

@@ -38,6 +38,8 @@ pub(crate) mod maps;
 pub mod probe;
 #[cfg(feature = "gpu")]
 pub(crate) mod spirv;
+#[cfg(feature = "gpu")]
+pub(crate) mod tonemap;
 
 use crate::{Error, Result};
 
@@ -271,4 +273,36 @@ pub fn mip_pyramid(
 
 fn gpu_error(why: String) -> Error {
     Error::arg("--backend gpu", why, INSTALL_HINT)
+}
+
+/// [`crate::render::tonemapped`] with the per-pixel operator run on the GPU
+/// adapter `--backend gpu` uses (`wgsl/tonemap.wgsl`); the log-average
+/// luminance is the CPU's. The same bits as the CPU's on an exact adapter
+/// (tested): the PNG of a GPU render is tone-mapped there.
+pub fn tonemapped(
+    scene: &crate::scene::Scene,
+    film: &crate::film::Film,
+) -> Result<crate::film::Layer> {
+    #[cfg(feature = "gpu")]
+    {
+        let (px, p, l_avg) = crate::render::tonemap_inputs(scene, film)?;
+        let reinhard = scene.output.tone_map == crate::scene::ToneMap::Reinhard;
+        let gpu = device::shared(0, true).map_err(gpu_error)?;
+        let out = tonemap::tonemap(&gpu, &px, l_avg, p.key, p.white, p.exposure, reinhard)
+            .map_err(gpu_error)?;
+        crate::film::Layer::from_interleaved(
+            crate::film::DEFAULT_LAYER,
+            &["R", "G", "B"],
+            film.width(),
+            film.height(),
+            &out,
+        )
+    }
+    #[cfg(not(feature = "gpu"))]
+    {
+        let _ = (scene, film);
+        Err(gpu_error(
+            "this build has no GPU backend (built without the gpu cargo feature)".to_string(),
+        ))
+    }
 }

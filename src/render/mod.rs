@@ -706,8 +706,10 @@ fn stats_of(film: &Film, iters: crate::film::LayerId, conv: crate::film::LayerId
     s
 }
 
-/// Tone maps the film's main layer for the PNG (post.rs; Reinhard or exposure+clamp).
-pub fn tonemapped(scene: &Scene, film: &Film) -> Result<crate::film::Layer> {
+/// The film's main layer as pixels, the tone map's parameters and the
+/// log-average luminance L̄ (the inputs of [`tonemapped`] and of its GPU
+/// twin, [`crate::gpu::tonemapped`]).
+pub fn tonemap_inputs(scene: &Scene, film: &Film) -> Result<(Vec<Vec3>, post::ToneMapParams, f32)> {
     let main = film
         .layer_by_name(DEFAULT_LAYER)
         .ok_or_else(|| Error::arg("film", "no main layer", "render first"))?;
@@ -722,6 +724,14 @@ pub fn tonemapped(scene: &Scene, film: &Film) -> Result<crate::film::Layer> {
         exposure: o.exposure,
     };
     let lavg = post::log_average_luminance(&px, o.exposure);
+    Ok((px, tp, lavg))
+}
+
+/// Tone maps the film's main layer for the PNG (post.rs; Reinhard or exposure+clamp).
+pub fn tonemapped(scene: &Scene, film: &Film) -> Result<crate::film::Layer> {
+    let (px, tp, lavg) = tonemap_inputs(scene, film)?;
+    let o = &scene.output;
+    let n = px.len();
     let mut out: Vec<f32> = Vec::with_capacity(n * 3);
     for p in &px {
         let c = match o.tone_map {
