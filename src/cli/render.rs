@@ -139,6 +139,8 @@ pub fn run(a: Args) -> Result<i32> {
         progress: !a.json,
         backend: Backend::parse(&a.backend)?,
         gpu_maps: MapsOn::parse(&a.gpu_maps)?,
+        // a PNG needs the main layer only; an EXR holds every layer
+        main_layer_only: !outputs.iter().any(|(_, f)| *f == OutputFormat::Exr),
     };
     if let Some(fr) = &a.frames {
         return run_sequence(&a, &outputs, &scene, &settings, fr);

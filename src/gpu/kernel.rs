@@ -24,7 +24,7 @@ use crate::film::Film;
 use crate::render::kernel::{
     camera_ray, eye_segments, ground_distance, Kernel, MAX_SEGMENTS, MS_GROUPS,
 };
-use crate::render::FilmLayers;
+use crate::render::{FilmLayers, SearchCounts};
 use crate::shader::lightmap::channel;
 use crate::transport::{CanonicalModel, FitModel, TransportTable};
 
@@ -589,14 +589,15 @@ pub(crate) fn read_back<T>(
     Ok(out)
 }
 
-/// Runs the kernel of `k` on `gpu` into the layers `ids` of `film`.
+/// Runs the kernel of `k` on `gpu` into the layers `ids` of `film`; returns
+/// the searches' convergence counts.
 pub(crate) fn shade(
     gpu: &Gpu,
     k: &Kernel,
     model: Model<'_>,
     film: &mut Film,
     ids: &FilmLayers,
-) -> Result<(), String> {
+) -> Result<SearchCounts, String> {
     let (w, h) = (k.camera.width as usize, k.camera.height as usize);
     let npx = w * h;
     // The eye-ray segments: the BVH part of shade_pixel, row-parallel
@@ -670,6 +671,7 @@ pub(crate) fn shade(
             entry(8, &b_ht_data),
         ],
     });
+    let mut counts = SearchCounts::default();
     let mut first = 0usize;
     while first < npx {
         let count = CHUNK.min(npx - first);
@@ -692,9 +694,11 @@ pub(crate) fn shade(
             for (i, px) in words.chunks_exact(OUT_WORDS).enumerate() {
                 let p = first + i;
                 ids.write(film, p % w, p / w, px);
+                let (it, cv) = (7 + 3 * MS_GROUPS, 7 + 5 * MS_GROUPS);
+                counts.add(|g| px[it + g] as u32, |g| px[cv + g] > 0.5);
             }
         })?;
         first += count;
     }
-    Ok(())
+    Ok(counts)
 }

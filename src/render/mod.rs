@@ -139,6 +139,10 @@ pub struct RenderSettings {
     /// Who builds the light maps when the GPU runs the kernel (default:
     /// the GPU; [`crate::gpu::MapsOn::Cpu`] is the stage form).
     pub gpu_maps: crate::gpu::MapsOn,
+    /// Fill only the main layer (RGBA), not the AOVs (default: every layer):
+    /// what a PNG needs, at 4 of the film's 61 channels. The image and the
+    /// statistics are the same bits either way.
+    pub main_layer_only: bool,
 }
 
 /// The multiple-scattering group names (`"2"`, `"3-4"`, …, `"31+"`).
@@ -518,8 +522,9 @@ fn gpu_film(
     let (mut film, ids) = FilmLayers::new(scene, settings, assets, frame.width, frame.height)
         .map_err(|e| Unavailable::scene(e.to_string()))?;
     let t_kernel = std::time::Instant::now();
-    crate::gpu::kernel::shade(&gpu, k, model, &mut film, &ids).map_err(Unavailable::run)?;
-    let mut stats = stats_of(&film, ids.iters, ids.conv);
+    let counts =
+        crate::gpu::kernel::shade(&gpu, k, model, &mut film, &ids).map_err(Unavailable::run)?;
+    let mut stats = counts.stats();
     stats.maps_s = frame.maps_s;
     stats.kernel_s = t_kernel.elapsed().as_secs_f64();
     stats.backend = crate::gpu::device::info_of(&gpu, settings.backend);
@@ -543,9 +548,15 @@ fn gpu_film(
 }
 
 /// The layers of a rendered film (the [`RenderOutput`] docs), as both
-/// backends write them.
+/// backends write them: the main layer, and the AOVs unless the settings
+/// leave them out ([`RenderSettings::main_layer_only`]).
 pub(crate) struct FilmLayers {
     pub rgba: crate::film::LayerId,
+    pub aovs: Option<AovLayers>,
+}
+
+/// The AOV layers of a film.
+pub(crate) struct AovLayers {
     pub single: crate::film::LayerId,
     pub groups: Vec<crate::film::LayerId>,
     pub iters: crate::film::LayerId,
@@ -555,7 +566,7 @@ pub(crate) struct FilmLayers {
 }
 
 impl FilmLayers {
-    /// A `w`×`h` film with every layer and the attributes of the render.
+    /// A `w`×`h` film with its layers and the attributes of the render.
     pub(crate) fn new(
         scene: &Scene,
         settings: &RenderSettings,
@@ -566,30 +577,31 @@ impl FilmLayers {
         let names = ms_group_names();
         let mut film = Film::new(w as usize, h as usize)?;
         let rgba = film.add_layer(DEFAULT_LAYER, &["R", "G", "B", "A"])?;
-        let single = film.add_layer("single", &["R", "G", "B"])?;
-        let mut groups = Vec::with_capacity(MS_GROUPS);
-        for n in names {
-            groups.push(film.add_layer(&format!("group.{n}"), &["R", "G", "B"])?);
-        }
-        let iters = film.add_layer("iters", &names)?;
-        let step = film.add_layer("step", &names)?;
-        let conv = film.add_layer("converged", &names)?;
-        let coll = film.add_layer("collector", &["cx", "cy", "cz", "sigma", "d", "t"])?;
-        film.set_attribute("cloudref.scene", &scene.source.display().to_string());
-        film.set_attribute("cloudref.transport", assets.model.name());
-        film.set_attribute("cloudref.aov_group", names[settings.aov_group]);
-        Ok((
-            film,
-            FilmLayers {
-                rgba,
+        let aovs = if settings.main_layer_only {
+            None
+        } else {
+            let single = film.add_layer("single", &["R", "G", "B"])?;
+            let mut groups = Vec::with_capacity(MS_GROUPS);
+            for n in names {
+                groups.push(film.add_layer(&format!("group.{n}"), &["R", "G", "B"])?);
+            }
+            let iters = film.add_layer("iters", &names)?;
+            let step = film.add_layer("step", &names)?;
+            let conv = film.add_layer("converged", &names)?;
+            let coll = film.add_layer("collector", &["cx", "cy", "cz", "sigma", "d", "t"])?;
+            Some(AovLayers {
                 single,
                 groups,
                 iters,
                 step,
                 conv,
                 coll,
-            },
-        ))
+            })
+        };
+        film.set_attribute("cloudref.scene", &scene.source.display().to_string());
+        film.set_attribute("cloudref.transport", assets.model.name());
+        film.set_attribute("cloudref.aov_group", names[settings.aov_group]);
+        Ok((film, FilmLayers { rgba, aovs }))
     }
 
     /// Writes one pixel of the GPU kernel's output words (RGBA, single, the
@@ -597,22 +609,75 @@ impl FilmLayers {
     #[cfg(feature = "gpu")]
     pub(crate) fn write(&self, film: &mut Film, x: usize, y: usize, px: &[f32]) {
         film.layer_mut(self.rgba).set_pixel(x, y, &px[0..4]);
-        film.layer_mut(self.single).set_pixel(x, y, &px[4..7]);
-        for (g, id) in self.groups.iter().enumerate() {
+        let Some(a) = &self.aovs else {
+            return;
+        };
+        film.layer_mut(a.single).set_pixel(x, y, &px[4..7]);
+        for (g, id) in a.groups.iter().enumerate() {
             film.layer_mut(*id)
                 .set_pixel(x, y, &px[7 + 3 * g..10 + 3 * g]);
         }
         let o = 7 + 3 * MS_GROUPS;
-        film.layer_mut(self.iters)
+        film.layer_mut(a.iters)
             .set_pixel(x, y, &px[o..o + MS_GROUPS]);
         let o = o + MS_GROUPS;
-        film.layer_mut(self.step)
+        film.layer_mut(a.step)
             .set_pixel(x, y, &px[o..o + MS_GROUPS]);
         let o = o + MS_GROUPS;
-        film.layer_mut(self.conv)
+        film.layer_mut(a.conv)
             .set_pixel(x, y, &px[o..o + MS_GROUPS]);
         let o = o + MS_GROUPS;
-        film.layer_mut(self.coll).set_pixel(x, y, &px[o..o + 6]);
+        film.layer_mut(a.coll).set_pixel(x, y, &px[o..o + 6]);
+    }
+}
+
+/// The convergence counts of a render, summed pixel by pixel: integers, so
+/// the sum is the same in any order (tiles, threads).
+#[derive(Default)]
+pub(crate) struct SearchCounts {
+    ms_pixels: u64,
+    converged: [u64; MS_GROUPS],
+    iterations: [u64; MS_GROUPS],
+}
+
+impl SearchCounts {
+    /// Adds one pixel's searches (iteration counts and converged flags of
+    /// the 8 groups); a pixel counts where group 0 ran at least once.
+    pub(crate) fn add(
+        &mut self,
+        iterations: impl Fn(usize) -> u32,
+        converged: impl Fn(usize) -> bool,
+    ) {
+        if iterations(0) == 0 {
+            return;
+        }
+        self.ms_pixels += 1;
+        for g in 0..MS_GROUPS {
+            self.converged[g] += converged(g) as u64;
+            self.iterations[g] += iterations(g) as u64;
+        }
+    }
+
+    fn merge(&mut self, o: &SearchCounts) {
+        self.ms_pixels += o.ms_pixels;
+        for g in 0..MS_GROUPS {
+            self.converged[g] += o.converged[g];
+            self.iterations[g] += o.iterations[g];
+        }
+    }
+
+    /// The statistics of these counts.
+    pub(crate) fn stats(&self) -> RenderStats {
+        let mut s = RenderStats {
+            ms_pixels: self.ms_pixels,
+            ..RenderStats::default()
+        };
+        let m = self.ms_pixels.max(1) as f64;
+        for g in 0..MS_GROUPS {
+            s.converged_share[g] = self.converged[g] as f64 / m;
+            s.mean_iterations[g] = self.iterations[g] as f64 / m;
+        }
+        s
     }
 }
 
@@ -626,15 +691,6 @@ fn shade_film(
     let (w, h) = (frame.width, frame.height);
     let maps_s = frame.maps_s;
     let (mut film, ids) = FilmLayers::new(scene, settings, assets, w, h)?;
-    let FilmLayers {
-        rgba,
-        single,
-        groups,
-        iters,
-        step,
-        conv,
-        coll,
-    } = ids;
     let tile = scene.render.tile_size.max(1) as usize;
     let n_tiles = film.tile_rects(tile).len() as u64;
     let progress = if settings.progress {
@@ -643,67 +699,59 @@ fn shade_film(
         Progress::hidden()
     };
     let ag = settings.aov_group;
+    let counts = std::sync::Mutex::new(SearchCounts::default());
     let t_kernel = std::time::Instant::now();
     film.render_tiles(tile, |t| {
         let r = t.rect();
         let mut buf = [0f32; MS_GROUPS];
+        let mut local = SearchCounts::default();
         for y in r.y0..r.y0 + r.height {
             for x in r.x0..r.x0 + r.width {
                 let px: PixelOut = kernel::shade_pixel(k, x as u32, y as u32);
-                t.set(rgba, x, y, &[px.rgb.x, px.rgb.y, px.rgb.z, px.alpha]);
-                t.set(single, x, y, &px.single.to_array());
-                for (g, id) in groups.iter().enumerate() {
+                t.set(ids.rgba, x, y, &[px.rgb.x, px.rgb.y, px.rgb.z, px.alpha]);
+                local.add(|g| px.search[g].iterations, |g| px.search[g].converged);
+                let Some(a) = &ids.aovs else {
+                    continue;
+                };
+                t.set(a.single, x, y, &px.single.to_array());
+                for (g, id) in a.groups.iter().enumerate() {
                     t.set(*id, x, y, &px.groups[g].to_array());
                 }
                 for (g, b) in buf.iter_mut().enumerate() {
                     *b = px.search[g].iterations as f32;
                 }
-                t.set(iters, x, y, &buf);
+                t.set(a.iters, x, y, &buf);
                 for (g, b) in buf.iter_mut().enumerate() {
                     *b = px.search[g].step;
                 }
-                t.set(step, x, y, &buf);
+                t.set(a.step, x, y, &buf);
                 for (g, b) in buf.iter_mut().enumerate() {
                     *b = if px.search[g].converged { 1.0 } else { 0.0 };
                 }
-                t.set(conv, x, y, &buf);
+                t.set(a.conv, x, y, &buf);
                 let s = &px.search[ag];
                 t.set(
-                    coll,
+                    a.coll,
                     x,
                     y,
                     &[s.c.x, s.c.y, s.c.z, s.sigma, s.d_tau, s.t_tau],
                 );
             }
         }
+        counts
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .merge(&local);
         progress.inc(1);
     });
     progress.finish();
-    let mut stats = stats_of(&film, iters, conv);
+    let mut stats = counts
+        .into_inner()
+        .unwrap_or_else(|e| e.into_inner())
+        .stats();
     stats.maps_s = maps_s;
     stats.kernel_s = t_kernel.elapsed().as_secs_f64();
     Ok(RenderOutput { film, stats })
-}
-
-fn stats_of(film: &Film, iters: crate::film::LayerId, conv: crate::film::LayerId) -> RenderStats {
-    let it = film.layer(iters);
-    let cv = film.layer(conv);
-    let mut s = RenderStats::default();
-    let n = film.width() * film.height();
-    let p0 = it.plane(0);
-    let ms: Vec<bool> = (0..n).map(|i| p0[i] > 0.0).collect();
-    s.ms_pixels = ms.iter().filter(|b| **b).count() as u64;
-    for g in 0..MS_GROUPS {
-        let (mut c, mut sum) = (0u64, 0f64);
-        for (i, _) in ms.iter().enumerate().filter(|(_, m)| **m) {
-            c += (cv.plane(g)[i] > 0.5) as u64;
-            sum += it.plane(g)[i] as f64;
-        }
-        let m = s.ms_pixels.max(1) as f64;
-        s.converged_share[g] = c as f64 / m;
-        s.mean_iterations[g] = sum / m;
-    }
-    s
 }
 
 /// The film's main layer as pixels, the tone map's parameters and the
