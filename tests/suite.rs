@@ -20,6 +20,7 @@ mod film_io;
 mod fit;
 mod geometry_bvh;
 mod geometry_field;
+mod geometry_field_cache;
 mod geometry_mesh;
 mod gpu;
 mod kernel_math;

@@ -84,6 +84,13 @@ pub struct Args {
     /// reports it as `maps`.
     #[arg(long, default_value = "gpu", value_name = "gpu|cpu")]
     pub gpu_maps: String,
+    /// Build the Hypertexture's distance field from scratch instead of
+    /// reading it from the cache (`CLOUDREF_CACHE_DIR`, else
+    /// `$XDG_CACHE_HOME/cloudref`, else `~/.cache/cloudref`; a static mesh's
+    /// field is stored there on its first render). `--json` reports
+    /// `cloud_cache`: `hit`, `miss`, `off` or why it could not be written.
+    #[arg(long)]
+    pub no_cache: bool,
     /// Compute the scene droplets' RGB phase texture and write it (with its
     /// parameters) to this file, e.g. data/phase-rgb-default.lut; renders
     /// only when -o/--exr are given too.
@@ -141,6 +148,11 @@ pub fn run(a: Args) -> Result<i32> {
         gpu_maps: MapsOn::parse(&a.gpu_maps)?,
         // a PNG needs the main layer only; an EXR holds every layer
         main_layer_only: !outputs.iter().any(|(_, f)| *f == OutputFormat::Exr),
+        cache_dir: if a.no_cache {
+            None
+        } else {
+            cloudref::geometry::field_cache::default_dir()
+        },
     };
     if let Some(fr) = &a.frames {
         return run_sequence(&a, &outputs, &scene, &settings, fr);
@@ -169,6 +181,7 @@ pub fn run(a: Args) -> Result<i32> {
                 "converged_share": out.stats.converged_share,
                 "mean_iterations": out.stats.mean_iterations,
                 "cloud_s": out.stats.cloud_s,
+                "cloud_cache": out.stats.cloud_cache,
                 "maps_s": out.stats.maps_s,
                 "kernel_s": out.stats.kernel_s,
                 "backend": out.stats.backend.backend,
@@ -253,6 +266,7 @@ fn run_sequence(
             "time": frame_time(frame, fps),
             "seconds": secs,
             "cloud_s": out.stats.cloud_s,
+            "cloud_cache": out.stats.cloud_cache,
             "maps_s": out.stats.maps_s,
             "kernel_s": out.stats.kernel_s,
             "ms_pixels": out.stats.ms_pixels,

@@ -409,6 +409,118 @@ impl DistanceField {
         (self.bdims, self.clamp_hi, &self.table, &self.data)
     }
 
+    /// The field as little-endian bytes ([`DistanceField::from_bytes`] reads
+    /// them back bit for bit): origin, voxel, depth, outside (f32), dims,
+    /// brick dims (u32 ×3), the computed-brick and estimate counts (u64),
+    /// then the table's and the data's lengths (u64) and words.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut b = Vec::with_capacity(96 + 4 * (self.table.len() + self.data.len()));
+        for x in self.origin.to_array() {
+            b.extend(x.to_le_bytes());
+        }
+        for x in [self.voxel, self.depth, self.outside] {
+            b.extend(x.to_le_bytes());
+        }
+        for x in self
+            .dims
+            .to_array()
+            .into_iter()
+            .chain(self.bdims.to_array())
+        {
+            b.extend(x.to_le_bytes());
+        }
+        for x in [
+            self.stats.computed_bricks as u64,
+            self.stats.peak_bytes as u64,
+            self.stats.estimated_bytes as u64,
+            self.table.len() as u64,
+            self.data.len() as u64,
+        ] {
+            b.extend(x.to_le_bytes());
+        }
+        for x in &self.table {
+            b.extend(x.to_le_bytes());
+        }
+        for x in &self.data {
+            b.extend(x.to_le_bytes());
+        }
+        b
+    }
+
+    /// Reads [`DistanceField::to_bytes`]; `None` when the bytes are not a
+    /// consistent field (wrong length, a table slot past the data, sizes
+    /// that do not match).
+    pub fn from_bytes(b: &[u8]) -> Option<DistanceField> {
+        let mut at = 0usize;
+        let mut take = |n: usize| -> Option<&[u8]> {
+            let s = b.get(at..at.checked_add(n)?)?;
+            at += n;
+            Some(s)
+        };
+        let mut f32s = [0f32; 6];
+        for x in &mut f32s {
+            *x = f32::from_le_bytes(take(4)?.try_into().ok()?);
+        }
+        let mut u32s = [0u32; 6];
+        for x in &mut u32s {
+            *x = u32::from_le_bytes(take(4)?.try_into().ok()?);
+        }
+        let mut u64s = [0u64; 5];
+        for x in &mut u64s {
+            *x = u64::from_le_bytes(take(8)?.try_into().ok()?);
+        }
+        let (nt, nd) = (
+            usize::try_from(u64s[3]).ok()?,
+            usize::try_from(u64s[4]).ok()?,
+        );
+        let table: Vec<u32> = take(nt.checked_mul(4)?)?
+            .chunks_exact(4)
+            .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect();
+        let data: Vec<f32> = take(nd.checked_mul(4)?)?
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect();
+        if at != b.len() {
+            return None;
+        }
+        let dims = UVec3::new(u32s[0], u32s[1], u32s[2]);
+        let bdims = UVec3::new(u32s[3], u32s[4], u32s[5]);
+        let bt = BRICK_TEXELS;
+        let consistent = dims.min_element() > 0
+            && bdims == (dims + UVec3::splat(BRICK - 1)) / BRICK
+            && table.len() as u64 == bdims.x as u64 * bdims.y as u64 * bdims.z as u64
+            && data.len().is_multiple_of(bt)
+            && data.len() >= 2 * bt
+            && table.iter().all(|&s| (s as usize) < data.len() / bt)
+            && f32s.iter().all(|x| x.is_finite())
+            && f32s[3] > 0.0;
+        if !consistent {
+            return None;
+        }
+        let stored = data.len() / bt - 2;
+        Some(DistanceField {
+            origin: Vec3::new(f32s[0], f32s[1], f32s[2]),
+            voxel: f32s[3],
+            dims,
+            bdims,
+            depth: f32s[4],
+            outside: f32s[5],
+            clamp_hi: dims.as_vec3() + 1.0,
+            stats: DistanceFieldStats {
+                dims,
+                bricks: bdims,
+                stored_bricks: stored,
+                computed_bricks: u64s[0] as usize,
+                bytes: table.len() * 4 + data.len() * 4,
+                peak_bytes: u64s[1] as usize,
+                estimated_bytes: u64s[2] as usize,
+            },
+            table,
+            data,
+        })
+    }
+
     /// Build statistics (sizes, bricks, bytes).
     pub fn stats(&self) -> &DistanceFieldStats {
         &self.stats

@@ -15,6 +15,7 @@
 pub mod bvh;
 pub mod cloud;
 pub mod distance;
+pub mod field_cache;
 pub mod generate;
 pub mod hypertexture;
 pub mod mesh;

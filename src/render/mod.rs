@@ -143,6 +143,9 @@ pub struct RenderSettings {
     /// what a PNG needs, at 4 of the film's 61 channels. The image and the
     /// statistics are the same bits either way.
     pub main_layer_only: bool,
+    /// The distance-field cache directory (default: none, every build from
+    /// scratch; `cloudref render` uses [`crate::geometry::field_cache::default_dir`]).
+    pub cache_dir: Option<PathBuf>,
 }
 
 /// The multiple-scattering group names (`"2"`, `"3-4"`, …, `"31+"`).
@@ -175,6 +178,8 @@ pub struct RenderStats {
     pub mean_iterations: [f64; MS_GROUPS],
     /// Wall seconds spent building the cloud (mesh, BVH, distance field); 0 in [`render_cloud`].
     pub cloud_s: f64,
+    /// What the distance-field cache did for this frame's cloud.
+    pub cloud_cache: crate::geometry::field_cache::CacheUse,
     /// Wall seconds spent building the light maps (sun, sky, ground).
     pub maps_s: f64,
     /// Wall seconds spent in the per-pixel kernel.
@@ -234,10 +239,12 @@ pub fn render_with(
 ) -> Result<RenderOutput> {
     let time = settings.time.unwrap_or(scene.time);
     let t0 = std::time::Instant::now();
-    let cloud = CloudGeometry::build_at(scene, time)?;
+    let (cloud, cache) =
+        CloudGeometry::build_at_cached(scene, time, settings.cache_dir.as_deref())?;
     let cloud_s = t0.elapsed().as_secs_f64();
     let mut out = render_cloud(scene, settings, assets, &cloud)?;
     out.stats.cloud_s = cloud_s;
+    out.stats.cloud_cache = cache;
     Ok(out)
 }
 

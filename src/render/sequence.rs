@@ -145,9 +145,15 @@ where
     for &frame in frames {
         let time = frame_time(frame, fps);
         let t0 = std::time::Instant::now();
+        let mut cache = crate::geometry::field_cache::CacheUse::Off;
         match &mut cloud {
             Some(c) => c.update_time(scene, time)?,
-            None => cloud = Some(CloudGeometry::build_at(scene, time)?),
+            None => {
+                let (c, used) =
+                    CloudGeometry::build_at_cached(scene, time, settings.cache_dir.as_deref())?;
+                cloud = Some(c);
+                cache = used;
+            }
         }
         let cloud_s = t0.elapsed().as_secs_f64();
         let c = cloud
@@ -159,6 +165,7 @@ where
         };
         let mut out = render_cloud(scene, &st, assets, c)?;
         out.stats.cloud_s = cloud_s;
+        out.stats.cloud_cache = cache;
         on_frame(frame, out)?;
     }
     Ok(())

@@ -5,7 +5,7 @@
 use glam::Vec3;
 
 use super::{available_memory_bytes, Scene, Shape};
-use crate::geometry::distance::DistanceField;
+use crate::geometry::field_cache::{self, CacheUse};
 use crate::geometry::generate;
 use crate::geometry::hypertexture::{Hypertexture, HypertextureParams};
 use crate::geometry::{CloudGeometry, Mesh};
@@ -78,6 +78,18 @@ impl CloudGeometry {
     /// The cloud of `scene` at `time` (s): for animations, rebuilt per frame
     /// as the paper does (mesh, BVH and distance field).
     pub fn build_at(scene: &Scene, time: f32) -> Result<CloudGeometry> {
+        Ok(Self::build_at_cached(scene, time, None)?.0)
+    }
+
+    /// [`CloudGeometry::build_at`] with the distance field read from, or
+    /// stored in, the cache in `cache_dir` ([`crate::geometry::field_cache`];
+    /// the same bits as a build) when the mesh is static; also says what the
+    /// cache did.
+    pub fn build_at_cached(
+        scene: &Scene,
+        time: f32,
+        cache_dir: Option<&std::path::Path>,
+    ) -> Result<(CloudGeometry, CacheUse)> {
         let (mesh, warnings) = scene_mesh(scene, time)?;
         let geometry = CloudGeometry::new(
             mesh,
@@ -87,18 +99,23 @@ impl CloudGeometry {
         );
         let ht = &scene.cloud.hypertexture;
         if !ht.enabled {
-            return Ok(geometry);
+            return Ok((geometry, CacheUse::Off));
         }
-        geometry.with_hypertexture(|mesh, bvh| {
+        // an animated mesh is new every frame: nothing to reuse
+        let dir = cache_dir.filter(|_| !Self::mesh_is_animated(scene));
+        let mut used = CacheUse::Off;
+        let geometry = geometry.with_hypertexture(|mesh, bvh| {
             let limit = available_memory_bytes().map_or(u64::MAX, |a| a / 10 * 9);
-            let field = DistanceField::build(
+            let (field, u) = field_cache::build_cached(
                 mesh,
                 bvh,
                 ht.depth_m,
                 scene.render.distance_field_resolution,
                 limit,
+                dir,
             )?;
-            Ok(Hypertexture::new(
+            used = u;
+            Ok::<_, crate::Error>(Hypertexture::new(
                 field,
                 HypertextureParams {
                     depth: ht.depth_m,
@@ -110,7 +127,8 @@ impl CloudGeometry {
                     offset: ht.wind * time,
                 },
             ))
-        })
+        })?;
+        Ok((geometry, used))
     }
 
     /// True when the scene's mesh changes with time (the stratocumulus):
