@@ -540,6 +540,28 @@ pub(crate) fn compute_pipeline(
     Ok((pipeline, layout))
 }
 
+/// A bind group of `layout` whose bindings 0, 1, 2, … are `buffers`, whole.
+pub(crate) fn bind_buffers(
+    gpu: &Gpu,
+    label: &str,
+    layout: &wgpu::BindGroupLayout,
+    buffers: &[&wgpu::Buffer],
+) -> wgpu::BindGroup {
+    let entries: Vec<wgpu::BindGroupEntry<'_>> = buffers
+        .iter()
+        .enumerate()
+        .map(|(i, b)| wgpu::BindGroupEntry {
+            binding: i as u32,
+            resource: b.as_entire_binding(),
+        })
+        .collect();
+    gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout,
+        entries: &entries,
+    })
+}
+
 /// A storage buffer of `bytes` a shader writes and the mappable buffer it
 /// is copied to for [`read_back`].
 pub(crate) fn output_buffers(gpu: &Gpu, label: &str, bytes: u64) -> (wgpu::Buffer, wgpu::Buffer) {
@@ -650,27 +672,22 @@ pub(crate) fn shade(
             gpu.kernel.get_or_init(|| built)
         }
     };
-    fn entry(binding: u32, b: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
-        wgpu::BindGroupEntry {
-            binding,
-            resource: b.as_entire_binding(),
-        }
-    }
-    let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("kernel"),
+    let bind = bind_buffers(
+        gpu,
+        "kernel",
         layout,
-        entries: &[
-            entry(0, &b_params),
-            entry(1, &b_chunk),
-            entry(2, &b_segs),
-            entry(3, &b_maps),
-            entry(4, &b_quads),
-            entry(5, &b_phase),
-            entry(6, &b_out),
-            entry(7, &b_ht_words),
-            entry(8, &b_ht_data),
+        &[
+            &b_params,
+            &b_chunk,
+            &b_segs,
+            &b_maps,
+            &b_quads,
+            &b_phase,
+            &b_out,
+            &b_ht_words,
+            &b_ht_data,
         ],
-    });
+    );
     let mut counts = SearchCounts::default();
     let mut first = 0usize;
     while first < npx {

@@ -24,7 +24,7 @@ use glam::Vec3;
 use wgpu::util::DeviceExt;
 
 use super::device::Gpu;
-use super::kernel::{compute_pipeline, output_buffers, read_back, v4, WORKGROUP};
+use super::kernel::{bind_buffers, compute_pipeline, output_buffers, read_back, v4, WORKGROUP};
 use crate::geometry::{CloudGeometry, Mesh};
 use crate::lightmaps::mesh_caster::corner_normals;
 use crate::lightmaps::raster::SUBTEXEL;
@@ -379,20 +379,7 @@ fn encode_mips(
                 contents: bytemuck::cast_slice(&words),
                 usage: wgpu::BufferUsages::STORAGE,
             });
-        let bind = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("mip"),
-            layout: &p.mip.1,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: b.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: pyramid.as_entire_binding(),
-                },
-            ],
-        });
+        let bind = bind_buffers(gpu, "mip", &p.mip.1, &[&b, pyramid]);
         let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor::default());
         pass.set_pipeline(&p.mip.0);
         pass.set_bind_group(0, &bind, &[]);
@@ -491,14 +478,7 @@ pub(crate) fn build(
         contents: bytemuck::cast_slice(&v4(frame.z_axis, smooth)),
         usage: wgpu::BufferUsages::UNIFORM,
     });
-    let raster_bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("light-map raster"),
-        layout: &p.raster_layout,
-        entries: &[wgpu::BindGroupEntry {
-            binding: 0,
-            resource: ubuf.as_entire_binding(),
-        }],
-    });
+    let raster_bind = bind_buffers(gpu, "light-map raster", &p.raster_layout, &[&ubuf]);
     let size = wgpu::Extent3d {
         width: w as u32,
         height: h as u32,
@@ -630,28 +610,21 @@ pub(crate) fn build(
     let (b_pyr, r_pyr) = output_buffers(gpu, "pyramid", pyr_bytes);
     let cross_bytes = (w * h * 4) as u64;
     let (b_cross, r_cross) = output_buffers(gpu, "crossings", cross_bytes);
-    let entries: Vec<wgpu::BindGroupEntry<'_>> = [
-        &b_params,
-        &b_ht_words,
-        &b_ht_data,
-        &b_entry,
-        &b_exit,
-        &b_count,
-        &b_pyr,
-        &b_cross,
-    ]
-    .iter()
-    .enumerate()
-    .map(|(i, b)| wgpu::BindGroupEntry {
-        binding: i as u32,
-        resource: b.as_entire_binding(),
-    })
-    .collect();
-    let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("light-map resolve"),
-        layout: &p.resolve.1,
-        entries: &entries,
-    });
+    let bind = bind_buffers(
+        gpu,
+        "light-map resolve",
+        &p.resolve.1,
+        &[
+            &b_params,
+            &b_ht_words,
+            &b_ht_data,
+            &b_entry,
+            &b_exit,
+            &b_count,
+            &b_pyr,
+            &b_cross,
+        ],
+    );
     {
         let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor::default());
         pass.set_pipeline(&p.resolve.0);

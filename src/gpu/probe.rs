@@ -6,7 +6,7 @@
 use wgpu::util::DeviceExt;
 
 use super::device::Gpu;
-use super::kernel::{compute_pipeline, output_buffers, read_back, INF_WORD};
+use super::kernel::{bind_buffers, compute_pipeline, output_buffers, read_back, INF_WORD};
 
 /// The functions [`math_probe`] evaluates, in the order of its output, with
 /// the argument each receives from an input pair `(x, y)`.
@@ -101,24 +101,7 @@ pub fn math_probe(inputs: &[[f32; 2]]) -> Result<Vec<[f32; 10]>, String> {
     let bytes = (n * 10 * 4) as u64;
     let (b_out, b_read) = output_buffers(&gpu, "probe out", bytes);
     let scope = dev.push_error_scope(wgpu::ErrorFilter::Validation);
-    let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("probe"),
-        layout: &layout,
-        entries: &[
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: b_prm.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: b_in.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 2,
-                resource: b_out.as_entire_binding(),
-            },
-        ],
-    });
+    let bind = bind_buffers(&gpu, "probe", &layout, &[&b_prm, &b_in, &b_out]);
     let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
     {
         let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor::default());

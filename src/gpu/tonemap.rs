@@ -7,7 +7,9 @@ use glam::Vec3;
 use wgpu::util::DeviceExt;
 
 use super::device::Gpu;
-use super::kernel::{compute_pipeline, output_buffers, read_back, INF_WORD, WORKGROUP};
+use super::kernel::{
+    bind_buffers, compute_pipeline, output_buffers, read_back, INF_WORD, WORKGROUP,
+};
 
 // The kernel's uniforms up to `albedo` (w: +∞, read by math.wgsl), then the
 // operator's: (L̄, key, white, exposure) and the mode (1: Reinhard).
@@ -116,19 +118,7 @@ fn run(
     let bytes = (input.len() * 4) as u64;
     let (b_out, b_read) = output_buffers(gpu, "tonemap out", bytes);
     let scope = dev.push_error_scope(wgpu::ErrorFilter::Validation);
-    let entries: Vec<wgpu::BindGroupEntry<'_>> = [&b_prm, &b_in, &b_out]
-        .iter()
-        .enumerate()
-        .map(|(i, b)| wgpu::BindGroupEntry {
-            binding: i as u32,
-            resource: b.as_entire_binding(),
-        })
-        .collect();
-    let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("tonemap"),
-        layout,
-        entries: &entries,
-    });
+    let bind = bind_buffers(gpu, "tonemap", layout, &[&b_prm, &b_in, &b_out]);
     let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
     {
         let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor::default());

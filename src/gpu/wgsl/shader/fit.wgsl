@@ -1,4 +1,4 @@
-// transport/fit/mod.rs `FitModel::inputs`, `eval` and its helpers: the
+// transport/fit/mod.rs `FitModel::inputs`, `eval` and the functions they call: the
 // compact canonical transport function, read from the `quads` buffer as
 // scalars (gpu/fit.rs `fit_words` writes it: a header of words, then the
 // tables). Header words: 0 form (1: extended), 1 interp (1: nodes),
