@@ -109,6 +109,10 @@ fn a_frame_of_a_sequence_equals_the_frame_rendered_alone() {
     })
     .unwrap();
     assert_eq!(seq.iter().map(|(f, _)| *f).collect::<Vec<_>>(), vec![0, 3]);
+    // the first frame builds the cloud (no cache asked for), the next reuses it
+    use cloudref::geometry::field_cache::CacheUse;
+    assert_eq!(seq[0].1.stats.cloud_cache, CacheUse::Off);
+    assert_eq!(seq[1].1.stats.cloud_cache, CacheUse::Reused);
     let alone = render_with(
         &scene,
         &RenderSettings {

@@ -88,7 +88,8 @@ pub struct Args {
     /// reading it from the cache (`CLOUDREF_CACHE_DIR`, else
     /// `$XDG_CACHE_HOME/cloudref`, else `~/.cache/cloudref`; a static mesh's
     /// field is stored there on its first render). `--json` reports
-    /// `cloud_cache`: `hit`, `miss`, `off` or why it could not be written.
+    /// `cloud_cache`: `hit`, `miss`, `off`, `reused` (a later frame of an
+    /// animation of a static mesh) or why it could not be written.
     #[arg(long)]
     pub no_cache: bool,
     /// Compute the scene droplets' RGB phase texture and write it (with its

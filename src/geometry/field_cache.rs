@@ -40,6 +40,9 @@ pub enum CacheUse {
     Off,
     /// The field was read from the cache.
     Hit,
+    /// A frame of an animation of a static mesh: the previous frame's cloud
+    /// is reused (only the noise moves), nothing is built or read.
+    Reused,
     /// The field was built and stored.
     Miss,
     /// The field was built; storing it failed (the reason). The render is

@@ -147,7 +147,12 @@ where
         let t0 = std::time::Instant::now();
         let mut cache = crate::geometry::field_cache::CacheUse::Off;
         match &mut cloud {
-            Some(c) => c.update_time(scene, time)?,
+            Some(c) => {
+                c.update_time(scene, time)?;
+                if !CloudGeometry::mesh_is_animated(scene) && c.hypertexture().is_some() {
+                    cache = crate::geometry::field_cache::CacheUse::Reused;
+                }
+            }
             None => {
                 let (c, used) =
                     CloudGeometry::build_at_cached(scene, time, settings.cache_dir.as_deref())?;
