@@ -262,6 +262,12 @@ pub struct ChannelReport {
     pub max_ulps: Option<u64>,
     /// Mean squared error over finite pairs.
     pub mse: Option<f64>,
+    /// Mean of A over the finite pairs.
+    pub mean_a: Option<f64>,
+    /// Mean of B over the finite pairs.
+    pub mean_b: Option<f64>,
+    /// `mean_a / mean_b` (the bias of A's total); `None` when mean_b is 0.
+    pub mean_ratio: Option<f64>,
     /// Peak used for PSNR.
     pub psnr_peak: Option<f64>,
     /// `10 log10(peak² / mse)`; `None` when mse = 0 (identical) or peak = 0.
@@ -454,6 +460,9 @@ fn channel(
             rel: None,
             max_ulps: None,
             mse: None,
+            mean_a: None,
+            mean_b: None,
+            mean_ratio: None,
             psnr_peak: None,
             psnr_db: None,
             failing: 0,
@@ -473,6 +482,7 @@ fn channel(
     let mut absv = Vec::with_capacity(n_incl);
     let mut relv = Vec::with_capacity(n_incl);
     let (mut sq, mut peak) = (0.0f64, 0.0f64);
+    let (mut sum_a, mut sum_b) = (0.0f64, 0.0f64);
     let mut zc = ZChannel {
         tested: 0,
         passed: 0,
@@ -502,6 +512,8 @@ fn channel(
             absv.push(d);
             relv.push(rel);
             sq += d * d;
+            sum_a += x as f64;
+            sum_b += y as f64;
             peak = peak.max((y as f64).abs());
             (d, rel)
         } else if (x.is_nan() && y.is_nan()) || x == y {
@@ -543,6 +555,9 @@ fn channel(
     }
     r.finite_pairs = absv.len() as u64;
     r.mse = (!absv.is_empty()).then(|| sq / absv.len() as f64);
+    r.mean_a = (!absv.is_empty()).then(|| sum_a / absv.len() as f64);
+    r.mean_b = (!absv.is_empty()).then(|| sum_b / absv.len() as f64);
+    r.mean_ratio = (sum_b != 0.0).then(|| sum_a / sum_b);
     r.psnr_peak = opts.psnr_peak.or((!absv.is_empty()).then_some(peak));
     r.psnr_db = match (r.mse, r.psnr_peak) {
         (Some(m), Some(pk)) if m > 0.0 && pk > 0.0 => Some(10.0 * (pk * pk / m).log10()),

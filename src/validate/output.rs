@@ -93,16 +93,17 @@ pub fn format_text(fc: &FileComparison) -> String {
     stats_table(&mut o, "rel error", r, |c| &c.rel);
     let _ = writeln!(
         o,
-        "{:<10}{:>11}{:>11}{:>11}{:>11}{:>11}",
-        "", "max ulps", "PSNR dB", "failing", "NaN diff", "inf diff"
+        "{:<10}{:>11}{:>11}{:>11}{:>11}{:>11}{:>11}",
+        "", "max ulps", "PSNR dB", "mean A/B", "failing", "NaN diff", "inf diff"
     );
     for c in &r.channels {
         let _ = writeln!(
             o,
-            "  {:<8}{:>11}{:>11}{:>11}{:>11}{:>11}",
+            "  {:<8}{:>11}{:>11}{:>11}{:>11}{:>11}{:>11}",
             c.name,
             c.max_ulps.map_or("-".into(), |u| u.to_string()),
             c.psnr_db.map_or("inf".into(), |p| format!("{p:.2}")),
+            c.mean_ratio.map_or("-".into(), |m| format!("{m:.5}")),
             c.failing,
             c.nan_mismatch,
             c.inf_mismatch
