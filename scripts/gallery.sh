@@ -62,8 +62,9 @@ For each scene of \`scenes/\`:
 - **difference**: \`cloudref compare RENDER.exr REFERENCE.exr --heatmap-metric rel --heatmap-max 1\`
   (|render − reference| / reference per pixel, black 0 to yellow ≥ 100 %);
 - **groups**: Σ render / Σ reference per order group over the cloud's pixels (reference opacity
-  > 0.5; group \`1\` is the render's full-Mie single scattering against the reference's truncated
-  order 1, \`total\` is everything; \`docs/validation.md\` explains where the method departs);
+  > 0.5; group \`1\` is the render's single scattering of the sun, the truncated medium's order 1
+  (\`render.order1 = "truncated"\`), against the reference's truncated order 1 of every light,
+  \`total\` is everything; \`docs/validation.md\` explains where the method departs);
 - **time**: the full-size render (\`cloudref render SCENE\`, the camera's own size) on this
   machine, and the reference's time at the reduced size.
 

@@ -233,7 +233,7 @@ fn reads_version_1_files() {
 }
 
 /// At the (φ_V, ln t) nodes both rules read the same parameters: T agrees
-/// to f32 rounding; between nodes the "nodes" rule blends the corners'
+/// to f32 rounding (and the t blend's floor); between nodes the "nodes" rule blends the corners'
 /// profiles, so it lies within their range and cannot collapse to 0 where
 /// every corner has light (the failure of the "params" rule, docs/fit.md).
 #[test]
@@ -251,8 +251,9 @@ fn interp_rules_agree_at_nodes_and_nodes_rule_stays_within_corners() {
                         mp.lookup(Group::new(g), mv, 0.3, ml, d * t, t).t,
                         mn.lookup(Group::new(g), mv, 0.3, ml, d * t, t).t,
                     );
+                    // + 1e-18: the t blend's floor T_EPS = 10⁻¹² (a few ULP of it)
                     assert!(
-                        (a - b).abs() <= 1e-3 * a.max(b) + 1e-30,
+                        (a - b).abs() <= 1e-3 * a.max(b) + 1e-18,
                         "g {g} t {t} mv {mv}: {a} vs {b}"
                     );
                 }

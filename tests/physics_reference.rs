@@ -6,14 +6,15 @@
 //!
 //! - on an infinite slab every multiple-scattering group agrees with the
 //!   truncated-Mie reference (the table, d, t, μ_L, κ and the opacity weight
-//!   are consistent), and `single` is order 1 of the *physical* medium;
+//!   are consistent); `single` is order 1 of the truncated medium by
+//!   default (`render.order1 = "truncated"`) and of the *physical* medium
+//!   with the paper's eq. 1;
 //! - narrowing the box at a fixed thickness leaves orders ≤ 12 unchanged but
 //!   makes the render's group 31+ too bright (the infinite tangent slab keeps
 //!   light that a finite cloud loses through its sides), while a box 4× as
 //!   wide as thick is already an infinite slab for both;
-//! - seen from below (transmission), the totals agree but the low orders are
-//!   far too bright: the table's linear interpolation between its ln t
-//!   nodes of exponentially small values;
+//! - seen from below (transmission), the low orders agree: the table
+//!   interpolates ln T between its ln t nodes (exponentially small values);
 //! - the reference's order 1 is the single-scattering integral of a
 //!   homogeneous sphere to 0.1 %.
 //!
@@ -126,15 +127,51 @@ fn infinite_slab_groups_match_the_truncated_reference() {
     assert!((a / b - 1.0).abs() < 0.05, "groups 2..31+: {a} vs {b}");
 }
 
+/// The render's total (single + groups) over the reference's.
+fn total_ratio(r: &GroupReport) -> (f64, f64) {
+    let t = get(r, "total");
+    (t.ratio, t.reference_se / t.reference)
+}
+
 #[test]
-fn single_scattering_is_order_one_of_the_physical_medium() {
-    let full = report(&[], 128, false);
+fn truncated_order_one_completes_the_decomposition() {
+    // `render.order1 = "truncated"` (the default): `single` is order 1 of
+    // the tables' truncated medium (plus the forward cone, which this view
+    // does not contain), so single + groups count every order once.
+    // Measured on the 1 km box: order 1 1.004, total 1.003 (0.970 with
+    // the paper's eq. 1); the 500 m slab seen from above: total 0.99.
+    let r = report(&[], 128, true);
+    assert_agrees(get(&r, "1"), 0.02, "single vs truncated order 1");
+    let (t, se) = total_ratio(&r);
+    assert!(
+        (t - 1.0).abs() < 0.015,
+        "1 km box total {t:.4} (rel. se {se:.4})"
+    );
+    let slab = report(&[("cloud.box.max", "[50000,1500,50000]")], 128, true);
+    assert_agrees(
+        get(&slab, "1"),
+        0.02,
+        "500 m slab, single vs truncated order 1",
+    );
+    let (t, se) = total_ratio(&slab);
+    assert!(
+        (t - 1.0).abs() < 0.015,
+        "500 m slab total {t:.4} (rel. se {se:.4})"
+    );
+}
+
+#[test]
+fn paper_order_one_is_order_one_of_the_physical_medium() {
+    // `render.order1 = "paper"`: eq. 1, order 1 of the physical medium
+    // (full Mie, full κ) ...
+    let paper = [("render.order1", "\"paper\"")];
+    let full = report(&paper, 128, false);
     assert_agrees(get(&full, "1"), 0.02, "single vs full-Mie order 1");
-    // Against the truncated medium's order 1 the render's `single` is short
-    // by the light that crossed forward-cone events before its one
-    // wide-angle scattering (measured 0.61 of it): that light is in no
-    // table group either (groups are truncated orders ≥ 2).
-    let trunc = report(&[], 128, true);
+    // ... so against the truncated medium's order 1 it is short by the
+    // light that crossed forward-cone events before its one wide-angle
+    // scattering (measured 0.61 of it), which no table group holds either
+    // (groups are truncated orders ≥ 2).
+    let trunc = report(&paper, 128, true);
     let g1 = get(&trunc, "1");
     assert!(
         g1.ratio < 0.75 && g1.ratio > 0.5,
@@ -174,12 +211,16 @@ fn finite_box_bias_is_in_the_high_orders() {
 }
 
 #[test]
-fn thick_slab_in_transmission_interpolates_low_orders_badly() {
+fn thick_slab_in_transmission_gets_the_low_orders_right() {
     // The box cut to 500 m (22.6 optical depths, as scenes/slab.toml) seen
-    // from 2 km below, the sun above: p on the far face (d = t). The
-    // transmitted total is right, but the table's orders 2–8 (values that
-    // fall by decades between its ln t nodes 13.9 and 42.2, interpolated
-    // linearly) are far too bright.
+    // from 2 km below, the sun above: p on the far face (d = t). T of the
+    // low orders falls by decades between the table's t nodes (13.9 and
+    // 24.3); the lookup interpolates ln T along ln t, so they agree (with
+    // the linear rule on the old 6-node grid: group 2 ×309, 3-4 ×20,
+    // 5-6 ×15, 7-8 ×8.8, 9-12 ×4.1). Measured 1.86, 0.27, 0.55, 0.85,
+    // 0.92, 0.92 for 2 … 13-18 (the first three faint: 50 %, 84 %, 33 %
+    // reference standard errors); 19-30 0.855 and 31+ 0.923, where T rises
+    // and falls again between the nodes (docs/validation.md).
     let r = report(
         &[
             ("cloud.box.max", "[50000,1500,50000]"),
@@ -189,14 +230,14 @@ fn thick_slab_in_transmission_interpolates_low_orders_badly() {
         128,
         true,
     );
-    let (a, b) = ms_sums(&r);
-    assert!((a / b - 1.0).abs() < 0.25, "transmitted total {a} vs {b}");
-    let low = get(&r, "3-4");
+    for g in ["2", "3-4", "5-6", "7-8", "9-12", "13-18", "31+"] {
+        assert_agrees(get(&r, g), 0.10, "500 m slab in transmission");
+    }
+    assert_agrees(get(&r, "19-30"), 0.15, "500 m slab in transmission");
+    let (t, se) = total_ratio(&r);
     assert!(
-        low.render > 10.0 * low.reference,
-        "group 3-4 in transmission: {} vs {}",
-        low.render,
-        low.reference
+        (t - 1.0).abs() < 0.12,
+        "transmitted total {t:.4} (rel. se {se:.4})"
     );
 }
 

@@ -99,12 +99,26 @@ fn slab_pixels_reproduce_the_canonical_function() {
 
 #[test]
 fn slab_single_scattering_matches_the_closed_form() {
+    // `render.order1 = "paper"`: eq. 1, the physical medium (a = 1 below);
+    // the default "truncated": the exponent scaled by a = 1 − f per channel
+    // (this view lies outside the 5° forward cone).
+    for (order1, truncated) in [("\"paper\"", false), ("\"truncated\"", true)] {
+        slab_single_scattering_case(order1, truncated);
+    }
+}
+
+fn slab_single_scattering_case(order1: &str, truncated: bool) {
     let s = scene(
         "slab.toml",
-        &[("render.groups", "false"), ("render.march_steps", "64")],
+        &[
+            ("render.groups", "false"),
+            ("render.march_steps", "64"),
+            ("render.order1", order1),
+        ],
     );
     let (w, h) = (16u32, 12u32);
     let out = render(&s, w, h);
+    let split = cloudref::render::kernel::Order1Split::for_phase(&assets().phase);
     let cam = &s.camera;
     let rig = CameraRig::new(cam.position, cam.look_at, cam.up, cam.fov_deg, w, h).unwrap();
     let to_sun = s.sun.to_sun();
@@ -113,14 +127,20 @@ fn slab_single_scattering_matches_the_closed_form() {
     let dir = camera_ray(&rig, x, y);
     let mu_v = -dir.y;
     let mu_l = to_sun.y;
-    // T1 = p(θ) (1 − e^{−τ(1 + μ_V/μ_L)/μ_V}) / (1 + μ_V/μ_L), cos θ = dir · to_sun.
+    // T1 = p(θ) (1 − e^{−s τ(1 + μ_V/μ_L)/μ_V}) / (s (1 + μ_V/μ_L)), cos θ =
+    // dir · to_sun, s the exponent's scale.
     let a = 1.0 + mu_v / mu_l;
     let tau_v = 500.0 * kappa / mu_v;
+    assert!(
+        dir.dot(to_sun) < split.cos_cone,
+        "the view is in the forward cone"
+    );
     let p = assets().phase.eval_cos(dir.dot(to_sun));
     for (c, pc) in p.iter().enumerate() {
-        let want = pc * (1.0 - (-tau_v * a).exp()) / a;
+        let sc = if truncated { split.scale[c] } else { 1.0 };
+        let want = pc * (1.0 - (-sc * tau_v * a).exp()) / (sc * a);
         let got = get(&out.film, "single", c, x as usize, y as usize);
-        println!("channel {c}: single {got:.6} closed form {want:.6}");
+        println!("order1 {order1}, channel {c}: single {got:.6} closed form {want:.6}");
         assert!((got - want).abs() < 0.03 * want, "{got} vs {want}");
     }
 }
@@ -148,6 +168,95 @@ fn forward_scattering_is_toward_the_sun() {
     let fb = get(&b.film, "single", 1, 4, 3);
     println!("toward the sun {fa}, away {fb}");
     assert!(fa > 20.0 * fb && fb > 0.0, "{fa} vs {fb}");
+}
+
+#[test]
+fn truncated_order_one_keeps_the_forward_peak_and_is_continuous_at_the_cone() {
+    // Looking up into the sun through the slab: along the image row through
+    // the sun the truncated order 1 (p_cone·S_a + (p − p_cone)·S inside the
+    // 5° cone, p·S_a outside) falls monotonically away from the sun with no
+    // step at the cone's edge, stays above eq. 1 (S_a > S: less
+    // attenuation) and, at the sun, keeps eq. 1's forward peak (the excess
+    // p_cone (S_a − S) is small against p S there).
+    let base = [
+        ("cloud.box.max", "[50000.0, 1020.0, 50000.0]"),
+        ("render.groups", "false"),
+        ("sun.elevation_deg", "60.0"),
+        ("sun.azimuth_deg", "90.0"),
+        ("camera.position", "[0.0, 500.0, 0.0]"),
+        ("camera.look_at", "[0.0, 1366.0, 500.0]"),
+        ("camera.fov_deg", "16.0"),
+    ];
+    let (w, h) = (64u32, 48u32);
+    let mut paper = base.to_vec();
+    paper.push(("render.order1", "\"paper\""));
+    let st = scene("slab.toml", &base);
+    let t = render(&st, w, h);
+    let p = render(&scene("slab.toml", &paper), w, h);
+    let rig = CameraRig::new(
+        st.camera.position,
+        st.camera.look_at,
+        st.camera.up,
+        st.camera.fov_deg,
+        w,
+        h,
+    )
+    .unwrap();
+    let split = cloudref::render::kernel::Order1Split::for_phase(&assets().phase);
+    let to_sun = st.sun.to_sun();
+    let y = (h / 2) as usize;
+    let x0 = (w / 2) as usize;
+    let (mut inside, mut outside) = (0, 0);
+    let mut prev: Option<(f32, f32)> = None;
+    let mut steps = Vec::new();
+    for x in x0..w as usize {
+        let cos = camera_ray(&rig, x as u32, y as u32).dot(to_sun);
+        let (a, b) = (
+            get(&t.film, "single", 1, x, y),
+            get(&p.film, "single", 1, x, y),
+        );
+        assert!(a > b && b > 0.0, "pixel {x}: truncated {a} vs eq. 1 {b}");
+        if cos > split.cos_cone {
+            inside += 1;
+        } else {
+            outside += 1;
+        }
+        if let Some((pa, pcos)) = prev {
+            assert!(
+                a < pa,
+                "pixel {x}: {a} after {pa} (cos θ {cos} after {pcos})"
+            );
+            steps.push((
+                (pa / a).ln(),
+                pcos > split.cos_cone && cos <= split.cos_cone,
+            ));
+        }
+        prev = Some((a, cos));
+    }
+    assert!(
+        inside >= 3 && outside >= 3,
+        "{inside} inside, {outside} outside the cone"
+    );
+    // the step across the edge is like its neighbours' (no jump)
+    let i = steps.iter().position(|s| s.1).unwrap();
+    let near = steps[i - 2..=i + 2]
+        .iter()
+        .filter(|s| !s.1)
+        .map(|s| s.0)
+        .fold(0.0f32, f32::max);
+    println!("log steps around the cone edge {:?}", &steps[i - 2..=i + 2]);
+    assert!(
+        steps[i].0 < 1.5 * near,
+        "step {} at the edge, neighbours ≤ {near}",
+        steps[i].0
+    );
+    // the forward peak: at the sun the two agree within the excess
+    let (a, b) = (
+        get(&t.film, "single", 1, x0, y),
+        get(&p.film, "single", 1, x0, y),
+    );
+    println!("at the sun: truncated {a}, eq. 1 {b}");
+    assert!(a < 1.2 * b, "at the sun: truncated {a} vs eq. 1 {b}");
 }
 
 #[test]

@@ -442,6 +442,7 @@ fn params(kappa: f32) -> KernelParams {
         sigma0: 1.0 / kappa,
         extend_slab: false,
         single_scattering: true,
+        order1: None,
         multiple_scattering: true,
         aerial: None,
         ground: None,

@@ -140,6 +140,7 @@ pub(crate) fn constants() -> String {
         ("C_1EM10".into(), 1e-10),
         ("C_1EM12".into(), 1e-12),
         ("C_1EM30".into(), 1e-30),
+        ("T_EPS".into(), crate::shader::lookup::T_EPS),
         ("C_0_999".into(), 0.999),
         // post.rs `luminance`'s weights
         ("LUM_R".into(), 0.2126),
@@ -259,7 +260,8 @@ fn params_and_maps(k: &Kernel, model: Model<'_>, phase_n: usize) -> (Vec<u32>, V
         | (prm.aerial.is_some() as u32) << 3
         | (prm.ground.is_some() as u32) << 4
         | (k.cloud.hypertexture().is_some() as u32) << 5
-        | (matches!(model, Model::Fit(_)) as u32) << 6;
+        | (matches!(model, Model::Fit(_)) as u32) << 6
+        | (prm.order1.is_some() as u32) << 7;
     p.extend([prm.march_steps, prm.iterations, flags, prm.aov_group as u32]);
     let ap = prm.aerial.unwrap_or_default();
     let (gh, albedo) = prm.ground.unwrap_or((0.0, glam::Vec3::ZERO));
@@ -325,6 +327,14 @@ fn params_and_maps(k: &Kernel, model: Model<'_>, phase_n: usize) -> (Vec<u32>, V
         }
     }
     p.extend(hypertexture_params(k.cloud.hypertexture()));
+    // `o1`, `o1s`: the truncated order 1's cone (zeros with eq. 1)
+    let o1 = prm.order1.unwrap_or(crate::render::kernel::Order1Split {
+        cos_cone: 0.0,
+        p_cone: [0.0; 3],
+        scale: [0.0; 3],
+    });
+    p.extend(v4(glam::Vec3::from(o1.p_cone), o1.cos_cone));
+    p.extend(v4(glam::Vec3::from(o1.scale), 0.0));
     (p, maps)
 }
 

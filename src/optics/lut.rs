@@ -142,6 +142,47 @@ impl RgbPhaseLut {
     }
 }
 
+impl RgbPhaseLut {
+    /// The texture's interpolant in f64 at u = √(θ/π) (the rule of
+    /// [`RgbPhaseLut::eval_theta`]: linear between texel centres in u,
+    /// clamped to the end texels).
+    fn interp_u(&self, u: f64, c: usize) -> f64 {
+        let n = self.texels.len();
+        let s = u * n as f64 - 0.5;
+        let i0 = s.floor();
+        let f = s - i0;
+        let last = n as i64 - 1;
+        let a = self.texels[(i0 as i64).clamp(0, last) as usize][c] as f64;
+        let b = self.texels[(i0 as i64 + 1).clamp(0, last) as usize][c] as f64;
+        a + f * (b - a)
+    }
+
+    /// Lenoble's truncation of this texture's phase functions at the cone
+    /// half-angle θ_c (`TabulatedPhase::truncate`'s rule on the texture's own
+    /// interpolant): per channel the scattered fraction moved out,
+    /// f = 2π ∫₀^θc (p(θ) − p(θ_c)) sin θ dθ, in f64 by composite Simpson
+    /// over u = √(θ/π) with 64 intervals per texel spacing. Deterministic
+    /// (a fixed sum); the render's order 1 uses it (`render.order1`).
+    pub fn cone_truncation(&self, theta_c_rad: f64) -> [f64; 3] {
+        let pi = std::f64::consts::PI;
+        let u_c = (theta_c_rad.clamp(0.0, pi) / pi).sqrt();
+        let n = self.texels.len();
+        let m = (((u_c * n as f64).ceil() as usize).max(1) * 64).next_multiple_of(2);
+        let h = u_c / m as f64;
+        let mut out = [0.0f64; 3];
+        for (c, o) in out.iter_mut().enumerate() {
+            let pc = self.interp_u(u_c, c);
+            let g = |u: f64| (self.interp_u(u, c) - pc) * (pi * u * u).sin() * 2.0 * pi * u;
+            let mut acc = g(0.0) + g(u_c);
+            for k in 1..m {
+                acc += g(k as f64 * h) * if k % 2 == 1 { 4.0 } else { 2.0 };
+            }
+            *o = 2.0 * pi * acc * h / 3.0;
+        }
+        out
+    }
+}
+
 /// Centre angle θ_i = π((i + 0.5)/N)² of texel `i` of `n`, radians.
 pub fn texel_theta(i: usize, n: usize) -> f64 {
     let u = (i as f64 + 0.5) / n as f64;

@@ -267,7 +267,11 @@ pub struct Frame {
     /// Ground light maps (toward −y) and irradiance, when the ground light is on.
     pub ground: Option<(LightMaps, Vec3)>,
     /// The kernel's uniforms.
+    /// Its `order1` is `None` here; [`Frame::with_kernel`] sets it from the
+    /// assets' phase texture when the scene asks for the truncated order 1.
     pub params: KernelParams,
+    /// `render.order1 = "truncated"`.
+    pub truncated_order1: bool,
     /// Wall seconds spent building the light maps.
     pub maps_s: f64,
 }
@@ -341,6 +345,8 @@ impl Frame {
             sigma0: scene.render.sigma0_m,
             extend_slab: scene.render.slab_depth == crate::scene::SlabDepth::Extend,
             single_scattering: scene.render.single_scattering,
+            // set from the phase texture by `with_kernel`
+            order1: None,
             multiple_scattering: scene.render.groups,
             aerial: atm.aerial_perspective.then_some(post::AerialParams {
                 beta_rayleigh: atm.beta_rayleigh,
@@ -373,6 +379,7 @@ impl Frame {
             sky,
             ground,
             params,
+            truncated_order1: scene.render.order1 == crate::scene::Order1::Truncated,
             maps_s,
         })
     }
@@ -412,13 +419,17 @@ impl Frame {
         f: impl FnOnce(&Kernel) -> R,
     ) -> R {
         let lights = self.lights();
+        let mut params = self.params;
+        if self.truncated_order1 {
+            params.order1 = Some(kernel::Order1Split::for_phase(&assets.phase));
+        }
         let k = Kernel {
             cloud,
             model: assets.model.as_ref(),
             phase: assets.phase.as_ref(),
             lights: &lights,
             camera: self.rig,
-            params: self.params,
+            params,
         };
         f(&k)
     }

@@ -622,6 +622,22 @@ pub enum SlabDepth {
     Extend,
 }
 
+/// What the `single` term (order 1) is (`render.order1`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Order1 {
+    /// Order 1 of the 5°-truncated medium the transport tables describe
+    /// (the full Mie phase outside the forward cone, the exponent scaled by
+    /// 1 − f per channel), plus the physical medium's single scattering
+    /// inside the cone above the cone-edge value: with the groups (orders
+    /// ≥ 2 of the same truncated medium) every scattering order is counted
+    /// once. The default.
+    Truncated,
+    /// The paper's eq. 1: order 1 of the physical medium (full Mie, full κ);
+    /// light that is truncated order 1 but physical order ≥ 2 is missing.
+    Paper,
+}
+
 /// `[render]`: every setting that trades speed for accuracy.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -650,6 +666,10 @@ pub struct RenderSettings {
     /// `"clamp"` (the paper's d = t for p beyond the slab) or `"extend"`
     /// (t = max(t_N, d_N)). Default `"clamp"`.
     pub slab_depth: SlabDepth,
+    /// `"truncated"` (order 1 of the tables' truncated medium, plus the
+    /// forward cone; every order counted once) or `"paper"` (eq. 1).
+    /// Default `"truncated"`.
+    pub order1: Order1,
 }
 
 impl Default for RenderSettings {
@@ -666,6 +686,7 @@ impl Default for RenderSettings {
             single_scattering: true,
             tile_size: 16,
             slab_depth: SlabDepth::Clamp,
+            order1: Order1::Truncated,
         }
     }
 }

@@ -40,6 +40,9 @@ struct Params {
     ht4: vec4<f32>,         // field clamp_hi (dims + 1)
     ht5: vec4<u32>,         // field dims, octaves
     ht6: vec4<u32>,         // bricks x, bricks y, first table word in ht_words
+    // render.order1 = "truncated" (FLAG_ORDER1): the forward cone
+    o1: vec4<f32>,          // p_cone (RGB), cos_cone
+    o1s: vec4<f32>,         // 1 - f (RGB), 0
 }
 
 const FLAG_EXTEND: u32 = 1u;
@@ -49,6 +52,7 @@ const FLAG_AERIAL: u32 = 8u;
 const FLAG_GROUND: u32 = 16u;
 const FLAG_HYPER: u32 = 32u;
 const FLAG_FIT: u32 = 64u;
+const FLAG_ORDER1: u32 = 128u;
 
 @group(0) @binding(0) var<storage, read> prm: Params;
 @group(0) @binding(1) var<uniform> chunk: vec4<u32>; // first pixel, count

@@ -123,7 +123,15 @@ pub fn shade_segment(
     let len = (t1 - t0).max(0.0);
     let n = prm.march_steps.max(1);
     let sun = k.lights.first().filter(|s| s.single);
-    let phase = sun.map(|s| k.phase.eval_cos(dir.dot(s.to_light)));
+    let cos_theta = sun.map(|s| dir.dot(s.to_light));
+    let phase = cos_theta.map(|c| k.phase.eval_cos(c));
+    // `render.order1 = "truncated"`: the per-channel scaled integrals, and
+    // the physical one only where the view lies inside the forward cone.
+    let split = prm.order1;
+    let in_cone = match (split, cos_theta) {
+        (Some(o), Some(c)) => c > o.cos_cone,
+        _ => false,
+    };
     let mut tau = 0.0f32; // eye optical depth from the segment entry
     let mut x_prev = 0.0f32;
     let mut l_prev = match sun {
@@ -144,6 +152,7 @@ pub fn shade_segment(
     // §6.1: the shading point, searched along the march.
     let mut sp = ShadingPoint::start(o + dir * t0, dens(o + dir * t0), prm.rho0);
     let mut single = 0.0f32;
+    let mut single_t = [0.0f32; 3];
     let scale = MarchScale::new(len, kappa);
     let tau_safe = cutoff_safe_depth(*trans);
     for i in 1..=n {
@@ -161,7 +170,17 @@ pub fn shade_segment(
                 let l = s.maps.sun_distance(pe);
                 let e0 = tau + kappa * l_prev;
                 let e1 = tau + dtau + kappa * l;
-                single += segment_inscatter(kappa * rho, dx, e0, e1);
+                match split {
+                    None => single += segment_inscatter(kappa * rho, dx, e0, e1),
+                    Some(o) => {
+                        for (st, a) in single_t.iter_mut().zip(o.scale) {
+                            *st += segment_inscatter(kappa * rho, dx, a * e0, a * e1);
+                        }
+                        if in_cone {
+                            single += segment_inscatter(kappa * rho, dx, e0, e1);
+                        }
+                    }
+                }
                 l_prev = l;
             }
         }
@@ -173,7 +192,19 @@ pub fn shade_segment(
     }
     let w_in = *trans;
     if let (Some(s), Some(ph)) = (sun, phase) {
-        let ss = Vec3::from(ph) * s.irradiance * (single * w_in);
+        let ss = match split {
+            None => Vec3::from(ph) * s.irradiance * (single * w_in),
+            Some(o) => {
+                // outside the cone p(θ)·S_c; inside p_cone·S_c + (p(θ) − p_cone)·S
+                let (pt, pf) = if in_cone {
+                    let pc = Vec3::from(o.p_cone);
+                    (pc, Vec3::from(ph) - pc)
+                } else {
+                    (Vec3::from(ph), Vec3::ZERO)
+                };
+                (pt * Vec3::from(single_t) + pf * single) * s.irradiance * w_in
+            }
+        };
         out.single += ss;
     }
     if prm.multiple_scattering {

@@ -82,6 +82,9 @@ pub struct KernelParams {
     pub extend_slab: bool,
     /// Single scattering on.
     pub single_scattering: bool,
+    /// `render.order1 = "truncated"`: order 1 in the tables' truncated
+    /// medium outside the forward cone (`None`: the paper's eq. 1).
+    pub order1: Option<Order1Split>,
     /// Multiple scattering (8 groups) on.
     pub multiple_scattering: bool,
     /// Aerial perspective, when on.
@@ -96,6 +99,38 @@ pub struct KernelParams {
     pub camera_inside: bool,
     /// The group whose collector is written to the AOVs (0..8).
     pub aov_group: usize,
+}
+
+/// The forward cone of the tables' truncated medium, as order 1 sees it
+/// (`render.order1 = "truncated"`, `docs/algorithm.md` §6.3):
+/// outside the cone (cos θ ≤ `cos_cone`) order 1 is `p(θ) S_c`, with
+/// `S_c` eq. 1's integral whose attenuation exponent is scaled by
+/// `scale[c]` = 1 − f_c; inside, `p_cone S_c + (p(θ) − p_cone) S`, S the
+/// unscaled (physical) integral.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Order1Split {
+    /// cos θ_c of the cone's half-angle (f32).
+    pub cos_cone: f32,
+    /// The phase texture at the cone's edge, `eval_cos(cos_cone)`, per channel.
+    pub p_cone: [f32; 3],
+    /// 1 − f per channel, f the texture's truncated fraction
+    /// (`RgbPhaseLut::cone_truncation`), rounded to f32.
+    pub scale: [f32; 3],
+}
+
+impl Order1Split {
+    /// The split of a phase texture at the transport tables' cone
+    /// (`transport::medium::MIE_TRUNCATION_DEG`).
+    pub fn for_phase(phase: &RgbPhaseLut) -> Order1Split {
+        let theta_c = crate::transport::medium::MIE_TRUNCATION_DEG.to_radians();
+        let cos_cone = theta_c.cos() as f32;
+        let f = phase.cone_truncation(theta_c);
+        Order1Split {
+            cos_cone,
+            p_cone: phase.eval_cos(cos_cone),
+            scale: f.map(|f| (1.0 - f) as f32),
+        }
+    }
 }
 
 /// Result of one collector search (paper §6.1, figure 9).

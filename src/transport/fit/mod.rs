@@ -569,8 +569,9 @@ impl FitModel {
     }
 
     /// [`Interp::Nodes`]: one profile per surrounding (φ_V, ln t) node, at
-    /// the node's t (d scaled to the same d/t), blended bilinearly in the
-    /// order of a 2D lookup: (1−w_t)((1−w_v)P00 + w_v P10) + w_t((1−w_v)P01 + w_v P11).
+    /// the node's t (d scaled to the same d/t), blended linearly along φ_V,
+    /// P_j = (1−w_v)P0j + w_v P1j, then along t with the table's rule,
+    /// `t_log(P_0, P_1, w_t)` (`shader::lookup`: ln T linear in ln t).
     #[inline]
     fn profile_nodes(&self, gf: &GroupFit, x: &FitInputs) -> f32 {
         let ax = &self.axes;
@@ -592,8 +593,9 @@ impl FitModel {
             let d = (rel * self.t_nodes[jt]).min(self.t_nodes[jt]);
             Self::depth_profile(gf.a[k], gf.b1[k], c, gf.d[k], row(&gf.x), row(&gf.b2), d)
         };
-        (1.0 - wt) * ((1.0 - wv) * node(iv, it) + wv * node(iv1, it))
-            + wt * ((1.0 - wv) * node(iv, it1) + wv * node(iv1, it1))
+        let lo = (1.0 - wv) * node(iv, it) + wv * node(iv1, it);
+        let hi = (1.0 - wv) * node(iv, it1) + wv * node(iv1, it1);
+        crate::shader::lookup::t_log(lo, hi, wt)
     }
 }
 

@@ -50,13 +50,19 @@ impl TransportTable {
         }
         let (base, flip, wt) = self.address_one(mu_v, psi_v, mu_l, d_tau, t_tau);
         let base = group.index() + base;
-        let acc = lookup::blend::<1>(self.quads(), &[base], &self.delta, |_, k| wt[k]);
+        let acc = lookup::blend::<1>(
+            self.quads(),
+            &[base],
+            &self.delta,
+            |_, k| wt.corner16[k],
+            |_| wt.w_t,
+        );
         canonical(acc[0], flip)
     }
 
     /// The 1-lane addressing of one input (ψ wrapped first): the quad index
-    /// of its lower corner for group 0, the sign applied to c_x and the 32
-    /// corner weights.
+    /// of its lower corner for group 0, the sign applied to c_x and the
+    /// weights (16 four-axis corner weights, the t weight).
     #[inline(always)]
     fn address_one(
         &self,
@@ -65,8 +71,8 @@ impl TransportTable {
         mu_l: f32,
         d_tau: f32,
         t_tau: f32,
-    ) -> (usize, f32, [f32; 32]) {
-        let mut wt = [0.0f32; 32];
+    ) -> (usize, f32, lookup::Weights<f32>) {
+        let mut wt = lookup::Weights::default();
         let (i0, flip) = lookup::address(
             &self.texel,
             mu_v,
@@ -148,7 +154,7 @@ impl TransportTable {
     ) -> ([[f32; 4]; SLOTS], [f32; SLOTS]) {
         // The addressing, 4 slots at a time (slots past n repeat slot 0's
         // lookup: valid, dropped).
-        let mut wt = [[Lanes::<4>::default(); 32]; SLOTS / 4];
+        let mut wt = [lookup::Weights::<Lanes<4>>::default(); SLOTS / 4];
         let mut base = [0usize; SLOTS];
         let mut flip = [1.0f32; SLOTS];
         for c in 0..n.div_ceil(4) {
@@ -174,14 +180,15 @@ impl TransportTable {
                 flip[4 * c + j] = fl.0[j];
             }
         }
-        let w = |s: usize, k: usize| wt[s / 4][k].0[s % 4];
+        let w16 = |s: usize, k: usize| wt[s / 4].corner16[k].0[s % 4];
+        let wt_t = |s: usize| wt[s / 4].w_t.0[s % 4];
         let q = self.quads();
         let d = &self.delta;
         let mut acc = [[0.0f32; 4]; SLOTS];
         macro_rules! run {
             ($n:literal) => {{
                 let b: [usize; $n] = std::array::from_fn(|s| base[s]);
-                acc[..$n].copy_from_slice(&lookup::blend::<$n>(q, &b, d, w));
+                acc[..$n].copy_from_slice(&lookup::blend::<$n>(q, &b, d, w16, wt_t));
             }};
         }
         match n {
@@ -214,7 +221,13 @@ impl TransportTable {
         for (g, b) in bases.iter_mut().enumerate() {
             *b = base + g;
         }
-        let acc = lookup::blend::<N_GROUPS>(self.quads(), &bases, &self.delta, |_, k| wt[k]);
+        let acc = lookup::blend::<N_GROUPS>(
+            self.quads(),
+            &bases,
+            &self.delta,
+            |_, k| wt.corner16[k],
+            |_| wt.w_t,
+        );
         acc.map(|q| canonical(q, flip))
     }
 }

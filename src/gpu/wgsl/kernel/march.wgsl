@@ -60,9 +60,16 @@ fn shade_segment(o: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32, trans: ptr<func
     let single_on = has_flag(FLAG_SINGLE);
     let sun_single = prm.lights[0].to_light.w != 0.0;
     var ph = vec3<f32>(0.0, 0.0, 0.0);
+    var cos_theta = 0.0;
     if (sun_single) {
-        ph = eval_cos(dot3(dir, prm.lights[0].to_light.xyz));
+        cos_theta = dot3(dir, prm.lights[0].to_light.xyz);
+        ph = eval_cos(cos_theta);
     }
+    // render.order1 = "truncated": the per-channel scaled integrals, and the
+    // physical one only inside the forward cone
+    let split = has_flag(FLAG_ORDER1);
+    let in_cone = split && sun_single && cos_theta > prm.o1.w;
+    var single_t = vec3<f32>(0.0, 0.0, 0.0);
     var tau = 0.0;
     var x_prev = 0.0;
     var l_prev = 0.0;
@@ -86,7 +93,17 @@ fn shade_segment(o: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32, trans: ptr<func
             let l = sun_distance(0u, pe);
             let e0 = tau + kappa * l_prev;
             let e1 = tau + dtau + kappa * l;
-            single = single + segment_inscatter(kappa * rho, dx, e0, e1);
+            if (!split) {
+                single = single + segment_inscatter(kappa * rho, dx, e0, e1);
+            } else {
+                let a = prm.o1s.xyz;
+                single_t.x = single_t.x + segment_inscatter(kappa * rho, dx, a.x * e0, a.x * e1);
+                single_t.y = single_t.y + segment_inscatter(kappa * rho, dx, a.y * e0, a.y * e1);
+                single_t.z = single_t.z + segment_inscatter(kappa * rho, dx, a.z * e0, a.z * e1);
+                if (in_cone) {
+                    single = single + segment_inscatter(kappa * rho, dx, e0, e1);
+                }
+            }
             l_prev = l;
         }
         tau = tau + dtau;
@@ -97,7 +114,18 @@ fn shade_segment(o: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32, trans: ptr<func
     }
     let w_in = *trans;
     if (sun_single) {
-        px.single = px.single + ph * prm.lights[0].irradiance.xyz * (single * w_in);
+        if (!split) {
+            px.single = px.single + ph * prm.lights[0].irradiance.xyz * (single * w_in);
+        } else {
+            // outside the cone p(θ)·S_c; inside p_cone·S_c + (p(θ) − p_cone)·S
+            var pt = ph;
+            var pf = vec3<f32>(0.0, 0.0, 0.0);
+            if (in_cone) {
+                pt = prm.o1.xyz;
+                pf = ph - prm.o1.xyz;
+            }
+            px.single = px.single + (pt * single_t + pf * single) * prm.lights[0].irradiance.xyz * w_in;
+        }
     }
     if (has_flag(FLAG_MS)) {
         let p = shading_point_point(sp);

@@ -155,10 +155,12 @@ fn profile_nodes(g: u32, x: FitInputs, ext: bool) -> f32 {
     let wv = lv.y;
     let wt = lt.y;
     let rel = x.d / x.t;
-    return (1.0 - wt) * ((1.0 - wv) * profile_node(g, x, ext, iv, it, il, il1, ll.y, rel)
-        + wv * profile_node(g, x, ext, iv1, it, il, il1, ll.y, rel))
-        + wt * ((1.0 - wv) * profile_node(g, x, ext, iv, it1, il, il1, ll.y, rel)
-        + wv * profile_node(g, x, ext, iv1, it1, il, il1, ll.y, rel));
+    // the t blend is the table's: t_log (lookup.wgsl)
+    let lo = (1.0 - wv) * profile_node(g, x, ext, iv, it, il, il1, ll.y, rel)
+        + wv * profile_node(g, x, ext, iv1, it, il, il1, ll.y, rel);
+    let hi = (1.0 - wv) * profile_node(g, x, ext, iv, it1, il, il1, ll.y, rel)
+        + wv * profile_node(g, x, ext, iv1, it1, il, il1, ll.y, rel);
+    return t_log(lo, hi, wt);
 }
 
 // FitModel::eval of group `g` (an invalid group gives zeros).

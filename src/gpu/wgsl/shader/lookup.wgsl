@@ -40,17 +40,39 @@ fn table_lookup(group: u32, mu_v: f32, psi: f32, mu_l: f32, d_tau: f32, t_tau: f
     let base = group + u32(i32(l0.x)) * prm.stride[0] + u32(i32(l1.x)) * prm.stride[1]
         + u32(i32(l2.x)) * prm.stride[2] + u32(i32(l3.x)) * prm.stride[3]
         + u32(i32(l4.x)) * prm.stride[4];
-    // corner k's weight: the CPU's axis-by-axis expansion gives the product
-    // 1·w0'·w1'·w2'·w3'·w4' left to right, w_a' = bit a of k ? w_a : 1 − w_a
-    // (lookup.rs module docs), formed here per corner; then the blend.
-    var acc = vec4<f32>(0.0, 0.0, 0.0, 0.0);
+    // the two t nodes' four-axis blends: corner k's weight is the CPU's
+    // expansion 1·w0'·w1'·w2'·w3' left to right, w_a' = bit a of k ? w_a :
+    // 1 − w_a (lookup.rs module docs), formed here per corner; then c_x,
+    // c_z, σ linear along t and T = t_log (ln T linear in ln t).
+    var a0 = vec4<f32>(0.0, 0.0, 0.0, 0.0);
+    var a1 = vec4<f32>(0.0, 0.0, 0.0, 0.0);
     for (var k = 0u; k < 32u; k = k + 1u) {
         var wk = select(1.0 - l0.y, l0.y, (k & 1u) != 0u);
         wk = wk * select(1.0 - l1.y, l1.y, (k & 2u) != 0u);
         wk = wk * select(1.0 - l2.y, l2.y, (k & 4u) != 0u);
         wk = wk * select(1.0 - l3.y, l3.y, (k & 8u) != 0u);
-        wk = wk * select(1.0 - l4.y, l4.y, (k & 16u) != 0u);
-        acc = acc + quads[base + prm.delta[k]] * wk;
+        let v = quads[base + prm.delta[k]];
+        if ((k & 16u) == 0u) {
+            a0 = a0 + v * wk;
+        } else {
+            a1 = a1 + v * wk;
+        }
     }
-    return Canonical(acc.x, acc.y * flip, acc.z, acc.w);
+    let w = l4.y;
+    let acc = a0 * (1.0 - w) + a1 * w;
+    return Canonical(t_log(a0.x, a1.x, w), acc.y * flip, acc.z, acc.w);
+}
+
+// T between the two t nodes: ln(T + T_EPS) linear in ln t (lookup.rs;
+// T_EPS is generated from shader::lookup::T_EPS).
+
+fn t_log(a0_in: f32, a1_in: f32, w: f32) -> f32 {
+    let a0 = max(a0_in, 0.0);
+    let a1 = max(a1_in, 0.0);
+    if (a0 == 0.0 && a1 == 0.0) {
+        return 0.0;
+    }
+    let b0 = a0 + T_EPS;
+    let b1 = a1 + T_EPS;
+    return max(b0 * exp_f32(w * ln_f32(b1 / b0)) - T_EPS, 0.0);
 }
