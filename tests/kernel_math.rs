@@ -340,3 +340,38 @@ fn march_cutoff_skip_never_skips_a_step_that_would_stop() {
     );
     assert_eq!(cutoff_safe_depth(f32::NAN), f32::NEG_INFINITY);
 }
+
+#[test]
+fn exp_lanes_is_exp_f32_in_every_lane() {
+    // The per-lane exponential of the table lookup's ln T blend: the same
+    // operations as exp_f32, so the same bits, on the 1-, 4- and 8-lane types.
+    use cloudref::shader::math::exp_lanes;
+    use cloudref::shader::{Lane, Lanes};
+    let mut xs: Vec<f32> = f32_sweep(-110.0, 95.0, 4099).collect();
+    xs.extend([
+        0.0,
+        -0.0,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        f32::NAN,
+        -104.0,
+        89.0,
+        88.72,
+        -87.3,
+        1e-30,
+    ]);
+    let bits = |v: f32| if v.is_nan() { u32::MAX } else { v.to_bits() };
+    for chunk in xs.chunks(8) {
+        let at = |l: usize| chunk[l % chunk.len()];
+        let want: Vec<u32> = (0..8).map(|l| bits(exp_f32(at(l)))).collect();
+        let v4 = exp_lanes(Lanes::<4>::from_fn(at));
+        let v8 = exp_lanes(Lanes::<8>::from_fn(at));
+        for (l, &w) in want.iter().enumerate() {
+            assert_eq!(bits(exp_lanes(at(l))), w, "f32 lane at {}", at(l));
+            if l < 4 {
+                assert_eq!(bits(v4.lane(l)), w, "4 lanes at {}", at(l));
+            }
+            assert_eq!(bits(v8.lane(l)), w, "8 lanes at {}", at(l));
+        }
+    }
+}

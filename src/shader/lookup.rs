@@ -37,21 +37,21 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::lane::Lane;
-use super::math::{acos_f32, clamp, exp_f32, floor_small, ln_f32};
+use super::math::{acos_f32, clamp, exp_lanes, floor_small, ln_f32};
 
 /// The floor added to T before its logarithm along t (sr⁻¹; module docs).
 pub const T_EPS: f32 = 1e-12;
 
 /// T between the two t nodes: `ln(T + T_EPS)` linear in the t axis's
-/// coordinate (ln t) from `a0` (lower node) to `a1` at weight `w` (module docs).
-#[inline]
-pub fn t_log(a0: f32, a1: f32, w: f32) -> f32 {
-    let (a0, a1) = (a0.max(0.0), a1.max(0.0));
-    if a0 == 0.0 && a1 == 0.0 {
-        return 0.0;
-    }
+/// coordinate (ln t) from `a0` (lower node) to `a1` at weight `w` (module
+/// docs), per lane.
+#[inline(always)]
+pub fn t_log<L: Lane>(a0: L, a1: L, w: L) -> L {
+    let z = L::splat(0.0);
+    let (a0, a1) = (a0.max(z), a1.max(z));
     let (b0, b1) = (a0 + T_EPS, a1 + T_EPS);
-    (b0 * exp_f32(w * ln_f32(b1 / b0)) - T_EPS).max(0.0)
+    let t = (b0 * exp_lanes(w * ln_f32(b1 / b0)) - T_EPS).max(z);
+    L::select(a0.eq(z) & a1.eq(z), z, t)
 }
 
 /// One table axis as the lookup reads it (f32).
@@ -204,9 +204,28 @@ pub fn blend<const N: usize>(
         } else {
             for s in 0..N {
                 let w = w_t(s);
-                let (lo, hi) = (a0[s], a[s]);
-                out[s] = (lo * (1.0 - w) + hi * w).0;
-                out[s][0] = t_log(lo.0[0], hi.0[0], w);
+                out[s] = (a0[s] * (1.0 - w) + a[s] * w).0;
+            }
+            // T: t_log of 4 slots at a time (slots past N: zeros, dropped)
+            for c in 0..N.div_ceil(4) {
+                let at = |j: usize, f: &dyn Fn(usize) -> f32| {
+                    let s = 4 * c + j;
+                    if s < N {
+                        f(s)
+                    } else {
+                        0.0
+                    }
+                };
+                let t = t_log(
+                    Lanes::<4>::from_fn(|j| at(j, &|s| a0[s].0[0])),
+                    Lanes::<4>::from_fn(|j| at(j, &|s| a[s].0[0])),
+                    Lanes::<4>::from_fn(|j| at(j, &|s| w_t(s))),
+                );
+                for j in 0..4 {
+                    if 4 * c + j < N {
+                        out[4 * c + j][0] = t.0[j];
+                    }
+                }
             }
         }
     }
