@@ -145,22 +145,26 @@ fn slab_single_scattering_case(order1: &str, truncated: bool) {
     }
 }
 
+/// A 20 m slab seen from 500 m below, single scattering only, the sun 60°
+/// high in the camera's y–z plane (to_sun = (0, sin 60°, cos 60°)).
+const THIN_SLAB_FROM_BELOW: [(&str, &str); 5] = [
+    ("cloud.box.max", "[50000.0, 1020.0, 50000.0]"),
+    ("render.groups", "false"),
+    ("sun.elevation_deg", "60.0"),
+    ("sun.azimuth_deg", "90.0"),
+    ("camera.position", "[0.0, 500.0, 0.0]"),
+];
+
 #[test]
 fn forward_scattering_is_toward_the_sun() {
     // A thin slab seen from below: looking into the sun (cos θ = 1, the Mie
     // forward peak) is far brighter in single scattering than looking away.
-    let base = [
-        ("cloud.box.max", "[50000.0, 1020.0, 50000.0]"),
-        ("render.groups", "false"),
-        ("sun.elevation_deg", "60.0"),
-        ("sun.azimuth_deg", "90.0"),
-        ("camera.position", "[0.0, 500.0, 0.0]"),
-        ("camera.fov_deg", "10.0"),
-    ];
-    let mut toward = base.to_vec();
+    let mut base = THIN_SLAB_FROM_BELOW.to_vec();
+    base.push(("camera.fov_deg", "10.0"));
+    let mut toward = base.clone();
     // Look along the sun (to_sun = (0, sin 60°, cos 60°)).
     toward.push(("camera.look_at", "[0.0, 1366.0, 500.0]"));
-    let mut away = base.to_vec();
+    let mut away = base;
     away.push(("camera.look_at", "[0.0, 1366.0, -500.0]"));
     let a = render(&scene("slab.toml", &toward), 8, 6);
     let b = render(&scene("slab.toml", &away), 8, 6);
@@ -178,17 +182,13 @@ fn truncated_order_one_keeps_the_forward_peak_and_is_continuous_at_the_cone() {
     // step at the cone's edge, stays above eq. 1 (S_a > S: less
     // attenuation) and, at the sun, keeps eq. 1's forward peak (the excess
     // p_cone (S_a − S) is small against p S there).
-    let base = [
-        ("cloud.box.max", "[50000.0, 1020.0, 50000.0]"),
-        ("render.groups", "false"),
-        ("sun.elevation_deg", "60.0"),
-        ("sun.azimuth_deg", "90.0"),
-        ("camera.position", "[0.0, 500.0, 0.0]"),
+    let mut base = THIN_SLAB_FROM_BELOW.to_vec();
+    base.extend([
         ("camera.look_at", "[0.0, 1366.0, 500.0]"),
         ("camera.fov_deg", "16.0"),
-    ];
+    ]);
     let (w, h) = (64u32, 48u32);
-    let mut paper = base.to_vec();
+    let mut paper = base.clone();
     paper.push(("render.order1", "\"paper\""));
     let st = scene("slab.toml", &base);
     let t = render(&st, w, h);
