@@ -140,9 +140,7 @@ impl RgbPhaseLut {
     pub fn eval_cos(&self, cos_theta: f32) -> [f32; 3] {
         self.eval_theta(crate::shader::math::acos_f32(cos_theta.clamp(-1.0, 1.0)))
     }
-}
 
-impl RgbPhaseLut {
     /// The texture's interpolant in f64 at u = √(θ/π) (the rule of
     /// [`RgbPhaseLut::eval_theta`]: linear between texel centres in u,
     /// clamped to the end texels).

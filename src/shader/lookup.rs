@@ -1,8 +1,9 @@
 //! The canonical-table lookup of the per-pixel kernel, written once over
 //! [`Lane`]: the five texel coordinates of (μ_V, ψ_V, μ_L, d, t), their
-//! texel positions (GPU clamp-to-edge rule), the 2⁵ corner weights and the
-//! blend. `transport::table` documents the axes and the rule; it owns the
-//! memory layout and the addressing.
+//! texel positions (GPU clamp-to-edge rule), the 2⁴ corner weights of the
+//! four axes other than t and the blend (linear, and ln T along t).
+//! `transport::table` documents the axes and the rule; it owns the memory
+//! layout and the addressing.
 //!
 //! ```text
 //! coords: phi_v = acos_f32(clamp(mu_v, -1, 1));  flip = (psi < 0) ? -1 : 1;

@@ -27,9 +27,11 @@
 //! position is f = clamp((x − lo)/(hi − lo)·(n − 1), 0, n − 1) (the
 //! normalised texture coordinate (f + 0.5)/n with texel centres on the
 //! samples, clamp-to-edge); i0 = min(⌊f⌋, n − 2), w = f − i0 (n = 1: i0 = 0,
-//! w = 0). The value is the multilinear blend of the 2⁵ corner texels with
-//! weights Π (1 − w_a or w_a), computed in f32 in the fixed corner order
-//! given by the bits of the corner index (bit a set = upper sample of axis a).
+//! w = 0). At each of the two t nodes the value is the multilinear blend of
+//! the 2⁴ corner texels of the other four axes with weights Π (1 − w_a or
+//! w_a), computed in f32 in the fixed corner order given by the bits of the
+//! corner index (bit a set = upper sample of axis a); c_x, c_z and σ blend the
+//! two linearly along t, T as ln T linear in ln t (`crate::shader::lookup`).
 //! Inputs beyond an axis end are clamped to it. ψ_V in [−π, π] is used as
 //! given (its sign picks the sign of c_x); a ψ_V outside is first wrapped with
 //! `atan2_f32` of `sin_cos_f32(ψ_V)` (the renderer never passes one). The arc
