@@ -480,3 +480,59 @@ fn shipped_fit_follows_the_table_between_nodes() {
     let params = accuracy_report(&fit.with_interp(Interp::Params), &table);
     assert!(params.iter().any(|a| a.mid_t_rel_rms_tw > 1.0));
 }
+
+/// `lit_face_weight` weighs the d = 0 entries more: the fit's T-weighted
+/// error on the lit face falls (and a weight that is not a positive number
+/// is refused, naming the flag).
+#[test]
+fn lit_face_weight_pulls_the_fit_to_the_lit_face() {
+    let table = TransportTable::load(Path::new("data/transport-ci.ctt")).unwrap();
+    let fit = |w: f64| {
+        fit_table(
+            &table,
+            &FitOptions {
+                max_iter: 60,
+                lit_face_weight: w,
+                ..Default::default()
+            },
+        )
+        .map(|(m, _)| m)
+    };
+    // Σ T |fit/table − 1| / Σ T over the lit-face nodes of groups 2..31+
+    let lit_face_error = |m: &FitModel| {
+        let g = table.grid();
+        let (mut num, mut den) = (0.0f64, 0.0f64);
+        for grp in 1..N_GROUPS {
+            for it in 0..g.n_t {
+                for il in 0..g.n_phi_l {
+                    for ip in 0..g.n_psi {
+                        for iv in 0..g.n_phi_v {
+                            let [phv, psi, phl, dt, t] = table.sample_point(iv, ip, il, 0, it);
+                            let (mu_v, mu_l) = (phv.cos() as f32, phl.cos() as f32);
+                            let d = (dt * t) as f32;
+                            let a =
+                                table.lookup(Group::new(grp), mu_v, psi as f32, mu_l, d, t as f32);
+                            let b = m.lookup(Group::new(grp), mu_v, psi as f32, mu_l, d, t as f32);
+                            if a.t > 0.0 && mu_l > 1e-3 {
+                                num += (b.t as f64 - a.t as f64).abs();
+                                den += a.t as f64;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        num / den
+    };
+    let (e1, e8) = (
+        lit_face_error(&fit(1.0).unwrap()),
+        lit_face_error(&fit(8.0).unwrap()),
+    );
+    println!("lit-face T-weighted error: weight 1 {e1:.4}, weight 8 {e8:.4}");
+    // measured 0.191 and 0.147
+    assert!(e8 < 0.85 * e1, "weight 8 {e8} against weight 1 {e1}");
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let e = fit(bad).unwrap_err().to_string();
+        assert!(e.contains("--lit-face-weight"), "{e}");
+    }
+}

@@ -171,7 +171,15 @@ fn stage_gpu_kernel_matches_the_cpu_kernel_bit_for_bit() {
     let mut paper = toward_sun.to_vec();
     paper.push(("render.order1", "\"paper\""));
     let path = root().join("scenes/slab.toml");
+    // every light single-scattered, seen from below: the sky light's
+    // forward cone is in the view
+    let all_lights = [("render.order1_lights", "\"all\"")];
     let variants = [
+        (
+            "stratocumulus-below.toml, every light single-scattered",
+            Scene::load_with_overrides(root().join("scenes/stratocumulus-below.toml"), &all_lights)
+                .unwrap(),
+        ),
         (
             "slab.toml toward the sun",
             Scene::load_with_overrides(&path, &toward_sun).unwrap(),

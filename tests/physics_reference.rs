@@ -161,6 +161,39 @@ fn truncated_order_one_completes_the_decomposition() {
 }
 
 #[test]
+fn all_lights_single_scattered_complete_order_one() {
+    // The sky (toward +y) and ground (toward −y) lights are directional
+    // lights of the reference like the sun, so its order 1 holds theirs too.
+    // `render.order1_lights = "all"` single-scatters each of them through
+    // its own light maps; `"sun"` (the default, paper §8.1) leaves theirs
+    // out. Seen from above, the sky's order 1 is backscattering of light
+    // from the zenith (the sky is white here, as bright as the sun): measured
+    // 1.001 of the reference's order 1 with "all" (total 0.991), 0.479 with
+    // "sun" (total 0.968).
+    let lights = [
+        ("sky.enabled", "true"),
+        ("sky.color", "[1.0, 1.0, 1.0]"),
+        ("ground_light.enabled", "true"),
+        ("ground_light.color", "[0.5, 0.5, 0.5]"),
+    ];
+    let mut all_lights = lights.to_vec();
+    all_lights.push(("render.order1_lights", "\"all\""));
+    let all = report(&all_lights, 128, true);
+    assert_agrees(get(&all, "1"), 0.02, "all lights, single vs order 1");
+    let sun = report(&lights, 128, true);
+    let (a, s) = (get(&all, "1"), get(&sun, "1"));
+    // the two renders differ by the sky's share alone: the multiple
+    // scattering is the same bits
+    assert_eq!(get(&all, "31+").render, get(&sun, "31+").render);
+    assert!(
+        s.ratio < a.ratio - 0.1,
+        "sun only {:.3} against all lights {:.3}",
+        s.ratio,
+        a.ratio
+    );
+}
+
+#[test]
 fn paper_order_one_is_order_one_of_the_physical_medium() {
     // `render.order1 = "paper"`: eq. 1, order 1 of the physical medium
     // (full Mie, full κ) ...

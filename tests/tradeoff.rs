@@ -35,6 +35,8 @@ fn overrides() -> Vec<(String, String)> {
         ("camera.width", "16"),
         ("camera.height", "12"),
         ("render.lightmap_resolution", "128"),
+        // a sky light, so that the order1_lights knob has a choice
+        ("sky.enabled", "true"),
     ]
     .iter()
     .map(|(k, v)| (k.to_string(), v.to_string()))
@@ -102,6 +104,10 @@ fn one_row_per_configuration_and_shared_measurements() {
         ("collector", "transport", "fit"),
         ("collector", "groups", "on"),
         ("collector", "groups", "off"),
+        ("collector", "order1", "truncated"),
+        ("collector", "order1", "paper"),
+        ("collector", "order1_lights", "sun"),
+        ("collector", "order1_lights", "all"),
         ("reference", "spp", "2"),
         ("reference", "spp", "8"),
         ("reference", "spp", "32"),
@@ -121,6 +127,8 @@ fn one_row_per_configuration_and_shared_measurements() {
         ("iterations", "10"),
         ("transport", "table"),
         ("groups", "on"),
+        ("order1", "truncated"),
+        ("order1_lights", "sun"),
     ] {
         let r = row(o, k, v);
         assert_eq!(
@@ -137,6 +145,10 @@ fn one_row_per_configuration_and_shared_measurements() {
     // A coarser knob changes the image (the sweep really re-renders).
     assert_ne!(row(o, "iterations", "1").rel_rms, b.rel_rms);
     assert_ne!(row(o, "lightmap_resolution", "64").rel_rms, b.rel_rms);
+    // The sky's order 1 adds light; eq. 1 removes some (the truncated
+    // medium's order 1 that is physical order ≥ 2).
+    assert!(row(o, "order1_lights", "all").bias > b.bias);
+    assert!(row(o, "order1", "paper").bias < b.bias);
     // CSV: a header and one line per row.
     let csv = to_csv(o);
     assert_eq!(csv.lines().count(), 1 + expect.len());

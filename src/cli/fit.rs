@@ -34,6 +34,9 @@ pub struct Args {
     /// T-weighting exponent α of the fit (entries weigh (T/T_max)^α; 0: relative error).
     #[arg(long, default_value_t = FitOptions::default().t_weight)]
     pub t_weight: f64,
+    /// Extra weight of the lit-face entries (d = 0) in the T fit (1: every depth alike).
+    #[arg(long, default_value_t = FitOptions::default().lit_face_weight)]
+    pub lit_face_weight: f64,
     /// Entries below this fraction of a group's largest T are fitted by absolute, not relative, error.
     #[arg(long, default_value_t = FitOptions::default().rel_floor)]
     pub rel_floor: f64,
@@ -100,6 +103,7 @@ pub fn run(a: Args) -> Result<i32> {
             let opt = FitOptions {
                 max_iter: a.max_iter,
                 t_weight: a.t_weight,
+                lit_face_weight: a.lit_face_weight,
                 rel_floor: a.rel_floor,
                 smooth: a.smooth,
                 form,

@@ -50,6 +50,10 @@ pub struct Args {
     /// Do not compare multiple scattering on and off.
     #[arg(long)]
     pub no_groups: bool,
+    /// Do not compare the order-1 rules (render.order1 truncated/paper,
+    /// render.order1_lights sun/all).
+    #[arg(long)]
+    pub no_order1: bool,
     /// Pixels compared: reference opacity above this.
     #[arg(long, default_value_t = 0.01)]
     pub alpha_threshold: f32,
@@ -100,6 +104,7 @@ pub fn run(a: Args) -> Result<i32> {
         lightmap_resolution: list("--lightmap-resolution", &a.lightmap_resolution)?,
         transport: !a.no_transport,
         groups: !a.no_groups,
+        order1: !a.no_order1,
         reference_spp: list("--ref-spp", &a.ref_spp)?,
         reference_seed: a.ref_seed,
         alpha_threshold: a.alpha_threshold,

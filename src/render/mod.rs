@@ -272,6 +272,9 @@ pub struct Frame {
     pub params: KernelParams,
     /// `render.order1 = "truncated"`.
     pub truncated_order1: bool,
+    /// `render.order1_lights = "all"`: the sky and ground lights are
+    /// single-scattered too (the sun always is).
+    pub single_all_lights: bool,
     /// Wall seconds spent building the light maps.
     pub maps_s: f64,
 }
@@ -380,11 +383,13 @@ impl Frame {
             ground,
             params,
             truncated_order1: scene.render.order1 == crate::scene::Order1::Truncated,
+            single_all_lights: scene.render.order1_lights == crate::scene::Order1Lights::All,
             maps_s,
         })
     }
 
-    /// The lights in kernel order: sun (single-scattered), then sky, ground.
+    /// The lights in kernel order: sun (single-scattered), then sky, ground
+    /// (single-scattered with `render.order1_lights = "all"`).
     pub fn lights(&self) -> Vec<Light<'_>> {
         let mut lights = vec![Light {
             maps: &self.sun.0,
@@ -397,7 +402,7 @@ impl Frame {
                 maps: m,
                 to_light: Vec3::Y,
                 irradiance: *e,
-                single: false,
+                single: self.single_all_lights,
             });
         }
         if let Some((m, e)) = &self.ground {
@@ -405,7 +410,7 @@ impl Frame {
                 maps: m,
                 to_light: -Vec3::Y,
                 irradiance: *e,
-                single: false,
+                single: self.single_all_lights,
             });
         }
         lights

@@ -638,6 +638,21 @@ pub enum Order1 {
     Paper,
 }
 
+/// Which lights get the `single` term (`render.order1_lights`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Order1Lights {
+    /// The sun only (paper §8.1: the sky and ground lights run the
+    /// multiple-scattering algorithm only; their order 1 is in no layer).
+    /// The default: their order 1 is a small part of the image (0.3 % of
+    /// the cumulus's scattered light) for a third of the kernel's time.
+    Sun,
+    /// The sun, the sky and the ground light: each directional light is
+    /// single-scattered along the view ray through its own light maps, as
+    /// the reference tracer counts it.
+    All,
+}
+
 /// `[render]`: every setting that trades speed for accuracy.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -670,6 +685,9 @@ pub struct RenderSettings {
     /// forward cone; every order counted once) or `"paper"` (eq. 1).
     /// Default `"truncated"`.
     pub order1: Order1,
+    /// `"sun"` (paper §8.1: only the sun is single-scattered) or `"all"`
+    /// (the sun, sky and ground lights). Default `"sun"`.
+    pub order1_lights: Order1Lights,
 }
 
 impl Default for RenderSettings {
@@ -687,6 +705,7 @@ impl Default for RenderSettings {
             tile_size: 16,
             slab_depth: SlabDepth::Clamp,
             order1: Order1::Truncated,
+            order1_lights: Order1Lights::Sun,
         }
     }
 }

@@ -50,7 +50,7 @@ use crate::plot::{palette, write_png, Axis, Plot, Series, Style};
 use crate::progress::Progress;
 use crate::reference::{render_reference_with, Media, ReferenceSettings, Stop};
 use crate::render::{load_fit, load_table, ms_group_names, render_cloud, Assets, RenderSettings};
-use crate::scene::{Scene, Transport};
+use crate::scene::{Order1, Order1Lights, Scene, Transport};
 use crate::transport::CanonicalModel;
 use crate::util::atomic::write_bytes_atomic;
 use crate::validate::compare::{compare, CompareInputs, CompareOptions, FlipMode};
@@ -70,6 +70,9 @@ pub struct TradeoffSettings {
     pub transport: bool,
     /// Compare `render.groups` = true and false (single scattering only).
     pub groups: bool,
+    /// Compare `render.order1` = truncated and paper, and (when the scene
+    /// has a sky or ground light) `render.order1_lights` = sun and all.
+    pub order1: bool,
     /// Samples per pixel of the reference-tracer rows (each ≥ 2; empty: none).
     pub reference_spp: Vec<u64>,
     /// Seed of the reference-tracer rows (`None`: the reference's seed + 1).
@@ -92,6 +95,7 @@ impl Default for TradeoffSettings {
             lightmap_resolution: vec![128, 256, 512, 1024],
             transport: true,
             groups: true,
+            order1: true,
             reference_spp: vec![2, 4, 16, 64],
             reference_seed: None,
             alpha_threshold: 0.01,
@@ -108,7 +112,8 @@ pub struct TradeoffRow {
     /// `collector` (the renderer) or `reference` (the Monte-Carlo tracer).
     pub method: String,
     /// The knob varied: `baseline`, `iterations`, `march_steps`,
-    /// `lightmap_resolution`, `transport`, `groups`, `spp`.
+    /// `lightmap_resolution`, `transport`, `groups`, `order1`,
+    /// `order1_lights`, `spp`.
     pub knob: String,
     /// Its value (`table`/`fit`, `on`/`off`, numbers).
     pub value: String,
@@ -437,6 +442,14 @@ pub fn tradeoff(
         Transport::Fit => "fit",
     };
     let onoff = |b: bool| if b { "on" } else { "off" };
+    let o1name = |o: Order1| match o {
+        Order1::Truncated => "truncated",
+        Order1::Paper => "paper",
+    };
+    let o1lname = |o: Order1Lights| match o {
+        Order1Lights::Sun => "sun",
+        Order1Lights::All => "all",
+    };
     let baseline = vec![
         ("iterations".to_string(), r.iterations.to_string()),
         ("march_steps".to_string(), r.march_steps.to_string()),
@@ -446,6 +459,11 @@ pub fn tradeoff(
         ),
         ("transport".to_string(), tname(r.transport).to_string()),
         ("groups".to_string(), onoff(r.groups).to_string()),
+        ("order1".to_string(), o1name(r.order1).to_string()),
+        (
+            "order1_lights".to_string(),
+            o1lname(r.order1_lights).to_string(),
+        ),
     ];
     let mut configs = vec![Config {
         knob: "baseline",
@@ -491,6 +509,24 @@ pub fn tradeoff(
             configs.push(one("groups", "groups", g.to_string(), onoff(g).into()));
         }
     }
+    if settings.order1 {
+        for o in ["truncated", "paper"] {
+            configs.push(one("order1", "order1", format!("\"{o}\""), o.into()));
+        }
+        // only a scene with a sky or ground light has a choice here
+        let env = (base.sky.enabled && base.sky.color != glam::Vec3::ZERO)
+            || (base.ground_light.enabled && base.ground_light.color != glam::Vec3::ZERO);
+        if env {
+            for o in ["sun", "all"] {
+                configs.push(one(
+                    "order1_lights",
+                    "order1_lights",
+                    format!("\"{o}\""),
+                    o.into(),
+                ));
+            }
+        }
+    }
     // Shared, untimed resources.
     let cloud = CloudGeometry::build_at(&base, base.time)?;
     let assets = Assets::prepare(&base, settings.table.as_deref())?;
@@ -523,12 +559,14 @@ pub fn tradeoff(
     for c in &configs {
         let scene = load(&c.sets)?;
         let key = format!(
-            "{}|{}|{}|{:?}|{}",
+            "{}|{}|{}|{:?}|{}|{:?}|{:?}",
             scene.render.iterations,
             scene.render.march_steps,
             scene.render.lightmap_resolution,
             scene.render.transport,
-            scene.render.groups
+            scene.render.groups,
+            scene.render.order1,
+            scene.render.order1_lights
         );
         let m = match done.iter().find(|d| d.0 == key) {
             Some(d) => (d.1, d.2, d.3, d.4),

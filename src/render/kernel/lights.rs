@@ -1,6 +1,7 @@
 //! The lights: the sun, and the sky and ground lights of §8.1 (directional
-//! lights toward ±y that run the multiple-scattering algorithm only, with
-//! their own light maps), and the ground plane's shading.
+//! lights toward ±y with their own light maps; §8.1 runs the
+//! multiple-scattering algorithm only for them, `render.order1_lights =
+//! "all"` single-scatters them too), and the ground plane's shading.
 
 use glam::Vec3;
 
@@ -15,9 +16,10 @@ pub struct Light<'a> {
     pub to_light: Vec3,
     /// Irradiance perpendicular to the beam, linear RGB.
     pub irradiance: Vec3,
-    /// Whether single scattering is computed for this light. Only the first
-    /// light (the sun) is ever single-scattered: the paper runs only the
-    /// multiple-scattering algorithm for the sky and ground lights.
+    /// Whether single scattering is computed for this light: always for the
+    /// sun, for the sky and ground lights with `render.order1_lights =
+    /// "all"` (the paper runs only the multiple-scattering algorithm for
+    /// them: `"sun"`).
     pub single: bool,
 }
 

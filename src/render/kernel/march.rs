@@ -8,6 +8,7 @@ use glam::Vec3;
 use super::collector::collector_search_groups;
 use super::shading_point::ShadingPoint;
 use super::{Kernel, PixelOut, MIN_TRANSMITTANCE};
+use crate::lightmaps::LightMaps;
 use crate::shader::math::{exp_f32, exp_m1_f32, ln_1p_f32, ln_f32};
 
 /// Exponentially spaced march abscissa: `x(u) = δ (e^{u ln(1 + L/δ)} − 1)`,
@@ -105,6 +106,27 @@ pub fn cutoff_safe_depth(trans: f32) -> f32 {
     }
 }
 
+/// The most lights a kernel has (sun, sky, ground).
+const MAX_LIGHTS: usize = 3;
+
+/// One single-scattered light's state along a segment's march.
+#[derive(Clone, Copy)]
+struct SingleLight<'a> {
+    maps: &'a LightMaps,
+    irradiance: Vec3,
+    /// p(θ) per channel for this light and the view direction.
+    phase: [f32; 3],
+    /// The view lies inside the light's forward cone (truncated order 1).
+    in_cone: bool,
+    /// Light-map distance l at the previous march sample.
+    l_prev: f32,
+    /// ∫ of the physical medium (eq. 1; with the truncated rule only inside
+    /// the cone).
+    single: f32,
+    /// ∫ of the truncated medium per channel (truncated rule).
+    single_t: [f32; 3],
+}
+
 /// One enter/exit segment [t0, t1] of the eye ray through the mesh: eqs. 1, 2
 /// marched with exponentially spaced samples, then the multiple-scattering
 /// point p and the 8 collector searches per light. Accumulates radiance into
@@ -122,22 +144,32 @@ pub fn shade_segment(
     let kappa = prm.kappa;
     let len = (t1 - t0).max(0.0);
     let n = prm.march_steps.max(1);
-    let sun = k.lights.first().filter(|s| s.single);
-    let cos_theta = sun.map(|s| dir.dot(s.to_light));
-    let phase = cos_theta.map(|c| k.phase.eval_cos(c));
-    // `render.order1 = "truncated"`: the per-channel scaled integrals, and
-    // the physical one only where the view lies inside the forward cone.
+    // The single-scattered lights (the sun first, then the sky and ground
+    // lights with `render.order1_lights = "all"`), each with its own phase,
+    // forward cone and light-map distance.
     let split = prm.order1;
-    let in_cone = match (split, cos_theta) {
-        (Some(o), Some(c)) => c > o.cos_cone,
-        _ => false,
-    };
+    let mut ss: [Option<SingleLight>; MAX_LIGHTS] = [None; MAX_LIGHTS];
+    for (slot, light) in ss.iter_mut().zip(k.lights.iter().filter(|l| l.single)) {
+        let c = dir.dot(light.to_light);
+        *slot = Some(SingleLight {
+            maps: light.maps,
+            irradiance: light.irradiance,
+            phase: k.phase.eval_cos(c),
+            // `render.order1 = "truncated"`: the per-channel scaled
+            // integrals, and the physical one only where the view lies
+            // inside the forward cone.
+            in_cone: split.is_some_and(|o| c > o.cos_cone),
+            l_prev: if prm.single_scattering {
+                light.maps.sun_distance(o + dir * t0)
+            } else {
+                0.0
+            },
+            single: 0.0,
+            single_t: [0.0; 3],
+        });
+    }
     let mut tau = 0.0f32; // eye optical depth from the segment entry
     let mut x_prev = 0.0f32;
-    let mut l_prev = match sun {
-        Some(s) if prm.single_scattering => s.maps.sun_distance(o + dir * t0),
-        _ => 0.0,
-    };
     // ρ along the march with one noise-cell cache per segment: consecutive
     // samples (steps of a few metres, lattice cells of 12.5–100 m) re-read
     // their cells' gradients. Same bits as `Hypertexture::density` (the
@@ -151,8 +183,6 @@ pub fn shade_segment(
     };
     // §6.1: the shading point, searched along the march.
     let mut sp = ShadingPoint::start(o + dir * t0, dens(o + dir * t0), prm.rho0);
-    let mut single = 0.0f32;
-    let mut single_t = [0.0f32; 3];
     let scale = MarchScale::new(len, kappa);
     let tau_safe = cutoff_safe_depth(*trans);
     for i in 1..=n {
@@ -166,22 +196,22 @@ pub fn shade_segment(
             sp.step(dens(pe), pe, x_prev, dx, |xs| o + dir * (t0 + xs));
         }
         if prm.single_scattering {
-            if let Some(s) = sun {
+            for s in ss.iter_mut().flatten() {
                 let l = s.maps.sun_distance(pe);
-                let e0 = tau + kappa * l_prev;
+                let e0 = tau + kappa * s.l_prev;
                 let e1 = tau + dtau + kappa * l;
                 match split {
-                    None => single += segment_inscatter(kappa * rho, dx, e0, e1),
+                    None => s.single += segment_inscatter(kappa * rho, dx, e0, e1),
                     Some(o) => {
-                        for (st, a) in single_t.iter_mut().zip(o.scale) {
+                        for (st, a) in s.single_t.iter_mut().zip(o.scale) {
                             *st += segment_inscatter(kappa * rho, dx, a * e0, a * e1);
                         }
-                        if in_cone {
-                            single += segment_inscatter(kappa * rho, dx, e0, e1);
+                        if s.in_cone {
+                            s.single += segment_inscatter(kappa * rho, dx, e0, e1);
                         }
                     }
                 }
-                l_prev = l;
+                s.l_prev = l;
             }
         }
         tau += dtau;
@@ -191,21 +221,22 @@ pub fn shade_segment(
         }
     }
     let w_in = *trans;
-    if let (Some(s), Some(ph)) = (sun, phase) {
-        let ss = match split {
-            None => Vec3::from(ph) * s.irradiance * (single * w_in),
+    for s in ss.iter().flatten() {
+        let e = s.irradiance;
+        let ph = Vec3::from(s.phase);
+        out.single += match split {
+            None => ph * e * (s.single * w_in),
             Some(o) => {
                 // outside the cone p(θ)·S_c; inside p_cone·S_c + (p(θ) − p_cone)·S
-                let (pt, pf) = if in_cone {
+                let (pt, pf) = if s.in_cone {
                     let pc = Vec3::from(o.p_cone);
-                    (pc, Vec3::from(ph) - pc)
+                    (pc, ph - pc)
                 } else {
-                    (Vec3::from(ph), Vec3::ZERO)
+                    (ph, Vec3::ZERO)
                 };
-                (pt * Vec3::from(single_t) + pf * single) * s.irradiance * w_in
+                (pt * Vec3::from(s.single_t) + pf * s.single) * e * w_in
             }
         };
-        out.single += ss;
     }
     if prm.multiple_scattering {
         // p: the first point with ρ ≥ ρ0, else the densest sample; the

@@ -41,6 +41,12 @@ pub struct FitOptions {
     /// of every entry equally; 1 fits the T-weighted relative error (the
     /// light a render sums).
     pub t_weight: f64,
+    /// Extra weight of the lit-face entries (d = 0) in the T fit, a factor
+    /// on their (T/T_max)^α: a flat cloud seen from the lit side reads the
+    /// table at d = 0 in every pixel, so the form's compromise between the
+    /// faces and the interior should not be paid there. 1 weighs every depth
+    /// alike.
+    pub lit_face_weight: f64,
     /// Entries with T below this fraction of the group's largest T are
     /// fitted by their absolute error (in units of max(se, this × T_max))
     /// instead of their relative error: there the relative error does not
@@ -65,6 +71,7 @@ impl Default for FitOptions {
             max_iter: 400,
             n_theta: DEFAULT_N_THETA,
             t_weight: 1.0,
+            lit_face_weight: 1.0,
             rel_floor: 1e-3,
             smooth: 1.0,
             form: Form::Paper,
@@ -165,6 +172,13 @@ pub fn fit_table(
             "fit options",
             "need n_theta ≥ 2 and max_iter ≥ 1",
             "",
+        ));
+    }
+    if !(opt.lit_face_weight.is_finite() && opt.lit_face_weight > 0.0) {
+        return Err(Error::arg(
+            "--lit-face-weight",
+            format!("{} is not a positive number", opt.lit_face_weight),
+            "give a weight > 0 (1 weighs every depth alike)",
         ));
     }
     let axes = FitAxes::for_table(table, opt.n_theta);
@@ -403,7 +417,10 @@ fn fit_t(
     // (absolute, 10⁻⁴ of the group's largest) where they are zero or noise;
     // ln residuals weigh (T/T_max)^α, normalised to mean 1 over them
     let resolved = |q: &Pt| q.val[0] > opt.rel_floor * tmax && q.se[0] < q.val[0];
-    let omega = |q: &Pt| (q.val[0] / tmax).powf(opt.t_weight);
+    let omega = |q: &Pt| {
+        let face = if q.id == 0 { opt.lit_face_weight } else { 1.0 };
+        face * (q.val[0] / tmax).powf(opt.t_weight)
+    };
     let (osum, on) = pts
         .iter()
         .filter(|q| resolved(q))

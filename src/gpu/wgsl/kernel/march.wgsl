@@ -58,26 +58,38 @@ fn shade_segment(o: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32, trans: ptr<func
     let len = max(t1 - t0, 0.0);
     let n = max(prm.k1.x, 1u);
     let single_on = has_flag(FLAG_SINGLE);
-    let sun_single = prm.lights[0].to_light.w != 0.0;
-    var ph = vec3<f32>(0.0, 0.0, 0.0);
-    var cos_theta = 0.0;
-    if (sun_single) {
-        cos_theta = dot3(dir, prm.lights[0].to_light.xyz);
-        ph = eval_cos(cos_theta);
-    }
+    let n_lights = min(prm.size.z, 3u);
+    // the single-scattered lights (to_light.w = 1: the sun, and the sky and
+    // ground lights with render.order1_lights = "all"), each with its own
+    // phase, forward cone and light-map distance
     // render.order1 = "truncated": the per-channel scaled integrals, and the
     // physical one only inside the forward cone
     let split = has_flag(FLAG_ORDER1);
-    let in_cone = split && sun_single && cos_theta > prm.o1.w;
-    var single_t = vec3<f32>(0.0, 0.0, 0.0);
+    var lit: array<bool, 3>;
+    var ph: array<vec3<f32>, 3>;
+    var in_cone: array<bool, 3>;
+    var l_prev: array<f32, 3>;
+    var single: array<f32, 3>;
+    var single_t: array<vec3<f32>, 3>;
+    for (var li = 0u; li < n_lights; li = li + 1u) {
+        lit[li] = prm.lights[li].to_light.w != 0.0;
+        ph[li] = vec3<f32>(0.0, 0.0, 0.0);
+        in_cone[li] = false;
+        l_prev[li] = 0.0;
+        single[li] = 0.0;
+        single_t[li] = vec3<f32>(0.0, 0.0, 0.0);
+        if (lit[li]) {
+            let cos_theta = dot3(dir, prm.lights[li].to_light.xyz);
+            ph[li] = eval_cos(cos_theta);
+            in_cone[li] = split && cos_theta > prm.o1.w;
+            if (single_on) {
+                l_prev[li] = sun_distance(li, o + dir * t0);
+            }
+        }
+    }
     var tau = 0.0;
     var x_prev = 0.0;
-    var l_prev = 0.0;
-    if (sun_single && single_on) {
-        l_prev = sun_distance(0u, o + dir * t0);
-    }
     var sp = shading_point_start(o + dir * t0, density(o + dir * t0), prm.k0.y);
-    var single = 0.0;
     let scale = march_scale(len, kappa);
     for (var i = 1u; i <= n; i = i + 1u) {
         let x = march_at(scale, f32(i) / f32(n));
@@ -89,22 +101,29 @@ fn shade_segment(o: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32, trans: ptr<func
         if (!sp.found) {
             shading_point_step(&sp, density(pe), pe, x_prev, dx, o, dir, t0);
         }
-        if (single_on && sun_single) {
-            let l = sun_distance(0u, pe);
-            let e0 = tau + kappa * l_prev;
-            let e1 = tau + dtau + kappa * l;
-            if (!split) {
-                single = single + segment_inscatter(kappa * rho, dx, e0, e1);
-            } else {
-                let a = prm.o1s.xyz;
-                single_t.x = single_t.x + segment_inscatter(kappa * rho, dx, a.x * e0, a.x * e1);
-                single_t.y = single_t.y + segment_inscatter(kappa * rho, dx, a.y * e0, a.y * e1);
-                single_t.z = single_t.z + segment_inscatter(kappa * rho, dx, a.z * e0, a.z * e1);
-                if (in_cone) {
-                    single = single + segment_inscatter(kappa * rho, dx, e0, e1);
+        if (single_on) {
+            for (var li = 0u; li < n_lights; li = li + 1u) {
+                if (!lit[li]) {
+                    continue;
                 }
+                let l = sun_distance(li, pe);
+                let e0 = tau + kappa * l_prev[li];
+                let e1 = tau + dtau + kappa * l;
+                if (!split) {
+                    single[li] = single[li] + segment_inscatter(kappa * rho, dx, e0, e1);
+                } else {
+                    let a = prm.o1s.xyz;
+                    var st = single_t[li];
+                    st.x = st.x + segment_inscatter(kappa * rho, dx, a.x * e0, a.x * e1);
+                    st.y = st.y + segment_inscatter(kappa * rho, dx, a.y * e0, a.y * e1);
+                    st.z = st.z + segment_inscatter(kappa * rho, dx, a.z * e0, a.z * e1);
+                    single_t[li] = st;
+                    if (in_cone[li]) {
+                        single[li] = single[li] + segment_inscatter(kappa * rho, dx, e0, e1);
+                    }
+                }
+                l_prev[li] = l;
             }
-            l_prev = l;
         }
         tau = tau + dtau;
         x_prev = x;
@@ -113,18 +132,22 @@ fn shade_segment(o: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32, trans: ptr<func
         }
     }
     let w_in = *trans;
-    if (sun_single) {
+    for (var li = 0u; li < n_lights; li = li + 1u) {
+        if (!lit[li]) {
+            continue;
+        }
+        let e = prm.lights[li].irradiance.xyz;
         if (!split) {
-            px.single = px.single + ph * prm.lights[0].irradiance.xyz * (single * w_in);
+            px.single = px.single + ph[li] * e * (single[li] * w_in);
         } else {
             // outside the cone p(θ)·S_c; inside p_cone·S_c + (p(θ) − p_cone)·S
-            var pt = ph;
+            var pt = ph[li];
             var pf = vec3<f32>(0.0, 0.0, 0.0);
-            if (in_cone) {
+            if (in_cone[li]) {
                 pt = prm.o1.xyz;
-                pf = ph - prm.o1.xyz;
+                pf = ph[li] - prm.o1.xyz;
             }
-            px.single = px.single + (pt * single_t + pf * single) * prm.lights[0].irradiance.xyz * w_in;
+            px.single = px.single + (pt * single_t[li] + pf * single[li]) * e * w_in;
         }
     }
     if (has_flag(FLAG_MS)) {
