@@ -457,3 +457,52 @@ fn reference_order_one_matches_the_single_scattering_integral_of_a_sphere() {
         "order 1 {got} vs the single-scattering integral {want}"
     );
 }
+
+/// `render.order1_attenuation = "density"`: through the Hypertexture the
+/// light reaching a point is attenuated by the optical depth of the density
+/// itself (an optical-depth map per light), not by κ × the distance below
+/// the ρ0 iso-surface, which ignores the partial density above that surface
+/// (and the gaps below it). On the cumulus (sun only, 40×30, 64 spp)
+/// order 1 is measured 1.284 of the reference's with the depth maps' l,
+/// 0.971 with the optical-depth map.
+#[test]
+fn order_one_through_the_hypertexture_density() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cumulus.toml");
+    let base = [
+        ("camera.width", "40"),
+        ("camera.height", "30"),
+        ("sky.enabled", "false"),
+        ("ground_light.enabled", "false"),
+    ];
+    let s = Scene::load_with_overrides(&path, &base).unwrap();
+    let g = CloudGeometry::build(&s).unwrap();
+    let media = Media::from_scene(&s, &g, true).unwrap();
+    let set = ReferenceSettings {
+        stop: Stop::Spp(64),
+        truncated: true,
+        ..Default::default()
+    };
+    let m = render_reference_with(&s, &g, &media, &set).unwrap().film;
+    let a = Assets::prepare(&s, None).unwrap();
+    let order1 = |v: &str| {
+        let mut sets = base.to_vec();
+        sets.push(("render.order1_attenuation", v));
+        let s = Scene::load_with_overrides(&path, &sets).unwrap();
+        let r = render_with(&s, &RenderSettings::default(), &a).unwrap();
+        let rep = group_bias(&r.film, &m, 0.01).unwrap();
+        let g1 = get(&rep, "1").clone();
+        println!(
+            "{v}: order 1 render {:.4} reference {:.4} ± {:.4} ratio {:.3}",
+            g1.render, g1.reference, g1.reference_se, g1.ratio
+        );
+        g1
+    };
+    let density = order1("\"density\"");
+    assert_agrees(&density, 0.05, "order 1 through the density");
+    let surface = order1("\"surface\"");
+    assert!(
+        surface.ratio > 1.15,
+        "the depth maps' l should miss the band's partial density: {:.3}",
+        surface.ratio
+    );
+}

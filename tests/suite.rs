@@ -28,6 +28,7 @@ mod lightmaps_build;
 mod lightmaps_geometry;
 mod lightmaps_sampler;
 mod lightmaps_scene;
+mod lightmaps_tau;
 mod optics_cli;
 mod optics_mie;
 mod optics_poly;

@@ -51,7 +51,7 @@ pub struct Args {
     #[arg(long)]
     pub no_groups: bool,
     /// Do not compare the order-1 rules (render.order1 truncated/paper,
-    /// render.order1_lights sun/all).
+    /// render.order1_lights sun/all, render.order1_attenuation surface/density).
     #[arg(long)]
     pub no_order1: bool,
     /// Pixels compared: reference opacity above this.

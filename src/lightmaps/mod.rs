@@ -42,6 +42,7 @@ pub mod mesh_caster;
 pub mod pyramid;
 pub mod raster;
 pub mod sampler;
+pub mod tau;
 pub mod texel;
 
 pub use caster::{CastResult, Crossing, Density, Hypertexture, LightCaster};
@@ -53,3 +54,4 @@ pub use maps::{
 };
 pub use mesh_caster::{MeshCaster, NormalMode};
 pub use pyramid::{Level, Pyramid};
+pub use tau::OpticalDepthMap;

@@ -125,6 +125,23 @@ pub fn rasterize(
     mode: NormalMode,
     hypertexture: Option<&Hypertexture<'_>>,
 ) -> (Vec<Texel>, Vec<u32>) {
+    let hyper = hypertexture.map(|m| (m, m.density.iso_bound(m.rho0)));
+    raster_texels(mesh, frame, mode, [0.0f32; 8], &|origin, cross, cells| {
+        resolve_texel(origin, frame.z_axis, frame.to_sun, cross, hyper, cells)
+    })
+}
+
+/// The rasteriser's fragments, sorted and repaired into each covered
+/// texel's crossings (the module docs), handed to `rule` per texel with the
+/// texel ray's origin and a worker's noise-cell cache; texels no fragment
+/// covers hold `empty`. Returns the texels and the crossing counts.
+pub(crate) fn raster_texels<T: Copy + Send + Sync>(
+    mesh: &Mesh,
+    frame: &LightFrame,
+    mode: NormalMode,
+    empty: T,
+    rule: &(dyn Fn(Vec3, &[Crossing], &mut FbmCache) -> T + Sync),
+) -> (Vec<T>, Vec<u32>) {
     use rayon::prelude::*;
     let (w, h) = (frame.width, frame.height);
     let verts: Vec<Vert> = project(mesh, frame)
@@ -152,8 +169,7 @@ pub fn rasterize(
             bin.push(t as u32);
         }
     }
-    let hyper = hypertexture.map(|m| (m, m.density.iso_bound(m.rho0)));
-    let mut texels = vec![[0.0f32; 8]; w * h];
+    let mut texels = vec![empty; w * h];
     let mut crossings = vec![0u32; w * h];
     texels
         .par_chunks_mut(w * BAND)
@@ -303,14 +319,7 @@ pub fn rasterize(
                         cross.push(Crossing { t: f.z, normal });
                     }
                     let (i, j) = (texel % w, row0 + texel / w);
-                    trow[texel] = resolve_texel(
-                        frame.texel_ray_origin(i, j),
-                        frame.z_axis,
-                        frame.to_sun,
-                        cross,
-                        hyper,
-                        cells,
-                    );
+                    trow[texel] = rule(frame.texel_ray_origin(i, j), cross, cells);
                     xrow[texel] = cross.len() as u32;
                 }
             },

@@ -20,7 +20,7 @@ use glam::Vec3;
 use crate::data::{self, DataSource, Shipped};
 use crate::film::{Film, DEFAULT_LAYER};
 use crate::geometry::CloudGeometry;
-use crate::lightmaps::{LightMapSettings, LightMaps};
+use crate::lightmaps::{LightMapSettings, LightMaps, OpticalDepthMap};
 use crate::optics::lut::{RgbPhaseLut, LUT_SIZE};
 use crate::optics::table_file::PhaseTableFile;
 use crate::progress::Progress;
@@ -275,6 +275,10 @@ pub struct Frame {
     /// `render.order1_lights = "all"`: the sky and ground lights are
     /// single-scattered too (the sun always is).
     pub single_all_lights: bool,
+    /// The optical-depth maps of the sun, sky and ground lights
+    /// (`render.order1_attenuation = "density"` with a Hypertexture; `None`
+    /// where a light is not single-scattered or the depth maps' l is used).
+    pub taus: [Option<OpticalDepthMap>; 3],
     /// Wall seconds spent building the light maps.
     pub maps_s: f64,
 }
@@ -337,6 +341,32 @@ impl Frame {
         let sun_maps = sun_maps?;
         let sky = sky_maps?.map(|m| (m, scene.sky.color));
         let ground = ground_maps?.map(|m| (m, scene.ground_light.color));
+        // `render.order1_attenuation = "density"`: an optical-depth map per
+        // single-scattered light, only where a Hypertexture makes the
+        // density differ from the depth maps' full density below ρ0.
+        let all = scene.render.order1_lights == crate::scene::Order1Lights::All;
+        let march = (scene.render.order1_attenuation == crate::scene::Order1Attenuation::Density
+            && scene.render.single_scattering)
+            .then(|| crate::lightmaps::cloud_march(cloud))
+            .flatten();
+        let tau_of = |m: Option<&LightMaps>| -> Result<Option<OpticalDepthMap>> {
+            match (m, &march) {
+                (Some(m), Some(h)) => {
+                    OpticalDepthMap::build(cloud.mesh(), m.frame(), h, cloud.extinction()).map(Some)
+                }
+                _ => Ok(None),
+            }
+        };
+        let (sun_tau, (sky_tau, ground_tau)) = rayon::join(
+            || tau_of(Some(&sun_maps)),
+            || {
+                rayon::join(
+                    || tau_of(sky.as_ref().filter(|_| all).map(|s| &s.0)),
+                    || tau_of(ground.as_ref().filter(|_| all).map(|g| &g.0)),
+                )
+            },
+        );
+        let taus = [sun_tau?, sky_tau?, ground_tau?];
         let maps_s = t_maps.elapsed().as_secs_f64();
         let atm = &scene.atmosphere;
         let params = KernelParams {
@@ -384,6 +414,7 @@ impl Frame {
             params,
             truncated_order1: scene.render.order1 == crate::scene::Order1::Truncated,
             single_all_lights: scene.render.order1_lights == crate::scene::Order1Lights::All,
+            taus,
             maps_s,
         })
     }
@@ -396,6 +427,7 @@ impl Frame {
             to_light: self.sun.1,
             irradiance: self.sun.2,
             single: true,
+            tau: self.taus[0].as_ref(),
         }];
         if let Some((m, e)) = &self.sky {
             lights.push(Light {
@@ -403,6 +435,7 @@ impl Frame {
                 to_light: Vec3::Y,
                 irradiance: *e,
                 single: self.single_all_lights,
+                tau: self.taus[1].as_ref(),
             });
         }
         if let Some((m, e)) = &self.ground {
@@ -411,6 +444,7 @@ impl Frame {
                 to_light: -Vec3::Y,
                 irradiance: *e,
                 single: self.single_all_lights,
+                tau: self.taus[2].as_ref(),
             });
         }
         lights

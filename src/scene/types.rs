@@ -653,6 +653,21 @@ pub enum Order1Lights {
     All,
 }
 
+/// How the `single` term attenuates the light on its way in
+/// (`render.order1_attenuation`); it matters only with a Hypertexture.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Order1Attenuation {
+    /// `e^{−κ l}`, l the distance below the light maps' ρ0 surface (the
+    /// paper's eq. 1 with l from the depth map): full density from the
+    /// Hypertexture's iso-surface on, none above it. The default.
+    Surface,
+    /// `e^{−τ}`, τ the optical depth through the Hypertexture's density
+    /// along the light ray, from an optical-depth map per single-scattered
+    /// light (`docs/algorithm.md` §6.2–6.3).
+    Density,
+}
+
 /// `[render]`: every setting that trades speed for accuracy.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -688,6 +703,10 @@ pub struct RenderSettings {
     /// `"sun"` (paper §8.1: only the sun is single-scattered) or `"all"`
     /// (the sun, sky and ground lights). Default `"sun"`.
     pub order1_lights: Order1Lights,
+    /// `"surface"` (κ × the depth below the ρ0 surface, the paper's) or
+    /// `"density"` (the optical depth through the Hypertexture's density).
+    /// Default `"surface"`.
+    pub order1_attenuation: Order1Attenuation,
 }
 
 impl Default for RenderSettings {
@@ -706,6 +725,7 @@ impl Default for RenderSettings {
             slab_depth: SlabDepth::Clamp,
             order1: Order1::Truncated,
             order1_lights: Order1Lights::Sun,
+            order1_attenuation: Order1Attenuation::Surface,
         }
     }
 }

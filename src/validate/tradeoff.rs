@@ -50,7 +50,7 @@ use crate::plot::{palette, write_png, Axis, Plot, Series, Style};
 use crate::progress::Progress;
 use crate::reference::{render_reference_with, Media, ReferenceSettings, Stop};
 use crate::render::{load_fit, load_table, ms_group_names, render_cloud, Assets, RenderSettings};
-use crate::scene::{Order1, Order1Lights, Scene, Transport};
+use crate::scene::{Order1, Order1Attenuation, Order1Lights, Scene, Transport};
 use crate::transport::CanonicalModel;
 use crate::util::atomic::write_bytes_atomic;
 use crate::validate::compare::{compare, CompareInputs, CompareOptions, FlipMode};
@@ -70,8 +70,9 @@ pub struct TradeoffSettings {
     pub transport: bool,
     /// Compare `render.groups` = true and false (single scattering only).
     pub groups: bool,
-    /// Compare `render.order1` = truncated and paper, and (when the scene
-    /// has a sky or ground light) `render.order1_lights` = sun and all.
+    /// Compare `render.order1` = truncated and paper, (when the scene has a
+    /// sky or ground light) `render.order1_lights` = sun and all, and (with
+    /// a Hypertexture) `render.order1_attenuation` = surface and density.
     pub order1: bool,
     /// Samples per pixel of the reference-tracer rows (each ≥ 2; empty: none).
     pub reference_spp: Vec<u64>,
@@ -113,7 +114,7 @@ pub struct TradeoffRow {
     pub method: String,
     /// The knob varied: `baseline`, `iterations`, `march_steps`,
     /// `lightmap_resolution`, `transport`, `groups`, `order1`,
-    /// `order1_lights`, `spp`.
+    /// `order1_lights`, `order1_attenuation`, `spp`.
     pub knob: String,
     /// Its value (`table`/`fit`, `on`/`off`, numbers).
     pub value: String,
@@ -464,6 +465,14 @@ pub fn tradeoff(
             "order1_lights".to_string(),
             o1lname(r.order1_lights).to_string(),
         ),
+        (
+            "order1_attenuation".to_string(),
+            match r.order1_attenuation {
+                Order1Attenuation::Surface => "surface",
+                Order1Attenuation::Density => "density",
+            }
+            .to_string(),
+        ),
     ];
     let mut configs = vec![Config {
         knob: "baseline",
@@ -526,6 +535,17 @@ pub fn tradeoff(
                 ));
             }
         }
+        // only a Hypertexture makes the density differ from the depth maps'
+        if base.cloud.hypertexture.enabled {
+            for o in ["surface", "density"] {
+                configs.push(one(
+                    "order1_attenuation",
+                    "order1_attenuation",
+                    format!("\"{o}\""),
+                    o.into(),
+                ));
+            }
+        }
     }
     // Shared, untimed resources.
     let cloud = CloudGeometry::build_at(&base, base.time)?;
@@ -559,14 +579,15 @@ pub fn tradeoff(
     for c in &configs {
         let scene = load(&c.sets)?;
         let key = format!(
-            "{}|{}|{}|{:?}|{}|{:?}|{:?}",
+            "{}|{}|{}|{:?}|{}|{:?}|{:?}|{:?}",
             scene.render.iterations,
             scene.render.march_steps,
             scene.render.lightmap_resolution,
             scene.render.transport,
             scene.render.groups,
             scene.render.order1,
-            scene.render.order1_lights
+            scene.render.order1_lights,
+            scene.render.order1_attenuation
         );
         let m = match done.iter().find(|d| d.0 == key) {
             Some(d) => (d.1, d.2, d.3, d.4),

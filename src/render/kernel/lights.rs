@@ -6,7 +6,7 @@
 use glam::Vec3;
 
 use super::Kernel;
-use crate::lightmaps::LightMaps;
+use crate::lightmaps::{LightMaps, OpticalDepthMap};
 
 /// A directional light seen through its light maps.
 pub struct Light<'a> {
@@ -21,6 +21,10 @@ pub struct Light<'a> {
     /// "all"` (the paper runs only the multiple-scattering algorithm for
     /// them: `"sun"`).
     pub single: bool,
+    /// The light's optical-depth map (`render.order1_attenuation =
+    /// "density"` with a Hypertexture): single scattering attenuates by
+    /// its τ instead of κ × `maps.sun_distance`.
+    pub tau: Option<&'a OpticalDepthMap>,
 }
 
 /// Ground plane shading: Lambert `albedo/π · (E_sun max(0, s_y) T_cloud + E_sky)`,

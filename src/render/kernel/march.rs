@@ -8,7 +8,7 @@ use glam::Vec3;
 use super::collector::collector_search_groups;
 use super::shading_point::ShadingPoint;
 use super::{Kernel, PixelOut, MIN_TRANSMITTANCE};
-use crate::lightmaps::LightMaps;
+use crate::lightmaps::{LightMaps, OpticalDepthMap};
 use crate::shader::math::{exp_f32, exp_m1_f32, ln_1p_f32, ln_f32};
 
 /// Exponentially spaced march abscissa: `x(u) = δ (e^{u ln(1 + L/δ)} − 1)`,
@@ -113,18 +113,32 @@ const MAX_LIGHTS: usize = 3;
 #[derive(Clone, Copy)]
 struct SingleLight<'a> {
     maps: &'a LightMaps,
+    tau: Option<&'a OpticalDepthMap>,
     irradiance: Vec3,
     /// p(θ) per channel for this light and the view direction.
     phase: [f32; 3],
     /// The view lies inside the light's forward cone (truncated order 1).
     in_cone: bool,
-    /// Light-map distance l at the previous march sample.
+    /// Optical depth toward the light at the previous march sample
+    /// (κ l, or the optical-depth map's τ).
     l_prev: f32,
     /// ∫ of the physical medium (eq. 1; with the truncated rule only inside
     /// the cone).
     single: f32,
     /// ∫ of the truncated medium per channel (truncated rule).
     single_t: [f32; 3],
+}
+
+impl SingleLight<'_> {
+    /// The optical depth from the light to `p`: κ · l(p) from the depth
+    /// maps, or the optical-depth map's τ(p).
+    #[inline]
+    fn light_depth(&self, p: Vec3, kappa: f32) -> f32 {
+        match self.tau {
+            Some(m) => m.optical_depth(p),
+            None => kappa * self.maps.sun_distance(p),
+        }
+    }
 }
 
 /// One enter/exit segment [t0, t1] of the eye ray through the mesh: eqs. 1, 2
@@ -153,20 +167,24 @@ pub fn shade_segment(
         let c = dir.dot(light.to_light);
         *slot = Some(SingleLight {
             maps: light.maps,
+            tau: light.tau,
             irradiance: light.irradiance,
             phase: k.phase.eval_cos(c),
             // `render.order1 = "truncated"`: the per-channel scaled
             // integrals, and the physical one only where the view lies
             // inside the forward cone.
             in_cone: split.is_some_and(|o| c > o.cos_cone),
-            l_prev: if prm.single_scattering {
-                light.maps.sun_distance(o + dir * t0)
-            } else {
-                0.0
-            },
+            l_prev: 0.0,
             single: 0.0,
             single_t: [0.0; 3],
         });
+    }
+    for s in ss.iter_mut().flatten() {
+        s.l_prev = if prm.single_scattering {
+            s.light_depth(o + dir * t0, kappa)
+        } else {
+            0.0
+        };
     }
     let mut tau = 0.0f32; // eye optical depth from the segment entry
     let mut x_prev = 0.0f32;
@@ -197,9 +215,9 @@ pub fn shade_segment(
         }
         if prm.single_scattering {
             for s in ss.iter_mut().flatten() {
-                let l = s.maps.sun_distance(pe);
-                let e0 = tau + kappa * s.l_prev;
-                let e1 = tau + dtau + kappa * l;
+                let l = s.light_depth(pe, kappa);
+                let e0 = tau + s.l_prev;
+                let e1 = tau + dtau + l;
                 match split {
                     None => s.single += segment_inscatter(kappa * rho, dx, e0, e1),
                     Some(o) => {
