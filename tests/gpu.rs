@@ -174,7 +174,15 @@ fn stage_gpu_kernel_matches_the_cpu_kernel_bit_for_bit() {
     // every light single-scattered, seen from below: the sky light's
     // forward cone is in the view
     let all_lights = [("render.order1_lights", "\"all\"")];
+    let density = [
+        ("render.order1_attenuation", "\"density\""),
+        ("render.order1_lights", "\"all\""),
+    ];
     let variants = [
+        (
+            "cumulus.toml, every light attenuated through the density",
+            Scene::load_with_overrides(root().join("scenes/cumulus.toml"), &density).unwrap(),
+        ),
         (
             "stratocumulus-below.toml, every light single-scattered",
             Scene::load_with_overrides(root().join("scenes/stratocumulus-below.toml"), &all_lights)

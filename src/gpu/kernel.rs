@@ -15,12 +15,14 @@
 //! | 6 `out` | per pixel [`OUT_WORDS`] words: the AOVs in layer order |
 //! | 7 `ht_words` | the Hypertexture's noise permutation (256 words), then its distance field's brick table |
 //! | 8 `ht_data` | the distance field's bricks (8³ texels each) |
+//! | 9 `tau_maps` | the optical-depth maps of the lights that have one (`render.order1_attenuation = "density"`), [`TAU_CHANNELS`] words per texel, in light order |
 
 use rayon::prelude::*;
 use wgpu::util::DeviceExt;
 
 use super::device::Gpu;
 use crate::film::Film;
+use crate::lightmaps::tau::TAU_CHANNELS;
 use crate::render::kernel::{
     camera_ray, eye_segments, ground_distance, Kernel, MAX_SEGMENTS, MS_GROUPS,
 };
@@ -335,7 +337,33 @@ fn params_and_maps(k: &Kernel, model: Model<'_>, phase_n: usize) -> (Vec<u32>, V
     });
     p.extend(v4(glam::Vec3::from(o1.p_cone), o1.cos_cone));
     p.extend(v4(glam::Vec3::from(o1.scale), 0.0));
+    // `tau`: each light's optical-depth map in `tau_words` (zeros: none)
+    for li in 0..MAX_LIGHTS {
+        match k.lights.get(li).and_then(|l| l.tau) {
+            Some(m) => {
+                // in texels: the maps before this light's
+                let first: usize = k.lights[..li]
+                    .iter()
+                    .filter_map(|l| l.tau)
+                    .map(|m| m.texels().len())
+                    .sum();
+                let first = first as u32;
+                p.extend([first, m.frame().width as u32, m.frame().height as u32, 1]);
+            }
+            None => p.extend([0u32; 4]),
+        }
+    }
     (p, maps)
+}
+
+/// The optical-depth maps of the lights that have one, in light order
+/// (binding 9, [`TAU_CHANNELS`] words per texel).
+fn tau_words(k: &Kernel) -> Vec<f32> {
+    k.lights
+        .iter()
+        .filter_map(|l| l.tau)
+        .flat_map(|m| m.texels().iter().flatten().copied())
+        .collect()
 }
 
 /// The Hypertexture's uniforms (`ht0`…`ht6` of `bindings.wgsl`); zeros
@@ -425,6 +453,11 @@ pub(crate) fn largest_buffer(k: &Kernel, model: Model<'_>) -> u64 {
             let (_, _, table, data) = h.field().gpu_layout();
             (256 + table.len()).max(data.len()) * 4
         }),
+        k.lights
+            .iter()
+            .filter_map(|l| l.tau)
+            .map(|m| m.texels().len() * TAU_CHANNELS * 4)
+            .sum(),
     ]
     .into_iter()
     .max()
@@ -433,7 +466,7 @@ pub(crate) fn largest_buffer(k: &Kernel, model: Model<'_>) -> u64 {
 
 /// The bindings of `bindings.wgsl`: storage buffers read-only except the
 /// output (6), the chunk (1) a uniform.
-const BINDINGS: [(u32, wgpu::BufferBindingType); 9] = {
+const BINDINGS: [(u32, wgpu::BufferBindingType); 10] = {
     use wgpu::BufferBindingType::{Storage, Uniform};
     [
         (0, Storage { read_only: true }),
@@ -445,6 +478,7 @@ const BINDINGS: [(u32, wgpu::BufferBindingType); 9] = {
         (6, Storage { read_only: false }),
         (7, Storage { read_only: true }),
         (8, Storage { read_only: true }),
+        (9, Storage { read_only: true }),
     ]
 };
 
@@ -666,6 +700,7 @@ pub(crate) fn shade(
     let b_quads = storage("quads", bytemuck::cast_slice(&model.words()));
     let b_phase = storage("phase", bytemuck::cast_slice(&phase));
     let (ht_words, ht_data) = hypertexture_words(k.cloud.hypertexture());
+    let b_tau = storage("optical-depth maps", bytemuck::cast_slice(&tau_words(k)));
     let b_ht_words = storage("hypertexture words", bytemuck::cast_slice(&ht_words));
     let b_ht_data = storage("distance bricks", bytemuck::cast_slice(ht_data));
     let (b_out, b_read) = output_buffers(gpu, "out", (CHUNK.min(npx) * OUT_WORDS * 4) as u64);
@@ -696,6 +731,7 @@ pub(crate) fn shade(
             &b_out,
             &b_ht_words,
             &b_ht_data,
+            &b_tau,
         ],
     );
     let mut counts = SearchCounts::default();

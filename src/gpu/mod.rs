@@ -202,18 +202,9 @@ impl Unavailable {
 /// Why the GPU kernel cannot render `scene` with `model` as it stands, if
 /// it cannot (checked before any adapter is opened).
 pub fn unsupported(
-    scene: &crate::scene::Scene,
+    _scene: &crate::scene::Scene,
     model: &dyn crate::transport::CanonicalModel,
 ) -> Option<String> {
-    if scene.render.order1_attenuation == crate::scene::Order1Attenuation::Density
-        && scene.cloud.hypertexture.enabled
-        && scene.render.single_scattering
-    {
-        return Some(
-            "the GPU kernel has no optical-depth maps yet (render.order1_attenuation = \"density\" with a Hypertexture)"
-                .to_string(),
-        );
-    }
     if model.as_table().is_none() && model.as_fit().is_none() {
         return Some(format!(
             "the GPU kernel evaluates the raw table and the compact fit, not the {} model (render.transport)",

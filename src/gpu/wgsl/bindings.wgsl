@@ -43,6 +43,10 @@ struct Params {
     // render.order1 = "truncated" (FLAG_ORDER1): the forward cone
     o1: vec4<f32>,          // p_cone (RGB), cos_cone
     o1s: vec4<f32>,         // 1 - f (RGB), 0
+    // render.order1_attenuation = "density": per light its optical-depth
+    // map in `tau_maps` (lightmaps/tau.rs): first word, width, height,
+    // 1 when present
+    tau: array<vec4<u32>, 3>,
 }
 
 const FLAG_EXTEND: u32 = 1u;
@@ -63,6 +67,7 @@ const FLAG_ORDER1: u32 = 128u;
 @group(0) @binding(6) var<storage, read_write> out_px: array<f32>;
 @group(0) @binding(7) var<storage, read> ht_words: array<u32>; // permutation, brick table
 @group(0) @binding(8) var<storage, read> ht_data: array<f32>;  // distance bricks
+@group(0) @binding(9) var<storage, read> tau_maps: array<f32>; // optical-depth maps, 14 words per texel
 
 fn has_flag(f: u32) -> bool {
     return (prm.k1.z & f) != 0u;

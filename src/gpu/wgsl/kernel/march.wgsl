@@ -53,6 +53,15 @@ fn segment_opacity(tau: f32) -> f32 {
     return -exp_m1_f32(-tau);
 }
 
+// render/kernel/march.rs `SingleLight::light_depth`: κ·l from the depth
+// maps, or the optical-depth map's τ when the light has one.
+fn light_depth(li: u32, p: vec3<f32>, kappa: f32) -> f32 {
+    if (prm.tau[li].w != 0u) {
+        return tau_depth(li, p);
+    }
+    return kappa * sun_distance(li, p);
+}
+
 fn shade_segment(o: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32, trans: ptr<function, f32>) {
     let kappa = prm.k0.x;
     let len = max(t1 - t0, 0.0);
@@ -83,7 +92,7 @@ fn shade_segment(o: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32, trans: ptr<func
             ph[li] = eval_cos(cos_theta);
             in_cone[li] = split && cos_theta > prm.o1.w;
             if (single_on) {
-                l_prev[li] = sun_distance(li, o + dir * t0);
+                l_prev[li] = light_depth(li, o + dir * t0, kappa);
             }
         }
     }
@@ -106,9 +115,9 @@ fn shade_segment(o: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32, trans: ptr<func
                 if (!lit[li]) {
                     continue;
                 }
-                let l = sun_distance(li, pe);
-                let e0 = tau + kappa * l_prev[li];
-                let e1 = tau + dtau + kappa * l;
+                let l = light_depth(li, pe, kappa);
+                let e0 = tau + l_prev[li];
+                let e1 = tau + dtau + l;
                 if (!split) {
                     single[li] = single[li] + segment_inscatter(kappa * rho, dx, e0, e1);
                 } else {

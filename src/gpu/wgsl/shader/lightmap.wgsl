@@ -97,6 +97,54 @@ fn sun_distance(li: u32, p: vec3<f32>) -> f32 {
     return max(l.z - az / a, 0.0);
 }
 
+// lightmaps/tau.rs `OpticalDepthMap::optical_depth`: τ from light `li` to
+// p through the density, read bilinearly from the light's optical-depth map
+// (14 words per texel: coverage, then the depths of τ = 0, ½, … 6).
+const TAU_LEVELS: u32 = 13u;
+const TAU_STEP: f32 = 0.5;
+
+fn tau_channel(first: u32, w: u32, i0: u32, i1: u32, j0: u32, j1: u32, fx: f32, fy: f32, c: u32) -> f32 {
+    let t00 = tau_maps[(first + j0 * w + i0) * 14u + c];
+    let t01 = tau_maps[(first + j0 * w + i1) * 14u + c];
+    let t10 = tau_maps[(first + j1 * w + i0) * 14u + c];
+    let t11 = tau_maps[(first + j1 * w + i1) * 14u + c];
+    return lerp_f(lerp_f(t00, t01, fx), lerp_f(t10, t11, fx), fy);
+}
+
+fn tau_depth(li: u32, p: vec3<f32>) -> f32 {
+    let l = to_light(li, p);
+    let uv = light_uv(li, l);
+    let m = prm.tau[li];
+    let tx = axis_taps(uv.x, f32(m.y));
+    let ty = axis_taps(uv.y, f32(m.z));
+    let i0 = u32(i32(tx.i0));
+    let i1 = u32(i32(tx.i1));
+    let j0 = u32(i32(ty.i0));
+    let j1 = u32(i32(ty.i1));
+    let a = tau_channel(m.x, m.y, i0, i1, j0, j1, tx.f, ty.f, 0u);
+    if (is_nan_f32(a) || a < MIN_COVERAGE) {
+        return 0.0;
+    }
+    let z = l.z;
+    var z_prev = tau_channel(m.x, m.y, i0, i1, j0, j1, tx.f, ty.f, 1u) / a;
+    if (z <= z_prev || is_nan_f32(z) || is_nan_f32(z_prev)) {
+        return 0.0;
+    }
+    for (var k = 1u; k < TAU_LEVELS; k = k + 1u) {
+        let z_k = tau_channel(m.x, m.y, i0, i1, j0, j1, tx.f, ty.f, k + 1u) / a;
+        if (z < z_k) {
+            let span = z_k - z_prev;
+            var f = 0.0;
+            if (span > 0.0) {
+                f = (z - z_prev) / span;
+            }
+            return (f32(k - 1u) + f) * TAU_STEP;
+        }
+        z_prev = z_k;
+    }
+    return f32(TAU_LEVELS - 1u) * TAU_STEP + prm.k0.x * (z - z_prev);
+}
+
 // lightmaps/maps.rs `LightMaps::surface`: the surface filtered at sigma.
 fn surface(li: u32, p: vec3<f32>, sigma: f32) -> Surface {
     let l = to_light(li, p);
