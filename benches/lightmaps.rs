@@ -123,6 +123,23 @@ fn bench(c: &mut Criterion) {
             black_box(LightMaps::build_cloud(&cloud, -Vec3::Y, &set).unwrap())
         })
     });
+    // `render.order1_attenuation = "density"`: the sun's optical-depth map
+    // (rasterised crossings, the band marched with the full density).
+    let sun_maps = LightMaps::build_cloud(&cloud, scene.sun.to_sun(), &set).unwrap();
+    let march = cloudref::lightmaps::cloud_march(&cloud).unwrap();
+    g.bench_function("tau_map_cumulus_toml_512_sun", |b| {
+        b.iter(|| {
+            black_box(
+                cloudref::lightmaps::OpticalDepthMap::build(
+                    cloud.mesh(),
+                    sun_maps.frame(),
+                    &march,
+                    cloud.extinction(),
+                )
+                .unwrap(),
+            )
+        })
+    });
     g.finish();
 }
 
