@@ -88,3 +88,73 @@ fn bad_extinction_is_refused() {
         assert!(e.to_string().contains("extinction"), "{e}");
     }
 }
+
+#[test]
+fn extreme_densities_and_crossings_keep_the_levels_finite_and_ordered() {
+    use cloudref::geometry::noise::FbmCache;
+    use cloudref::lightmaps::tau::{tau_texel, TAU_CHANNELS};
+    use cloudref::lightmaps::Crossing;
+    let c = |t: f32| Crossing { t, normal: Vec3::Y };
+    let nan = |_: Vec3| f32::NAN;
+    let big = |_: Vec3| 1e30f32;
+    let neg = |_: Vec3| -5.0f32;
+    let densities: [&dyn Density; 3] = [&nan, &big, &neg];
+    let rays: [Vec<Crossing>; 4] = [
+        vec![c(10.0), c(10.0)],                    // a zero-length interval
+        vec![c(10.0), c(20.0), c(20.0), c(900.0)], // touching intervals
+        vec![c(0.0), c(1e6)],                      // a very long one
+        vec![c(5.0)],                              // an unpaired crossing: empty
+    ];
+    for (di, d) in densities.iter().enumerate() {
+        let ht = Hypertexture {
+            density: *d,
+            rho0: 0.5,
+            step: 10.0,
+            max_distance: 200.0,
+        };
+        for (ri, ray) in rays.iter().enumerate() {
+            let t = tau_texel(
+                Vec3::ZERO,
+                -Vec3::Y,
+                ray,
+                &ht,
+                KAPPA,
+                &mut FbmCache::default(),
+            );
+            assert_eq!(t.len(), TAU_CHANNELS);
+            assert!(
+                t.iter().all(|v| v.is_finite()),
+                "density {di}, ray {ri}: {t:?}"
+            );
+            if ray.len() < 2 {
+                assert!(t.iter().all(|&v| v == 0.0), "{t:?}");
+                continue;
+            }
+            assert_eq!(t[0], 1.0);
+            assert!(
+                t[1..].windows(2).all(|w| w[0] <= w[1]),
+                "density {di}, ray {ri}: {t:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn optical_depth_map_is_the_same_for_any_thread_count() {
+    let wavy = |p: Vec3| 0.5 + 0.5 * (p.x * 0.01).sin() * (p.z * 0.013).cos();
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| maps_and_tau(&wavy).1)
+    };
+    let (a, b) = (run(1), run(3));
+    assert!(a
+        .texels()
+        .iter()
+        .flatten()
+        .zip(b.texels().iter().flatten())
+        .all(|(x, y)| x.to_bits() == y.to_bits()));
+    assert!(a.texels().iter().filter(|t| t[0] > 0.0).count() > 1000);
+}
