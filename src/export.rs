@@ -84,6 +84,15 @@ sigma = max(0, (O + O_v) + Q*t*ln(1 + max(R,0)*d) + (S + S_v)*ln(1 + max(Tsigma,
                 .into(),
         ));
     }
+    if fit.form() == Form::Tapered {
+        v.push((
+            "tapered".into(),
+            "form = tapered: T's depth profile (at each node, for the nodes rule; with Y interpolated \
+bilinearly on (phi_v, ln t) for the params rule) is multiplied by exp(Y*ln(max(1 - d/t, 1e-12))) when Y > 0 \
+(1 otherwise), Y of (phi_v, ln t)"
+                .into(),
+        ));
+    }
     v.push(("interp".into(), NODES_RULE.into()));
     v
 }

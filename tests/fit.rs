@@ -100,6 +100,36 @@ fn extended_form_recovers_the_paper_form() {
     }
 }
 
+/// The tapered form contains the paper's (Y = 0): it recovers paper-form
+/// data as well, with a taper that stays small, and a model that lacks (or
+/// has a stray) Y table is refused.
+#[test]
+fn tapered_form_recovers_the_paper_form() {
+    let table = synthetic_table();
+    let opt = FitOptions {
+        form: Form::Tapered,
+        ..FitOptions::default()
+    };
+    let (model, stats) = fit_table(&table, &opt).unwrap();
+    assert_eq!(model.name(), "fit:tapered+nodes");
+    assert_recovered(&model, &table, &stats);
+    for g in model.groups() {
+        assert!(g.y.iter().all(|&y| (0.0..0.05).contains(&y)), "{:?}", g.y);
+    }
+    let mut groups = model.groups().to_vec();
+    groups[3].y.clear();
+    let e = FitModel::new(
+        Form::Tapered,
+        Interp::Nodes,
+        model.axes().clone(),
+        groups,
+        model.t_range(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("tapered"), "{e}");
+}
+
 fn assert_recovered(
     model: &FitModel,
     table: &TransportTable,
@@ -195,6 +225,11 @@ fn file_round_trip_and_bad_files() {
     let fe = dir.join("ext.ctf");
     ext.save(&fe, "data/transport-ci.ctt").unwrap();
     assert_eq!(FitModel::load(&fe).unwrap(), ext);
+    // and the tapered form (its Y table)
+    let (tap, _) = ci_model_of(Form::Tapered);
+    let ft = dir.join("tap.ctf");
+    tap.save(&ft, "data/transport-ci.ctt").unwrap();
+    assert_eq!(FitModel::load(&ft).unwrap(), tap);
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -360,7 +395,7 @@ fn models_once() -> &'static [FitModel] {
     static M: std::sync::OnceLock<Vec<FitModel>> = std::sync::OnceLock::new();
     M.get_or_init(|| {
         let mut v = Vec::new();
-        for form in [Form::Paper, Form::Extended] {
+        for form in [Form::Paper, Form::Extended, Form::Tapered] {
             let m = ci_model_of(form).0;
             v.push(m.with_interp(Interp::Params));
             v.push(m);

@@ -43,8 +43,9 @@ pub struct Args {
     /// Smoothness weight between neighbouring (t, phi_V) nodes of the T parameters.
     #[arg(long, default_value_t = FitOptions::default().smooth)]
     pub smooth: f64,
-    /// Analytic form to fit: paper (the paper's section 5.2) or extended
-    /// (C = C(t,phi_V)*C2(t,phi_L); sigma's O and S functions of phi_V).
+    /// Analytic form to fit: paper (the paper's section 5.2), extended
+    /// (C = C(t,phi_V)*C2(t,phi_L); sigma's O and S functions of phi_V) or
+    /// tapered (T's depth profile times (1 - d/t)^Y(t,phi_V)).
     #[arg(long, default_value = "paper")]
     pub form: String,
     /// Between-node rule of A, B1, C, D: params (interpolate the parameters,
@@ -70,7 +71,7 @@ pub fn run(a: Args) -> Result<i32> {
         Error::arg(
             "--form",
             format!("unknown form {:?}", a.form),
-            "use --form paper or --form extended",
+            "use --form paper, --form extended or --form tapered",
         )
     })?;
     let interp = match &a.interp {

@@ -205,6 +205,15 @@ pub fn unsupported(
     _scene: &crate::scene::Scene,
     model: &dyn crate::transport::CanonicalModel,
 ) -> Option<String> {
+    if model
+        .as_fit()
+        .is_some_and(|f| f.form() == crate::transport::fit::Form::Tapered)
+    {
+        return Some(
+            "the GPU kernel evaluates the paper and extended forms of the fit, not the tapered one (cloudref fit --form)"
+                .to_string(),
+        );
+    }
     if model.as_table().is_none() && model.as_fit().is_none() {
         return Some(format!(
             "the GPU kernel evaluates the raw table and the compact fit, not the {} model (render.transport)",

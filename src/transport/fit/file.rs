@@ -5,7 +5,7 @@
 //! | 8 | magic `CLDREFTF` |
 //! | 4 | u32 format version (2; version 1 is still read) |
 //! | 4 | u32 header length H |
-//! | H | JSON header: `form` ("paper" or "extended"), `interp` ("params" or "nodes", version 2 only: version 1 files are "params"), `axes` (phi_v, phi_l, t, theta), `t_range`, `groups`, `tables` (names and lengths per group, storage order), `source` (the table it was fitted to) |
+//! | H | JSON header: `form` ("paper", "extended" or "tapered"), `interp` ("params" or "nodes", version 2 only: version 1 files are "params"), `axes` (phi_v, phi_l, t, theta), `t_range`, `groups`, `tables` (names and lengths per group, storage order), `source` (the table it was fitted to) |
 //! | 8 | u64 number of f32 values V |
 //! | 4 V | f32 values: group by group, tables in `tables` order |
 //! | 8 | u64 FNV-1a-64 checksum of everything before |
@@ -126,7 +126,7 @@ impl FitModel {
             err(
                 "form",
                 format!(
-                    "unknown form {:?} (this build reads paper, extended)",
+                    "unknown form {:?} (this build reads paper, extended, tapered)",
                     h.form
                 ),
             )

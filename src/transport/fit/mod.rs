@@ -85,6 +85,9 @@ pub const SIGMA_CONSTS: [&str; 5] = ["O", "Q", "R", "S", "Tsigma"];
 /// The extra tables of the "extended" form, in storage order (after `N`,
 /// before `sigma`): C2 on (φ_L, t), O_v and S_v on φ_V.
 pub const EXTENDED_TABLES: [&str; 3] = ["C2", "O_v", "S_v"];
+/// The extra table of the "tapered" form (after `N`, before `sigma`): the
+/// far-face exponent Y on (φ_V, t).
+pub const TAPERED_TABLES: [&str; 1] = ["Y"];
 
 /// The analytic form of a fit.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -97,6 +100,11 @@ pub enum Form {
     /// C = C(t, φ_V)·C2(t, φ_L), and σ's O and S as functions of φ_V:
     /// σ = O + O_v(φ_V) + Q t ln(1 + R d) + (S + S_v(φ_V)) ln(1 + Tσ t).
     Extended,
+    /// The paper's forms with T's depth profile times a far-face taper
+    /// (1 − d/t)^Y, Y = Y(t, φ_V) ≥ 0: seen toward the lit face the high
+    /// orders' profiles have a broad top and vanish at the far face, which
+    /// the log-Gaussian alone cannot follow (`docs/fit.md`).
+    Tapered,
 }
 
 impl Form {
@@ -105,6 +113,7 @@ impl Form {
         match self {
             Form::Paper => "paper",
             Form::Extended => "extended",
+            Form::Tapered => "tapered",
         }
     }
     /// Parses a form name.
@@ -112,6 +121,7 @@ impl Form {
         match s {
             "paper" => Some(Form::Paper),
             "extended" => Some(Form::Extended),
+            "tapered" => Some(Form::Tapered),
             _ => None,
         }
     }
@@ -198,6 +208,8 @@ pub struct GroupFit {
     pub o_v: Vec<f32>,
     /// Extended form only: S_v on φ_V (added to S).
     pub s_v: Vec<f32>,
+    /// Tapered form only (empty otherwise): Y on (φ_V, t), `[t][phi_v]`.
+    pub y: Vec<f32>,
     /// O, Q, R, S, Tσ.
     pub sigma: [f32; 5],
 }
@@ -390,9 +402,15 @@ impl FitModel {
                     self.form.name()
                 ));
             }
+            if gf.y.is_empty() == (self.form == Form::Tapered) {
+                return bad(format!(
+                    "group {g}: the table Y belongs to the tapered form only (form {})",
+                    self.form.name()
+                ));
+            }
             for (name, v, n) in gf.tables() {
                 let want = match name {
-                    "A" | "B1" | "C" | "D" => nv * nt,
+                    "A" | "B1" | "C" | "D" | "Y" => nv * nt,
                     "X" | "B2" | "C2" => nl * nt,
                     "P" => nth,
                     "N" => nv * nl,
@@ -538,6 +556,18 @@ impl FitModel {
         }
     }
 
+    /// The tapered form's far-face factor `(1 − d/t)^Y` at `rel = d/t`:
+    /// `exp_f32(Y · log_f32(max(1 − rel, 10⁻¹²)))`, 1 for Y ≤ 0 (every
+    /// other form).
+    #[inline]
+    fn taper(y: f32, rel: f32) -> f32 {
+        if y > 0.0 {
+            exp_f32(y * log_f32((1.0 - rel).max(1e-12)))
+        } else {
+            1.0
+        }
+    }
+
     /// A·X · ln(d + D)/ln(B + D) · exp(−(d − B)²/(2C²)) with the guards of
     /// the module docs (not yet multiplied by P·μ_L).
     #[inline]
@@ -565,7 +595,13 @@ impl FitModel {
         let dd = lin2(&ax.phi_v, &ax.t, &gf.d, x.phi_v, x.ln_t);
         let xx = lin2(&ax.phi_l, &ax.t, &gf.x, x.phi_l, x.ln_t);
         let b2 = lin2(&ax.phi_l, &ax.t, &gf.b2, x.phi_l, x.ln_t);
-        Self::depth_profile(a, b1, c, dd, xx, b2, x.d)
+        let prof = Self::depth_profile(a, b1, c, dd, xx, b2, x.d);
+        if self.form == Form::Tapered {
+            let y = lin2(&ax.phi_v, &ax.t, &gf.y, x.phi_v, x.ln_t);
+            prof * Self::taper(y, x.d / x.t)
+        } else {
+            prof
+        }
     }
 
     /// [`Interp::Nodes`]: one profile per surrounding (φ_V, ln t) node, at
@@ -586,12 +622,19 @@ impl FitModel {
         );
         let rel = x.d / x.t;
         let ext = self.form == Form::Extended;
+        let tapered = self.form == Form::Tapered;
         let node = |jv: usize, jt: usize| {
             let k = jt * nv + jv;
             let row = |v: &[f32]| (1.0 - wl) * v[jt * nl + il] + wl * v[jt * nl + il1];
             let c = if ext { gf.c[k] * row(&gf.c2) } else { gf.c[k] };
             let d = (rel * self.t_nodes[jt]).min(self.t_nodes[jt]);
-            Self::depth_profile(gf.a[k], gf.b1[k], c, gf.d[k], row(&gf.x), row(&gf.b2), d)
+            let prof =
+                Self::depth_profile(gf.a[k], gf.b1[k], c, gf.d[k], row(&gf.x), row(&gf.b2), d);
+            if tapered {
+                prof * Self::taper(gf.y[k], rel)
+            } else {
+                prof
+            }
         };
         let lo = (1.0 - wv) * node(iv, it) + wv * node(iv1, it);
         let hi = (1.0 - wv) * node(iv, it1) + wv * node(iv1, it1);
@@ -621,6 +664,9 @@ impl GroupFit {
             v.push(("O_v", &self.o_v, self.o_v.len()));
             v.push(("S_v", &self.s_v, self.s_v.len()));
         }
+        if !self.y.is_empty() {
+            v.push(("Y", &self.y, self.y.len()));
+        }
         v.push(("sigma", &self.sigma, 5));
         v
     }
@@ -632,6 +678,9 @@ impl GroupFit {
         v.push("N");
         if form == Form::Extended {
             v.extend_from_slice(&EXTENDED_TABLES);
+        }
+        if form == Form::Tapered {
+            v.extend_from_slice(&TAPERED_TABLES);
         }
         v.push("sigma");
         v
@@ -667,6 +716,7 @@ impl GroupFit {
             "C2" => &mut self.c2,
             "O_v" => &mut self.o_v,
             "S_v" => &mut self.s_v,
+            "Y" => &mut self.y,
             _ => {
                 let k = C_TABLES.iter().position(|c| *c == name)?;
                 &mut self.cfun[k]

@@ -398,7 +398,10 @@ fn fit_t(
     let oc2 = op + if use_p { nth } else { 0 };
     // extended form: ln C2 per (t, φ_L) node (C = C(t,φ_V)·C2(t,φ_L))
     let ext = opt.form == Form::Extended;
-    let np = oc2 + if ext { nlt } else { 0 };
+    // tapered form: Y = y² per (t, φ_V) node (≥ 0; y → 0 gives the paper's)
+    let tapered = opt.form == Form::Tapered;
+    let oy = oc2 + if ext { nlt } else { 0 };
+    let np = oy + if tapered { nvt } else { 0 };
     let mut p = vec![0.0; np];
     let tk: Vec<f64> = (0..nt).map(|i| axes.t.at(i).exp()).collect();
     let init = init_profiles(pts, axes, n_d);
@@ -412,6 +415,18 @@ fn fit_t(
     let b2_0: Vec<f64> = tk.iter().map(|t| (1e-3 * t).ln()).collect();
     for k in 0..nlt {
         p[ob2 + k] = b2_0[k / nl];
+    }
+    // The taper acts only on the nodes that look toward the lit face
+    // (φ_V < 90°: radiance travelling out of it, which no light reaches at
+    // the far face); elsewhere Y = 0 (d = 0 seen downward is D → 1's). Y
+    // starts at ½ (y = 0.7: at y = 0 its derivative vanishes).
+    let up: Vec<bool> = (0..nvt)
+        .map(|k| tapered && axes.phi_v.at(k % nv).cos() > 1e-6)
+        .collect();
+    for k in 0..nvt {
+        if up[k] {
+            p[oy + k] = 0.7;
+        }
     }
     // residuals: ln T (relative) where the data are resolved, T itself
     // (absolute, 10⁻⁴ of the group's largest) where they are zero or noise;
@@ -452,6 +467,13 @@ fn fit_t(
             } else {
                 (0.0, 0, 0.0, 0.0)
             };
+            // the taper's ln(1 − d/t) (the evaluation's floor 10⁻¹²)
+            let lt = if tapered {
+                (1.0 - q.d / q.t).max(1e-12).ln()
+            } else {
+                0.0
+            };
+            let yk = if up[kv] { p[oy + kv] } else { 0.0 };
             let v = ln_t(
                 p[oa + kv],
                 p[ob1 + kv],
@@ -459,7 +481,7 @@ fn fit_t(
                 p[od + kv],
                 p[ob2 + kl],
                 q.d,
-                lnp + p[ox + kl] + q.mu_l.ln(),
+                lnp + p[ox + kl] + q.mu_l.ln() + yk * yk * lt,
             );
             // residual r(L) and dr/dL
             let (r, f) = if is_ln {
@@ -481,6 +503,9 @@ fn fit_t(
             }
             if ext {
                 jac.push((oc2 + kl, f * v.dc));
+            }
+            if up[kv] {
+                jac.push((oy + kv, f * 2.0 * yk * lt));
             }
             s.push(r, &jac);
         }
@@ -505,6 +530,12 @@ fn fit_t(
                         );
                     }
                 }
+            }
+        }
+        // the taper: y → 0 where the data do not ask for it (weak)
+        if tapered {
+            for k in 0..nvt {
+                s.push(PRIOR * p[oy + k], &[(oy + k, PRIOR)]);
             }
         }
         // gauges: the A·X·P scale (ln X, ln P → 0) and the B1 − B2 offset
@@ -561,9 +592,17 @@ fn fit_t(
         for v in p.iter_mut().skip(op).take(oc2 - op) {
             *v = v.clamp(-20.0, 20.0);
         }
-        // C2 within [e⁻⁴, e⁴]: a width factor, not a second amplitude
+        // C2 within [e⁻⁴, e⁴]: a width factor, not a second amplitude; the
+        // taper's y within [−4, 4] (Y ≤ 16), 0 where it does not act
         for v in p.iter_mut().skip(oc2) {
             *v = v.clamp(-4.0, 4.0);
+        }
+        if tapered {
+            for k in 0..nvt {
+                if !up[k] {
+                    p[oy + k] = 0.0;
+                }
+            }
         }
     };
     clamp(&mut p);
@@ -604,6 +643,11 @@ fn fit_t(
         },
         c2: if ext {
             f(oc2, nlt, &|_, x| x.exp())
+        } else {
+            Vec::new()
+        },
+        y: if tapered {
+            f(oy, nvt, &|_, x| x * x)
         } else {
             Vec::new()
         },
