@@ -27,16 +27,13 @@ fn run() -> cloudref::Result<()> {
         ));
     }
     let fit = FitModel::load(Path::new(&a[1]))?;
-    let g = ORDER_GROUPS
-        .iter()
-        .position(|l| *l == a[2])
-        .ok_or_else(|| {
-            cloudref::Error::arg(
-                "GROUP",
-                format!("{:?} is not a group", a[2]),
-                format!("one of {}", ORDER_GROUPS.join(", ")),
-            )
-        })?;
+    let group = Group::from_label(&a[2]).ok_or_else(|| {
+        cloudref::Error::arg(
+            "GROUP",
+            format!("{:?} is not a group", a[2]),
+            format!("one of {}", ORDER_GROUPS.join(", ")),
+        )
+    })?;
     let t: f32 = a[3]
         .parse()
         .ok()
@@ -45,7 +42,6 @@ fn run() -> cloudref::Result<()> {
             cloudref::Error::arg("T", format!("{:?}", a[3]), "a positive optical thickness")
         })?;
     let table = TransportTable::load(Path::new(a.get(4).map_or("data/transport.ctt", |s| s)))?;
-    let group = Group::new(g);
     println!(
         "group {}, t = {t}: table T / (fit / table) at q = 0, 0.2, 0.4, 0.6, 0.8, 1",
         a[2]

@@ -25,16 +25,13 @@ fn run() -> cloudref::Result<()> {
             "GROUP [TABLE.ctt]",
         ));
     }
-    let g = ORDER_GROUPS
-        .iter()
-        .position(|l| *l == a[1])
-        .ok_or_else(|| {
-            cloudref::Error::arg(
-                "GROUP",
-                format!("{:?} is not a group", a[1]),
-                format!("one of {}", ORDER_GROUPS.join(", ")),
-            )
-        })?;
+    let group = Group::from_label(&a[1]).ok_or_else(|| {
+        cloudref::Error::arg(
+            "GROUP",
+            format!("{:?} is not a group", a[1]),
+            format!("one of {}", ORDER_GROUPS.join(", ")),
+        )
+    })?;
     let table = TransportTable::load(Path::new(a.get(2).map_or("data/transport.ctt", |s| s)))?;
     let gr = table.grid();
     let mut out = std::io::BufWriter::new(std::io::stdout().lock());
@@ -47,7 +44,7 @@ fn run() -> cloudref::Result<()> {
                     for iv in 0..gr.n_phi_v {
                         let [phv, psi, phl, dt, t] = table.sample_point(iv, ip, il, id, it);
                         let c = table.lookup(
-                            Group::new(g),
+                            group,
                             phv.cos() as f32,
                             psi as f32,
                             phl.cos() as f32,

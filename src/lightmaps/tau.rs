@@ -32,6 +32,7 @@
 use super::caster::{Crossing, Hypertexture};
 use super::frame::LightFrame;
 use super::mesh_caster::NormalMode;
+use super::pyramid::Level;
 use super::sampler;
 use crate::geometry::noise::FbmCache;
 use crate::geometry::Mesh;
@@ -53,7 +54,7 @@ pub type TauTexel = [f32; TAU_CHANNELS];
 pub struct OpticalDepthMap {
     frame: LightFrame,
     kappa: f32,
-    texels: Vec<TauTexel>,
+    level: Level<TAU_CHANNELS>,
 }
 
 /// One texel ray's levels from its sorted crossings (module docs).
@@ -147,13 +148,17 @@ impl OpticalDepthMap {
         Ok(OpticalDepthMap {
             frame: *frame,
             kappa,
-            texels,
+            level: Level {
+                width: frame.width,
+                height: frame.height,
+                texels,
+            },
         })
     }
 
     /// The level-0 texels, row-major (`frame().width` per row).
     pub fn texels(&self) -> &[TauTexel] {
-        &self.texels
+        &self.level.texels
     }
 
     /// The light frame the map was built on.
@@ -172,29 +177,19 @@ impl OpticalDepthMap {
     #[inline]
     pub fn optical_depth(&self, p: Vec3) -> f32 {
         let l = self.frame.to_light(p);
-        let uv = self.frame.uv(l);
-        let w = self.frame.width;
-        let (i0, i1, fx) = sampler::axis_taps(uv.x, w);
-        let (j0, j1, fy) = sampler::axis_taps(uv.y, self.frame.height);
-        let (t00, t01) = (&self.texels[j0 * w + i0], &self.texels[j0 * w + i1]);
-        let (t10, t11) = (&self.texels[j1 * w + i0], &self.texels[j1 * w + i1]);
-        let filter = |c: usize| {
-            let top = sampler::lerp(t00[c], t01[c], fx);
-            let bot = sampler::lerp(t10[c], t11[c], fx);
-            sampler::lerp(top, bot, fy)
-        };
-        let a = filter(0);
+        let f = sampler::bilinear(&self.level, self.frame.uv(l));
+        let a = f[0];
         if a.is_nan() || a < MIN_COVERAGE {
             return 0.0;
         }
         let z = l.z;
-        let mut z_prev = filter(1) / a;
+        let mut z_prev = f[1] / a;
         // at or above the entry (or a NaN depth): no cloud yet
         if z <= z_prev || z.is_nan() || z_prev.is_nan() {
             return 0.0;
         }
         for k in 1..TAU_LEVELS {
-            let z_k = filter(k + 1) / a;
+            let z_k = f[k + 1] / a;
             if z < z_k {
                 let span = z_k - z_prev;
                 let f = if span > 0.0 { (z - z_prev) / span } else { 0.0 };

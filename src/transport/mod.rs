@@ -125,6 +125,15 @@ impl Group {
         }
     }
 
+    /// The group labelled `label` in [`ORDER_GROUPS`] (`"1"`, `"3-4"`, …,
+    /// `"31+"`), or `None`.
+    pub fn from_label(label: &str) -> Option<Group> {
+        ORDER_GROUPS
+            .iter()
+            .position(|l| *l == label)
+            .map(Group::new)
+    }
+
     /// Every group in order: single scattering, then the 8 multiple ones.
     pub fn all() -> impl DoubleEndedIterator<Item = Group> + ExactSizeIterator + Clone {
         (0..N_GROUPS).map(Group::new)
