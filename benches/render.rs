@@ -5,6 +5,8 @@
 //! iteration builds the three lights' maps and runs the kernel
 //! ([`render_cloud`]), i.e. one frame of a static cloud. Each sample takes
 //! seconds, so the sample size is criterion's minimum (10).
+//! The cumulus also runs with `render.model = "finite"` and with
+//! `render.search = "anderson"` (`cumulus_finite_…`, `cumulus_anderson_…`).
 //! Run: `cargo bench --bench render` (or `-- cumulus` for one scene).
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -21,8 +23,24 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     g.warm_up_time(Duration::from_secs(1));
     g.measurement_time(Duration::from_secs(20));
-    for name in ["cumulus", "stratocumulus"] {
-        let scene = Scene::load(root.join(format!("scenes/{name}.toml"))).expect("shipped scene");
+    type Overrides<'a> = &'a [(&'a str, &'a str)];
+    let variants: [(&str, &str, Overrides); 4] = [
+        ("cumulus", "cumulus", &[]),
+        (
+            "cumulus_finite",
+            "cumulus",
+            &[("render.model", "\"finite\"")],
+        ),
+        (
+            "cumulus_anderson",
+            "cumulus",
+            &[("render.search", "\"anderson\"")],
+        ),
+        ("stratocumulus", "stratocumulus", &[]),
+    ];
+    for (name, file, sets) in variants {
+        let scene = Scene::load_with_overrides(root.join(format!("scenes/{file}.toml")), sets)
+            .expect("shipped scene");
         let assets = Assets::prepare(&scene, None).expect("shipped table");
         let cloud = CloudGeometry::build(&scene).expect("cloud");
         let settings = RenderSettings {

@@ -57,6 +57,7 @@ fn setup() -> &'static Setup {
             },
             samples: 12,
             cap_factor: 3,
+            other_scheme: true,
         };
         let assets = Assets::prepare(&scene, None).unwrap();
         let cloud = CloudGeometry::build_at(&scene, scene.time).unwrap();
@@ -213,6 +214,7 @@ fn one_and_two_threads_give_the_same_measurement() {
         .unwrap();
     assert_eq!(one.groups, s.out.groups);
     assert_eq!(one.trajectories, s.out.trajectories);
+    assert_eq!(one.other, s.out.other);
 }
 
 #[test]
@@ -220,8 +222,9 @@ fn files_hold_the_measurement() {
     let s = setup();
     let dir = tmp("files");
     let written = write_converge(&dir, &s.out).unwrap();
-    // 3 CSV + summary + 3 histogram plots + 2 × 8 trajectory plots.
-    assert_eq!(written.len(), 4 + 3 + 16);
+    // 4 CSV + summary + 3 histogram plots + the schemes' plot + 2 × 8
+    // trajectory plots.
+    assert_eq!(written.len(), 5 + 4 + 16);
     for p in &written {
         assert!(std::fs::metadata(p).unwrap().len() > 0, "{}", p.display());
     }
@@ -277,5 +280,50 @@ fn cli_rejects_bad_flags_and_writes_nothing() {
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(err.contains("error"), "{err}");
         assert!(!dir.exists(), "{args:?} wrote {}", dir.display());
+    }
+}
+
+#[test]
+fn the_other_search_is_the_anderson_render_and_converges_more() {
+    let s = setup();
+    assert_eq!(s.out.scheme, "paper");
+    let other = s.out.other.as_ref().expect("the other search ran");
+    assert_eq!(other.scheme, "anderson");
+    // The same scene rendered with render.search = "anderson": its
+    // histograms (the render's AOVs) are the other search's figures.
+    let mut a = s.scene.clone();
+    a.render.search = cloudref::scene::SearchScheme::Anderson;
+    let set = ConvergeSettings {
+        samples: 0,
+        other_scheme: false,
+        ..s.settings.clone()
+    };
+    let out = converge_with(&a, &set, &s.assets, &s.cloud).unwrap();
+    assert_eq!(out.ms_pixels, s.out.ms_pixels, "the same shading points");
+    assert!(out.other.is_none());
+    for (g, o) in out.groups.iter().zip(&other.groups) {
+        assert_eq!(g.group, o.group);
+        assert_eq!(g.converged, o.converged, "group {}", g.group);
+        assert_eq!(
+            g.converged_t_share, o.converged_t_share,
+            "group {}",
+            g.group
+        );
+        assert!((g.mean_iterations - o.mean_iterations).abs() < 1e-9);
+    }
+    // Anderson's step ends the 2-cycles and the slow walks: more searches
+    // converge within the cap in every group but the fastest.
+    for (p, o) in s.out.groups.iter().zip(&other.groups).take(7) {
+        println!(
+            "group {}: paper {:.3} (T {:.3}), anderson {:.3} (T {:.3})",
+            p.group, p.converged_share, p.converged_t_share, o.converged_share, o.converged_t_share
+        );
+        assert!(
+            o.converged_share >= p.converged_share,
+            "group {}: anderson {} against paper {}",
+            p.group,
+            o.converged_share,
+            p.converged_share
+        );
     }
 }

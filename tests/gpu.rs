@@ -178,7 +178,21 @@ fn stage_gpu_kernel_matches_the_cpu_kernel_bit_for_bit() {
         ("render.order1_attenuation", "\"density\""),
         ("render.order1_lights", "\"all\""),
     ];
+    let finite = [
+        ("render.model", "\"finite\""),
+        ("render.search", "\"anderson\""),
+    ];
+    let mut side = finite.to_vec();
+    side.push(("sun.direction", "[1.0, 0.0, 0.0]"));
     let variants = [
+        (
+            "cumulus.toml, the finite-extent model and the Anderson search",
+            Scene::load_with_overrides(root().join("scenes/cumulus.toml"), &finite).unwrap(),
+        ),
+        (
+            "sphere.toml side-lit, the finite-extent model and the Anderson search",
+            Scene::load_with_overrides(root().join("scenes/sphere.toml"), &side).unwrap(),
+        ),
         (
             "cumulus.toml, every light attenuated through the density",
             Scene::load_with_overrides(root().join("scenes/cumulus.toml"), &density).unwrap(),

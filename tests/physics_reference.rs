@@ -213,34 +213,119 @@ fn paper_order_one_is_order_one_of_the_physical_medium() {
     );
 }
 
+/// The paper's model and `render.model = "finite"` against one reference
+/// of the scene `s`.
+fn reports_of(s: &Scene, spp: u64) -> (GroupReport, GroupReport) {
+    let m = reference(s, spp, true);
+    let mut f = s.clone();
+    f.render.model = cloudref::scene::Model::Finite;
+    let out = |s: &Scene, name: &str| {
+        let r = render_with(s, &RenderSettings::default(), assets()).unwrap();
+        let rep = group_bias(&r.film, &m, 0.01).unwrap();
+        for g in &rep.groups {
+            println!(
+                "  {name:>6} {:>6} render {:10.5} reference {:10.5} ± {:8.5} ratio {:.3}",
+                g.group, g.render, g.reference, g.reference_se, g.ratio
+            );
+        }
+        rep
+    };
+    (out(s, "paper"), out(&f, "finite"))
+}
+
 #[test]
 fn finite_box_bias_is_in_the_high_orders() {
     // 1 km wide, 1 km thick: the reference loses group 31+ light through
-    // the sides, the render's infinite tangent slab does not.
-    let narrow = report(
-        &[
-            ("cloud.box.min", "[-500,1000,-500]"),
-            ("cloud.box.max", "[500,2000,500]"),
-        ],
-        128,
-        true,
-    );
+    // the sides, the render's infinite tangent slab does not; the finite
+    // model removes the light that would have entered beyond the sides.
+    let s = scene(&[
+        ("cloud.box.min", "[-500,1000,-500]"),
+        ("cloud.box.max", "[500,2000,500]"),
+    ]);
+    let (narrow, finite) = reports_of(&s, 128);
     for g in ["2", "3-4", "5-6", "7-8", "9-12"] {
         assert_agrees(get(&narrow, g), 0.10, "1 km box");
+        assert_agrees(get(&finite, g), 0.10, "1 km box, finite model");
     }
     let hi = get(&narrow, "31+");
     // Measured 2.13 at 16×12: more than twice the reference.
     assert!(hi.ratio > 1.6, "1 km box, group 31+ ratio {}", hi.ratio);
-    // 4 km wide: an infinite slab for both (measured 1.001 at 16×12).
-    let wide = report(
-        &[
-            ("cloud.box.min", "[-2000,1000,-2000]"),
-            ("cloud.box.max", "[2000,2000,2000]"),
-        ],
-        128,
-        true,
+    // The finite model: group 31+ measured 1.15 and the total 1.05 at
+    // 16×12 (docs/validation.md, *The finite-extent model*).
+    let hi = get(&finite, "31+");
+    assert!(
+        hi.ratio < 1.3,
+        "1 km box, finite model, group 31+ ratio {}",
+        hi.ratio
     );
+    let (t, se) = total_ratio(&finite);
+    assert!(
+        (t - 1.0).abs() < 0.10 + 3.0 * se,
+        "1 km box, finite model, total {t}"
+    );
+    // 4 km wide: an infinite slab for both (measured 1.001 at 16×12).
+    let s = scene(&[
+        ("cloud.box.min", "[-2000,1000,-2000]"),
+        ("cloud.box.max", "[2000,2000,2000]"),
+    ]);
+    let (wide, wide_finite) = reports_of(&s, 128);
     assert_agrees(get(&wide, "31+"), 0.05, "4 km box");
+    assert_agrees(get(&wide_finite, "31+"), 0.05, "4 km box, finite model");
+}
+
+#[test]
+fn finite_model_brings_a_sphere_within_fifteen_percent() {
+    // The 500 m sphere lit from behind the camera: the paper's model is
+    // 1.6× the reference (its tangent slabs keep the high orders a sphere
+    // loses through its sides), the finite model 1.09 (16×12).
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/sphere.toml");
+    let s =
+        Scene::load_with_overrides(path, &[("camera.width", "8"), ("camera.height", "6")]).unwrap();
+    let (paper, finite) = reports_of(&s, 128);
+    let (p, _) = total_ratio(&paper);
+    assert!(p > 1.35, "paper's model: total {p}");
+    let (f, se) = total_ratio(&finite);
+    assert!((f - 1.0).abs() < 0.15 + 3.0 * se, "finite model: total {f}");
+    for g in &MS[..7] {
+        let r = get(&finite, g);
+        let se = r.reference_se / r.reference;
+        assert!(
+            r.ratio < 1.5 * (1.0 + 3.0 * se) && r.ratio > (1.0 - 3.0 * se) / 1.5,
+            "finite model, group {g}: ratio {} (se {se})",
+            r.ratio
+        );
+    }
+    // Group 31+ keeps part of its excess (measured 5.5× → 1.9× here,
+    // 4.7× → 1.65× at 16×12): the sphere curves away below the collector,
+    // which the light-view coverage does not see.
+    let (hp, hf) = (get(&paper, "31+").ratio, get(&finite, "31+").ratio);
+    assert!(
+        hf < 2.2 && hf < 0.5 * hp,
+        "group 31+: {hp} (paper) → {hf} (finite)"
+    );
+}
+
+#[test]
+fn finite_model_leaves_the_infinite_slab_unchanged() {
+    // Every collector on the 100 km box lies deep inside the light's
+    // coverage: the finite model's factor is 1 to rounding (measured
+    // within 1.5·10⁻⁵).
+    let s = scene(&[]);
+    let mut f = s.clone();
+    f.render.model = cloudref::scene::Model::Finite;
+    let a = render_with(&s, &RenderSettings::default(), assets()).unwrap();
+    let b = render_with(&f, &RenderSettings::default(), assets()).unwrap();
+    for g in MS {
+        let name = format!("group.{g}");
+        let la = a.film.layer_by_name(&name).unwrap().data();
+        let lb = b.film.layer_by_name(&name).unwrap().data();
+        for (x, y) in la.iter().zip(lb.iter()) {
+            assert!(
+                (x - y).abs() <= 1e-4 * x.abs(),
+                "group {g}: {x} (paper) against {y} (finite)"
+            );
+        }
+    }
 }
 
 #[test]

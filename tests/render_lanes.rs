@@ -214,11 +214,13 @@ proptest! {
         iterations in prop_oneof![Just(1u32), Just(2u32), Just(10u32), 3u32..16],
         sigma0 in prop_oneof![Just(0.0f32), 1.0f32..3000.0],
         tolerance in prop_oneof![Just(0.0f32), Just(0.1f32), 0.01f32..1.0],
+        anderson in proptest::bool::ANY,
     ) {
         let b = cumulus().0.bvh().bounds();
         let p = b.0 + (b.1 - b.0) * Vec3::from(f);
         let u = unit(Vec3::from(v));
-        let prm = params(iterations, sigma0, tolerance);
+        let mut prm = params(iterations, sigma0, tolerance);
+        prm.anderson = anderson;
         check_search(table(), k, p, u, &prm);
         check_search(&Opaque(table()), k, p, u, &prm);
     }
@@ -244,6 +246,11 @@ fn lockstep_search_on_the_surface_and_outside_the_cloud() {
                 unit(Vec3::new(1.0, -0.3, 0.5)),
             ] {
                 check_search(table(), k, p, u, prm);
+                // render.search = "anderson": its 8 lanes are its per-group
+                // searches too
+                let mut a = *prm;
+                a.anderson = true;
+                check_search(table(), k, p, u, &a);
             }
         }
         check_search(table(), k, b.1 + Vec3::splat(5000.0), Vec3::Z, prm);
@@ -555,16 +562,67 @@ fn lockstep_search_at_extreme_scales_and_tolerances() {
     for k in 0..maps.len() {
         for sigma0 in [1e-30f32, 0.0, 1e30, f32::INFINITY] {
             for tolerance in [0.0f32, 1e30] {
-                let mut q = *prm;
-                q.sigma0 = sigma0;
-                q.tolerance = tolerance;
-                for p in [centre, b.0, b.1, centre + Vec3::new(0.0, 1e6, 0.0)] {
-                    for u in [Vec3::Y, unit(Vec3::new(-0.4, 0.2, 0.9))] {
-                        check_search(table(), k, p, u, &q);
-                        check_search(&Opaque(table()), k, p, u, &q);
+                for anderson in [false, true] {
+                    let mut q = *prm;
+                    q.sigma0 = sigma0;
+                    q.tolerance = tolerance;
+                    q.anderson = anderson;
+                    for p in [centre, b.0, b.1, centre + Vec3::new(0.0, 1e6, 0.0)] {
+                        for u in [Vec3::Y, unit(Vec3::new(-0.4, 0.2, 0.9))] {
+                            check_search(table(), k, p, u, &q);
+                            check_search(&Opaque(table()), k, p, u, &q);
+                        }
                     }
                 }
             }
         }
     }
+}
+
+// ---------------------------------------------------------------------------
+// `render.search = "anderson"`: the Anderson(1) step on maps whose fixed
+// point is known.
+
+use cloudref::shader::collector::{anderson_step, trust_region, Eval};
+
+fn eval_of(x: Vec3, f: Vec3) -> Eval<f32> {
+    Eval {
+        x: V3::from(x),
+        f: V3::from(f),
+        sigma: 100.0,
+        residual: (f - x).length(),
+        t: 1.0,
+        converged: false,
+    }
+}
+
+#[test]
+fn anderson_step_ends_a_two_cycle_and_extrapolates_a_contraction() {
+    // F swaps a and b: the paper's iteration cycles, Anderson lands on the
+    // midpoint, the map's fixed point.
+    let (a, b) = (Vec3::new(10.0, 0.0, 4.0), Vec3::new(30.0, 0.0, -6.0));
+    let q = anderson_step(&eval_of(b, a), V3::from(a), V3::from(b), 1e9);
+    assert!((q.vec3() - (a + b) * 0.5).length() < 1e-4, "{:?}", q.vec3());
+    // F(x) = c + 0.75 (x − c): linear, contraction 0.75; from two iterates
+    // the step is the fixed point c (the paper's needs ~16 steps to 1 %).
+    let c = Vec3::new(-3.0, 2.0, 7.0);
+    let f = |x: Vec3| c + (x - c) * 0.75;
+    let x0 = Vec3::new(50.0, 2.0, -20.0);
+    let x1 = f(x0);
+    let q = anderson_step(&eval_of(x1, f(x1)), V3::from(x0), V3::from(f(x0)), 1e9);
+    assert!((q.vec3() - c).length() < 1e-3, "{:?}", q.vec3());
+    // an expanding map (F′ = −2), two iterates on a line through its
+    // fixed point: that fixed point too (Anderson(1) is a secant step)
+    let g = |x: Vec3| c - (x - c) * 2.0;
+    let x1 = c + (x0 - c) * 0.3;
+    let q = anderson_step(&eval_of(x1, g(x1)), V3::from(x0), V3::from(g(x0)), 1e9);
+    assert!((q.vec3() - c).length() < 1e-3, "{:?}", q.vec3());
+    // no information (the same residual twice): the paper's step
+    let q = anderson_step(&eval_of(x1, g(x1)), V3::from(x1), V3::from(g(x1)), 1e9);
+    assert_eq!(q.vec3(), g(x1));
+    // the trust region bounds the step to σ
+    let q = anderson_step(&eval_of(x1, g(x1)), V3::from(x0), V3::from(g(x0)), 1.0);
+    assert!(((q.vec3() - x1).length() - 1.0).abs() < 1e-5);
+    let t = trust_region(V3::from(x1), V3::from(x1), 1.0f32);
+    assert_eq!(t.vec3(), x1, "a zero step stays");
 }

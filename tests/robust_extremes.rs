@@ -441,6 +441,7 @@ fn params(kappa: f32) -> KernelParams {
         tolerance: 0.1,
         sigma0: 1.0 / kappa,
         extend_slab: false,
+        anderson: false,
         single_scattering: true,
         order1: None,
         multiple_scattering: true,

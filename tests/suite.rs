@@ -25,6 +25,7 @@ mod geometry_mesh;
 mod gpu;
 mod kernel_math;
 mod lightmaps_build;
+mod lightmaps_coverage;
 mod lightmaps_geometry;
 mod lightmaps_sampler;
 mod lightmaps_scene;

@@ -108,6 +108,10 @@ fn one_row_per_configuration_and_shared_measurements() {
         ("collector", "order1", "paper"),
         ("collector", "order1_lights", "sun"),
         ("collector", "order1_lights", "all"),
+        ("collector", "model", "paper"),
+        ("collector", "model", "finite"),
+        ("collector", "search", "paper"),
+        ("collector", "search", "anderson"),
         ("reference", "spp", "2"),
         ("reference", "spp", "8"),
         ("reference", "spp", "32"),
@@ -129,6 +133,8 @@ fn one_row_per_configuration_and_shared_measurements() {
         ("groups", "on"),
         ("order1", "truncated"),
         ("order1_lights", "sun"),
+        ("model", "paper"),
+        ("search", "paper"),
     ] {
         let r = row(o, k, v);
         assert_eq!(
@@ -149,6 +155,15 @@ fn one_row_per_configuration_and_shared_measurements() {
     // medium's order 1 that is physical order ≥ 2).
     assert!(row(o, "order1_lights", "all").bias > b.bias);
     assert!(row(o, "order1", "paper").bias < b.bias);
+    // The paper's infinite slab keeps the light a sphere loses through its
+    // sides; the finite model removes most of it.
+    let f = row(o, "model", "finite");
+    assert!(
+        b.bias > 0.3 && f.bias.abs() < 0.5 * b.bias,
+        "{} vs {}",
+        f.bias,
+        b.bias
+    );
     // CSV: a header and one line per row.
     let csv = to_csv(o);
     assert_eq!(csv.lines().count(), 1 + expect.len());

@@ -35,6 +35,10 @@ pub struct Args {
     /// The raised cap is this many times render.iterations.
     #[arg(long, default_value_t = 3)]
     pub cap_factor: u32,
+    /// Do not run the other collector search (render.search paper ↔
+    /// anderson) for converge_schemes.csv / .png.
+    #[arg(long)]
+    pub no_other_scheme: bool,
     /// Transport table file (`.ctt`; default: the shipped table). With a
     /// scene whose render.transport = "fit" it names the fit file instead
     /// (--fit says so without the scene's help).
@@ -78,6 +82,7 @@ pub fn run(a: Args) -> Result<i32> {
         },
         samples: a.samples,
         cap_factor: a.cap_factor,
+        other_scheme: !a.no_other_scheme,
     };
     let out = converge(&scene, &settings)?;
     let written = write_converge(&a.output, &out)?;
@@ -96,16 +101,35 @@ pub fn run(a: Args) -> Result<i32> {
         out.tolerance,
         out.seconds
     );
-    println!("  group   converged  (raised)   mean lookups  (raised)");
+    println!(
+        "  search \"{}\": group   converged  (raised)  T-weighted   mean lookups  (raised)",
+        out.scheme
+    );
     for g in &out.groups {
         println!(
-            "  {:>5}   {:7.2} %  {:7.2} %   {:12.2}  {:8.2}",
+            "  {:>15}   {:7.2} %  {:7.2} %   {:7.2} %   {:12.2}  {:8.2}",
             g.group,
             100.0 * g.converged_share,
             100.0 * g.converged_share_raised,
+            100.0 * g.converged_t_share,
             g.mean_iterations,
             g.mean_iterations_raised
         );
+    }
+    if let Some(o) = &out.other {
+        println!(
+            "  search \"{}\" at the same points: group   converged  T-weighted   mean lookups",
+            o.scheme
+        );
+        for g in &o.groups {
+            println!(
+                "  {:>32}   {:7.2} %   {:7.2} %   {:12.2}",
+                g.group,
+                100.0 * g.converged_share,
+                100.0 * g.converged_t_share,
+                g.mean_iterations
+            );
+        }
     }
     println!("wrote {} files to {}", written.len(), a.output.display());
     Ok(0)

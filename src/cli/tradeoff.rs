@@ -54,6 +54,10 @@ pub struct Args {
     /// render.order1_lights sun/all, render.order1_attenuation surface/density).
     #[arg(long)]
     pub no_order1: bool,
+    /// Do not compare the models and searches (render.model paper/finite,
+    /// render.search paper/anderson).
+    #[arg(long)]
+    pub no_model: bool,
     /// Pixels compared: reference opacity above this.
     #[arg(long, default_value_t = 0.01)]
     pub alpha_threshold: f32,
@@ -105,6 +109,7 @@ pub fn run(a: Args) -> Result<i32> {
         transport: !a.no_transport,
         groups: !a.no_groups,
         order1: !a.no_order1,
+        model: !a.no_model,
         reference_spp: list("--ref-spp", &a.ref_spp)?,
         reference_seed: a.ref_seed,
         alpha_threshold: a.alpha_threshold,

@@ -15,7 +15,7 @@
 //! | 6 `out` | per pixel [`OUT_WORDS`] words: the AOVs in layer order |
 //! | 7 `ht_words` | the Hypertexture's noise permutation (256 words), then its distance field's brick table |
 //! | 8 `ht_data` | the distance field's bricks (8³ texels each) |
-//! | 9 `tau_maps` | the optical-depth maps of the lights that have one (`render.order1_attenuation = "density"`), [`TAU_CHANNELS`] words per texel, in light order |
+//! | 9 `tau_maps` | the optical-depth maps of the lights that have one (`render.order1_attenuation = "density"`), [`TAU_CHANNELS`] words per texel, in light order; then the coverage summed-area tables of the lights that have one (`render.model = "finite"`), one word per node, in light order |
 
 use rayon::prelude::*;
 use wgpu::util::DeviceExt;
@@ -263,7 +263,8 @@ fn params_and_maps(k: &Kernel, model: Model<'_>, phase_n: usize) -> (Vec<u32>, V
         | (prm.ground.is_some() as u32) << 4
         | (k.cloud.hypertexture().is_some() as u32) << 5
         | (matches!(model, Model::Fit(_)) as u32) << 6
-        | (prm.order1.is_some() as u32) << 7;
+        | (prm.order1.is_some() as u32) << 7
+        | (prm.anderson as u32) << 8;
     p.extend([prm.march_steps, prm.iterations, flags, prm.aov_group as u32]);
     let ap = prm.aerial.unwrap_or_default();
     let (gh, albedo) = prm.ground.unwrap_or((0.0, glam::Vec3::ZERO));
@@ -353,16 +354,45 @@ fn params_and_maps(k: &Kernel, model: Model<'_>, phase_n: usize) -> (Vec<u32>, V
             None => p.extend([0u32; 4]),
         }
     }
+    // `cov`: each light's coverage table in `tau_words`, after the
+    // optical-depth maps (zeros: none)
+    let mut first = tau_map_words(k);
+    for li in 0..MAX_LIGHTS {
+        match k.lights.get(li).and_then(|l| l.coverage) {
+            Some(c) => {
+                let n = &c.nodes;
+                p.extend([first as u32, n.width as u32, n.height as u32, 1]);
+                first += n.texels.len();
+            }
+            None => p.extend([0u32; 4]),
+        }
+    }
     (p, maps)
 }
 
+/// Words of the optical-depth maps at the head of binding 9.
+fn tau_map_words(k: &Kernel) -> usize {
+    k.lights
+        .iter()
+        .filter_map(|l| l.tau)
+        .map(|m| m.texels().len() * TAU_CHANNELS)
+        .sum()
+}
+
 /// The optical-depth maps of the lights that have one, in light order
-/// (binding 9, [`TAU_CHANNELS`] words per texel).
+/// ([`TAU_CHANNELS`] words per texel), then their coverage tables, in
+/// light order (binding 9).
 fn tau_words(k: &Kernel) -> Vec<f32> {
     k.lights
         .iter()
         .filter_map(|l| l.tau)
         .flat_map(|m| m.texels().iter().flatten().copied())
+        .chain(
+            k.lights
+                .iter()
+                .filter_map(|l| l.coverage)
+                .flat_map(|c| c.nodes.texels.iter().map(|t| t[0])),
+        )
         .collect()
 }
 
@@ -453,11 +483,13 @@ pub(crate) fn largest_buffer(k: &Kernel, model: Model<'_>) -> u64 {
             let (_, _, table, data) = h.field().gpu_layout();
             (256 + table.len()).max(data.len()) * 4
         }),
-        k.lights
-            .iter()
-            .filter_map(|l| l.tau)
-            .map(|m| m.texels().len() * TAU_CHANNELS * 4)
-            .sum(),
+        (tau_map_words(k)
+            + k.lights
+                .iter()
+                .filter_map(|l| l.coverage)
+                .map(|c| c.nodes.texels.len())
+                .sum::<usize>())
+            * 4,
     ]
     .into_iter()
     .max()

@@ -35,6 +35,7 @@
 pub mod analytic;
 pub mod caster;
 pub mod cloud;
+pub mod coverage;
 pub mod debug;
 pub mod frame;
 pub mod maps;
@@ -47,6 +48,7 @@ pub mod texel;
 
 pub use caster::{CastResult, Crossing, Density, Hypertexture, LightCaster};
 pub use cloud::cloud_march;
+pub use coverage::CoverageSat;
 pub use frame::{box_corners, LightFrame};
 pub use maps::{
     along_light_to_normal, channel, mu_light, normal_to_along_light, LightMapSettings,

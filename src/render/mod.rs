@@ -279,6 +279,10 @@ pub struct Frame {
     /// (`render.order1_attenuation = "density"` with a Hypertexture; `None`
     /// where a light is not single-scattered or the depth maps' l is used).
     pub taus: [Option<OpticalDepthMap>; 3],
+    /// The coverage tables of the sun, sky and ground lights
+    /// (`render.model = "finite"`; `None` for the paper's model or an
+    /// absent light).
+    pub coverage: [Option<crate::lightmaps::CoverageSat>; 3],
     /// Wall seconds spent building the light maps.
     pub maps_s: f64,
 }
@@ -367,6 +371,17 @@ impl Frame {
             },
         );
         let taus = [sun_tau?, sky_tau?, ground_tau?];
+        // `render.model = "finite"`: each light's coverage table.
+        let finite = scene.render.model == crate::scene::Model::Finite && scene.render.groups;
+        let sat = |m: Option<&LightMaps>| {
+            m.filter(|_| finite)
+                .map(crate::lightmaps::CoverageSat::build)
+        };
+        let coverage = [
+            sat(Some(&sun_maps)),
+            sat(sky.as_ref().map(|s| &s.0)),
+            sat(ground.as_ref().map(|g| &g.0)),
+        ];
         let maps_s = t_maps.elapsed().as_secs_f64();
         let atm = &scene.atmosphere;
         let params = KernelParams {
@@ -377,6 +392,7 @@ impl Frame {
             tolerance: scene.render.tolerance,
             sigma0: scene.render.sigma0_m,
             extend_slab: scene.render.slab_depth == crate::scene::SlabDepth::Extend,
+            anderson: scene.render.search == crate::scene::SearchScheme::Anderson,
             single_scattering: scene.render.single_scattering,
             // set from the phase texture by `with_kernel`
             order1: None,
@@ -415,6 +431,7 @@ impl Frame {
             truncated_order1: scene.render.order1 == crate::scene::Order1::Truncated,
             single_all_lights: scene.render.order1_lights == crate::scene::Order1Lights::All,
             taus,
+            coverage,
             maps_s,
         })
     }
@@ -428,6 +445,7 @@ impl Frame {
             irradiance: self.sun.2,
             single: true,
             tau: self.taus[0].as_ref(),
+            coverage: self.coverage[0].as_ref(),
         }];
         if let Some((m, e)) = &self.sky {
             lights.push(Light {
@@ -436,6 +454,7 @@ impl Frame {
                 irradiance: *e,
                 single: self.single_all_lights,
                 tau: self.taus[1].as_ref(),
+                coverage: self.coverage[1].as_ref(),
             });
         }
         if let Some((m, e)) = &self.ground {
@@ -445,6 +464,7 @@ impl Frame {
                 irradiance: *e,
                 single: self.single_all_lights,
                 tau: self.taus[2].as_ref(),
+                coverage: self.coverage[2].as_ref(),
             });
         }
         lights

@@ -668,6 +668,38 @@ pub enum Order1Attenuation {
     Density,
 }
 
+/// What the collector's tangent slab stands for (`render.model`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Model {
+    /// The paper's: the cloud at each collector is a laterally infinite
+    /// slab. The default.
+    Paper,
+    /// The slab's transport times the fraction of the collector (an
+    /// isotropic Gaussian of the group's RMS radius σ around c) that falls
+    /// on the cloud as the light sees it: the light that would have
+    /// entered beyond the cloud's edge is not there
+    /// (`docs/algorithm.md`, *The finite-extent model*).
+    Finite,
+}
+
+/// The collector search's iteration (`render.search`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SearchScheme {
+    /// The paper's plain fixed-point iteration (§6.1, figure 9): the next
+    /// collector is the canonical function's, the step clamped to σ; the
+    /// search stops when the light ray at the collector holds no cloud.
+    /// The default.
+    Paper,
+    /// The same fixed point, found by Anderson(1) acceleration of the
+    /// collector map with the paper's step clamp as a trust region, and a
+    /// halved step back toward the last accepted collector where the new
+    /// one is off the cloud or unlit (`docs/algorithm.md`, *Collector
+    /// search*). Same iteration cap, same convergence test.
+    Anderson,
+}
+
 /// `[render]`: every setting that trades speed for accuracy.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -707,6 +739,14 @@ pub struct RenderSettings {
     /// `"density"` (the optical depth through the Hypertexture's density).
     /// Default `"surface"`.
     pub order1_attenuation: Order1Attenuation,
+    /// `"paper"` (the plain fixed-point iteration) or `"anderson"`
+    /// (Anderson-accelerated, with a trust region and backtracking).
+    /// Default `"paper"`.
+    pub search: SearchScheme,
+    /// `"paper"` (the infinite tangent slab) or `"finite"` (each group's
+    /// transport times the share of its collector on the cloud).
+    /// Default `"paper"`.
+    pub model: Model,
 }
 
 impl Default for RenderSettings {
@@ -726,6 +766,8 @@ impl Default for RenderSettings {
             order1: Order1::Truncated,
             order1_lights: Order1Lights::Sun,
             order1_attenuation: Order1Attenuation::Surface,
+            search: SearchScheme::Paper,
+            model: Model::Paper,
         }
     }
 }

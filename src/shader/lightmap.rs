@@ -186,3 +186,108 @@ pub fn tangent_slab<L: Lane>(
         covered: s.covered.bits() & active,
     }
 }
+
+/// The boxes whose mixture stands for a Gaussian along one axis in
+/// [`lateral_coverage`]: (half-width in units of the standard deviation s,
+/// weight), dyadic so that every parser reads them exactly: half-widths
+/// 50/64, 95/64, 157/64, weights 4/16, 7/16, 5/16. Their half-plane
+/// response is Φ(x/s) within 0.73 % everywhere
+/// (`tests/lightmaps_coverage.rs`).
+pub const COVERAGE_BOXES: [(f32, f32); 3] =
+    [(0.78125, 0.25), (1.484375, 0.4375), (2.453125, 0.3125)];
+
+/// The cell of a coordinate clamped to `[0, n]` (n ≥ 1 cells): `(i, x − i)`
+/// with `i = min(floor(x), n − 1)`.
+#[inline(always)]
+fn sat_cell(x: f32, n: usize) -> (usize, f32) {
+    let i = (super::math::floor_small(x) as usize).min(n - 1);
+    (i, x - i as f32)
+}
+
+/// The integral of the coverage over `[x0, x1] × [y0, y1]` (texel units,
+/// inside the map) from the summed-area table `sat`, with the bilinear
+/// interpolant of the nodes `S(x, y) = S_ij + fx·R_ij + fy·C_ij + fx·fy·A_ij`
+/// (`R_ij = S_{i+1,j} − S_ij`, `C_ij = S_{i,j+1} − S_ij`, `A_ij` the texel)
+/// regrouped so that every difference of node values is taken first (exact
+/// for integer nodes) and only small terms are rounded:
+///
+/// ```text
+/// whole = (S(i1,j1) - S(i0,j1)) - (S(i1,j0) - S(i0,j0));
+/// dr_k  = R(i_k,j1) - R(i_k,j0);   dc_m = C(i1,j_m) - C(i0,j_m);
+/// mass  = whole + ((fx1*dr1 - fx0*dr0) + (fy1*dc1 - fy0*dc0))
+///       + (((fx1*fy1)*A(i1,j1) - (fx0*fy1)*A(i0,j1)) - ((fx1*fy0)*A(i1,j0) - (fx0*fy0)*A(i0,j0)))
+/// ```
+///
+/// (R, C, A themselves are node differences in the order written above,
+/// A = (S_{i+1,j+1} − S_{i,j+1}) − (S_{i+1,j} − S_ij)).
+#[inline(always)]
+pub fn sat_box(sat: &Level<1>, x0: f32, x1: f32, y0: f32, y1: f32) -> f32 {
+    let (nx, ny) = (sat.width - 1, sat.height - 1);
+    let (i0, fx0) = sat_cell(x0, nx);
+    let (i1, fx1) = sat_cell(x1, nx);
+    let (j0, fy0) = sat_cell(y0, ny);
+    let (j1, fy1) = sat_cell(y1, ny);
+    let s = |i: usize, j: usize| sat.at(i, j)[0];
+    let r = |i: usize, j: usize| s(i + 1, j) - s(i, j);
+    let c = |i: usize, j: usize| s(i, j + 1) - s(i, j);
+    let a = |i: usize, j: usize| (s(i + 1, j + 1) - s(i, j + 1)) - (s(i + 1, j) - s(i, j));
+    let whole = (s(i1, j1) - s(i0, j1)) - (s(i1, j0) - s(i0, j0));
+    let dr1 = r(i1, j1) - r(i1, j0);
+    let dr0 = r(i0, j1) - r(i0, j0);
+    let dc1 = c(i1, j1) - c(i0, j1);
+    let dc0 = c(i1, j0) - c(i0, j0);
+    let edges = (fx1 * dr1 - fx0 * dr0) + (fy1 * dc1 - fy0 * dc0);
+    let corners = ((fx1 * fy1) * a(i1, j1) - (fx0 * fy1) * a(i0, j1))
+        - ((fx1 * fy0) * a(i1, j0) - (fx0 * fy0) * a(i0, j0));
+    whole + edges + corners
+}
+
+/// The fraction of a collector's entry points that fall on the cloud
+/// (`render.model = "finite"`, `docs/algorithm.md`, *The finite-extent
+/// model*): the level-0 coverage `A` of the light maps (zero outside the
+/// map) averaged over an isotropic Gaussian of per-axis standard deviation
+/// `s = σ/√2` around `c` (σ the collector's RMS radius, metres). The
+/// Gaussian is the product of the mixture [`COVERAGE_BOXES`] along each map
+/// axis: 9 rectangles, each integrated exactly by [`sat_box`] from the
+/// summed-area table `sat` of `A` (`(width + 1) × (height + 1)` nodes,
+/// `S[j][i] = Σ_{j' < j, i' < i} A`):
+///
+/// ```text
+/// x = to_light(c).x * inv_texel;  y = to_light(c).y * inv_texel;  s = (sigma * FRAC_1_SQRT_2) * inv_texel;
+/// sum = 0;
+/// for (km, wm) in BOXES { by = km * s; y0 = clamp(y - by, 0, n_y); y1 = clamp(y + by, 0, n_y);     // rows
+///   for (kk, wk) in BOXES { bx = kk * s; x0 = clamp(x - bx, 0, n_x); x1 = clamp(x + bx, 0, n_x);   // columns
+///     area = (2 bx) * (2 by);
+///     if area > 0 { sum += (wk * wm) * (sat_box(x0, x1, y0, y1) / area) } } }
+/// return sum > 0 ? min(sum, 1) : 0;                                           // NaN → 0
+/// ```
+///
+/// With a 0/1 coverage the node values are integers below 2²⁴ (maps up to
+/// 4096²), so the node differences are exact in f32 and only the
+/// fractional terms round.
+#[inline]
+pub fn lateral_coverage(view: &LightView, sat: &Level<1>, c: Vec3, sigma: f32) -> f32 {
+    let l = view.to_light(V3::from(c));
+    let (x, y) = (l.x * view.inv_texel, l.y * view.inv_texel);
+    let s = (sigma * std::f32::consts::FRAC_1_SQRT_2) * view.inv_texel;
+    let (nx, ny) = ((sat.width - 1) as f32, (sat.height - 1) as f32);
+    let cl = |v: f32, n: f32| super::math::clamp(v, 0.0, n);
+    let mut sum = 0.0f32;
+    for (km, wm) in COVERAGE_BOXES {
+        let by = km * s;
+        let (y0, y1) = (cl(y - by, ny), cl(y + by, ny));
+        for (kk, wk) in COVERAGE_BOXES {
+            let bx = kk * s;
+            let (x0, x1) = (cl(x - bx, nx), cl(x + bx, nx));
+            let area = (2.0 * bx) * (2.0 * by);
+            if area > 0.0 {
+                sum += (wk * wm) * (sat_box(sat, x0, x1, y0, y1) / area);
+            }
+        }
+    }
+    if sum > 0.0 {
+        sum.min(1.0)
+    } else {
+        0.0
+    }
+}

@@ -61,6 +61,9 @@ pub struct ConvergeSettings {
     pub samples: usize,
     /// The raised cap is `cap_factor × render.iterations` (≥ 1).
     pub cap_factor: u32,
+    /// Also run the other collector search (`render.search` paper ↔
+    /// anderson) at the same shading points, for [`ConvergeOutput::other`].
+    pub other_scheme: bool,
 }
 
 impl Default for ConvergeSettings {
@@ -69,6 +72,7 @@ impl Default for ConvergeSettings {
             render: RenderSettings::default(),
             samples: 16,
             cap_factor: 3,
+            other_scheme: true,
         }
     }
 }
@@ -140,6 +144,9 @@ pub struct GroupConvergence {
     pub mean_iterations: f64,
     /// Mean lookups under the raised cap.
     pub mean_iterations_raised: f64,
+    /// Share of the group's Σ T (the sun's canonical T at the cap, summed
+    /// over the MS pixels) in the converged searches.
+    pub converged_t_share: f64,
     /// Final step/σ under the cap (the render's `step` AOV over its σ).
     pub ratio: RatioHistogram,
     /// Final step/σ under the raised cap.
@@ -184,6 +191,31 @@ pub struct Trajectory {
     pub groups: Vec<Vec<TrajectoryPoint>>,
 }
 
+/// One group's convergence under the other collector search (at the cap).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SchemeGroup {
+    /// Group name.
+    pub group: String,
+    /// MS pixels converged within the cap.
+    pub converged: u64,
+    /// `converged / ms_pixels`.
+    pub converged_share: f64,
+    /// Share of the group's Σ T (this search's T) in its converged searches.
+    pub converged_t_share: f64,
+    /// Mean iterations (the `iters` AOV it would write).
+    pub mean_iterations: f64,
+}
+
+/// The other collector search (`render.search`) run at the render's shading
+/// points with the scene's cap and tolerance.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SchemeConvergence {
+    /// `"paper"` or `"anderson"`.
+    pub scheme: String,
+    /// Per group.
+    pub groups: Vec<SchemeGroup>,
+}
+
 /// What [`converge`] measured.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ConvergeOutput {
@@ -205,6 +237,10 @@ pub struct ConvergeOutput {
     pub groups: Vec<GroupConvergence>,
     /// Sampled pixels' searches.
     pub trajectories: Vec<Trajectory>,
+    /// The scene's collector search (`render.search`: `"paper"` or `"anderson"`).
+    pub scheme: String,
+    /// The other search at the same shading points (`ConvergeSettings::other_scheme`).
+    pub other: Option<SchemeConvergence>,
     /// Wall seconds: light maps + shading + raised searches (the cloud excluded).
     pub seconds: f64,
 }
@@ -264,6 +300,9 @@ pub fn converge_with(
     let raised_cap = cap * settings.cap_factor;
     let mut raised_prm: KernelParams = frame.params;
     raised_prm.iterations = raised_cap;
+    let mut other_prm: KernelParams = frame.params;
+    other_prm.anderson = !frame.params.anderson;
+    let scheme_name = |a: bool| if a { "anderson" } else { "paper" };
     let names = ms_group_names();
     let out = frame.with_kernel(cloud, assets, |k| {
         // The render's pixels, row-major.
@@ -319,11 +358,18 @@ pub fn converge_with(
                     converged_share_raised: 0.0,
                     mean_iterations: 0.0,
                     mean_iterations_raised: 0.0,
+                    converged_t_share: 0.0,
                     ratio: RatioHistogram::new(),
                     ratio_raised: RatioHistogram::new(),
                 };
                 let (mut sum, mut sum_r) = (0f64, 0f64);
+                let (mut t_all, mut t_conv) = (0f64, 0f64);
                 for ((_, _, o), r) in ms.iter().zip(&raised) {
+                    let t = o.search[g].t as f64;
+                    t_all += t;
+                    if o.search[g].converged {
+                        t_conv += t;
+                    }
                     let s = &o.search[g];
                     let rr = &r[g];
                     gc.iterations[(s.iterations as usize).min(cap as usize)] += 1;
@@ -340,9 +386,51 @@ pub fn converge_with(
                 gc.converged_share_raised = gc.converged_raised as f64 / m;
                 gc.mean_iterations = sum / m;
                 gc.mean_iterations_raised = sum_r / m;
+                gc.converged_t_share = if t_all > 0.0 { t_conv / t_all } else { 0.0 };
                 gc
             })
             .collect();
+        // The other search at the same shading points, the scene's cap.
+        let other = settings.other_scheme.then(|| {
+            let res: Vec<[CollectorResult; MS_GROUPS]> = ms
+                .par_iter()
+                .map(|(x, y, o)| {
+                    let u = -kernel::camera_ray(&k.camera, *x, *y);
+                    kernel::collector_search_groups(
+                        k.model,
+                        sun.maps,
+                        sun.to_light,
+                        o.ms_point,
+                        u,
+                        &other_prm,
+                    )
+                })
+                .collect();
+            SchemeConvergence {
+                scheme: scheme_name(other_prm.anderson).to_string(),
+                groups: (0..MS_GROUPS)
+                    .map(|g| {
+                        let (mut conv, mut it, mut t_all, mut t_conv) = (0u64, 0f64, 0f64, 0f64);
+                        for r in &res {
+                            let r = &r[g];
+                            conv += r.converged as u64;
+                            it += r.iterations as f64;
+                            t_all += r.t as f64;
+                            if r.converged {
+                                t_conv += r.t as f64;
+                            }
+                        }
+                        SchemeGroup {
+                            group: names[g].to_string(),
+                            converged: conv,
+                            converged_share: conv as f64 / m,
+                            converged_t_share: if t_all > 0.0 { t_conv / t_all } else { 0.0 },
+                            mean_iterations: it / m,
+                        }
+                    })
+                    .collect(),
+            }
+        });
         let trajectories: Vec<Trajectory> = stride_sample(ms.len(), settings.samples)
             .into_iter()
             .map(|i| {
@@ -394,7 +482,7 @@ pub fn converge_with(
                 }
             })
             .collect();
-        (n_ms, groups, trajectories)
+        (n_ms, groups, trajectories, other)
     });
     Ok(ConvergeOutput {
         scene: scene.source.clone(),
@@ -406,6 +494,8 @@ pub fn converge_with(
         ms_pixels: out.0,
         groups: out.1,
         trajectories: out.2,
+        scheme: scheme_name(frame.params.anderson).to_string(),
+        other: out.3,
         seconds: t0.elapsed().as_secs_f64(),
     })
 }
@@ -438,6 +528,8 @@ pub fn summary_json(out: &ConvergeOutput) -> serde_json::Value {
         "samples": out.trajectories.len(),
         "sampled_pixels": out.trajectories.iter().map(|t| [t.x, t.y]).collect::<Vec<_>>(),
         "groups": out.groups,
+        "scheme": out.scheme,
+        "other_scheme": out.other,
     })
 }
 
@@ -453,6 +545,9 @@ pub fn summary_json(out: &ConvergeOutput) -> serde_json::Value {
 ///   sigma_m, step_over_sigma, t, rel_dt, converged, within_cap`;
 ///   `converge_traj_<g>.png` (step/σ per iteration) and
 ///   `converge_dt_<g>.png` (|ΔT|/T per iteration) per group;
+/// - `converge_schemes.csv`: `scheme, group, converged_share,
+///   converged_t_share, mean_iterations`, the scene's search then the other
+///   one (when run), and `converge_schemes.png` (shares per group);
 /// - `summary.json` ([`summary_json`]).
 pub fn write_converge(dir: impl AsRef<Path>, out: &ConvergeOutput) -> Result<Vec<PathBuf>> {
     let dir = dir.as_ref();
@@ -551,6 +646,33 @@ pub fn write_converge(dir: impl AsRef<Path>, out: &ConvergeOutput) -> Result<Vec
     let json = serde_json::to_string_pretty(&summary_json(out))
         .map_err(|e| Error::arg("summary.json", e.to_string(), ""))?;
     put("summary.json", json.into_bytes())?;
+    // Both searches side by side (the scene's first).
+    let schemes: Vec<SchemeConvergence> = std::iter::once(SchemeConvergence {
+        scheme: out.scheme.clone(),
+        groups: out
+            .groups
+            .iter()
+            .map(|g| SchemeGroup {
+                group: g.group.clone(),
+                converged: g.converged,
+                converged_share: g.converged_share,
+                converged_t_share: g.converged_t_share,
+                mean_iterations: g.mean_iterations,
+            })
+            .collect(),
+    })
+    .chain(out.other.iter().cloned())
+    .collect();
+    let mut s = String::from("scheme,group,converged_share,converged_t_share,mean_iterations\n");
+    for sc in &schemes {
+        for g in &sc.groups {
+            s += &format!(
+                "{},{},{},{},{}\n",
+                sc.scheme, g.group, g.converged_share, g.converged_t_share, g.mean_iterations
+            );
+        }
+    }
+    put("converge_schemes.csv", s.into_bytes())?;
     // Plots.
     let step_curve = |counts: &[u64], x0: f64, dx: f64| -> Vec<(f64, f64)> {
         // A histogram as a step line: share of the MS pixels per bin.
@@ -649,6 +771,42 @@ pub fn write_converge(dir: impl AsRef<Path>, out: &ConvergeOutput) -> Result<Vec
         style: Style::Line,
     });
     plots.push(("converge_ratio.png".into(), p));
+    let mut p = frame(
+        format!(
+            "{}: searches converged within the cap {} ({} MS pixels)",
+            scene_name(out),
+            out.cap,
+            out.ms_pixels
+        ),
+        "order group (1 = 2, 2 = 3-4, 3 = 5-6, 4 = 7-8, 5 = 9-12, 6 = 13-18, 7 = 19-30, 8 = 31+)",
+        "share converged",
+        false,
+    );
+    p.y.range = Some((0.0, 1.0));
+    for (i, sc) in schemes.iter().enumerate() {
+        let gs = &sc.groups;
+        let pts = |f: fn(&SchemeGroup) -> f64| -> Vec<(f64, f64)> {
+            gs.iter()
+                .enumerate()
+                .map(|(g, v)| (g as f64 + 1.0, f(v)))
+                .collect()
+        };
+        let mean = gs.iter().map(|v| v.mean_iterations).sum::<f64>() / gs.len().max(1) as f64;
+        let scheme = &sc.scheme;
+        p.series.push(Series {
+            label: format!("{scheme}: pixels (mean {mean:.2} lookups)"),
+            points: pts(|v| v.converged_share),
+            color: palette(2 * i),
+            style: Style::LinePoints,
+        });
+        p.series.push(Series {
+            label: format!("{scheme}: T-weighted"),
+            points: pts(|v| v.converged_t_share),
+            color: palette(2 * i + 1),
+            style: Style::LinePoints,
+        });
+    }
+    plots.push(("converge_schemes.png".into(), p));
     for (g, name) in names.iter().enumerate() {
         for (dt, kind) in [(false, "traj"), (true, "dt")] {
             let mut p = frame(

@@ -50,7 +50,9 @@ use crate::plot::{palette, write_png, Axis, Plot, Series, Style};
 use crate::progress::Progress;
 use crate::reference::{render_reference_with, Media, ReferenceSettings, Stop};
 use crate::render::{load_fit, load_table, ms_group_names, render_cloud, Assets, RenderSettings};
-use crate::scene::{Order1, Order1Attenuation, Order1Lights, Scene, Transport};
+use crate::scene::{
+    Model, Order1, Order1Attenuation, Order1Lights, Scene, SearchScheme, Transport,
+};
 use crate::transport::CanonicalModel;
 use crate::util::atomic::write_bytes_atomic;
 use crate::validate::compare::{compare, CompareInputs, CompareOptions, FlipMode};
@@ -74,6 +76,9 @@ pub struct TradeoffSettings {
     /// sky or ground light) `render.order1_lights` = sun and all, and (with
     /// a Hypertexture) `render.order1_attenuation` = surface and density.
     pub order1: bool,
+    /// Compare `render.model` = paper and finite, and `render.search` =
+    /// paper and anderson.
+    pub model: bool,
     /// Samples per pixel of the reference-tracer rows (each ≥ 2; empty: none).
     pub reference_spp: Vec<u64>,
     /// Seed of the reference-tracer rows (`None`: the reference's seed + 1).
@@ -97,6 +102,7 @@ impl Default for TradeoffSettings {
             transport: true,
             groups: true,
             order1: true,
+            model: true,
             reference_spp: vec![2, 4, 16, 64],
             reference_seed: None,
             alpha_threshold: 0.01,
@@ -114,7 +120,7 @@ pub struct TradeoffRow {
     pub method: String,
     /// The knob varied: `baseline`, `iterations`, `march_steps`,
     /// `lightmap_resolution`, `transport`, `groups`, `order1`,
-    /// `order1_lights`, `order1_attenuation`, `spp`.
+    /// `order1_lights`, `order1_attenuation`, `model`, `search`, `spp`.
     pub knob: String,
     /// Its value (`table`/`fit`, `on`/`off`, numbers).
     pub value: String,
@@ -473,6 +479,22 @@ pub fn tradeoff(
             }
             .to_string(),
         ),
+        (
+            "model".to_string(),
+            match r.model {
+                Model::Paper => "paper",
+                Model::Finite => "finite",
+            }
+            .to_string(),
+        ),
+        (
+            "search".to_string(),
+            match r.search {
+                SearchScheme::Paper => "paper",
+                SearchScheme::Anderson => "anderson",
+            }
+            .to_string(),
+        ),
     ];
     let mut configs = vec![Config {
         knob: "baseline",
@@ -547,6 +569,14 @@ pub fn tradeoff(
             }
         }
     }
+    if settings.model {
+        for o in ["paper", "finite"] {
+            configs.push(one("model", "model", format!("\"{o}\""), o.into()));
+        }
+        for o in ["paper", "anderson"] {
+            configs.push(one("search", "search", format!("\"{o}\""), o.into()));
+        }
+    }
     // Shared, untimed resources.
     let cloud = CloudGeometry::build_at(&base, base.time)?;
     let assets = Assets::prepare(&base, settings.table.as_deref())?;
@@ -579,7 +609,7 @@ pub fn tradeoff(
     for c in &configs {
         let scene = load(&c.sets)?;
         let key = format!(
-            "{}|{}|{}|{:?}|{}|{:?}|{:?}|{:?}",
+            "{}|{}|{}|{:?}|{}|{:?}|{:?}|{:?}|{:?}|{:?}",
             scene.render.iterations,
             scene.render.march_steps,
             scene.render.lightmap_resolution,
@@ -587,7 +617,9 @@ pub fn tradeoff(
             scene.render.groups,
             scene.render.order1,
             scene.render.order1_lights,
-            scene.render.order1_attenuation
+            scene.render.order1_attenuation,
+            scene.render.model,
+            scene.render.search
         );
         let m = match done.iter().find(|d| d.0 == key) {
             Some(d) => (d.1, d.2, d.3, d.4),

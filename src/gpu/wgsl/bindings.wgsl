@@ -47,6 +47,10 @@ struct Params {
     // map in `tau_maps` (lightmaps/tau.rs): first word, width, height,
     // 1 when present
     tau: array<vec4<u32>, 3>,
+    // render.model = "finite": per light its coverage summed-area table in
+    // `tau_maps` (lightmaps/coverage.rs): first word, nodes per row, rows
+    // of nodes, 1 when present
+    cov: array<vec4<u32>, 3>,
 }
 
 const FLAG_EXTEND: u32 = 1u;
@@ -57,6 +61,7 @@ const FLAG_GROUND: u32 = 16u;
 const FLAG_HYPER: u32 = 32u;
 const FLAG_FIT: u32 = 64u;
 const FLAG_ORDER1: u32 = 128u;
+const FLAG_ANDERSON: u32 = 256u;
 
 @group(0) @binding(0) var<storage, read> prm: Params;
 @group(0) @binding(1) var<uniform> chunk: vec4<u32>; // first pixel, count
@@ -67,7 +72,7 @@ const FLAG_ORDER1: u32 = 128u;
 @group(0) @binding(6) var<storage, read_write> out_px: array<f32>;
 @group(0) @binding(7) var<storage, read> ht_words: array<u32>; // permutation, brick table
 @group(0) @binding(8) var<storage, read> ht_data: array<f32>;  // distance bricks
-@group(0) @binding(9) var<storage, read> tau_maps: array<f32>; // optical-depth maps, 14 words per texel
+@group(0) @binding(9) var<storage, read> tau_maps: array<f32>; // optical-depth maps (14 words per texel), then coverage tables
 
 fn has_flag(f: u32) -> bool {
     return (prm.k1.z & f) != 0u;

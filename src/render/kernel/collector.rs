@@ -14,7 +14,9 @@ use glam::Vec3;
 
 use super::{CollectorResult, KernelParams, MS_GROUPS};
 use crate::lightmaps::LightMaps;
-use crate::shader::collector::{advance, CanonicalL, Step};
+use crate::shader::collector::{
+    advance, anderson_step, evaluate, trust_region, CanonicalL, Eval, Step,
+};
 use crate::shader::lightmap::Slab;
 use crate::shader::slab::{Frame, SlabInputs};
 use crate::shader::{Lane, Lanes, Mask, V3};
@@ -165,6 +167,9 @@ fn search<L: Lane>(
     mut observe: impl FnMut(usize, &SearchStep),
 ) {
     const { assert!(L::WIDTH <= MS_GROUPS) };
+    if prm.anderson {
+        return search_anderson::<L>(model, groups, maps, to_light, p, u, prm, res, observe);
+    }
     let (kappa, tol, extend) = (prm.kappa, prm.tolerance, prm.extend_slab);
     let all = (1u32 << L::WIDTH) - 1;
     // Iteration 0, shared by every lane (c₀ = p, σ₀): step 2, the tangent
@@ -208,6 +213,132 @@ fn search<L: Lane>(
         c = V3::select(go, a.c, c);
         sigma = L::select(go, a.sigma, sigma);
     }
+}
+
+/// `render.search = "anderson"` (`docs/algorithm.md`, *Collector search*):
+/// the fixed point of the same collector map F, iterated as
+/// `x_{i+1} = trust_region(c′_i, Anderson(1) step, σ_i)` from the last
+/// accepted iterate of iteration ≥ 1 (the paper's step until there is one),
+/// with a halved step back toward it where the new
+/// collector's light ray holds no cloud or is unlit (T = 0 after T > 0).
+/// Iteration 0 is the paper's (same c₀, σ₀, first step). Converged when
+/// the residual ‖F(c′_i) − c′_i‖ < tolerance·σ_{i+1}; `step` reports that
+/// residual.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn search_anderson<L: Lane>(
+    model: &dyn CanonicalModel,
+    groups: &[Group],
+    maps: &LightMaps,
+    to_light: Vec3,
+    p: Vec3,
+    u: Vec3,
+    prm: &KernelParams,
+    res: &mut [CollectorResult],
+    mut observe: impl FnMut(usize, &SearchStep),
+) {
+    let (kappa, tol, extend) = (prm.kappa, prm.tolerance, prm.extend_slab);
+    let all = (1u32 << L::WIDTH) - 1;
+    let zero = L::splat(0.0);
+    let s0 = maps.tangent_slabs(V3::from(p), prm.sigma0, 1);
+    if s0.covered == 0 {
+        return;
+    }
+    let i0 = slab_inputs(&s0, to_light.into(), p.into(), u.into(), kappa, extend);
+    let can = first_lookup::<L>(model, groups, &i0, s0.mu_l);
+    let (slab, inp) = (splat_slab::<L>(&s0), splat_inputs::<L>(&i0));
+    let (pv, sigma0) = (V3::<L>::splat(p), L::splat(prm.sigma0));
+    let e = evaluate(&slab, &inp, &can, pv, kappa, tol);
+    let mut q = trust_region(e.x, e.f, sigma0);
+    store_eval(res, &e, q, &inp, all, 0, pv, sigma0, &mut observe);
+    let mut active = if prm.iterations > 1 {
+        !e.converged.bits() & all
+    } else {
+        0
+    };
+    // The accepted iterate (x_a, F(x_a), T_a) and the next query's scale.
+    let (mut xa, mut fa, mut ta, mut sigma) = (e.x, e.f, e.t, e.sigma);
+    let mut mem = 0u32;
+    let (tl, uv) = (V3::<L>::splat(to_light), V3::<L>::splat(u));
+    for i in 1..prm.iterations.max(1) {
+        if active == 0 {
+            break;
+        }
+        let slab = maps.tangent_slabs(q, sigma, active);
+        let covered = slab.covered;
+        let inp = slab_inputs(&slab, tl, pv, uv, kappa, extend);
+        let can = if covered != 0 {
+            lookup_lanes(model, groups, &inp, slab.mu_l, covered)
+        } else {
+            CanonicalL {
+                t: zero,
+                cx: zero,
+                cz: zero,
+                sigma: zero,
+            }
+        };
+        let e = evaluate(&slab, &inp, &can, pv, kappa, tol);
+        let lit = (e.t.gt(zero) | !ta.gt(zero)).bits();
+        let accept = covered & lit;
+        // The memory is an accepted iterate of iteration ≥ 1: iteration 0
+        // filtered the surface at σ₀, a different map.
+        let plain = trust_region(e.x, e.f, sigma);
+        let next = V3::select(
+            L::M::from_bits(mem),
+            anderson_step(&e, xa, fa, sigma),
+            plain,
+        );
+        store_eval(res, &e, next, &inp, accept, i, q, sigma, &mut observe);
+        // Rejected: the iteration counts, the result stays the accepted one.
+        for (l, r) in res.iter_mut().enumerate() {
+            if active & !accept & (1 << l) != 0 {
+                r.iterations = i + 1;
+                observe(
+                    l,
+                    &SearchStep {
+                        iteration: i,
+                        c_in: q.lane(l),
+                        sigma_in: sigma.lane(l),
+                        result: *r,
+                    },
+                );
+            }
+        }
+        let m = L::M::from_bits(accept);
+        let back = xa + (q - xa) * L::splat(0.5);
+        q = V3::select(m, next, back);
+        xa = V3::select(m, e.x, xa);
+        fa = V3::select(m, e.f, fa);
+        ta = L::select(m, e.t, ta);
+        sigma = L::select(m, e.sigma, sigma);
+        mem |= accept;
+        active &= !(accept & e.converged.bits());
+    }
+}
+
+/// [`store`] for the Anderson scheme: `c` is the next query point, `step`
+/// the fixed-point residual.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn store_eval<L: Lane>(
+    res: &mut [CollectorResult],
+    e: &Eval<L>,
+    next: V3<L>,
+    inp: &SlabInputs<L>,
+    mask: u32,
+    i: u32,
+    c_in: V3<L>,
+    sigma_in: L,
+    observe: &mut impl FnMut(usize, &SearchStep),
+) {
+    let a = Step {
+        c: next,
+        sigma: e.sigma,
+        step: e.residual,
+        t: e.t,
+        converged: e.converged,
+    };
+    store(res, &a, inp, mask, i, c_in, sigma_in, observe);
 }
 
 /// The canonical function of every lane's group at the shared first input:

@@ -6,7 +6,7 @@
 use glam::Vec3;
 
 use super::Kernel;
-use crate::lightmaps::{LightMaps, OpticalDepthMap};
+use crate::lightmaps::{CoverageSat, LightMaps, OpticalDepthMap};
 
 /// A directional light seen through its light maps.
 pub struct Light<'a> {
@@ -25,6 +25,10 @@ pub struct Light<'a> {
     /// "density"` with a Hypertexture): single scattering attenuates by
     /// its τ instead of κ × `maps.sun_distance`.
     pub tau: Option<&'a OpticalDepthMap>,
+    /// The summed-area table of the light's coverage (`render.model =
+    /// "finite"`): each group's T is scaled by the share of its collector
+    /// on the cloud.
+    pub coverage: Option<&'a CoverageSat>,
 }
 
 /// Ground plane shading: Lambert `albedo/π · (E_sun max(0, s_y) T_cloud + E_sky)`,

@@ -269,7 +269,13 @@ pub fn shade_segment(
             for (li, light) in k.lights.iter().enumerate() {
                 let rs = collector_search_groups(k.model, light.maps, light.to_light, p, u, prm);
                 for (g, r) in rs.iter().enumerate() {
-                    out.groups[g] += light.irradiance * (r.t * w);
+                    // `render.model = "finite"`: T times the share of the
+                    // collector on the cloud (the paper's bits otherwise).
+                    let t = match light.coverage {
+                        Some(sat) if r.t > 0.0 => r.t * sat.lateral_coverage(r.c, r.sigma),
+                        _ => r.t,
+                    };
+                    out.groups[g] += light.irradiance * (t * w);
                     if li == 0 {
                         out.search[g] = *r;
                     }

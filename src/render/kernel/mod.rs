@@ -80,6 +80,9 @@ pub struct KernelParams {
     /// tangent slab is thick extends the slab (t = max(t_N, d_N)) instead of
     /// being clamped to its far face (d = t_N).
     pub extend_slab: bool,
+    /// `render.search = "anderson"`: the collector search's Anderson
+    /// scheme instead of the paper's plain iteration.
+    pub anderson: bool,
     /// Single scattering on.
     pub single_scattering: bool,
     /// `render.order1 = "truncated"`: order 1 in the tables' truncated

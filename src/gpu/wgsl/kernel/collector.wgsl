@@ -19,6 +19,9 @@ fn result_of(a: Step, inp: SlabInputs, i: u32) -> CollectorResult {
 }
 
 fn collector_search(li: u32, g: u32, p: vec3<f32>, u: vec3<f32>) -> CollectorResult {
+    if (has_flag(FLAG_ANDERSON)) {
+        return collector_search_anderson(li, g, p, u);
+    }
     let kappa = prm.k0.x;
     let tol = prm.k0.z;
     let sigma0 = prm.k0.w;
@@ -54,6 +57,74 @@ fn collector_search(li: u32, g: u32, p: vec3<f32>, u: vec3<f32>) -> CollectorRes
         if (searching) {
             c = a.c;
             sigma = a.sigma;
+        }
+    }
+    return res;
+}
+
+// render.search = "anderson" (kernel/collector.rs `search_anderson`): the
+// Anderson(1) step from the last accepted iterate of iteration >= 1 (the
+// paper's step until there is one) inside the trust region σ_i; a new
+// collector off the cloud, or unlit after a lit one, is rejected and the
+// step halved back toward the accepted one.
+fn eval_result(e: Eval, next: vec3<f32>, inp: SlabInputs, i: u32) -> CollectorResult {
+    return CollectorResult(e.t, i + 1u, e.converged, e.residual, next, e.sigma, inp.d_tau, inp.t_tau);
+}
+
+fn collector_search_anderson(li: u32, g: u32, p: vec3<f32>, u: vec3<f32>) -> CollectorResult {
+    let kappa = prm.k0.x;
+    let tol = prm.k0.z;
+    let sigma0 = prm.k0.w;
+    let iterations = prm.k1.y;
+    let extend = has_flag(FLAG_EXTEND);
+    let tl = prm.lights[li].to_light.xyz;
+    let group = g + 1u;
+    var res = CollectorResult(0.0, 0u, false, 0.0, vec3<f32>(0.0, 0.0, 0.0), 0.0, 0.0, 0.0);
+    let s0 = tangent_slab(li, p, sigma0);
+    if (!s0.covered) {
+        return res;
+    }
+    let i0 = slab_inputs(s0, tl, p, u, kappa, extend);
+    let can0 = model_lookup(group, i0.mu_v, i0.psi_v, s0.mu_l, i0.d_tau, i0.t_tau);
+    let e0 = evaluate(s0, i0, can0, p, kappa, tol);
+    var q = trust_region(e0.x, e0.f, sigma0);
+    res = eval_result(e0, q, i0, 0u);
+    var searching = iterations > 1u && !e0.converged;
+    var xa = e0.x;
+    var fa = e0.f;
+    var ta = e0.t;
+    var sigma = e0.sigma;
+    var mem = false;
+    for (var i = 1u; i < max(iterations, 1u); i = i + 1u) {
+        if (!searching) {
+            break;
+        }
+        let slab = tangent_slab(li, q, sigma);
+        var accept = false;
+        if (slab.covered) {
+            let inp = slab_inputs(slab, tl, p, u, kappa, extend);
+            let can = model_lookup(group, inp.mu_v, inp.psi_v, slab.mu_l, inp.d_tau, inp.t_tau);
+            let e = evaluate(slab, inp, can, p, kappa, tol);
+            if (e.t > 0.0 || !(ta > 0.0)) {
+                accept = true;
+                // the memory: an accepted iterate of iteration >= 1
+                var next = trust_region(e.x, e.f, sigma);
+                if (mem) {
+                    next = anderson_step(e, xa, fa, sigma);
+                }
+                mem = true;
+                res = eval_result(e, next, inp, i);
+                searching = !e.converged;
+                q = next;
+                xa = e.x;
+                fa = e.f;
+                ta = e.t;
+                sigma = e.sigma;
+            }
+        }
+        if (!accept) {
+            res.iterations = i + 1u;
+            q = xa + (q - xa) * 0.5;
         }
     }
     return res;

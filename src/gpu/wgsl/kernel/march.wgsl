@@ -169,7 +169,13 @@ fn shade_segment(o: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32, trans: ptr<func
             for (var li = 0u; li < prm.size.z; li = li + 1u) {
                 for (var g = 0u; g < MS_GROUPS; g = g + 1u) {
                     let r = collector_search(li, g, p, u);
-                    px.groups[g] = px.groups[g] + prm.lights[li].irradiance.xyz * (r.t * w);
+                    // render.model = "finite": T times the share of the
+                    // collector on the cloud.
+                    var t = r.t;
+                    if (prm.cov[li].w != 0u && r.t > 0.0) {
+                        t = r.t * lateral_coverage(li, r.c, r.sigma);
+                    }
+                    px.groups[g] = px.groups[g] + prm.lights[li].irradiance.xyz * (t * w);
                     if (li == 0u) {
                         px.search[g] = r;
                     }

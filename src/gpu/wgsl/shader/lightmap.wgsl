@@ -152,3 +152,79 @@ fn surface(li: u32, p: vec3<f32>, sigma: f32) -> Surface {
     let lambda = lod(sigma, prm.lights[li].y_axis.w, u32(prm.lights[li].irradiance.w));
     return resolve(trilinear(li, uv.x, uv.y, lambda), prm.lights[li].to_sun.xyz);
 }
+
+// src/shader/lightmap.rs `sat_box`, `lateral_coverage` (render.model =
+// "finite"): the share of a collector (centre c, RMS radius sigma) on the
+// cloud, from the summed-area table of the light's level-0 coverage,
+// `prm.cov[li]` = (first word in `tau_maps`, nodes per row, rows of nodes,
+// 1 when present).
+const COVERAGE_K = array<f32, 3>(0.78125, 1.484375, 2.453125);
+const COVERAGE_W = array<f32, 3>(0.25, 0.4375, 0.3125);
+
+fn sat_node(li: u32, i: u32, j: u32) -> f32 {
+    let m = prm.cov[li];
+    return tau_maps[m.x + j * m.y + i];
+}
+
+fn sat_r(li: u32, i: u32, j: u32) -> f32 {
+    return sat_node(li, i + 1u, j) - sat_node(li, i, j);
+}
+
+fn sat_c(li: u32, i: u32, j: u32) -> f32 {
+    return sat_node(li, i, j + 1u) - sat_node(li, i, j);
+}
+
+fn sat_a(li: u32, i: u32, j: u32) -> f32 {
+    return (sat_node(li, i + 1u, j + 1u) - sat_node(li, i, j + 1u))
+        - (sat_node(li, i + 1u, j) - sat_node(li, i, j));
+}
+
+fn sat_box(li: u32, x0: f32, x1: f32, y0: f32, y1: f32) -> f32 {
+    let m = prm.cov[li];
+    let nx = m.y - 1u;
+    let ny = m.z - 1u;
+    let i0 = min(u32(floor_small(x0)), nx - 1u);
+    let i1 = min(u32(floor_small(x1)), nx - 1u);
+    let j0 = min(u32(floor_small(y0)), ny - 1u);
+    let j1 = min(u32(floor_small(y1)), ny - 1u);
+    let fx0 = x0 - f32(i0);
+    let fx1 = x1 - f32(i1);
+    let fy0 = y0 - f32(j0);
+    let fy1 = y1 - f32(j1);
+    let whole = (sat_node(li, i1, j1) - sat_node(li, i0, j1)) - (sat_node(li, i1, j0) - sat_node(li, i0, j0));
+    let dr1 = sat_r(li, i1, j1) - sat_r(li, i1, j0);
+    let dr0 = sat_r(li, i0, j1) - sat_r(li, i0, j0);
+    let dc1 = sat_c(li, i1, j1) - sat_c(li, i0, j1);
+    let dc0 = sat_c(li, i1, j0) - sat_c(li, i0, j0);
+    let edges = (fx1 * dr1 - fx0 * dr0) + (fy1 * dc1 - fy0 * dc0);
+    let corners = ((fx1 * fy1) * sat_a(li, i1, j1) - (fx0 * fy1) * sat_a(li, i0, j1))
+        - ((fx1 * fy0) * sat_a(li, i1, j0) - (fx0 * fy0) * sat_a(li, i0, j0));
+    return whole + edges + corners;
+}
+
+fn lateral_coverage(li: u32, c: vec3<f32>, sigma: f32) -> f32 {
+    let m = prm.cov[li];
+    let inv_texel = prm.lights[li].y_axis.w;
+    let l = to_light(li, c);
+    let x = l.x * inv_texel;
+    let y = l.y * inv_texel;
+    let s = (sigma * bitcast<f32>(0x3f3504f3u)) * inv_texel;
+    let nx = f32(m.y - 1u);
+    let ny = f32(m.z - 1u);
+    var sum = 0.0;
+    for (var km = 0u; km < 3u; km = km + 1u) {
+        let by = COVERAGE_K[km] * s;
+        let y0 = clamp_f32(y - by, 0.0, ny);
+        let y1 = clamp_f32(y + by, 0.0, ny);
+        for (var kk = 0u; kk < 3u; kk = kk + 1u) {
+            let bx = COVERAGE_K[kk] * s;
+            let x0 = clamp_f32(x - bx, 0.0, nx);
+            let x1 = clamp_f32(x + bx, 0.0, nx);
+            let area = (2.0 * bx) * (2.0 * by);
+            if (area > 0.0) {
+                sum = sum + (COVERAGE_W[kk] * COVERAGE_W[km]) * (sat_box(li, x0, x1, y0, y1) / area);
+            }
+        }
+    }
+    return select(0.0, min(sum, 1.0), sum > 0.0);
+}
