@@ -68,21 +68,16 @@ pub fn advance<L: Lane>(
     kappa: f32,
     tolerance: f32,
 ) -> Step<L> {
-    let zero = L::splat(0.0);
-    let foot = p + slab.normal * inp.depth;
-    let target = collector_world(foot, can.cx, can.cz, inp.frame.x, inp.frame.z, kappa);
-    let delta = target - slab.point;
-    let len = delta.length();
-    let clip = len.gt(sigma) & len.gt(zero);
-    let c = V3::select(clip, slab.point + delta * (sigma / len), target);
-    let sigma_next = (can.sigma / kappa).max(L::splat(1.0 / kappa));
-    let step = (c - slab.point).length();
+    // The target, σ and T of `evaluate`, then the paper's clamp.
+    let e = evaluate(slab, inp, can, p, kappa, tolerance);
+    let c = trust_region(e.x, e.f, sigma);
+    let step = (c - e.x).length();
     Step {
         c,
-        sigma: sigma_next,
+        sigma: e.sigma,
         step,
-        t: L::select(can.t.is_finite(), can.t.max(zero), zero),
-        converged: step.lt(sigma_next * tolerance),
+        t: e.t,
+        converged: step.lt(e.sigma * tolerance),
     }
 }
 

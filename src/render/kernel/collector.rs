@@ -175,13 +175,9 @@ fn search<L: Lane>(
     // Iteration 0, shared by every lane (c₀ = p, σ₀): step 2, the tangent
     // slab, and step 3, the canonical inputs, at one lane; no cloud on the
     // light ray at σ₀: T = 0.
-    let s0 = maps.tangent_slabs(V3::from(p), prm.sigma0, 1);
-    if s0.covered == 0 {
+    let Some((slab, inp, can)) = start::<L>(model, groups, maps, to_light, p, u, prm) else {
         return;
-    }
-    let i0 = slab_inputs(&s0, to_light.into(), p.into(), u.into(), kappa, extend);
-    let can = first_lookup::<L>(model, groups, &i0, s0.mu_l);
-    let (slab, inp) = (splat_slab::<L>(&s0), splat_inputs::<L>(&i0));
+    };
     let (pv, sigma0) = (V3::<L>::splat(p), L::splat(prm.sigma0));
     // Steps 4–6: the next collector, the step clamp, convergence.
     let a = advance(&slab, &inp, &can, pv, sigma0, kappa, tol);
@@ -240,13 +236,9 @@ fn search_anderson<L: Lane>(
     let (kappa, tol, extend) = (prm.kappa, prm.tolerance, prm.extend_slab);
     let all = (1u32 << L::WIDTH) - 1;
     let zero = L::splat(0.0);
-    let s0 = maps.tangent_slabs(V3::from(p), prm.sigma0, 1);
-    if s0.covered == 0 {
+    let Some((slab, inp, can)) = start::<L>(model, groups, maps, to_light, p, u, prm) else {
         return;
-    }
-    let i0 = slab_inputs(&s0, to_light.into(), p.into(), u.into(), kappa, extend);
-    let can = first_lookup::<L>(model, groups, &i0, s0.mu_l);
-    let (slab, inp) = (splat_slab::<L>(&s0), splat_inputs::<L>(&i0));
+    };
     let (pv, sigma0) = (V3::<L>::splat(p), L::splat(prm.sigma0));
     let e = evaluate(&slab, &inp, &can, pv, kappa, tol);
     let mut q = trust_region(e.x, e.f, sigma0);
@@ -339,6 +331,35 @@ fn store_eval<L: Lane>(
         converged: e.converged,
     };
     store(res, &a, inp, mask, i, c_in, sigma_in, observe);
+}
+
+/// Iteration 0's tangent slab (c₀ = p, σ₀), canonical inputs and lookup,
+/// computed at one lane and broadcast; `None` when the light ray at σ₀
+/// holds no cloud (T = 0).
+#[inline(always)]
+fn start<L: Lane>(
+    model: &dyn CanonicalModel,
+    groups: &[Group],
+    maps: &LightMaps,
+    to_light: Vec3,
+    p: Vec3,
+    u: Vec3,
+    prm: &KernelParams,
+) -> Option<(Slab<L>, SlabInputs<L>, CanonicalL<L>)> {
+    let s0 = maps.tangent_slabs(V3::from(p), prm.sigma0, 1);
+    if s0.covered == 0 {
+        return None;
+    }
+    let i0 = slab_inputs(
+        &s0,
+        to_light.into(),
+        p.into(),
+        u.into(),
+        prm.kappa,
+        prm.extend_slab,
+    );
+    let can = first_lookup::<L>(model, groups, &i0, s0.mu_l);
+    Some((splat_slab::<L>(&s0), splat_inputs::<L>(&i0), can))
 }
 
 /// The canonical function of every lane's group at the shared first input:

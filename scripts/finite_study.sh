@@ -1,0 +1,87 @@
+#!/usr/bin/env bash
+# The finite-extent model against the Monte-Carlo reference on the cases of
+# docs/validation.md (*The finite-extent model*): boxes 1 km thick of
+# growing width (sun overhead, at 60° and at 30° elevation), spheres of
+# radius 125, 500 and 1400 m lit from the front, the side and behind, and
+# the shipped scenes. For each case one reference (`cloudref reference
+# --truncated`) and the per-group sums of `cloudref tradeoff`'s baseline with
+# render.model = "paper" and "finite" (and, with STUDY_SEARCH=1, both again
+# with render.search = "anderson"); prints one Markdown row per case.
+#
+#   scripts/finite_study.sh            # from the repository root (≈ 6 min on 2 cores)
+#
+# Knobs (environment): STUDY_CASES (a regular expression on the case names,
+# default all), STUDY_DIR (where the references are kept between runs,
+# default a temporary directory).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo build --release --quiet --bin cloudref
+B=target/release/cloudref
+DIR=${STUDY_DIR:-$(mktemp -d)}
+mkdir -p "$DIR"
+PAT=${STUDY_CASES:-.}
+box() { echo "--set cloud.box.min=[-$1,1000,-$1] --set cloud.box.max=[$1,2000,$1]"; }
+sph() { echo "--set cloud.sphere.radius=$1 --set camera.position=[0,1500,-$((6 * $1))]"; }
+NOAP="--set atmosphere.aerial_perspective=false"
+# name | scene | width | height | spp | overrides
+cases=(
+  "thick-box|scenes/thick-box.toml|16|12|128|"
+  "box 1 km, sun 90°|scenes/thick-box.toml|16|12|128|$(box 500) --set sun.elevation_deg=90"
+  "box 2 km, sun 90°|scenes/thick-box.toml|16|12|128|$(box 1000) --set sun.elevation_deg=90"
+  "box 4 km, sun 90°|scenes/thick-box.toml|16|12|128|$(box 2000) --set sun.elevation_deg=90"
+  "box 100 km, sun 90°|scenes/thick-box.toml|16|12|128|--set sun.elevation_deg=90"
+  "box 1 km, sun 60°|scenes/thick-box.toml|16|12|128|$(box 500) --set sun.elevation_deg=60"
+  "box 2 km, sun 60°|scenes/thick-box.toml|16|12|128|$(box 1000) --set sun.elevation_deg=60"
+  "box 4 km, sun 60°|scenes/thick-box.toml|16|12|128|$(box 2000) --set sun.elevation_deg=60"
+  "box 100 km, sun 60°|scenes/thick-box.toml|16|12|128|--set sun.elevation_deg=60"
+  "box 1 km, sun 30°|scenes/thick-box.toml|16|12|128|$(box 500) --set sun.elevation_deg=30"
+  "box 2 km, sun 30°|scenes/thick-box.toml|16|12|128|$(box 1000) --set sun.elevation_deg=30"
+  "box 4 km, sun 30°|scenes/thick-box.toml|16|12|128|$(box 2000) --set sun.elevation_deg=30"
+  "sphere 125 m, front|scenes/sphere.toml|16|12|128|$(sph 125) --set sun.direction=[0,0,1]"
+  "sphere 125 m, side|scenes/sphere.toml|16|12|128|$(sph 125) --set sun.direction=[1,0,0]"
+  "sphere 125 m, behind|scenes/sphere.toml|16|12|128|$(sph 125) --set sun.direction=[0,0,-1]"
+  "sphere 500 m, front|scenes/sphere.toml|16|12|128|--set sun.direction=[0,0,1]"
+  "sphere 500 m, side|scenes/sphere.toml|16|12|128|--set sun.direction=[1,0,0]"
+  "sphere 500 m, behind|scenes/sphere.toml|16|12|128|--set sun.direction=[0,0,-1]"
+  "sphere 1400 m, front|scenes/sphere.toml|16|12|128|$(sph 1400) --set sun.direction=[0,0,1]"
+  "sphere 1400 m, side|scenes/sphere.toml|16|12|128|$(sph 1400) --set sun.direction=[1,0,0]"
+  "sphere 1400 m, behind|scenes/sphere.toml|16|12|128|$(sph 1400) --set sun.direction=[0,0,-1]"
+)
+for s in scenes/*.toml; do
+  n=$(basename "$s" .toml)
+  case $n in thick-box | sphere) continue ;; esac
+  cases+=("$n|$s|32|24|64|$NOAP")
+done
+models=(paper finite)
+searches=(paper)
+[ "${STUDY_SEARCH:-0}" = 1 ] && searches=(paper anderson)
+cat >"$DIR/row.py" <<'PY'
+import json, sys
+d = json.load(sys.stdin)["groups"]["groups"]
+g = {e["group"]: e for e in d}
+t = g["total"]
+order = ["1", "2", "3-4", "5-6", "7-8", "9-12", "13-18", "19-30", "31+"]
+cells = " | ".join("%.3f" % g[k]["ratio"] if g[k]["reference"] > 0 else "–" for k in order)
+name, model, search = sys.argv[1:4]
+print("| %s | %s | %s | %.3f | %s | %.4g ± %.2g |" % (name, model, search, t["ratio"], cells, t["reference"], t["reference_se"]))
+PY
+head="| case | model | search | total | 1 | 2 | 3-4 | 5-6 | 7-8 | 9-12 | 13-18 | 19-30 | 31+ | reference total ± s.e. |"
+echo "$head"
+echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+for c in "${cases[@]}"; do
+  IFS='|' read -r name scene w h spp sets <<<"$c"
+  [[ $name =~ $PAT ]] || continue
+  key=$(echo "$name" | tr -c 'a-zA-Z0-9' '_')
+  ref="$DIR/$key.exr"
+  # shellcheck disable=SC2086
+  [ -f "$ref" ] || "$B" reference "$scene" --width "$w" --height "$h" --spp "$spp" --truncated $sets -o "$ref" >/dev/null
+  for m in "${models[@]}"; do
+    for q in "${searches[@]}"; do
+      # shellcheck disable=SC2086
+      "$B" tradeoff "$scene" --reference "$ref" --width "$w" --height "$h" $sets --set "render.model=\"$m\"" --set "render.search=\"$q\"" \
+        --iterations none --march-steps none --lightmap-resolution none --no-transport --no-groups \
+        --no-order1 --no-model --ref-spp none -o "$DIR/trade" --json 2>/dev/null |
+        python3 "$DIR/row.py" "$name" "$m" "$q"
+    done
+  done
+done
