@@ -526,7 +526,8 @@ fn collector_search_at_grazing_and_hidden_suns_on_the_surface_and_in_the_core() 
         ];
         for (p_name, p) in points {
             for u in views {
-                for g in Group::multiples() {
+                for (g, anderson) in Group::multiples().flat_map(|g| [(g, false), (g, true)]) {
+                    let prm = KernelParams { anderson, ..prm };
                     let r = collector_search(&*table_model(), &maps, to_sun, g, p, u, &prm);
                     let what = format!("{sun_name}, {p_name}, u {u}, group {g}: {r:?}");
                     assert!(r.t.is_finite() && r.t >= 0.0, "{what}");
@@ -639,6 +640,13 @@ fn renders_at_extreme_suns_cameras_and_densities_are_finite_and_non_negative() {
     ];
     for (scene, what, sets) in cases {
         assert_clean(what, &render(scene, sets));
+        // the finite-extent model and the Anderson search at the same extremes
+        let mut more = sets.to_vec();
+        more.extend([
+            ("render.model", "\"finite\""),
+            ("render.search", "\"anderson\""),
+        ]);
+        assert_clean(&format!("{what}, finite, anderson"), &render(scene, &more));
     }
     for scene in ["cumulus.toml", "stratocumulus.toml", "slab.toml"] {
         assert_clean(scene, &render(scene, &[("sun.elevation_deg", "-30.0")]));
