@@ -3,8 +3,8 @@
 # docs/validation.md (*The finite-extent model*): boxes 1 km thick of
 # growing width (sun overhead, at 60° and at 30° elevation), spheres of
 # radius 125, 500 and 1400 m lit from the front, the side and behind, and
-# the shipped scenes. For each case one reference (`cloudref reference
-# --truncated`) and the per-group sums of `cloudref tradeoff`'s baseline with
+# the shipped scenes (the cumulus also one light at a time). For each case
+# one reference (`cloudref reference --truncated`) and the per-group sums of `cloudref tradeoff`'s baseline with
 # render.model = "paper" and "finite" (and, with STUDY_SEARCH=1, both again
 # with render.search = "anderson"); prints one Markdown row per case.
 #
@@ -52,6 +52,12 @@ for s in scenes/*.toml; do
   case $n in thick-box | sphere) continue ;; esac
   cases+=("$n|$s|32|24|64|$NOAP")
 done
+# the shipped cumulus one light at a time
+cases+=(
+  "cumulus, sun only|scenes/cumulus.toml|32|24|64|$NOAP --set sky.enabled=false --set ground_light.enabled=false"
+  "cumulus, sky only|scenes/cumulus.toml|32|24|64|$NOAP --set sun.irradiance=[0,0,0] --set ground_light.enabled=false"
+  "cumulus, ground light only|scenes/cumulus.toml|32|24|64|$NOAP --set sun.irradiance=[0,0,0] --set sky.enabled=false"
+)
 models=(paper finite)
 searches=(paper)
 [ "${STUDY_SEARCH:-0}" = 1 ] && searches=(paper anderson)
