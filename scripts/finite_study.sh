@@ -8,7 +8,7 @@
 # render.model = "paper" and "finite" (and, with STUDY_SEARCH=1, both again
 # with render.search = "anderson"); prints one Markdown row per case.
 #
-#   scripts/finite_study.sh            # from the repository root (≈ 6 min on 2 cores)
+#   scripts/finite_study.sh            # from the repository root (several minutes on 2 cores; the references are most of it)
 #
 # Knobs (environment): STUDY_CASES (a regular expression on the case names,
 # default all), STUDY_DIR (where the references are kept between runs,
