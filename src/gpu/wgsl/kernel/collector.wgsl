@@ -18,6 +18,25 @@ fn result_of(a: Step, inp: SlabInputs, i: u32) -> CollectorResult {
     return CollectorResult(a.t, i + 1u, a.converged, a.step, a.c, a.sigma, inp.d_tau, inp.t_tau);
 }
 
+// Iteration 0 of either search (c0 = p, sigma0): the tangent slab, the
+// canonical inputs and the lookup (kernel/collector.rs `start`); the slab
+// is not covered when the light ray at sigma0 holds no cloud.
+struct SearchStart {
+    slab: Slab,
+    inp: SlabInputs,
+    can: Canonical,
+}
+
+fn search_start(li: u32, group: u32, p: vec3<f32>, u: vec3<f32>) -> SearchStart {
+    let s0 = tangent_slab(li, p, prm.k0.w);
+    let i0 = slab_inputs(s0, prm.lights[li].to_light.xyz, p, u, prm.k0.x, has_flag(FLAG_EXTEND));
+    var can0 = Canonical(0.0, 0.0, 0.0, 0.0);
+    if (s0.covered) {
+        can0 = model_lookup(group, i0.mu_v, i0.psi_v, s0.mu_l, i0.d_tau, i0.t_tau);
+    }
+    return SearchStart(s0, i0, can0);
+}
+
 fn collector_search(li: u32, g: u32, p: vec3<f32>, u: vec3<f32>) -> CollectorResult {
     if (has_flag(FLAG_ANDERSON)) {
         return collector_search_anderson(li, g, p, u);
@@ -30,12 +49,13 @@ fn collector_search(li: u32, g: u32, p: vec3<f32>, u: vec3<f32>) -> CollectorRes
     let tl = prm.lights[li].to_light.xyz;
     let group = g + 1u;
     var res = CollectorResult(0.0, 0u, false, 0.0, vec3<f32>(0.0, 0.0, 0.0), 0.0, 0.0, 0.0);
-    let s0 = tangent_slab(li, p, sigma0);
-    if (!s0.covered) {
+    let st = search_start(li, group, p, u);
+    if (!st.slab.covered) {
         return res;
     }
-    let i0 = slab_inputs(s0, tl, p, u, kappa, extend);
-    let can0 = model_lookup(group, i0.mu_v, i0.psi_v, s0.mu_l, i0.d_tau, i0.t_tau);
+    let s0 = st.slab;
+    let i0 = st.inp;
+    let can0 = st.can;
     let a0 = advance(s0, i0, can0, p, sigma0, kappa, tol);
     res = result_of(a0, i0, 0u);
     var searching = iterations > 1u && !a0.converged;
@@ -80,12 +100,13 @@ fn collector_search_anderson(li: u32, g: u32, p: vec3<f32>, u: vec3<f32>) -> Col
     let tl = prm.lights[li].to_light.xyz;
     let group = g + 1u;
     var res = CollectorResult(0.0, 0u, false, 0.0, vec3<f32>(0.0, 0.0, 0.0), 0.0, 0.0, 0.0);
-    let s0 = tangent_slab(li, p, sigma0);
-    if (!s0.covered) {
+    let st = search_start(li, group, p, u);
+    if (!st.slab.covered) {
         return res;
     }
-    let i0 = slab_inputs(s0, tl, p, u, kappa, extend);
-    let can0 = model_lookup(group, i0.mu_v, i0.psi_v, s0.mu_l, i0.d_tau, i0.t_tau);
+    let s0 = st.slab;
+    let i0 = st.inp;
+    let can0 = st.can;
     let e0 = evaluate(s0, i0, can0, p, kappa, tol);
     var q = trust_region(e0.x, e0.f, sigma0);
     res = eval_result(e0, q, i0, 0u);
