@@ -723,12 +723,32 @@ fn gpu_light_maps_match_the_cpu_maps_within_the_budget() {
             n.ends_with(".toml").then_some(n)
         })
         .collect();
-    names.sort();
+    // the cumulus itself first: its maps are the ones checked at 512²
+    names.sort_by_key(|n| (n != "cumulus.toml", n.clone()));
     let mut checked = 0;
+    let mut seen: Vec<(String, [u32; 3])> = Vec::new();
     for name in names {
         let s = scene(&name);
+        // the cumulus' other views light the same cloud: a sun direction
+        // already checked is not checked again, and the views' maps are
+        // checked at 256² (the Hypertexture's march on a CPU Vulkan driver
+        // takes seconds per 512² map)
+        let view = name.starts_with("cumulus-");
+        let key = (
+            format!("{:?}", s.cloud),
+            s.sun.to_sun().to_array().map(f32::to_bits),
+        );
+        if view && seen.contains(&key) {
+            eprintln!("{name} sun: the cumulus' sun, already checked");
+            continue;
+        }
+        seen.push(key);
         let cloud = cloudref::geometry::CloudGeometry::build_at(&s, s.time).unwrap();
-        let settings = cloudref::lightmaps::LightMapSettings::from_scene(&s).unwrap();
+        let mut settings = cloudref::lightmaps::LightMapSettings::from_scene(&s).unwrap();
+        if view {
+            settings.width = 256;
+            settings.height = 256;
+        }
         let mut lights = vec![("sun", s.sun.to_sun())];
         if name == "cumulus.toml" {
             lights.push(("sky", glam::Vec3::Y));
@@ -778,7 +798,7 @@ fn gpu_light_maps_match_the_cpu_maps_within_the_budget() {
             checked += 1;
         }
     }
-    assert!(checked >= 12, "only {checked} maps checked");
+    assert!(checked >= 11, "only {checked} maps checked");
 }
 
 /// The MIP passes reproduce the CPU's pyramid bit for bit, at a power-of-two
@@ -860,7 +880,9 @@ fn layer_errors(report: &serde_json::Value) -> Vec<(String, [f64; 3], u64)> {
 /// The whole-pipeline test: the GPU's light maps and kernel against the CPU
 /// render, layer by layer through `cloudref compare --all-layers`, within
 /// the budget of docs/gpu.md ("The whole pipeline"): every scene without a
-/// Hypertexture at 96×72, and the cumulus (Hypertexture) at 48×36.
+/// Hypertexture at 96×72, and the cumulus (Hypertexture) at 48×36. The
+/// renders run in this process, so the device and its compiled kernel are
+/// shared (the CLI's GPU path is `backend_gpu_renders_a_scene_to_png_and_exr`).
 #[test]
 fn whole_gpu_pipeline_matches_the_cpu_render_within_the_budget() {
     if !have_gpu() {
@@ -884,31 +906,23 @@ fn whole_gpu_pipeline_matches_the_cpu_render_within_the_budget() {
     .collect();
     cases.push(("cumulus", 48, 36, hyper));
     for (name, w, h, (rgba, single, g95, g99, iters)) in cases {
-        let scene = format!("scenes/{name}.toml");
-        let (ws, hs) = (w.to_string(), h.to_string());
+        let s = scene(&format!("{name}.toml"));
+        let a = assets(&s);
         let exr = |b: &str| dir.path().join(format!("{name}-{b}.exr"));
-        for b in ["cpu", "gpu"] {
-            let out = cloudref(
-                &[
-                    "render",
-                    &scene,
-                    "--width",
-                    &ws,
-                    "--height",
-                    &hs,
-                    "--backend",
-                    b,
-                    "--json",
-                    "--exr",
-                    exr(b).to_str().unwrap(),
-                ],
-                false,
-            );
-            let j = json_of(&out);
-            assert_eq!(j["backend"], b, "{j}");
+        for (b, backend) in [("cpu", Backend::Cpu), ("gpu", Backend::Gpu)] {
+            let st = RenderSettings {
+                width: Some(w),
+                height: Some(h),
+                backend,
+                gpu_maps: cloudref::gpu::MapsOn::Gpu,
+                ..RenderSettings::default()
+            };
+            let out = render_with(&s, &st, &a).unwrap();
+            assert_eq!(out.stats.backend.backend, b);
             if b == "gpu" {
-                assert_eq!(j["maps"], "gpu", "{j}");
+                assert_eq!(out.stats.backend.maps.as_deref(), Some("gpu"));
             }
+            cloudref::film::write_exr(exr(b), &out.film).unwrap();
         }
         let out = cloudref(
             &[
