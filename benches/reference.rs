@@ -1,6 +1,8 @@
 //! Reference path tracer speed: walks per second on the shipped cumulus
 //! (4 824 triangles, homogeneous core, HG 0.85 so that one walk serves R, G,
-//! B and the Mie optics are not part of the timing), 16×12 pixels × 4 spp.
+//! B and the Mie optics are not part of the timing), 16×12 pixels × 4 spp;
+//! and the default droplets' truncated RGB Mie media (three media), one
+//! walk for the three channels (`shared`) against one per channel.
 //! Run: `cargo bench --bench reference`.
 
 use std::hint::black_box;
@@ -8,7 +10,7 @@ use std::sync::Arc;
 
 use cloudref::geometry::CloudGeometry;
 use cloudref::optics::HenyeyGreenstein;
-use cloudref::reference::{render_reference_with, Media, ReferenceSettings, Stop};
+use cloudref::reference::{render_reference_with, Media, ReferenceSettings, Stop, Walks};
 use cloudref::scene::Scene;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
@@ -41,6 +43,27 @@ fn bench(c: &mut Criterion) {
             black_box(render_reference_with(&scene, &geo, &media, &settings).expect("render"))
         })
     });
+    // The default droplets' RGB Mie media, truncated (three media: three
+    // extinctions κ(1 − f_c) and three phase functions), computed once
+    // outside the timing: one walk for the three channels against one walk
+    // per channel.
+    let rgb = Media::from_scene(&scene, &geo, true).expect("the default droplets' optics");
+    for walks in [Walks::Shared, Walks::PerChannel] {
+        let settings = ReferenceSettings {
+            stop: Stop::Spp(4),
+            truncated: true,
+            walks,
+            ..Default::default()
+        };
+        g.bench_function(
+            format!("cumulus_mie_rgb_truncated_16x12x4spp_{}", walks.name()),
+            |b| {
+                b.iter(|| {
+                    black_box(render_reference_with(&scene, &geo, &rgb, &settings).expect("render"))
+                })
+            },
+        );
+    }
     g.finish();
 }
 

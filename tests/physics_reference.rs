@@ -25,7 +25,7 @@ use std::sync::OnceLock;
 
 use cloudref::film::Film;
 use cloudref::geometry::CloudGeometry;
-use cloudref::reference::{render_reference_with, Media, ReferenceSettings, Stop};
+use cloudref::reference::{render_reference_with, Media, ReferenceSettings, Stop, Walks};
 use cloudref::render::{render_with, Assets, RenderSettings};
 use cloudref::scene::Scene;
 use cloudref::validate::groups::{group_bias, GroupBias, GroupReport};
@@ -59,9 +59,15 @@ fn assets() -> &'static Assets {
 
 fn reference(s: &Scene, spp: u64, truncated: bool) -> Film {
     let g = CloudGeometry::build(s).unwrap();
+    // Channel-summed figures (the group sums below add R, G and B): one
+    // walk per channel makes the three channels' noise independent, so a
+    // sum's standard error per sample is √3 smaller than with one walk for
+    // all three (whose channels are nearly fully correlated); the
+    // tolerances here are sized on it.
     let set = ReferenceSettings {
         stop: Stop::Spp(spp),
         truncated,
+        walks: Walks::PerChannel,
         ..Default::default()
     };
     render_reference_with(s, &g, media(truncated), &set)

@@ -37,6 +37,7 @@ mod physics_reference;
 mod reference;
 mod reference_cli;
 mod reference_resume;
+mod reference_walks;
 mod render;
 mod render_cli;
 mod render_lanes;

@@ -53,6 +53,11 @@ pub struct Args {
     /// Sample each pixel over its square (box filter) instead of at its centre.
     #[arg(long)]
     pub jitter: bool,
+    /// How a sample's walks serve R, G, B: `shared` (one walk carries the
+    /// three channels, per-channel weights) or `per-channel` (one walk per
+    /// channel medium).
+    #[arg(long, default_value = "shared", value_name = "shared|per-channel")]
+    pub walks: String,
     /// Save the run's state (per-pixel sums) to this file, atomically, after
     /// passes and at the end, so it can be resumed or extended with --resume.
     #[arg(long, value_name = "FILE")]
@@ -108,6 +113,7 @@ pub fn run(a: Args) -> Result<i32> {
         jitter: a.jitter,
         environment: None,
         progress: true,
+        walks: cloudref::reference::Walks::parse(&a.walks)?,
     };
     let out = match &a.checkpoint {
         Some(path) => render_reference_checkpointed(
@@ -133,7 +139,9 @@ pub fn run(a: Args) -> Result<i32> {
                 "spp": out.spp,
                 "seconds": out.seconds,
                 "rel_err": out.rel_err,
+                "median_pixel_rel_err": out.median_pixel_rel_err,
                 "truncated": a.truncated,
+                "walks": out.walks.name(),
                 "warnings": out.warnings,
             })
         );

@@ -71,6 +71,7 @@ pub fn fingerprint(
         "truncated": settings.truncated,
         "jitter": settings.jitter,
         "environment": settings.environment,
+        "walks": settings.walks.name(),
         "values": n_values,
         "version": VERSION,
     });

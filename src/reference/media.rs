@@ -11,8 +11,10 @@
 //! orders are counted in the medium the tables use. Both describe the same
 //! light field up to the truncation's small systematic (docs/optics.md).
 //!
-//! Channels whose media are identical (same phase object, same κ) share one
-//! random walk per sample ([`Media::channel`]).
+//! Channels whose media are identical (the same phase table and κ) share
+//! one medium ([`Media::channel`]). One random walk per sample serves all
+//! three channels (spectral tracking, [`super::tracker`]); with
+//! [`super::Walks::PerChannel`] each distinct medium has its own walk.
 
 use std::sync::Arc;
 
@@ -83,25 +85,50 @@ impl Media {
         truncated: bool,
     ) -> Result<Media> {
         check_extinction(extinction)?;
-        let mut media = Vec::with_capacity(3);
+        let mut channels = Vec::with_capacity(3);
         for p in phases {
             let (phase, f) = if truncated {
                 p.truncate(MIE_TRUNCATION_DEG.to_radians())?
             } else {
                 (p, 0.0)
             };
-            media.push(ChannelMedium {
-                phase: Arc::new(FastTabulated::new(phase)),
-                extinction: extinction * (1.0 - f),
-                truncation: f,
-            });
+            channels.push((phase, f));
         }
-        Ok(Media {
+        Ok(Self::from_channels(channels, extinction, truncated))
+    }
+
+    /// Media of R, G, B from each channel's tabulated phase function and
+    /// truncated fraction f (extinction κ(1 − f)): channels whose phase
+    /// tables and f are equal share one medium, hence one walk.
+    fn from_channels(
+        channels: Vec<(TabulatedPhase, f64)>,
+        extinction: f64,
+        truncated: bool,
+    ) -> Media {
+        let mut media = Vec::with_capacity(3);
+        let mut channel = [0usize; 3];
+        for (c, (phase, f)) in channels.iter().enumerate() {
+            channel[c] = match channels[..c]
+                .iter()
+                .position(|(p, g)| p == phase && g.to_bits() == f.to_bits())
+            {
+                Some(first) => channel[first],
+                None => {
+                    media.push(ChannelMedium {
+                        phase: Arc::new(FastTabulated::new(phase.clone())),
+                        extinction: extinction * (1.0 - f),
+                        truncation: *f,
+                    });
+                    media.len() - 1
+                }
+            };
+        }
+        Media {
             media,
-            channel: [0, 1, 2],
+            channel,
             extinction_full: extinction,
             truncated,
-        })
+        }
     }
 
     /// Media from the optics module's RGB spectrum (their `phase_full`).
@@ -156,21 +183,12 @@ impl Media {
                         "write the table with --truncate-deg 0, or use --truncated",
                     ));
                 }
-                let mut media = Vec::with_capacity(3);
-                for (i, phase) in p.into_iter().enumerate() {
-                    let f = t.truncated_fraction[i];
-                    media.push(ChannelMedium {
-                        phase: Arc::new(FastTabulated::new(phase)),
-                        extinction: kappa * (1.0 - f),
-                        truncation: f,
-                    });
-                }
-                return Ok(Media {
-                    media,
-                    channel: [0, 1, 2],
-                    extinction_full: kappa,
-                    truncated: true,
-                });
+                let channels = p
+                    .into_iter()
+                    .zip(&t.truncated_fraction)
+                    .map(|(phase, &f)| (phase, f))
+                    .collect();
+                return Ok(Self::from_channels(channels, kappa, true));
             }
             return Self::from_full_phases(p, kappa, truncated);
         }

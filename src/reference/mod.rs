@@ -81,6 +81,43 @@ pub enum Stop {
     TargetRelErr(f64),
 }
 
+/// How a sample's random walks serve the three colour channels.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Walks {
+    /// One walk carries all three channels with per-channel weights
+    /// (spectral tracking and the balance heuristic over the channels'
+    /// phase functions; `docs/validation.md`, *One walk for three
+    /// channels*): a third of the walks when the channels' media differ.
+    #[default]
+    Shared,
+    /// One walk per distinct channel medium, each its channel's analog
+    /// walk (weights 1 in the cloud).
+    PerChannel,
+}
+
+impl Walks {
+    /// Parses `shared` or `per-channel` (the `--walks` flag).
+    pub fn parse(s: &str) -> Result<Walks> {
+        match s {
+            "shared" => Ok(Walks::Shared),
+            "per-channel" => Ok(Walks::PerChannel),
+            _ => Err(Error::arg(
+                "--walks",
+                format!("unknown value {s:?}"),
+                "use shared (one walk for R, G, B) or per-channel",
+            )),
+        }
+    }
+
+    /// The flag's spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            Walks::Shared => "shared",
+            Walks::PerChannel => "per-channel",
+        }
+    }
+}
+
 /// Settings of [`render_reference`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct ReferenceSettings {
@@ -100,6 +137,9 @@ pub struct ReferenceSettings {
     pub environment: Option<[f32; 3]>,
     /// Draw a progress bar (only when stderr is a terminal).
     pub progress: bool,
+    /// One walk for the three channels, or one per channel medium. With
+    /// one medium for all channels both are the same walk, bit for bit.
+    pub walks: Walks,
 }
 
 impl Default for ReferenceSettings {
@@ -112,6 +152,7 @@ impl Default for ReferenceSettings {
             jitter: false,
             environment: None,
             progress: false,
+            walks: Walks::Shared,
         }
     }
 }
@@ -127,8 +168,14 @@ pub struct ReferenceOutput {
     pub seconds: f64,
     /// Final relative standard error of the main RGB (see [`Stop::TargetRelErr`]).
     pub rel_err: f64,
+    /// Per channel R, G, B, the median over the pixels with a positive mean
+    /// of the pixel's relative standard error (the noise a viewer sees in a
+    /// typical pixel; `seconds × (e / 0.05)²` estimates the time to 5 %).
+    pub median_pixel_rel_err: [f64; 3],
     /// Scene features the reference does not model (e.g. aerial perspective).
     pub warnings: Vec<String>,
+    /// The walks taken ([`effective_walks`]).
+    pub walks: Walks,
 }
 
 /// A pinhole camera (module docs).
@@ -383,11 +430,15 @@ fn render_reference_inner(
     } else {
         f64::INFINITY
     };
+    // the media of the per-medium walks; empty: one walk for all channels
     let mut unique = Vec::new();
     for (c, &m) in media.channel.iter().enumerate() {
         if !media.channel[..c].contains(&m) {
             unique.push(m);
         }
+    }
+    if settings.walks == Walks::Shared && unique.len() > 1 {
+        unique.clear();
     }
     while done < target {
         let n = pass.min(target - done);
@@ -445,11 +496,18 @@ fn render_reference_inner(
         spp: done,
         seconds: t0.elapsed().as_secs_f64(),
         rel_err,
+        median_pixel_rel_err: if done >= 2 {
+            median_pixel_relative_error(&sums, done)
+        } else {
+            [f64::INFINITY; 3]
+        },
         warnings,
+        walks: effective_walks(media, settings.walks),
     })
 }
 
-/// One sample of pixel (x, y): NV values.
+/// One sample of pixel (x, y): NV values. `unique`: the media of the
+/// per-medium walks, or empty for one walk serving all channels.
 #[allow(clippy::too_many_arguments)]
 fn sample(
     world: &World,
@@ -479,6 +537,9 @@ fn sample(
             .tracker
             .transmittance(o, d, tg, world.media.extinction_full, rng, s);
     let mut acc = [[0.0f64; 3]; N_ORDER_LAYERS];
+    if unique.is_empty() {
+        world.trace_rgb(o, d, rng, s, &mut acc);
+    }
     for &m in unique {
         world.trace(m, o, d, rng, s, &mut acc);
     }
@@ -489,6 +550,41 @@ fn sample(
         }
     }
     out
+}
+
+/// The walks a run takes: [`Walks::Shared`] whenever one walk serves all
+/// three channels (one medium for all, or asked for), so that a consumer
+/// knows the channels' noise is correlated.
+pub fn effective_walks(media: &Media, asked: Walks) -> Walks {
+    let one = media.channel.iter().all(|&m| m == media.channel[0]);
+    if one {
+        Walks::Shared
+    } else {
+        asked
+    }
+}
+
+/// Per channel R, G, B: the median over the pixels whose mean is positive
+/// of the pixel's relative standard error sqrt(var of the mean) / mean
+/// (infinite when no pixel's mean is positive).
+fn median_pixel_relative_error(sums: &[f64], n: u64) -> [f64; 3] {
+    let nf = n as f64;
+    std::array::from_fn(|c| {
+        let mut e: Vec<f64> = sums
+            .chunks_exact(NV * 2)
+            .filter_map(|px| {
+                let (s, q) = (px[2 * c], px[2 * c + 1]);
+                let mean = s / nf;
+                (mean > 0.0).then(|| ((q - s * mean) / (nf * (nf - 1.0))).max(0.0).sqrt() / mean)
+            })
+            .collect();
+        if e.is_empty() {
+            return f64::INFINITY;
+        }
+        let mid = e.len() / 2;
+        let (_, m, _) = e.select_nth_unstable_by(mid, f64::total_cmp);
+        *m
+    })
 }
 
 fn relative_error(sums: &[f64], n: u64) -> f64 {
@@ -610,5 +706,9 @@ fn make_film(
         &format!("{}", media.extinction_full),
     );
     film.set_attribute("reference.jitter", &settings.jitter.to_string());
+    film.set_attribute(
+        "reference.walks",
+        effective_walks(media, settings.walks).name(),
+    );
     Ok(film)
 }

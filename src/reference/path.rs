@@ -119,6 +119,147 @@ impl World<'_> {
             .transmittance(x, l.to_light, f64::INFINITY, kappa, rng, s)
     }
 
+    /// The three channels' transmittances from `x` toward light `l` (0 when
+    /// the ground blocks it), from one ray.
+    #[inline]
+    fn light_transmittance_rgb(
+        &self,
+        x: DVec3,
+        l: &Light,
+        kappa: [f64; 3],
+        rng: &mut Rng,
+        s: &mut Scratch,
+    ) -> [f64; 3] {
+        if l.shadowed_by_ground && self.ground_t(x, l.to_light).is_finite() {
+            return [0.0; 3];
+        }
+        self.tracker
+            .transmittance_rgb(x, l.to_light, f64::INFINITY, kappa, rng, s)
+    }
+
+    /// Traces one walk for all three channels from `o` along unit `d`
+    /// (module docs of [`super::tracker`], *Three channels on one walk*),
+    /// adding each channel's radiance into `acc[layer][c]`. Free flights by
+    /// spectral tracking; a direction from the phase function of a channel
+    /// drawn with probability w_c / Σ w, each weight then multiplied by
+    /// p_c(cos θ) / Σ_j (w_j / Σ w) p_j(cos θ) (the one-sample balance
+    /// heuristic, which also leaves Σ w unchanged); next-event estimation
+    /// with each channel's phase and transmittance. Unbiased per channel;
+    /// with one medium for all channels, every weight stays 1.
+    pub fn trace_rgb(
+        &self,
+        o: DVec3,
+        d: DVec3,
+        rng: &mut Rng,
+        s: &mut Scratch,
+        acc: &mut [[f64; 3]; N_ORDER_LAYERS],
+    ) {
+        let media = &self.media.media;
+        let ch = self.media.channel;
+        let kappa = ch.map(|m| media[m].extinction);
+        // the physical κ: above the truncated media's κ(1 − f_c)
+        let kbar = self.media.extinction_full;
+        let shared = ch[0] == ch[1] && ch[1] == ch[2];
+        let mut w = [1.0f64; 3];
+        let (mut x, mut d) = (o, d);
+        let mut k = 0u32;
+        loop {
+            let tg = self.ground_t(x, d);
+            let flight = self
+                .tracker
+                .free_flight_rgb(x, d, tg, kappa, kbar, &mut w, rng, s);
+            let wsum = w[0] + w[1] + w[2];
+            if wsum.is_nan() || wsum <= 0.0 {
+                return;
+            }
+            match flight {
+                Some(t) => {
+                    x += d * t;
+                    k += 1;
+                    let layer = order_layer(k);
+                    for l in &self.lights {
+                        let cos = l.to_light.dot(d).clamp(-1.0, 1.0); // = −ℓ·d
+                        let p = phases(media, ch, cos);
+                        if p.iter().all(|&v| v <= 0.0) {
+                            continue;
+                        }
+                        let tr = self.light_transmittance_rgb(x, l, kappa, rng, s);
+                        for c in 0..3 {
+                            if tr[c] > 0.0 && p[c] > 0.0 {
+                                acc[layer][c] += w[c] * l.irradiance[c] * p[c] * tr[c];
+                            }
+                        }
+                    }
+                    // the channel whose phase function draws the direction
+                    let u = rng.f64() * wsum;
+                    let j = if u < w[0] {
+                        0
+                    } else if u < w[0] + w[1] || w[2] <= 0.0 {
+                        1
+                    } else {
+                        2
+                    };
+                    let ct = media[ch[j]].phase.sample_cos(rng.f64());
+                    if !shared {
+                        let p = phases(media, ch, ct);
+                        let q = (w[0] * p[0] + w[1] * p[1] + w[2] * p[2]) / wsum;
+                        if q.is_nan() || q <= 0.0 {
+                            return;
+                        }
+                        for c in 0..3 {
+                            w[c] *= p[c] / q;
+                        }
+                    }
+                    d = scatter_direction(d, ct, TAU * rng.f64());
+                }
+                None if tg.is_finite() => {
+                    let Some(g) = self.ground else { return };
+                    x += d * tg;
+                    x.y = g.height;
+                    let layer = order_layer(k);
+                    for l in &self.lights {
+                        let cos = l.to_light.y;
+                        if cos <= 0.0 {
+                            continue;
+                        }
+                        let tr = self.light_transmittance_rgb(x, l, kappa, rng, s);
+                        for c in 0..3 {
+                            if tr[c] > 0.0 {
+                                acc[layer][c] +=
+                                    w[c] * g.albedo[c] / PI * l.irradiance[c] * cos * tr[c];
+                            }
+                        }
+                    }
+                    for (wc, a) in w.iter_mut().zip(g.albedo) {
+                        *wc *= a;
+                    }
+                    let q = w[0].max(w[1]).max(w[2]);
+                    if q <= 0.0 {
+                        return;
+                    }
+                    if q < 0.5 {
+                        if rng.f64() >= q {
+                            return;
+                        }
+                        for wc in &mut w {
+                            *wc /= q;
+                        }
+                    }
+                    let u1 = rng.f64();
+                    let ct = (1.0 - u1).sqrt();
+                    d = scatter_direction(DVec3::Y, ct, TAU * rng.f64());
+                }
+                None => {
+                    let layer = order_layer(k);
+                    for c in 0..3 {
+                        acc[layer][c] += w[c] * self.environment[c];
+                    }
+                    return;
+                }
+            }
+        }
+    }
+
     /// Traces the walk of medium `m` from `o` along unit `d`, adding the
     /// radiance of the channels that use medium `m` into `acc[layer][c]`.
     pub fn trace(
@@ -210,4 +351,24 @@ impl World<'_> {
             }
         }
     }
+}
+
+/// Each channel's phase function at `cos` (each distinct medium evaluated
+/// once).
+#[inline]
+fn phases(media: &[super::ChannelMedium], ch: [usize; 3], cos: f64) -> [f64; 3] {
+    let p0 = media[ch[0]].phase.eval(cos);
+    let p1 = if ch[1] == ch[0] {
+        p0
+    } else {
+        media[ch[1]].phase.eval(cos)
+    };
+    let p2 = if ch[2] == ch[0] {
+        p0
+    } else if ch[2] == ch[1] {
+        p1
+    } else {
+        media[ch[2]].phase.eval(cos)
+    };
+    [p0, p1, p2]
 }

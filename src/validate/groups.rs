@@ -37,7 +37,9 @@ pub struct GroupBias {
     pub render: f64,
     /// Σ of the reference's layer over the same pixels and channels.
     pub reference: f64,
-    /// Standard error of `reference` (√ of the summed variances of the mean).
+    /// Standard error of `reference`: √ of the summed variances of the mean,
+    /// the channels' standard errors added before squaring where one walk
+    /// carried all three (`reference.walks = "shared"`).
     pub reference_se: f64,
     /// `render / reference` (0 when the reference sum is 0).
     pub ratio: f64,
@@ -85,6 +87,43 @@ fn rgb_sum(film: &Film, layer: &str, mask: &[bool]) -> Result<f64> {
     Ok(s)
 }
 
+/// The variance of the R + G + B sum over the masked pixels of a variance
+/// layer: Σ_pixels Σ_c var_c when the channels are independent walks, and
+/// when one walk carries all three (`reference.walks = "shared"`) the
+/// Cauchy–Schwarz bound Σ_pixels (Σ_c √var_c)², exact for fully correlated
+/// channels and at most 3× the independent sum.
+fn rgb_var_sum(film: &Film, layer: &str, mask: &[bool], shared: bool) -> Result<f64> {
+    if !shared {
+        return rgb_sum(film, layer, mask);
+    }
+    let l = film.layer_by_name(layer).ok_or_else(|| {
+        Error::arg(
+            "image",
+            format!("has no layer {layer:?}"),
+            "pass a reference EXR (cloudref reference)",
+        )
+    })?;
+    let mut planes = Vec::with_capacity(3);
+    for c in ["R", "G", "B"] {
+        let i = l.channel_index(c).ok_or_else(|| {
+            Error::arg(
+                "image",
+                format!("layer {layer:?} has no channel {c}"),
+                "pass images written by cloudref",
+            )
+        })?;
+        planes.push(l.plane(i));
+    }
+    let mut s = 0f64;
+    for (p, &k) in mask.iter().enumerate() {
+        if k {
+            let sd: f64 = planes.iter().map(|pl| (pl[p] as f64).max(0.0).sqrt()).sum();
+            s += sd * sd;
+        }
+    }
+    Ok(s)
+}
+
 /// Per-group sums of `render` (a collector film: `single`, `group.2` …)
 /// against `reference` (a reference film: `group.1` … with `.var` layers)
 /// over the pixels where the reference's opacity A exceeds
@@ -119,6 +158,11 @@ pub fn group_bias(render: &Film, reference: &Film, alpha_threshold: f32) -> Resu
     })?;
     let mask: Vec<bool> = main.plane(a).iter().map(|v| *v > alpha_threshold).collect();
     let pixels = mask.iter().filter(|k| **k).count() as u64;
+    // one walk for the three channels: their noise is correlated
+    let shared = reference
+        .attributes()
+        .get("reference.walks")
+        .is_some_and(|w| w == "shared");
     let mut pairs: Vec<(String, String, String)> =
         vec![("1".into(), "single".into(), "group.1".into())];
     for n in ms_group_names() {
@@ -129,7 +173,7 @@ pub fn group_bias(render: &Film, reference: &Film, alpha_threshold: f32) -> Resu
     for (name, lr, lm) in pairs {
         let r = rgb_sum(render, &lr, &mask)?;
         let m = rgb_sum(reference, &lm, &mask)?;
-        let v = rgb_sum(reference, &format!("{lm}.var"), &mask)?.max(0.0);
+        let v = rgb_var_sum(reference, &format!("{lm}.var"), &mask, shared)?.max(0.0);
         tr += r;
         tm += m;
         tv += v;
@@ -208,6 +252,17 @@ mod tests {
         let t = rep.group("total").unwrap();
         assert_eq!((t.render, t.reference, t.ratio), (270.0, 540.0, 0.5));
         assert!((t.reference_se - (9.0 * 0.12f64).sqrt()).abs() < 1e-6);
+        // One walk for the three channels: the channels' standard errors
+        // add, √(3 · 0.2)² = 0.6 per group.
+        let mut shared = m.clone();
+        shared.set_attribute("reference.walks", "shared");
+        let rep = group_bias(&r, &shared, 0.01).unwrap();
+        for g in &rep.groups[..9] {
+            assert!((g.reference_se - 0.6).abs() < 1e-6, "{}", g.reference_se);
+        }
+        shared.set_attribute("reference.walks", "per-channel");
+        let rep = group_bias(&r, &shared, 0.01).unwrap();
+        assert!((rep.groups[0].reference_se - 0.12f64.sqrt()).abs() < 1e-6);
         // Excluding the cloud pixel (threshold above its A) leaves nothing.
         let none = group_bias(&r, &m, 0.6).unwrap();
         assert_eq!(none.pixels, 0);

@@ -1,0 +1,411 @@
+//! One walk for three channels (`--walks shared`, docs/validation.md, *One
+//! walk for three channels*): spectral tracking and the three-channel ratio
+//! tracking are unbiased per channel, the shared walk gives the per-channel
+//! walks' image and order groups within noise on chromatic media (full and
+//! truncated Mie, with and without the Hypertexture), and channels with one
+//! medium share one walk, the same bits either way.
+//! `cargo test --release --test suite -- --nocapture reference_walks::` prints the numbers.
+
+use std::sync::OnceLock;
+
+use cloudref::film::{variance_layer_name, Film};
+use cloudref::geometry::CloudGeometry;
+use cloudref::optics::PolyOptics;
+use cloudref::reference::{
+    group_layer_name, render_reference_with, Media, ReferenceSettings, Scratch, Stop, Tracker,
+    Walks,
+};
+use cloudref::rng::Rng;
+use cloudref::scene::Scene;
+use glam::DVec3;
+
+fn scene(text: &str, sets: &[(&str, &str)]) -> Scene {
+    Scene::from_toml_str_with_overrides(text, "test.toml", sets).unwrap()
+}
+
+const BOX: &str = r#"
+[cloud]
+shape = "box"
+[cloud.box]
+min = [-100.0, 0.0, -100.0]
+max = [100.0, 50.0, 100.0]
+"#;
+
+const SPHERE: &str = r#"
+[camera]
+position = [0.0, 1500.0, -400.0]
+look_at = [0.0, 1500.0, 0.0]
+fov_deg = 40.0
+width = 8
+height = 6
+[sun]
+direction = [1.0, -0.3, 0.2]
+[sky]
+enabled = true
+[ground_light]
+enabled = false
+[atmosphere]
+aerial_perspective = false
+[cloud]
+shape = "sphere"
+[cloud.sphere]
+center = [0.0, 1500.0, 0.0]
+radius = 100.0
+subdivisions = 2
+"#;
+
+/// The default droplets' optics at 650, 550, 450 nm (computed once).
+fn rgb_optics() -> &'static [PolyOptics] {
+    static O: OnceLock<Vec<PolyOptics>> = OnceLock::new();
+    O.get_or_init(|| {
+        cloudref::optics::poly::water_cloud_spectrum(
+            &cloudref::optics::Dsd::default(),
+            &cloudref::optics::poly::DEFAULT_RGB_NM,
+            0.0,
+            &cloudref::optics::Settings::default(),
+            &cloudref::progress::Progress::hidden(),
+        )
+        .unwrap()
+    })
+}
+
+/// A ray through the box's top, slanted, and its chord.
+fn box_ray() -> (DVec3, DVec3, f64) {
+    let d = DVec3::new(0.3, -1.0, 0.1).normalize();
+    (DVec3::new(-10.0, 80.0, 5.0), d, 50.0 / -d.y)
+}
+
+/// Spectral tracking through a homogeneous box with three extinctions under
+/// a larger majorant: per channel the weighted pass-through share is
+/// exp(−κ_c L) and the weighted mean collision depth is the truncated
+/// exponential's, within 4 standard errors; every weight stays ≥ 0 and the
+/// three sum to 3 after every flight.
+#[test]
+fn spectral_tracking_is_unbiased_per_channel() {
+    let geo = CloudGeometry::build(&scene(BOX, &[])).unwrap();
+    let tr = Tracker::new(&geo);
+    let (o, d, chord) = box_ray();
+    let t_in = 30.0 / -d.y;
+    let kappa = [0.012, 0.02, 0.03];
+    let mut sc = Scratch::default();
+    let mut rng = Rng::new(5);
+    let n = 200_000;
+    // per channel: Σ w·pass, Σ (w·pass)², Σ w·depth·hit, Σ (w·depth·hit)²
+    let mut acc = [[0f64; 4]; 3];
+    for _ in 0..n {
+        let mut w = [1.0; 3];
+        let hit = tr.free_flight_rgb(o, d, f64::INFINITY, kappa, 0.04, &mut w, &mut rng, &mut sc);
+        assert!(w.iter().all(|&x| x >= 0.0), "{w:?}");
+        assert!((w.iter().sum::<f64>() - 3.0).abs() < 1e-9, "{w:?}");
+        for c in 0..3 {
+            let (p, dep) = match hit {
+                Some(t) => (0.0, w[c] * (t - t_in)),
+                None => (w[c], 0.0),
+            };
+            acc[c][0] += p;
+            acc[c][1] += p * p;
+            acc[c][2] += dep;
+            acc[c][3] += dep * dep;
+        }
+    }
+    let nf = n as f64;
+    for c in 0..3 {
+        let k = kappa[c];
+        let pass = (-k * chord).exp();
+        // E[depth · 1{hit}] = ∫₀^L t κ e^{−κt} dt
+        let depth = (1.0 - (1.0 + k * chord) * pass) / k;
+        let m = |s: f64, q: f64| (s / nf, ((q / nf - (s / nf).powi(2)) / nf).sqrt());
+        let (p, sp) = m(acc[c][0], acc[c][1]);
+        let (t, st) = m(acc[c][2], acc[c][3]);
+        println!(
+            "κ {k}: pass {p:.5} ± {sp:.1e} (exact {pass:.5}), depth {t:.3} ± {st:.1e} (exact {depth:.3})"
+        );
+        assert!(
+            (p - pass).abs() < 4.0 * sp,
+            "channel {c}: pass {p} vs {pass}"
+        );
+        assert!(
+            (t - depth).abs() < 4.0 * st,
+            "channel {c}: depth {t} vs {depth}"
+        );
+    }
+    // the three transmittances of one ray, exact in a homogeneous medium
+    let t3 = tr.transmittance_rgb(o, d, f64::INFINITY, kappa, &mut rng, &mut sc);
+    for c in 0..3 {
+        // (the mesh's crossings are f32)
+        assert!((t3[c] - (-kappa[c] * chord).exp()).abs() < 1e-5, "{t3:?}");
+    }
+}
+
+/// Through the Hypertexture's varying density: the three-channel ratio
+/// tracking (with its Russian roulette) and spectral tracking's weighted
+/// pass-through share both estimate each channel's transmittance, and agree
+/// with the one-channel ratio tracking of the same κ_c, within 4 standard
+/// errors.
+#[test]
+fn three_channel_transmittance_is_unbiased_through_the_hypertexture() {
+    let geo = CloudGeometry::build(&scene(
+        BOX,
+        &[
+            ("cloud.hypertexture.enabled", "true"),
+            ("cloud.hypertexture.depth_m", "20.0"),
+            ("render.distance_field_resolution", "32"),
+        ],
+    ))
+    .unwrap();
+    let tr = Tracker::new(&geo);
+    let (o, d, chord) = box_ray();
+    // optical depths along the chord of 1.6 … 4: the roulette plays
+    let kappa = [0.025, 0.04, 0.06];
+    let mut sc = Scratch::default();
+    let mut rng = Rng::new(11);
+    let n = 60_000;
+    let mut s = [[0f64; 6]; 3];
+    for _ in 0..n {
+        let t3 = tr.transmittance_rgb(o, d, f64::INFINITY, kappa, &mut rng, &mut sc);
+        let mut w = [1.0; 3];
+        let hit = tr.free_flight_rgb(o, d, f64::INFINITY, kappa, 0.06, &mut w, &mut rng, &mut sc);
+        for c in 0..3 {
+            let one = tr.transmittance(o, d, f64::INFINITY, kappa[c], &mut rng, &mut sc);
+            let pass = if hit.is_none() { w[c] } else { 0.0 };
+            for (i, v) in [t3[c], one, pass].into_iter().enumerate() {
+                s[c][2 * i] += v;
+                s[c][2 * i + 1] += v * v;
+            }
+        }
+    }
+    let nf = n as f64;
+    for c in 0..3 {
+        let m: Vec<(f64, f64)> = (0..3)
+            .map(|i| {
+                let (a, q) = (s[c][2 * i] / nf, s[c][2 * i + 1] / nf);
+                (a, (q - a * a).max(0.0) / nf)
+            })
+            .collect();
+        println!(
+            "κ {}: three-channel {:.5}, one-channel {:.5}, spectral pass {:.5} (homogeneous {:.5})",
+            kappa[c],
+            m[0].0,
+            m[1].0,
+            m[2].0,
+            (-kappa[c] * chord).exp()
+        );
+        for (i, j) in [(0, 1), (2, 1)] {
+            let z = (m[i].0 - m[j].0) / (m[i].1 + m[j].1).sqrt();
+            assert!(z.abs() < 4.0, "channel {c}: estimates {i} and {j}: z = {z}");
+        }
+        assert!(
+            m[1].0 > (-kappa[c] * chord).exp() * 1.05,
+            "the layer thins the box"
+        );
+    }
+}
+
+/// Per layer (main and every order group) and channel: the image sums of two
+/// films' z-score with both variances, and the share of pixel-channels with
+/// |z| > 4.
+fn agree(a: &Film, b: &Film, what: &str) {
+    let mut layers = vec![String::new()];
+    layers.extend((0..cloudref::transport::N_GROUPS).map(group_layer_name));
+    let (mut n, mut bad) = (0, 0);
+    for l in layers {
+        let (ma, va) = (
+            a.layer_by_name(&l).unwrap(),
+            a.layer_by_name(&variance_layer_name(&l)).unwrap(),
+        );
+        let (mb, vb) = (
+            b.layer_by_name(&l).unwrap(),
+            b.layer_by_name(&variance_layer_name(&l)).unwrap(),
+        );
+        for c in 0..3 {
+            let (mut sa, mut sb, mut sv) = (0.0, 0.0, 0.0);
+            for y in 0..a.height() {
+                for x in 0..a.width() {
+                    let v = (va.get(x, y, c) + vb.get(x, y, c)) as f64;
+                    let (p, q) = (ma.get(x, y, c) as f64, mb.get(x, y, c) as f64);
+                    sa += p;
+                    sb += q;
+                    sv += v;
+                    if v > 0.0 {
+                        n += 1;
+                        bad += (((p - q) / v.sqrt()).abs() > 4.0) as usize;
+                    }
+                }
+            }
+            let z = if sv > 0.0 { (sa - sb) / sv.sqrt() } else { 0.0 };
+            if l.is_empty() || c == 1 {
+                println!(
+                    "{what} {l:>11} c{c}: shared Σ {sa:.5}, per-channel Σ {sb:.5}, z = {z:+.2}"
+                );
+            }
+            assert!(z.abs() < 4.0, "{what} layer {l:?} channel {c}: z = {z}");
+        }
+    }
+    assert!(n > 200, "{what}: {n}");
+    assert!(
+        bad * 100 <= n,
+        "{what}: {bad} of {n} pixel-channels |z| > 4"
+    );
+}
+
+/// The shared walk against the per-channel walks on the default droplets'
+/// RGB Mie phases (three media): full Mie on the plain sphere, truncated
+/// Mie (three extinctions κ(1 − f_c), spectral tracking's null collisions)
+/// without and with the Hypertexture (ratio tracking with roulette); every order group
+/// of every channel agrees within noise, and the shared walk's median pixel
+/// error is not above 1.5 times the per-channel walks' (it runs a third of
+/// the walks).
+#[test]
+fn shared_walk_matches_the_per_channel_walks_on_rgb_mie() {
+    for (truncated, hyper, size) in [(false, false, "8"), (true, false, "12"), (true, true, "8")] {
+        let mut sets = vec![("camera.width", size), ("camera.height", size)];
+        if hyper {
+            sets.push(("cloud.hypertexture.enabled", "true"));
+            sets.push(("cloud.hypertexture.depth_m", "20.0"));
+            sets.push(("render.distance_field_resolution", "32"));
+        }
+        let s = scene(SPHERE, &sets);
+        let geo = CloudGeometry::build(&s).unwrap();
+        let media = Media::from_optics(rgb_optics(), geo.extinction() as f64, truncated).unwrap();
+        assert_eq!(media.media.len(), 3);
+        let run = |walks: Walks, seed: u64| {
+            let set = ReferenceSettings {
+                stop: Stop::Spp(768),
+                seed,
+                jitter: true,
+                walks,
+                ..Default::default()
+            };
+            render_reference_with(&s, &geo, &media, &set).unwrap()
+        };
+        let (a, b) = (run(Walks::Shared, 1), run(Walks::PerChannel, 2));
+        let what = match (truncated, hyper) {
+            (false, _) => "full",
+            (true, false) => "truncated",
+            (true, true) => "truncated + Hypertexture",
+        };
+        println!(
+            "{what}: median pixel error shared {:?}, per-channel {:?}",
+            a.median_pixel_rel_err, b.median_pixel_rel_err
+        );
+        agree(&a.film, &b.film, what);
+        for c in 0..3 {
+            assert!(
+                a.median_pixel_rel_err[c] <= 1.5 * b.median_pixel_rel_err[c],
+                "{what} channel {c}: {:?} vs {:?}",
+                a.median_pixel_rel_err,
+                b.median_pixel_rel_err
+            );
+        }
+    }
+}
+
+/// Channels with equal phase tables share one medium: three equal tables
+/// give one medium (and the shared and per-channel walks the same bits),
+/// two equal and one other give two; `median_pixel_rel_err` is the median
+/// over the positive pixels of the film's sqrt(var) / mean.
+#[test]
+fn equal_channels_share_one_medium_and_one_walk() {
+    let o = rgb_optics();
+    let green = o[1].phase_full.clone();
+    let s = scene(SPHERE, &[("camera.width", "6"), ("camera.height", "4")]);
+    let geo = CloudGeometry::build(&s).unwrap();
+    let k = geo.extinction() as f64;
+    for truncated in [false, true] {
+        let one =
+            Media::from_full_phases([green.clone(), green.clone(), green.clone()], k, truncated)
+                .unwrap();
+        assert_eq!(one.media.len(), 1);
+        assert_eq!(one.channel, [0, 0, 0]);
+        let two = Media::from_full_phases(
+            [
+                o[0].phase_full.clone(),
+                o[0].phase_full.clone(),
+                green.clone(),
+            ],
+            k,
+            truncated,
+        )
+        .unwrap();
+        assert_eq!(two.media.len(), 2);
+        assert_eq!(two.channel, [0, 0, 1]);
+        let run = |walks| {
+            let set = ReferenceSettings {
+                stop: Stop::Spp(8),
+                walks,
+                ..Default::default()
+            };
+            render_reference_with(&s, &geo, &one, &set).unwrap()
+        };
+        let (a, b) = (run(Walks::Shared), run(Walks::PerChannel));
+        for (la, lb) in a.film.layers().iter().zip(b.film.layers()) {
+            assert!(
+                la.data()
+                    .iter()
+                    .zip(lb.data())
+                    .all(|(p, q)| p.to_bits() == q.to_bits()),
+                "layer {:?}",
+                la.name()
+            );
+        }
+        let main = a.film.layer_by_name("").unwrap();
+        // the median pixel error from the film's layers
+        let var = a.film.layer_by_name("var").unwrap();
+        let mut e: Vec<f64> = (0..main.plane(1).len())
+            .filter(|&i| main.plane(1)[i] > 0.0)
+            .map(|i| (var.plane(1)[i] as f64).sqrt() / main.plane(1)[i] as f64)
+            .collect();
+        e.sort_by(f64::total_cmp);
+        let m = e[e.len() / 2];
+        let got = a.median_pixel_rel_err[1];
+        assert!((got - m).abs() <= 1e-5 * m, "{got} vs {m}");
+    }
+}
+
+/// `reference --walks`: the JSON says which, a bad value exits 2 naming the
+/// flag and writes nothing.
+#[test]
+fn cli_walks_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let exr = dir.path().join("r.exr");
+    let run = |walks: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_cloudref"))
+            .args([
+                "reference",
+                "scenes/sphere.toml",
+                "--width",
+                "4",
+                "--height",
+                "3",
+            ])
+            .args(["--spp", "2", "--walks", walks, "--json", "-o"])
+            .arg(&exr)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .unwrap()
+    };
+    let bad = run("hero");
+    assert_eq!(bad.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        err.contains("--walks") && err.contains("per-channel"),
+        "{err}"
+    );
+    assert!(!exr.exists());
+    let ok = run("per-channel");
+    assert_eq!(
+        ok.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&ok.stdout).unwrap();
+    assert_eq!(j["walks"], "per-channel");
+    let e = j["median_pixel_rel_err"].as_array().unwrap();
+    assert!(e.iter().all(|x| x.as_f64().is_some_and(|v| v > 0.0)), "{j}");
+    let film = cloudref::film::read_exr(&exr).unwrap();
+    assert_eq!(
+        film.attributes().get("reference.walks").map(String::as_str),
+        Some("per-channel")
+    );
+}
