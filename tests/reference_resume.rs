@@ -95,6 +95,32 @@ fn resumed_run_is_bit_identical_and_bad_checkpoints_are_refused() {
     assert!(!err.contains("panicked"), "{err}");
     assert!(!out.exists());
 
+    // The same run with the other walks: refused, naming the flag.
+    let out = d.join("walks.exr");
+    let st = bin()
+        .args(["--threads", "2", "reference", SCENE, "--spp", "9"])
+        .args(["--width", "10", "--height", "8", "--seed", "5", "--jitter"])
+        .args([
+            "--set",
+            "cloud.sphere.subdivisions=2",
+            "--walks",
+            "per-channel",
+            "-o",
+        ])
+        .arg(&out)
+        .arg("--checkpoint")
+        .arg(&ck)
+        .arg("--resume")
+        .output()
+        .unwrap();
+    assert_eq!(st.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&st.stderr);
+    assert!(
+        err.contains("fingerprint") && err.contains("--walks"),
+        "{err}"
+    );
+    assert!(!out.exists());
+
     // A truncated checkpoint: checksum error naming the file.
     let bytes = std::fs::read(&ck).unwrap();
     std::fs::write(&ck, &bytes[..bytes.len() / 2]).unwrap();

@@ -388,8 +388,8 @@ fn render_reference_inner(
                 return Err(Error::input(
                     &c.path,
                     "fingerprint",
-                    "the checkpoint was made with another scene, size, seed, phase, jitter or version",
-                    "resume with the same scene, --set, --width/--height, --seed, --truncated and --jitter, or delete it",
+                    "the checkpoint was made with another scene, size, seed, phase, jitter, walks or version",
+                    "resume with the same scene, --set, --width/--height, --seed, --truncated, --jitter and --walks, or delete it",
                 ));
             }
             if let Stop::Spp(n) = settings.stop {
