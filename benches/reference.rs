@@ -1,6 +1,6 @@
 //! Reference path tracer speed: walks per second on the shipped cumulus
 //! (4 824 triangles, homogeneous core, HG 0.85 so that one walk serves R, G,
-//! B and the Mie optics are not part of the timing), 16×12 pixels × 4 spp;
+//! B and the Mie optics are not part of the timing), 16×12 pixels × 32 spp (the safe grid, built per run, is part of the timing);
 //! and the default droplets' truncated RGB Mie media (three media), one
 //! walk for the three channels (`shared`) against one per channel.
 //! Run: `cargo bench --bench reference`.
@@ -32,13 +32,13 @@ fn bench(c: &mut Criterion) {
     )
     .expect("positive extinction");
     let settings = ReferenceSettings {
-        stop: Stop::Spp(4),
+        stop: Stop::Spp(32),
         ..Default::default()
     };
     let mut g = c.benchmark_group("reference");
     g.sample_size(10);
-    g.throughput(Throughput::Elements(16 * 12 * 4));
-    g.bench_function("cumulus_hg085_16x12x4spp_walks", |b| {
+    g.throughput(Throughput::Elements(16 * 12 * 32));
+    g.bench_function("cumulus_hg085_16x12x32spp_walks", |b| {
         b.iter(|| {
             black_box(render_reference_with(&scene, &geo, &media, &settings).expect("render"))
         })
@@ -50,13 +50,13 @@ fn bench(c: &mut Criterion) {
     let rgb = Media::from_scene(&scene, &geo, true).expect("the default droplets' optics");
     for walks in [Walks::Shared, Walks::PerChannel] {
         let settings = ReferenceSettings {
-            stop: Stop::Spp(4),
+            stop: Stop::Spp(32),
             truncated: true,
             walks,
             ..Default::default()
         };
         g.bench_function(
-            format!("cumulus_mie_rgb_truncated_16x12x4spp_{}", walks.name()),
+            format!("cumulus_mie_rgb_truncated_16x12x32spp_{}", walks.name()),
             |b| {
                 b.iter(|| {
                     black_box(render_reference_with(&scene, &geo, &rgb, &settings).expect("render"))

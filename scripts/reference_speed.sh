@@ -16,7 +16,7 @@
 # rows "old": its walks are the per-channel walks, one per channel, so its
 # error is taken from the per-channel row, the same estimator; with one
 # medium for all channels it walks that medium three times).
-# About 4 min on 2 cores (6 min with BASELINE).
+# About 3 min on 2 cores (5 min with BASELINE).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT="${OUT:-/tmp/reference-speed}"

@@ -409,3 +409,137 @@ fn cli_walks_flag() {
         Some("per-channel")
     );
 }
+
+/// The safe grid (`reference::safe`): on a sphere mesh its ball radius never
+/// exceeds the point's distance to the triangles and is 0 outside; a
+/// tracker with it gives, from a point deep inside, the free-flight law and
+/// the transmittance of the tracker without it (the crossings for every
+/// ray): the collision-depth histogram by χ² (20 bins + the pass-through
+/// bin), and the mean transmittance toward three directions within 4
+/// standard errors of the exact exp(−κ L), with and without the
+/// Hypertexture (there against the grid-free tracker's estimate).
+#[test]
+fn safe_balls_keep_the_free_flight_law_and_the_transmittance() {
+    use cloudref::reference::safe::SafeGrid;
+    let text = r#"
+[cloud]
+shape = "sphere"
+[cloud.sphere]
+center = [0.0, 1500.0, 0.0]
+radius = 500.0
+subdivisions = 4
+"#;
+    let geo = CloudGeometry::build(&scene(text, &[])).unwrap();
+    let grid = SafeGrid::build(&geo).unwrap();
+    let c = DVec3::new(0.0, 1500.0, 0.0);
+    let mut rng = Rng::new(3);
+    let mut deep = 0;
+    for _ in 0..2000 {
+        let p = c + DVec3::new(rng.f64() - 0.5, rng.f64() - 0.5, rng.f64() - 0.5) * 1200.0;
+        let r = grid.safe(p);
+        let d = geo.bvh().closest_point(p.as_vec3(), 2000.0).unwrap().0 as f64;
+        if (p - c).length() > 500.0 {
+            assert_eq!(r, 0.0, "outside at {p}");
+        }
+        assert!(r <= d, "safe {r} beyond the surface distance {d} at {p}");
+        deep += (r > 100.0) as usize;
+    }
+    assert!(deep > 100, "the grid knows the interior: {deep}");
+
+    let with = Tracker::with_safe_grid(&geo);
+    let o = c + DVec3::new(30.0, -20.0, 10.0);
+    assert!(grid.safe(o) > 150.0, "{}", grid.safe(o));
+    let d = DVec3::new(0.3, 0.8, -0.2).normalize();
+    let kappa = 0.006;
+    let mut sc = Scratch::default();
+    let mut cr = Vec::new();
+    geo.bvh().crossings(
+        &cloudref::geometry::Ray::new(o.as_vec3(), d.as_vec3()),
+        &mut cr,
+    );
+    let exit = cr[0].t as f64;
+    let (bins, n) = (20, 100_000);
+    let mut counts = vec![0f64; bins + 1];
+    for _ in 0..n {
+        match with.free_flight(o, d, f64::INFINITY, kappa, &mut rng, &mut sc) {
+            Some(t) => counts[((t / exit * bins as f64) as usize).min(bins - 1)] += 1.0,
+            None => counts[bins] += 1.0,
+        }
+    }
+    let cdf = |u: f64| 1.0 - (-kappa * exit * u).exp();
+    let mut e: Vec<f64> = (0..bins)
+        .map(|b| n as f64 * (cdf((b + 1) as f64 / bins as f64) - cdf(b as f64 / bins as f64)))
+        .collect();
+    e.push(n as f64 * (-kappa * exit).exp());
+    let x2: f64 = counts
+        .iter()
+        .zip(&e)
+        .map(|(o, e)| (o - e) * (o - e) / e)
+        .sum();
+    println!("safe-ball free flight: χ² = {x2:.1} (20 dof), exit {exit:.1} m");
+    assert!(x2 < 45.3, "χ² = {x2}");
+
+    for hyper in [false, true] {
+        let geo_h;
+        let (with, without) = if hyper {
+            geo_h = CloudGeometry::build(&scene(
+                text,
+                &[
+                    ("cloud.hypertexture.enabled", "true"),
+                    ("cloud.hypertexture.depth_m", "200.0"),
+                    ("render.distance_field_resolution", "48"),
+                ],
+            ))
+            .unwrap();
+            (Tracker::with_safe_grid(&geo_h), Tracker::new(&geo_h))
+        } else {
+            (Tracker::with_safe_grid(&geo), Tracker::new(&geo))
+        };
+        // the ball's part exp(−κ r) below 0.1: the roulette plays
+        let kappa = 0.015;
+        for dir in [d, -d, DVec3::X] {
+            let m = 40_000;
+            let (mut a, mut a2, mut b, mut b2) = (0.0, 0.0, 0.0, 0.0);
+            for _ in 0..m {
+                let x = with.transmittance(o, dir, f64::INFINITY, kappa, &mut rng, &mut sc);
+                let y = without.transmittance(o, dir, f64::INFINITY, kappa, &mut rng, &mut sc);
+                a += x;
+                a2 += x * x;
+                b += y;
+                b2 += y * y;
+            }
+            let mf = m as f64;
+            let (ma, mb) = (a / mf, b / mf);
+            let se = ((a2 / mf - ma * ma).max(0.0) / mf + (b2 / mf - mb * mb).max(0.0) / mf).sqrt();
+            println!("hyper {hyper} {dir}: with the grid {ma:.5}, without {mb:.5} ± {se:.1e}");
+            assert!(
+                (ma - mb).abs() <= 4.0 * se + 1e-12,
+                "hyper {hyper} {dir}: {ma} vs {mb}"
+            );
+            assert!(ma > 0.0);
+            // the three-channel estimate, channel by channel
+            let k3 = [kappa, 0.9 * kappa, 0.8 * kappa];
+            let mut s3 = [[0f64; 4]; 3];
+            for _ in 0..m {
+                let x = with.transmittance_rgb(o, dir, f64::INFINITY, k3, &mut rng, &mut sc);
+                let y = without.transmittance_rgb(o, dir, f64::INFINITY, k3, &mut rng, &mut sc);
+                for ch in 0..3 {
+                    s3[ch][0] += x[ch];
+                    s3[ch][1] += x[ch] * x[ch];
+                    s3[ch][2] += y[ch];
+                    s3[ch][3] += y[ch] * y[ch];
+                }
+            }
+            for (ch, v) in s3.iter().enumerate() {
+                let (ma, mb) = (v[0] / mf, v[2] / mf);
+                let se = ((v[1] / mf - ma * ma).max(0.0) / mf
+                    + (v[3] / mf - mb * mb).max(0.0) / mf)
+                    .sqrt();
+                assert!(
+                    (ma - mb).abs() <= 4.0 * se + 1e-12,
+                    "hyper {hyper} {dir} channel {ch}: {ma} vs {mb} ± {se}"
+                );
+            }
+        }
+    }
+}

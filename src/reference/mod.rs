@@ -48,6 +48,7 @@
 pub mod checkpoint;
 pub mod media;
 pub mod path;
+pub mod safe;
 pub mod tracker;
 
 pub use media::{ChannelMedium, Media};
@@ -257,7 +258,7 @@ pub fn scene_world<'a>(
         albedo: v(scene.ground.albedo),
     });
     World {
-        tracker: Tracker::new(geometry),
+        tracker: Tracker::with_safe_grid(geometry),
         media,
         lights,
         ground,
@@ -366,10 +367,11 @@ fn render_reference_inner(
             ));
         }
     }
+    // from here: the safe grid's build (in the world's tracker) is part of the run
+    let t0 = Instant::now();
     let world = scene_world(scene, geometry, media, settings.environment);
     let warnings = unmodelled(scene);
     let mut sums = vec![0.0f64; npix * NV * 2];
-    let t0 = Instant::now();
     let target = match settings.stop {
         Stop::Spp(n) => n,
         _ => settings.max_spp,

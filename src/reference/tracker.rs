@@ -26,6 +26,19 @@
 //! real and no weight changes: the one-channel walk. Ratio tracking against
 //! κ̄ gives the three transmittances at once, Π (1 − σ_c/κ̄).
 //!
+//! **Safe balls** ([`Tracker::with_safe_grid`], the reference's tracker):
+//! a ray from a point p deep in the cloud first crosses the ball of radius
+//! r = [`SafeGrid::safe`](super::safe::SafeGrid::safe)(p) that is known to be
+//! inside the mesh. A free flight tracks [0, r) against the same majorant
+//! and only when it passes r queries the mesh's crossings, tracking on from
+//! r (the exponential is memoryless: the same law as one flight over the
+//! whole ray). A shadow ray takes the ball's part of its transmittance
+//! (exp(−κ r), or ratio tracking with the Hypertexture), then plays Russian
+//! roulette when that part is below [`RR_TRANSMITTANCE`], and queries the
+//! crossings only if it survives: in a thick cloud most shadow rays from the
+//! core end there, without a BVH query. Unbiased; other random numbers than
+//! without the grid.
+//!
 //! Without the hypertexture the inside intervals are homogeneous: every
 //! tentative collision is real (acceptance κ(p)/κ̄ = 1), and the
 //! transmittance is exp(−κ L) exactly. With it, delta tracking accepts a
@@ -35,6 +48,7 @@
 
 use glam::DVec3;
 
+use super::safe::SafeGrid;
 use crate::geometry::{CloudGeometry, Crossing, Ray};
 use crate::rng::Rng;
 
@@ -53,14 +67,37 @@ pub struct Scratch {
 pub struct Tracker<'a> {
     geo: &'a CloudGeometry,
     homogeneous: bool,
+    safe: Option<SafeGrid>,
 }
 
 impl<'a> Tracker<'a> {
-    /// A tracker over `geo`.
+    /// A tracker over `geo` that queries the mesh's crossings for every ray.
     pub fn new(geo: &'a CloudGeometry) -> Self {
         Tracker {
             geo,
             homogeneous: geo.hypertexture().is_none(),
+            safe: None,
+        }
+    }
+
+    /// A tracker over `geo` with a [`SafeGrid`]: a ray that starts deep in
+    /// the cloud tracks its ball of known interior first and queries the
+    /// mesh's crossings only past it (module docs, *Safe balls*). The same
+    /// distributions as [`Tracker::new`]'s; other random numbers.
+    pub fn with_safe_grid(geo: &'a CloudGeometry) -> Self {
+        Tracker {
+            safe: SafeGrid::build(geo),
+            ..Tracker::new(geo)
+        }
+    }
+
+    /// The radius, clipped to `t_max`, of the ball around `o` known to be
+    /// inside the mesh (0 without a grid, outside or near the surface).
+    #[inline]
+    fn ball(&self, o: DVec3, t_max: f64) -> f64 {
+        match &self.safe {
+            Some(g) => g.safe(o).min(t_max),
+            None => 0.0,
         }
     }
 
@@ -90,6 +127,18 @@ impl<'a> Tracker<'a> {
         }
     }
 
+    /// The inside intervals past `r` (a ball of known interior): the
+    /// crossings' intervals clipped to `[r, t_max]`, into `s.intervals`.
+    fn intervals_past(&self, o: DVec3, dir: DVec3, t_max: f64, r: f64, s: &mut Scratch) {
+        self.intervals(o, dir, t_max, s);
+        if r > 0.0 {
+            s.intervals.retain_mut(|(a, b)| {
+                *a = a.max(r);
+                *b > *a
+            });
+        }
+    }
+
     /// ρ at a point known to be inside the mesh.
     #[inline]
     fn rho(&self, p: DVec3) -> f64 {
@@ -113,7 +162,21 @@ impl<'a> Tracker<'a> {
         rng: &mut Rng,
         s: &mut Scratch,
     ) -> Option<f64> {
-        self.intervals(o, dir, t_max, s);
+        let r = self.ball(o, t_max);
+        if r > 0.0 {
+            let mut t = 0.0;
+            loop {
+                t += -rng.f64_open0().ln() / kappa;
+                if t >= r {
+                    break;
+                }
+                if self.homogeneous || rng.f64() < self.rho(o + dir * t) {
+                    return Some(t);
+                }
+            }
+        }
+        // past the ball a fresh flight from r (the exponential is memoryless)
+        self.intervals_past(o, dir, t_max, r, s);
         for &(a, b) in &s.intervals {
             let mut t = a;
             loop {
@@ -127,6 +190,38 @@ impl<'a> Tracker<'a> {
             }
         }
         None
+    }
+
+    /// One tentative collision of spectral tracking at `p` (module docs):
+    /// true when real; the weights updated either way, `None` when every
+    /// weight is zero.
+    #[inline]
+    fn spectral_collision(
+        &self,
+        p: DVec3,
+        kappa: [f64; 3],
+        kmax: f64,
+        w: &mut [f64; 3],
+        rng: &mut Rng,
+    ) -> Option<bool> {
+        let wsum = w[0] + w[1] + w[2];
+        if wsum.is_nan() || wsum <= 0.0 {
+            // every weight is zero: nothing left to carry
+            return None;
+        }
+        let rho = self.rho(p);
+        let sigma = kappa.map(|k| k * rho);
+        let real = (w[0] * sigma[0] + w[1] * sigma[1] + w[2] * sigma[2]) / (kmax * wsum);
+        if rng.f64() < real {
+            for c in 0..3 {
+                w[c] *= sigma[c] / (kmax * real);
+            }
+            return Some(true);
+        }
+        for c in 0..3 {
+            w[c] *= (kmax - sigma[c]) / (kmax * (1.0 - real));
+        }
+        Some(false)
     }
 
     /// Spectral tracking (module docs) along the ray from `o` (unit `dir`)
@@ -155,7 +250,21 @@ impl<'a> Tracker<'a> {
     ) -> Option<f64> {
         let kmax = kappa[0].max(kappa[1]).max(kappa[2]).max(kbar);
         let uniform = kappa[0] == kmax && kappa[1] == kmax && kappa[2] == kmax;
-        self.intervals(o, dir, t_max, s);
+        let always = uniform && self.homogeneous;
+        let r = self.ball(o, t_max);
+        if r > 0.0 {
+            let mut t = 0.0;
+            loop {
+                t += -rng.f64_open0().ln() / kmax;
+                if t >= r {
+                    break;
+                }
+                if always || self.spectral_collision(o + dir * t, kappa, kmax, w, rng)? {
+                    return Some(t);
+                }
+            }
+        }
+        self.intervals_past(o, dir, t_max, r, s);
         for &(a, b) in &s.intervals {
             let mut t = a;
             loop {
@@ -163,25 +272,8 @@ impl<'a> Tracker<'a> {
                 if t >= b {
                     break;
                 }
-                if uniform && self.homogeneous {
+                if always || self.spectral_collision(o + dir * t, kappa, kmax, w, rng)? {
                     return Some(t);
-                }
-                let wsum = w[0] + w[1] + w[2];
-                if wsum.is_nan() || wsum <= 0.0 {
-                    // every weight is zero: nothing left to carry
-                    return None;
-                }
-                let rho = self.rho(o + dir * t);
-                let sigma = kappa.map(|k| k * rho);
-                let real = (w[0] * sigma[0] + w[1] * sigma[1] + w[2] * sigma[2]) / (kmax * wsum);
-                if rng.f64() < real {
-                    for c in 0..3 {
-                        w[c] *= sigma[c] / (kmax * real);
-                    }
-                    return Some(t);
-                }
-                for c in 0..3 {
-                    w[c] *= (kmax - sigma[c]) / (kmax * (1.0 - real));
                 }
             }
         }
@@ -203,34 +295,27 @@ impl<'a> Tracker<'a> {
         rng: &mut Rng,
         s: &mut Scratch,
     ) -> [f64; 3] {
-        self.intervals(o, dir, t_max, s);
-        if self.homogeneous {
-            let len: f64 = s.intervals.iter().map(|(a, b)| b - a).sum();
-            return kappa.map(|k| (-k * len).exp());
-        }
         let kmax = kappa[0].max(kappa[1]).max(kappa[2]);
         let mut tr = [1.0f64; 3];
+        let r = self.ball(o, t_max);
+        if r > 0.0 {
+            if self.homogeneous {
+                tr = kappa.map(|k| (-k * r).exp());
+            } else if !ratio_rgb(self, o, dir, 0.0, r, kappa, kmax, &mut tr, rng) {
+                return [0.0; 3];
+            }
+            if !roulette(&mut tr, rng) {
+                return [0.0; 3];
+            }
+        }
+        self.intervals_past(o, dir, t_max, r, s);
+        if self.homogeneous {
+            let len: f64 = s.intervals.iter().map(|(a, b)| b - a).sum();
+            return [0, 1, 2].map(|c| tr[c] * (-kappa[c] * len).exp());
+        }
         for &(a, b) in &s.intervals {
-            let mut t = a;
-            loop {
-                t += -rng.f64_open0().ln() / kmax;
-                if t >= b {
-                    break;
-                }
-                let rho = self.rho(o + dir * t);
-                for c in 0..3 {
-                    tr[c] *= 1.0 - kappa[c] * rho / kmax;
-                }
-                // Russian roulette once every estimate is below 0.1: the
-                // channels below max κ_c never reach 0 at a collision
-                let m = tr[0].max(tr[1]).max(tr[2]);
-                if m < RR_TRANSMITTANCE {
-                    let q = m / RR_TRANSMITTANCE;
-                    if rng.f64() >= q {
-                        return [0.0; 3];
-                    }
-                    tr = tr.map(|x| x / q);
-                }
+            if !ratio_rgb(self, o, dir, a, b, kappa, kmax, &mut tr, rng) {
+                return [0.0; 3];
             }
         }
         tr.map(|x| x.max(0.0))
@@ -238,7 +323,10 @@ impl<'a> Tracker<'a> {
 
     /// An unbiased estimate of the transmittance exp(−∫₀^t_max κρ) from `o`
     /// along unit `dir` (`t_max` may be infinite): exact without the
-    /// hypertexture, ratio tracking with it.
+    /// hypertexture, ratio tracking with it. In a ball of known interior
+    /// (a tracker [`Tracker::with_safe_grid`]) the ball's part comes first,
+    /// then Russian roulette as in [`Tracker::transmittance_rgb`] where it
+    /// is below 0.1, and the crossings are queried only for the survivors.
     pub fn transmittance(
         &self,
         o: DVec3,
@@ -248,12 +336,35 @@ impl<'a> Tracker<'a> {
         rng: &mut Rng,
         s: &mut Scratch,
     ) -> f64 {
-        self.intervals(o, dir, t_max, s);
+        let mut tr = 1.0f64;
+        let r = self.ball(o, t_max);
+        if r > 0.0 {
+            if self.homogeneous {
+                tr = (-kappa * r).exp();
+            } else {
+                let mut t = 0.0;
+                loop {
+                    t += -rng.f64_open0().ln() / kappa;
+                    if t >= r {
+                        break;
+                    }
+                    tr *= 1.0 - self.rho(o + dir * t);
+                    if tr <= 0.0 {
+                        return 0.0;
+                    }
+                }
+            }
+            let mut t3 = [tr; 3];
+            if !roulette(&mut t3, rng) {
+                return 0.0;
+            }
+            tr = t3[0];
+        }
+        self.intervals_past(o, dir, t_max, r, s);
         if self.homogeneous {
             let len: f64 = s.intervals.iter().map(|(a, b)| b - a).sum();
-            return (-kappa * len).exp();
+            return tr * (-kappa * len).exp();
         }
-        let mut tr = 1.0f64;
         for &(a, b) in &s.intervals {
             let mut t = a;
             loop {
@@ -268,5 +379,54 @@ impl<'a> Tracker<'a> {
             }
         }
         tr
+    }
+}
+
+/// Russian roulette on transmittance estimates once the largest is below
+/// [`RR_TRANSMITTANCE`]: false when the ray ends (estimates 0), else the
+/// survivors divided by the survival probability.
+#[inline]
+fn roulette(tr: &mut [f64; 3], rng: &mut Rng) -> bool {
+    let m = tr[0].max(tr[1]).max(tr[2]);
+    if m < RR_TRANSMITTANCE {
+        let q = m / RR_TRANSMITTANCE;
+        if rng.f64() >= q {
+            *tr = [0.0; 3];
+            return false;
+        }
+        *tr = tr.map(|x| x / q);
+    }
+    true
+}
+
+/// Three-channel ratio tracking over `[a, b]` (inside the mesh) against
+/// `kmax`, with [`roulette`]: false when the ray ends.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn ratio_rgb(
+    tk: &Tracker<'_>,
+    o: DVec3,
+    dir: DVec3,
+    a: f64,
+    b: f64,
+    kappa: [f64; 3],
+    kmax: f64,
+    tr: &mut [f64; 3],
+    rng: &mut Rng,
+) -> bool {
+    let mut t = a;
+    loop {
+        t += -rng.f64_open0().ln() / kmax;
+        if t >= b {
+            return true;
+        }
+        let rho = tk.rho(o + dir * t);
+        for c in 0..3 {
+            tr[c] *= 1.0 - kappa[c] * rho / kmax;
+        }
+        // the channels below max κ_c never reach 0 at a collision
+        if !roulette(tr, rng) {
+            return false;
+        }
     }
 }
