@@ -230,24 +230,10 @@ impl World<'_> {
                             }
                         }
                     }
-                    for (wc, a) in w.iter_mut().zip(g.albedo) {
-                        *wc *= a;
+                    match ground_bounce(&mut w, g.albedo, rng) {
+                        Some(nd) => d = nd,
+                        None => return,
                     }
-                    let q = w[0].max(w[1]).max(w[2]);
-                    if q <= 0.0 {
-                        return;
-                    }
-                    if q < 0.5 {
-                        if rng.f64() >= q {
-                            return;
-                        }
-                        for wc in &mut w {
-                            *wc /= q;
-                        }
-                    }
-                    let u1 = rng.f64();
-                    let ct = (1.0 - u1).sqrt();
-                    d = scatter_direction(DVec3::Y, ct, TAU * rng.f64());
                 }
                 None => {
                     let layer = order_layer(k);
@@ -321,25 +307,10 @@ impl World<'_> {
                             }
                         }
                     }
-                    for (wc, a) in w.iter_mut().zip(g.albedo) {
-                        *wc *= a;
+                    match ground_bounce(&mut w, g.albedo, rng) {
+                        Some(nd) => d = nd,
+                        None => return,
                     }
-                    let q = w[0].max(w[1]).max(w[2]);
-                    if q <= 0.0 {
-                        return;
-                    }
-                    if q < 0.5 {
-                        if rng.f64() >= q {
-                            return;
-                        }
-                        for wc in &mut w {
-                            *wc /= q;
-                        }
-                    }
-                    // cosine-weighted about +y: BRDF·cos/pdf = albedo (applied above)
-                    let u1 = rng.f64();
-                    let ct = (1.0 - u1).sqrt();
-                    d = scatter_direction(DVec3::Y, ct, TAU * rng.f64());
                 }
                 None => {
                     let layer = order_layer(k);
@@ -351,6 +322,32 @@ impl World<'_> {
             }
         }
     }
+}
+
+/// The bounce on the ground: the weights times the albedo, Russian roulette
+/// when the largest falls below ½ (survival probability the largest,
+/// survivors divided by it), and a cosine-weighted direction about +y
+/// (BRDF·cos/pdf = albedo, applied here); `None` when the walk ends.
+#[inline]
+fn ground_bounce(w: &mut [f64; 3], albedo: [f64; 3], rng: &mut Rng) -> Option<DVec3> {
+    for (wc, a) in w.iter_mut().zip(albedo) {
+        *wc *= a;
+    }
+    let q = w[0].max(w[1]).max(w[2]);
+    if q <= 0.0 {
+        return None;
+    }
+    if q < 0.5 {
+        if rng.f64() >= q {
+            return None;
+        }
+        for wc in w.iter_mut() {
+            *wc /= q;
+        }
+    }
+    let u1 = rng.f64();
+    let ct = (1.0 - u1).sqrt();
+    Some(scatter_direction(DVec3::Y, ct, TAU * rng.f64()))
 }
 
 /// Each channel's phase function at `cos` (each distinct medium evaluated

@@ -61,7 +61,8 @@ impl GroupReport {
     }
 }
 
-fn rgb_sum(film: &Film, layer: &str, mask: &[bool]) -> Result<f64> {
+/// The R, G, B planes of `film`'s layer `layer`.
+fn rgb_planes<'a>(film: &'a Film, layer: &str) -> Result<[&'a [f32]; 3]> {
     let l = film.layer_by_name(layer).ok_or_else(|| {
         Error::arg(
             "image",
@@ -69,16 +70,22 @@ fn rgb_sum(film: &Film, layer: &str, mask: &[bool]) -> Result<f64> {
             "pass a collector render EXR (cloudref render --exr) and a reference EXR (cloudref reference)",
         )
     })?;
-    let mut s = 0f64;
-    for c in ["R", "G", "B"] {
-        let i = l.channel_index(c).ok_or_else(|| {
+    let plane = |c: &str| {
+        l.channel_index(c).map(|i| l.plane(i)).ok_or_else(|| {
             Error::arg(
                 "image",
                 format!("layer {layer:?} has no channel {c}"),
                 "pass images written by cloudref",
             )
-        })?;
-        for (v, &k) in l.plane(i).iter().zip(mask) {
+        })
+    };
+    Ok([plane("R")?, plane("G")?, plane("B")?])
+}
+
+fn rgb_sum(film: &Film, layer: &str, mask: &[bool]) -> Result<f64> {
+    let mut s = 0f64;
+    for plane in rgb_planes(film, layer)? {
+        for (v, &k) in plane.iter().zip(mask) {
             if k {
                 s += *v as f64;
             }
@@ -96,24 +103,7 @@ fn rgb_var_sum(film: &Film, layer: &str, mask: &[bool], shared: bool) -> Result<
     if !shared {
         return rgb_sum(film, layer, mask);
     }
-    let l = film.layer_by_name(layer).ok_or_else(|| {
-        Error::arg(
-            "image",
-            format!("has no layer {layer:?}"),
-            "pass a reference EXR (cloudref reference)",
-        )
-    })?;
-    let mut planes = Vec::with_capacity(3);
-    for c in ["R", "G", "B"] {
-        let i = l.channel_index(c).ok_or_else(|| {
-            Error::arg(
-                "image",
-                format!("layer {layer:?} has no channel {c}"),
-                "pass images written by cloudref",
-            )
-        })?;
-        planes.push(l.plane(i));
-    }
+    let planes = rgb_planes(film, layer)?;
     let mut s = 0f64;
     for (p, &k) in mask.iter().enumerate() {
         if k {
