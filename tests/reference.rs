@@ -22,7 +22,9 @@ fn scene(text: &str, sets: &[(&str, &str)]) -> Scene {
     Scene::from_toml_str_with_overrides(text, "test.toml", sets).unwrap()
 }
 
-const SPHERE: &str = r#"
+/// A small sphere with sun, sky and ground light (also used by
+/// `reference_walks`).
+pub(crate) const SPHERE: &str = r#"
 [camera]
 position = [0.0, 1500.0, -400.0]
 look_at = [0.0, 1500.0, 0.0]

@@ -31,28 +31,19 @@ min = [-100.0, 0.0, -100.0]
 max = [100.0, 50.0, 100.0]
 "#;
 
-const SPHERE: &str = r#"
-[camera]
-position = [0.0, 1500.0, -400.0]
-look_at = [0.0, 1500.0, 0.0]
-fov_deg = 40.0
-width = 8
-height = 6
-[sun]
-direction = [1.0, -0.3, 0.2]
-[sky]
-enabled = true
-[ground_light]
-enabled = false
-[atmosphere]
-aerial_perspective = false
-[cloud]
-shape = "sphere"
-[cloud.sphere]
-center = [0.0, 1500.0, 0.0]
-radius = 100.0
-subdivisions = 2
-"#;
+/// `reference::SPHERE` at 8×6 without the ground light.
+const SPHERE_SETS: [(&str, &str); 3] = [
+    ("camera.width", "8"),
+    ("camera.height", "6"),
+    ("ground_light.enabled", "false"),
+];
+
+/// The test sphere with `SPHERE_SETS`, then `sets`.
+fn sphere(sets: &[(&str, &str)]) -> Scene {
+    let mut all = SPHERE_SETS.to_vec();
+    all.extend_from_slice(sets);
+    scene(super::reference::SPHERE, &all)
+}
 
 /// The default droplets' optics at 650, 550, 450 nm (computed once).
 fn rgb_optics() -> &'static [PolyOptics] {
@@ -264,7 +255,7 @@ fn shared_walk_matches_the_per_channel_walks_on_rgb_mie() {
             sets.push(("cloud.hypertexture.depth_m", "20.0"));
             sets.push(("render.distance_field_resolution", "32"));
         }
-        let s = scene(SPHERE, &sets);
+        let s = sphere(&sets);
         let geo = CloudGeometry::build(&s).unwrap();
         let media = Media::from_optics(rgb_optics(), geo.extinction() as f64, truncated).unwrap();
         assert_eq!(media.media.len(), 3);
@@ -308,7 +299,7 @@ fn shared_walk_matches_the_per_channel_walks_on_rgb_mie() {
 fn equal_channels_share_one_medium_and_one_walk() {
     let o = rgb_optics();
     let green = o[1].phase_full.clone();
-    let s = scene(SPHERE, &[("camera.width", "6"), ("camera.height", "4")]);
+    let s = sphere(&[("camera.width", "6"), ("camera.height", "4")]);
     let geo = CloudGeometry::build(&s).unwrap();
     let k = geo.extinction() as f64;
     for truncated in [false, true] {
@@ -421,15 +412,11 @@ fn cli_walks_flag() {
 #[test]
 fn safe_balls_keep_the_free_flight_law_and_the_transmittance() {
     use cloudref::reference::safe::SafeGrid;
-    let text = r#"
-[cloud]
-shape = "sphere"
-[cloud.sphere]
-center = [0.0, 1500.0, 0.0]
-radius = 500.0
-subdivisions = 4
-"#;
-    let geo = CloudGeometry::build(&scene(text, &[])).unwrap();
+    let big = [
+        ("cloud.sphere.radius", "500.0"),
+        ("cloud.sphere.subdivisions", "4"),
+    ];
+    let geo = CloudGeometry::build(&sphere(&big)).unwrap();
     let grid = SafeGrid::build(&geo).unwrap();
     let c = DVec3::new(0.0, 1500.0, 0.0);
     let mut rng = Rng::new(3);
@@ -482,15 +469,13 @@ subdivisions = 4
     for hyper in [false, true] {
         let geo_h;
         let (with, without) = if hyper {
-            geo_h = CloudGeometry::build(&scene(
-                text,
-                &[
-                    ("cloud.hypertexture.enabled", "true"),
-                    ("cloud.hypertexture.depth_m", "200.0"),
-                    ("render.distance_field_resolution", "48"),
-                ],
-            ))
-            .unwrap();
+            let mut sets = big.to_vec();
+            sets.extend([
+                ("cloud.hypertexture.enabled", "true"),
+                ("cloud.hypertexture.depth_m", "200.0"),
+                ("render.distance_field_resolution", "48"),
+            ]);
+            geo_h = CloudGeometry::build(&sphere(&sets)).unwrap();
             (Tracker::with_safe_grid(&geo_h), Tracker::new(&geo_h))
         } else {
             (Tracker::with_safe_grid(&geo), Tracker::new(&geo))

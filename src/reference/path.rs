@@ -137,6 +137,31 @@ impl World<'_> {
             .transmittance_rgb(x, l.to_light, f64::INFINITY, kappa, rng, s)
     }
 
+    /// Next-event estimation at ground point `x` (weights `w`): every light
+    /// above the plane adds a/π · E · cos · T per channel into `acc`, with
+    /// `transmittance(light)` the channels' T toward it.
+    #[inline]
+    fn ground_nee(
+        &self,
+        w: &[f64; 3],
+        g: &Ground,
+        acc: &mut [f64; 3],
+        mut transmittance: impl FnMut(&Light) -> [f64; 3],
+    ) {
+        for l in &self.lights {
+            let cos = l.to_light.y;
+            if cos <= 0.0 {
+                continue;
+            }
+            let tr = transmittance(l);
+            for c in 0..3 {
+                if tr[c] > 0.0 {
+                    acc[c] += w[c] * g.albedo[c] / PI * l.irradiance[c] * cos * tr[c];
+                }
+            }
+        }
+    }
+
     /// Traces one walk for all three channels from `o` along unit `d`
     /// (module docs of [`super::tracker`], *Three channels on one walk*),
     /// adding each channel's radiance into `acc[layer][c]`. Free flights by
@@ -216,20 +241,9 @@ impl World<'_> {
                     let Some(g) = self.ground else { return };
                     x += d * tg;
                     x.y = g.height;
-                    let layer = order_layer(k);
-                    for l in &self.lights {
-                        let cos = l.to_light.y;
-                        if cos <= 0.0 {
-                            continue;
-                        }
-                        let tr = self.light_transmittance_rgb(x, l, kappa, rng, s);
-                        for c in 0..3 {
-                            if tr[c] > 0.0 {
-                                acc[layer][c] +=
-                                    w[c] * g.albedo[c] / PI * l.irradiance[c] * cos * tr[c];
-                            }
-                        }
-                    }
+                    self.ground_nee(&w, &g, &mut acc[order_layer(k)], |l| {
+                        self.light_transmittance_rgb(x, l, kappa, rng, s)
+                    });
                     match ground_bounce(&mut w, g.albedo, rng) {
                         Some(nd) => d = nd,
                         None => return,
@@ -293,20 +307,9 @@ impl World<'_> {
                     let Some(g) = self.ground else { return };
                     x += d * tg;
                     x.y = g.height;
-                    let layer = order_layer(k);
-                    for l in &self.lights {
-                        let cos = l.to_light.y;
-                        if cos <= 0.0 {
-                            continue;
-                        }
-                        let tr = self.light_transmittance(x, l, kappa, rng, s);
-                        if tr > 0.0 {
-                            for c in 0..3 {
-                                acc[layer][c] +=
-                                    w[c] * g.albedo[c] / PI * l.irradiance[c] * cos * tr;
-                            }
-                        }
-                    }
+                    self.ground_nee(&w, &g, &mut acc[order_layer(k)], |l| {
+                        [self.light_transmittance(x, l, kappa, rng, s); 3]
+                    });
                     match ground_bounce(&mut w, g.albedo, rng) {
                         Some(nd) => d = nd,
                         None => return,
