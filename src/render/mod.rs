@@ -406,12 +406,7 @@ impl Frame {
                 .ground
                 .enabled
                 .then_some((scene.ground.height, scene.ground.albedo)),
-            // A uniform sky of horizontal irradiance E has radiance E/π.
-            background: if scene.sky.enabled {
-                scene.sky.color * std::f32::consts::FRAC_1_PI
-            } else {
-                Vec3::ZERO
-            },
+            background: background_radiance(scene),
             sky_irradiance: if scene.sky.enabled {
                 scene.sky.color
             } else {
@@ -831,6 +826,18 @@ fn shade_film(
     Ok(RenderOutput { film, stats })
 }
 
+/// The radiance of the background an eye ray sees where it meets neither the
+/// cloud nor the ground: the sky's, `sky.color / π` (a uniform sky of
+/// horizontal irradiance E has radiance E/π), black without a sky. It lights
+/// nothing: the sky's light on the cloud is the sky light.
+pub fn background_radiance(scene: &Scene) -> Vec3 {
+    if scene.sky.enabled {
+        scene.sky.color * std::f32::consts::FRAC_1_PI
+    } else {
+        Vec3::ZERO
+    }
+}
+
 /// The film's main layer as pixels, the tone map's parameters and the
 /// log-average luminance L̄ (the inputs of [`tonemapped`] and of its GPU
 /// twin, [`crate::gpu::tonemapped`]).
@@ -854,7 +861,15 @@ pub fn tonemap_inputs(scene: &Scene, film: &Film) -> Result<(Vec<Vec3>, post::To
 
 /// Tone maps the film's main layer for the PNG (post.rs; Reinhard or exposure+clamp).
 pub fn tonemapped(scene: &Scene, film: &Film) -> Result<crate::film::Layer> {
-    let (px, tp, lavg) = tonemap_inputs(scene, film)?;
+    let (_, _, lavg) = tonemap_inputs(scene, film)?;
+    tonemapped_at(scene, film, lavg)
+}
+
+/// [`tonemapped`] at a given log-average luminance L̄ instead of the film's
+/// own: two films tone-mapped at the same L̄ (one's) keep their brightness
+/// ratio on screen (the gallery shows the reference at the render's L̄).
+pub fn tonemapped_at(scene: &Scene, film: &Film, lavg: f32) -> Result<crate::film::Layer> {
+    let (px, tp, _) = tonemap_inputs(scene, film)?;
     let o = &scene.output;
     let n = px.len();
     let mut out: Vec<f32> = Vec::with_capacity(n * 3);
