@@ -6,7 +6,9 @@
 //! ([`render_cloud`]), i.e. one frame of a static cloud. Each sample takes
 //! seconds, so the sample size is criterion's minimum (10).
 //! The cumulus also runs with `render.model = "finite"` and with
-//! `render.search = "anderson"` (`cumulus_finite_…`, `cumulus_anderson_…`).
+//! `render.search = "anderson"` (`cumulus_finite_…`, `cumulus_anderson_…`),
+//! and both scenes with the sky and ground lights' searches capped at 2
+//! iterations (`render.diffuse_iterations = 2`: `…_diffuse2_…`).
 //! Run: `cargo bench --bench render` (or `-- cumulus` for one scene).
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -24,7 +26,7 @@ fn bench(c: &mut Criterion) {
     g.warm_up_time(Duration::from_secs(1));
     g.measurement_time(Duration::from_secs(20));
     type Overrides<'a> = &'a [(&'a str, &'a str)];
-    let variants: [(&str, &str, Overrides); 4] = [
+    let variants: [(&str, &str, Overrides); 6] = [
         ("cumulus", "cumulus", &[]),
         (
             "cumulus_finite",
@@ -36,7 +38,17 @@ fn bench(c: &mut Criterion) {
             "cumulus",
             &[("render.search", "\"anderson\"")],
         ),
+        (
+            "cumulus_diffuse2",
+            "cumulus",
+            &[("render.diffuse_iterations", "2")],
+        ),
         ("stratocumulus", "stratocumulus", &[]),
+        (
+            "stratocumulus_diffuse2",
+            "stratocumulus",
+            &[("render.diffuse_iterations", "2")],
+        ),
     ];
     for (name, file, sets) in variants {
         let scene = Scene::load_with_overrides(root.join(format!("scenes/{file}.toml")), sets)

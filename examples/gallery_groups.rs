@@ -115,7 +115,9 @@ fn over_background(
     let mut film = reference.clone();
     let id = film
         .layer_id(cloudref::film::DEFAULT_LAYER)
-        .ok_or_else(|| cloudref::Error::arg("reference", "no main layer", "pass a reference EXR"))?;
+        .ok_or_else(|| {
+            cloudref::Error::arg("reference", "no main layer", "pass a reference EXR")
+        })?;
     let layer = film.layer_mut(id);
     let ch = |n: &str| layer.channel_index(n);
     let (Some(r), Some(gc), Some(b), Some(al)) = (ch("R"), ch("G"), ch("B"), ch("A")) else {

@@ -172,8 +172,12 @@ fn stage_gpu_kernel_matches_the_cpu_kernel_bit_for_bit() {
     paper.push(("render.order1", "\"paper\""));
     let path = root().join("scenes/slab.toml");
     // every light single-scattered, seen from below: the sky light's
-    // forward cone is in the view
-    let all_lights = [("render.order1_lights", "\"all\"")];
+    // forward cone is in the view; the sky and ground lights' searches
+    // capped below the sun's (each light's own cap)
+    let all_lights = [
+        ("render.order1_lights", "\"all\""),
+        ("render.diffuse_iterations", "2"),
+    ];
     let density = [
         ("render.order1_attenuation", "\"density\""),
         ("render.order1_lights", "\"all\""),
@@ -198,7 +202,7 @@ fn stage_gpu_kernel_matches_the_cpu_kernel_bit_for_bit() {
             Scene::load_with_overrides(root().join("scenes/cumulus.toml"), &density).unwrap(),
         ),
         (
-            "stratocumulus-below.toml, every light single-scattered",
+            "stratocumulus-below.toml, every light single-scattered, the diffuse searches capped at 2",
             Scene::load_with_overrides(root().join("scenes/stratocumulus-below.toml"), &all_lights)
                 .unwrap(),
         ),

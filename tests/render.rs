@@ -501,3 +501,55 @@ fn main_layer_only_gives_the_same_image_and_statistics() {
     assert_eq!(full.stats.converged_share, lean.stats.converged_share);
     assert_eq!(full.stats.mean_iterations, lean.stats.mean_iterations);
 }
+
+fn same_bits(a: &Film, b: &Film, layer: &str) -> bool {
+    let (a, b) = (
+        a.layer_by_name(layer).unwrap().data(),
+        b.layer_by_name(layer).unwrap().data(),
+    );
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
+/// `render.diffuse_iterations` caps the sky and ground lights' searches and
+/// nothing else: with the sun dark the image is that of `render.iterations`
+/// at the same cap; with the sun lit, the sun's search (its AOVs) and single
+/// scattering keep their bits while the groups change, and the cap at
+/// `render.iterations` is the scene as it was.
+#[test]
+fn diffuse_iterations_caps_only_the_sky_and_ground_searches() {
+    let (w, h) = (40u32, 30u32);
+    let dark = [("sun.irradiance", "[0.0, 0.0, 0.0]")];
+    let with = |sets: &[(&str, &str)]| {
+        let mut all = dark.to_vec();
+        all.extend_from_slice(sets);
+        render(&scene("cumulus.toml", &all), w, h)
+    };
+    let capped = with(&[("render.diffuse_iterations", "2")]);
+    let two = with(&[("render.iterations", "2")]);
+    let ten = with(&[]);
+    for layer in ["", "group.2", "group.31+"] {
+        assert!(same_bits(&capped.film, &two.film, layer), "{layer}");
+    }
+    // the cap changes the diffuse lights' light: a cap of 2 is not 10
+    assert!(!same_bits(&capped.film, &ten.film, "group.31+"));
+
+    let base = render(&scene("cumulus.toml", &[]), w, h);
+    let same = render(
+        &scene("cumulus.toml", &[("render.diffuse_iterations", "10")]),
+        w,
+        h,
+    );
+    let one = render(
+        &scene("cumulus.toml", &[("render.diffuse_iterations", "1")]),
+        w,
+        h,
+    );
+    for l in base.film.layers() {
+        assert!(same_bits(&base.film, &same.film, l.name()), "{}", l.name());
+    }
+    for layer in ["single", "iters", "step", "converged", "collector"] {
+        assert!(same_bits(&base.film, &one.film, layer), "{layer}");
+    }
+    assert!(!same_bits(&base.film, &one.film, "group.2"));
+    assert_eq!(base.stats.mean_iterations, one.stats.mean_iterations);
+}

@@ -88,6 +88,10 @@ fn out_of_range_values_are_rejected_with_line_and_fix() {
         ),
         ("[render]\niterations = 0\n", "render.iterations (line 2)"),
         (
+            "[render]\ndiffuse_iterations = 0\n",
+            "render.diffuse_iterations (line 2)",
+        ),
+        (
             "[cloud]\nshape = \"sphere\"\n[cloud.sphere]\nradius = -3\n",
             "cloud.sphere.radius (line 4)",
         ),

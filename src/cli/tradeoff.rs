@@ -32,6 +32,10 @@ pub struct Args {
     /// render.iterations values ("none": not swept).
     #[arg(long, default_value = "1,2,3,5,10,20")]
     pub iterations: String,
+    /// render.diffuse_iterations values, the sky and ground lights' search cap
+    /// ("none": not swept; swept only with a sky or ground light).
+    #[arg(long, default_value = "1,2,3,5")]
+    pub diffuse_iterations: String,
     /// render.march_steps values ("none": not swept).
     #[arg(long, default_value = "4,8,16,32,64")]
     pub march_steps: String,
@@ -104,6 +108,7 @@ pub fn run(a: Args) -> Result<i32> {
     }
     let settings = TradeoffSettings {
         iterations: list("--iterations", &a.iterations)?,
+        diffuse_iterations: list("--diffuse-iterations", &a.diffuse_iterations)?,
         march_steps: list("--march-steps", &a.march_steps)?,
         lightmap_resolution: list("--lightmap-resolution", &a.lightmap_resolution)?,
         transport: !a.no_transport,

@@ -6,7 +6,7 @@
 //!
 //! | binding | contents |
 //! |---|---|
-//! | 0 `prm` | the uniforms: camera, [`KernelParams`], table addressing, per light its view and MIP levels |
+//! | 0 `prm` | the uniforms: camera, [`KernelParams`], table addressing, per light its view, MIP levels and search-iteration cap |
 //! | 1 `chunk` | first pixel and pixel count of one dispatch |
 //! | 2 `segs` | per pixel [`SEG_WORDS`] words: `count \| ground << 8` (bits), `t_ground`, then `MAX_SEGMENTS` (t_in, t_out) |
 //! | 3 `maps` | every light's MIP levels, two `vec4` per texel ([`channel`] order) |
@@ -310,7 +310,7 @@ fn params_and_maps(k: &Kernel, model: Model<'_>, phase_n: usize) -> (Vec<u32>, V
         p.extend(v4(view.origin, view.inv_extent_x));
         p.extend(v4(view.x_axis, view.inv_extent_y));
         p.extend(v4(view.y_axis, view.inv_texel));
-        p.extend(v4(view.z_axis, 0.0));
+        p.extend(v4(view.z_axis, light.iterations as f32));
         p.extend(v4(view.to_sun, 0.0));
         for l in 0..MAX_LEVELS {
             match levels.get(l) {

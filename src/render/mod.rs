@@ -275,6 +275,9 @@ pub struct Frame {
     /// `render.order1_lights = "all"`: the sky and ground lights are
     /// single-scattered too (the sun always is).
     pub single_all_lights: bool,
+    /// `render.diffuse_iterations` (default `render.iterations`): the sky and
+    /// ground lights' cap on search iterations.
+    pub diffuse_iterations: u32,
     /// The optical-depth maps of the sun, sky and ground lights
     /// (`render.order1_attenuation = "density"` with a Hypertexture; `None`
     /// where a light is not single-scattered or the depth maps' l is used).
@@ -425,6 +428,10 @@ impl Frame {
             params,
             truncated_order1: scene.render.order1 == crate::scene::Order1::Truncated,
             single_all_lights: scene.render.order1_lights == crate::scene::Order1Lights::All,
+            diffuse_iterations: scene
+                .render
+                .diffuse_iterations
+                .unwrap_or(scene.render.iterations),
             taus,
             coverage,
             maps_s,
@@ -441,6 +448,7 @@ impl Frame {
             single: true,
             tau: self.taus[0].as_ref(),
             coverage: self.coverage[0].as_ref(),
+            iterations: self.params.iterations,
         }];
         if let Some((m, e)) = &self.sky {
             lights.push(Light {
@@ -450,6 +458,7 @@ impl Frame {
                 single: self.single_all_lights,
                 tau: self.taus[1].as_ref(),
                 coverage: self.coverage[1].as_ref(),
+                iterations: self.diffuse_iterations,
             });
         }
         if let Some((m, e)) = &self.ground {
@@ -460,6 +469,7 @@ impl Frame {
                 single: self.single_all_lights,
                 tau: self.taus[2].as_ref(),
                 coverage: self.coverage[2].as_ref(),
+                iterations: self.diffuse_iterations,
             });
         }
         lights

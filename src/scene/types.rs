@@ -706,6 +706,11 @@ pub enum SearchScheme {
 pub struct RenderSettings {
     /// Collector-search iterations per order group (§6.1), 1..=1000. Default 10 (§9).
     pub iterations: u32,
+    /// Collector-search iterations per order group of the sky and ground
+    /// lights (§8.1's two diffuse lights), 1..=1000. Default: `iterations`
+    /// (the paper's: every light searched alike).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub diffuse_iterations: Option<u32>,
     /// Collector convergence tolerance: stop when ‖c_i − c_{i−1}‖ < tolerance · σ_i. Default 0.01.
     pub tolerance: f32,
     /// Initial collector size σ0, m, > 0. Default 1000.
@@ -753,6 +758,7 @@ impl Default for RenderSettings {
     fn default() -> Self {
         RenderSettings {
             iterations: 10,
+            diffuse_iterations: None,
             tolerance: 0.01,
             sigma0_m: 1000.0,
             march_steps: 32,

@@ -452,6 +452,15 @@ pub(super) fn validate(s: &mut Scene, text: &str, overrides: &[(&str, &str)]) ->
         1000,
         "the paper uses 10",
     )?;
+    if let Some(n) = r.diffuse_iterations {
+        c.range_u(
+            "render.diffuse_iterations",
+            n,
+            1,
+            1000,
+            "e.g. 3, or leave it out to search the sky and ground lights like the sun",
+        )?;
+    }
     c.positive("render.tolerance", r.tolerance, "e.g. 0.01")?;
     c.positive("render.sigma0_m", r.sigma0_m, "e.g. 1000")?;
     c.range_u("render.march_steps", r.march_steps, 1, 100_000, "e.g. 32")?;

@@ -64,6 +64,9 @@ use crate::{Error, Result};
 pub struct TradeoffSettings {
     /// `render.iterations` values (empty: not swept).
     pub iterations: Vec<u32>,
+    /// `render.diffuse_iterations` values (the sky and ground lights' search
+    /// cap; swept only when the scene has a sky or ground light).
+    pub diffuse_iterations: Vec<u32>,
     /// `render.march_steps` values.
     pub march_steps: Vec<u32>,
     /// `render.lightmap_resolution` values.
@@ -97,6 +100,7 @@ impl Default for TradeoffSettings {
     fn default() -> Self {
         TradeoffSettings {
             iterations: vec![1, 2, 3, 5, 10, 20],
+            diffuse_iterations: vec![1, 2, 3, 5],
             march_steps: vec![4, 8, 16, 32, 64],
             lightmap_resolution: vec![128, 256, 512, 1024],
             transport: true,
@@ -118,7 +122,7 @@ impl Default for TradeoffSettings {
 pub struct TradeoffRow {
     /// `collector` (the renderer) or `reference` (the Monte-Carlo tracer).
     pub method: String,
-    /// The knob varied: `baseline`, `iterations`, `march_steps`,
+    /// The knob varied: `baseline`, `iterations`, `diffuse_iterations`, `march_steps`,
     /// `lightmap_resolution`, `transport`, `groups`, `order1`,
     /// `order1_lights`, `order1_attenuation`, `model`, `search`, `spp`.
     pub knob: String,
@@ -338,10 +342,13 @@ fn check(s: &TradeoffSettings) -> Result<()> {
             "e.g. --ref-spp 2,4,16,64",
         ));
     }
-    if s.iterations.contains(&0) || s.march_steps.contains(&0) || s.lightmap_resolution.contains(&0)
+    if s.iterations.contains(&0)
+        || s.diffuse_iterations.contains(&0)
+        || s.march_steps.contains(&0)
+        || s.lightmap_resolution.contains(&0)
     {
         return Err(Error::arg(
-            "--iterations/--march-steps/--lightmap-resolution",
+            "--iterations/--diffuse-iterations/--march-steps/--lightmap-resolution",
             "values must be ≥ 1",
             "e.g. --iterations 1,2,5,10",
         ));
@@ -459,6 +466,10 @@ pub fn tradeoff(
     };
     let baseline = vec![
         ("iterations".to_string(), r.iterations.to_string()),
+        (
+            "diffuse_iterations".to_string(),
+            r.diffuse_iterations.unwrap_or(r.iterations).to_string(),
+        ),
         ("march_steps".to_string(), r.march_steps.to_string()),
         (
             "lightmap_resolution".to_string(),
@@ -514,6 +525,19 @@ pub fn tradeoff(
             v.to_string(),
         ));
     }
+    // only a scene with a sky or ground light has a second search to cap
+    let env = (base.sky.enabled && base.sky.color != glam::Vec3::ZERO)
+        || (base.ground_light.enabled && base.ground_light.color != glam::Vec3::ZERO);
+    if env {
+        for &v in &settings.diffuse_iterations {
+            configs.push(one(
+                "diffuse_iterations",
+                "diffuse_iterations",
+                v.to_string(),
+                v.to_string(),
+            ));
+        }
+    }
     for &v in &settings.march_steps {
         configs.push(one(
             "march_steps",
@@ -545,8 +569,6 @@ pub fn tradeoff(
             configs.push(one("order1", "order1", format!("\"{o}\""), o.into()));
         }
         // only a scene with a sky or ground light has a choice here
-        let env = (base.sky.enabled && base.sky.color != glam::Vec3::ZERO)
-            || (base.ground_light.enabled && base.ground_light.color != glam::Vec3::ZERO);
         if env {
             for o in ["sun", "all"] {
                 configs.push(one(
@@ -609,8 +631,12 @@ pub fn tradeoff(
     for c in &configs {
         let scene = load(&c.sets)?;
         let key = format!(
-            "{}|{}|{}|{:?}|{}|{:?}|{:?}|{:?}|{:?}|{:?}",
+            "{}|{}|{}|{}|{:?}|{}|{:?}|{:?}|{:?}|{:?}|{:?}",
             scene.render.iterations,
+            scene
+                .render
+                .diffuse_iterations
+                .unwrap_or(scene.render.iterations),
             scene.render.march_steps,
             scene.render.lightmap_resolution,
             scene.render.transport,

@@ -8,7 +8,7 @@ struct Light {
     origin: vec4<f32>,      // w: inv_extent_x
     x_axis: vec4<f32>,      // w: inv_extent_y
     y_axis: vec4<f32>,      // w: inv_texel
-    z_axis: vec4<f32>,
+    z_axis: vec4<f32>,      // w: the light's search-iteration cap (an integer)
     to_sun: vec4<f32>,
     level: array<vec4<u32>, 16>, // first texel in `maps`, width, height
 }

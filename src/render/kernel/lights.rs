@@ -29,6 +29,10 @@ pub struct Light<'a> {
     /// "finite"`): each group's T is scaled by the share of its collector
     /// on the cloud.
     pub coverage: Option<&'a CoverageSat>,
+    /// The cap on this light's collector-search iterations: `render.iterations`
+    /// for the sun, `render.diffuse_iterations` (default the same) for the
+    /// sky and ground lights.
+    pub iterations: u32,
 }
 
 /// Ground plane shading: Lambert `albedo/π · (E_sun max(0, s_y) T_cloud + E_sky)`,

@@ -7,7 +7,7 @@ use glam::Vec3;
 
 use super::collector::collector_search_groups;
 use super::shading_point::ShadingPoint;
-use super::{Kernel, PixelOut, MIN_TRANSMITTANCE};
+use super::{Kernel, KernelParams, PixelOut, MIN_TRANSMITTANCE};
 use crate::lightmaps::{LightMaps, OpticalDepthMap};
 use crate::shader::math::{exp_f32, exp_m1_f32, ln_1p_f32, ln_f32};
 
@@ -267,7 +267,19 @@ pub fn shade_segment(
             out.has_ms = true;
             out.ms_point = p;
             for (li, light) in k.lights.iter().enumerate() {
-                let rs = collector_search_groups(k.model, light.maps, light.to_light, p, u, prm);
+                // `render.diffuse_iterations`: the sky and ground lights'
+                // own cap (the same bits as `prm` where it is the same).
+                let lp;
+                let lprm = if light.iterations == prm.iterations {
+                    prm
+                } else {
+                    lp = KernelParams {
+                        iterations: light.iterations,
+                        ..*prm
+                    };
+                    &lp
+                };
+                let rs = collector_search_groups(k.model, light.maps, light.to_light, p, u, lprm);
                 for (g, r) in rs.iter().enumerate() {
                     // `render.model = "finite"`: T times the share of the
                     // collector on the cloud (the paper's bits otherwise).

@@ -37,6 +37,13 @@ fn search_start(li: u32, group: u32, p: vec3<f32>, u: vec3<f32>) -> SearchStart 
     return SearchStart(s0, i0, can0);
 }
 
+// The light's cap on search iterations (`render.iterations` for the sun,
+// `render.diffuse_iterations` for the sky and ground lights), an integer
+// stored in z_axis.w.
+fn light_iterations(li: u32) -> u32 {
+    return u32(prm.lights[li].z_axis.w);
+}
+
 fn collector_search(li: u32, g: u32, p: vec3<f32>, u: vec3<f32>) -> CollectorResult {
     if (has_flag(FLAG_ANDERSON)) {
         return collector_search_anderson(li, g, p, u);
@@ -44,7 +51,7 @@ fn collector_search(li: u32, g: u32, p: vec3<f32>, u: vec3<f32>) -> CollectorRes
     let kappa = prm.k0.x;
     let tol = prm.k0.z;
     let sigma0 = prm.k0.w;
-    let iterations = prm.k1.y;
+    let iterations = light_iterations(li);
     let extend = has_flag(FLAG_EXTEND);
     let tl = prm.lights[li].to_light.xyz;
     let group = g + 1u;
@@ -95,7 +102,7 @@ fn collector_search_anderson(li: u32, g: u32, p: vec3<f32>, u: vec3<f32>) -> Col
     let kappa = prm.k0.x;
     let tol = prm.k0.z;
     let sigma0 = prm.k0.w;
-    let iterations = prm.k1.y;
+    let iterations = light_iterations(li);
     let extend = has_flag(FLAG_EXTEND);
     let tl = prm.lights[li].to_light.xyz;
     let group = g + 1u;
