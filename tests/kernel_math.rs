@@ -375,3 +375,94 @@ fn exp_lanes_is_exp_f32_in_every_lane() {
         }
     }
 }
+
+#[test]
+fn exp_m1_lanes_is_exp_m1_f32_in_every_lane() {
+    // The per-lane e^x − 1 of the truncated order 1's 4-lane step: the same
+    // operations as exp_m1_f32, so the same bits, on the 1-, 4- and 8-lane
+    // types (the ±0 rule, both scalings and the clamps included).
+    use cloudref::shader::math::exp_m1_lanes;
+    use cloudref::shader::{Lane, Lanes};
+    let mut xs: Vec<f32> = f32_sweep(-110.0, 95.0, 4099).collect();
+    xs.extend(f32_sweep(-1e-3, 1e-3, 64));
+    xs.extend([
+        0.0,
+        -0.0,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        f32::NAN,
+        -104.0,
+        -17.4,
+        24.5,
+        25.0,
+        89.0,
+        88.72,
+        1e-30,
+        -1e-30,
+    ]);
+    let bits = |v: f32| if v.is_nan() { u32::MAX } else { v.to_bits() };
+    for chunk in xs.chunks(8) {
+        let at = |l: usize| chunk[l % chunk.len()];
+        let want: Vec<u32> = (0..8).map(|l| bits(exp_m1_f32(at(l)))).collect();
+        let v4 = exp_m1_lanes(Lanes::<4>::from_fn(at));
+        let v8 = exp_m1_lanes(Lanes::<8>::from_fn(at));
+        for (l, &w) in want.iter().enumerate() {
+            assert_eq!(bits(exp_m1_lanes(at(l))), w, "f32 lane at {}", at(l));
+            if l < 4 {
+                assert_eq!(bits(v4.lane(l)), w, "4 lanes at {}", at(l));
+            }
+            assert_eq!(bits(v8.lane(l)), w, "8 lanes at {}", at(l));
+        }
+    }
+}
+
+#[test]
+fn segment_inscatter_lanes_is_segment_inscatter_in_every_lane() {
+    // Eq. 1's step integral, 4 lanes at a time (the truncated order 1's
+    // three channels and the physical medium): the scalar's bits in every
+    // lane, across both branches (|ΔE| below and above 10⁻⁴), falling and
+    // rising exponents, an infinite one (no light) and NaN.
+    use cloudref::render::kernel::march::{segment_inscatter, segment_inscatter_lanes};
+    use cloudref::shader::{Lane, Lanes};
+    let es: Vec<f32> = [
+        0.0,
+        1e-6,
+        5e-5,
+        1e-4,
+        2e-4,
+        0.3,
+        1.0,
+        7.5,
+        40.0,
+        103.9,
+        200.0,
+        f32::INFINITY,
+        f32::NAN,
+    ]
+    .to_vec();
+    let bits = |v: f32| if v.is_nan() { u32::MAX } else { v.to_bits() };
+    let mut pairs = Vec::new();
+    for &a in &es {
+        for &b in &es {
+            pairs.push((a, b));
+            pairs.push((a, a + b * 1e-5));
+        }
+    }
+    for (kr, len) in [(0.0452f32, 3.7f32), (0.02, 0.0), (1.5e-3, 250.0)] {
+        for chunk in pairs.chunks(4) {
+            let at = |l: usize| chunk[l % chunk.len()];
+            let v = segment_inscatter_lanes(
+                kr,
+                len,
+                Lanes::<4>::from_fn(|l| at(l).0),
+                Lanes::<4>::from_fn(|l| at(l).1),
+            );
+            for l in 0..4 {
+                let (e0, e1) = at(l);
+                let w = bits(segment_inscatter(kr, len, e0, e1));
+                assert_eq!(bits(v.lane(l)), w, "lane {l}: e0 {e0}, e1 {e1}");
+                assert_eq!(bits(segment_inscatter_lanes(kr, len, e0, e1)), w);
+            }
+        }
+    }
+}

@@ -333,6 +333,28 @@ pub fn exp_m1_f32(x: f32) -> f32 {
     }
 }
 
+/// [`exp_m1_f32`] per lane: the same operations in the same order (the
+/// reduction of [`exp_lanes`], `p = r + q`, the scalings by 2ⁿ and the
+/// ±0 rule, the branches as selects), so every lane is `exp_m1_f32` of its
+/// input bit for bit (tests/kernel_math.rs).
+#[inline(always)]
+pub fn exp_m1_lanes<L: Lane>(x: L) -> L {
+    let c = &EXP_COEFFS;
+    let xc = clamp(x, L::splat(EXP_ARG_MIN), L::splat(EXP_ARG_MAX));
+    let n = floor_small(xc * std::f32::consts::LOG2_E + 0.5);
+    let r = (xc - n * EXP_LN2_HI) - n * EXP_LN2_LO;
+    let pp = ((((r * c[0] + c[1]) * r + c[2]) * r + c[3]) * r + c[4]) * r + c[5];
+    let q = pp * (r * r);
+    let p = r + q;
+    let nc = n.max(L::splat(-125.0));
+    let h = L::from_fn(|l| pow2i(nc.lane(l) - 1.0));
+    let s = h * 2.0;
+    let low = s * p + (s - 1.0);
+    let high = (h * p + h) * 2.0;
+    let v = L::select(n.lt(L::splat(25.0)), low, high);
+    L::select(x.eq(L::splat(0.0)), x, v)
+}
+
 /// `ln 2` split for [`log_f32`] and [`ln_1p_f32`] (FreeBSD `logf`):
 /// `LOG_LN2_HI` = 0.693138123 has 16 significant bits, so `k · LOG_LN2_HI`
 /// is exact for every exponent k; `LOG_LN2_HI + LOG_LN2_LO` is ln 2 to 10⁻¹².

@@ -9,7 +9,8 @@ use super::collector::collector_search_groups;
 use super::shading_point::ShadingPoint;
 use super::{Kernel, KernelParams, PixelOut, MIN_TRANSMITTANCE};
 use crate::lightmaps::{LightMaps, OpticalDepthMap};
-use crate::shader::math::{exp_f32, exp_m1_f32, ln_1p_f32, ln_f32};
+use crate::shader::math::{exp_f32, exp_lanes, exp_m1_f32, exp_m1_lanes, ln_1p_f32, ln_f32};
+use crate::shader::{Lane, Lanes};
 
 /// Exponentially spaced march abscissa: `x(u) = δ (e^{u ln(1 + L/δ)} − 1)`,
 /// u = k/N, δ = 1/κ (one mean free path): x(0) = 0, x(1) = L, steps grow
@@ -65,6 +66,22 @@ pub fn segment_inscatter(kappa_rho: f32, len: f32, e0: f32, e1: f32) -> f32 {
         // integral is at most κρΔ e^{−min}/|ΔE| → 0.
         0.0
     }
+}
+
+/// [`segment_inscatter`] per lane (one attenuation exponent pair per lane,
+/// the same κρ and Δ): the same operations in the same order, the branches
+/// as selects, so every lane is `segment_inscatter` of its inputs bit for
+/// bit (tests/kernel_math.rs). The truncated order 1 integrates its three
+/// channels and the physical medium as the 4 lanes of one step.
+#[inline(always)]
+pub fn segment_inscatter_lanes<L: Lane>(kappa_rho: f32, len: f32, e0: L, e1: L) -> L {
+    let ade = (e1 - e0).abs();
+    let small = ade.lt(L::splat(1e-4));
+    let arg = L::select(small, -((e0 + e1) * 0.5), -e0.min(e1));
+    let kl = L::splat(kappa_rho * len);
+    let near = kl * exp_lanes(arg);
+    let far = near * (-exp_m1_lanes(-ade)) / ade;
+    L::select(small, near, L::select(ade.is_finite(), far, L::splat(0.0)))
 }
 
 /// Eq. 2, the opacity integral of one march step for a heterogeneous
@@ -221,11 +238,20 @@ pub fn shade_segment(
                 match split {
                     None => s.single += segment_inscatter(kappa * rho, dx, e0, e1),
                     Some(o) => {
-                        for (st, a) in s.single_t.iter_mut().zip(o.scale) {
-                            *st += segment_inscatter(kappa * rho, dx, a * e0, a * e1);
+                        // the three channels' truncated integrals and the
+                        // physical one as 4 lanes (the last used in the cone)
+                        let [a0, a1, a2] = o.scale;
+                        let v = segment_inscatter_lanes(
+                            kappa * rho,
+                            dx,
+                            Lanes([a0 * e0, a1 * e0, a2 * e0, e0]),
+                            Lanes([a0 * e1, a1 * e1, a2 * e1, e1]),
+                        );
+                        for (c, st) in s.single_t.iter_mut().enumerate() {
+                            *st += v.0[c];
                         }
                         if s.in_cone {
-                            s.single += segment_inscatter(kappa * rho, dx, e0, e1);
+                            s.single += v.0[3];
                         }
                     }
                 }
