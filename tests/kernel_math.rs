@@ -341,12 +341,37 @@ fn march_cutoff_skip_never_skips_a_step_that_would_stop() {
     assert_eq!(cutoff_safe_depth(f32::NAN), f32::NEG_INFINITY);
 }
 
+/// Asserts that a lane function gives the scalar's bits in every lane of
+/// the 1-, 4- and 8-lane types over `xs` (NaN as one value).
+fn assert_lanes(
+    xs: &[f32],
+    scalar: impl Fn(f32) -> f32,
+    f1: impl Fn(f32) -> f32,
+    f4: impl Fn(cloudref::shader::Lanes<4>) -> cloudref::shader::Lanes<4>,
+    f8: impl Fn(cloudref::shader::Lanes<8>) -> cloudref::shader::Lanes<8>,
+) {
+    use cloudref::shader::{Lane, Lanes};
+    let bits = |v: f32| if v.is_nan() { u32::MAX } else { v.to_bits() };
+    for chunk in xs.chunks(8) {
+        let at = |l: usize| chunk[l % chunk.len()];
+        let want: Vec<u32> = (0..8).map(|l| bits(scalar(at(l)))).collect();
+        let v4 = f4(Lanes::<4>::from_fn(at));
+        let v8 = f8(Lanes::<8>::from_fn(at));
+        for (l, &w) in want.iter().enumerate() {
+            assert_eq!(bits(f1(at(l))), w, "f32 lane at {}", at(l));
+            if l < 4 {
+                assert_eq!(bits(v4.lane(l)), w, "4 lanes at {}", at(l));
+            }
+            assert_eq!(bits(v8.lane(l)), w, "8 lanes at {}", at(l));
+        }
+    }
+}
+
 #[test]
 fn exp_lanes_is_exp_f32_in_every_lane() {
     // The per-lane exponential of the table lookup's ln T blend: the same
     // operations as exp_f32, so the same bits, on the 1-, 4- and 8-lane types.
     use cloudref::shader::math::exp_lanes;
-    use cloudref::shader::{Lane, Lanes};
     let mut xs: Vec<f32> = f32_sweep(-110.0, 95.0, 4099).collect();
     xs.extend([
         0.0,
@@ -360,20 +385,7 @@ fn exp_lanes_is_exp_f32_in_every_lane() {
         -87.3,
         1e-30,
     ]);
-    let bits = |v: f32| if v.is_nan() { u32::MAX } else { v.to_bits() };
-    for chunk in xs.chunks(8) {
-        let at = |l: usize| chunk[l % chunk.len()];
-        let want: Vec<u32> = (0..8).map(|l| bits(exp_f32(at(l)))).collect();
-        let v4 = exp_lanes(Lanes::<4>::from_fn(at));
-        let v8 = exp_lanes(Lanes::<8>::from_fn(at));
-        for (l, &w) in want.iter().enumerate() {
-            assert_eq!(bits(exp_lanes(at(l))), w, "f32 lane at {}", at(l));
-            if l < 4 {
-                assert_eq!(bits(v4.lane(l)), w, "4 lanes at {}", at(l));
-            }
-            assert_eq!(bits(v8.lane(l)), w, "8 lanes at {}", at(l));
-        }
-    }
+    assert_lanes(&xs, exp_f32, exp_lanes, exp_lanes, exp_lanes);
 }
 
 #[test]
@@ -382,7 +394,6 @@ fn exp_m1_lanes_is_exp_m1_f32_in_every_lane() {
     // operations as exp_m1_f32, so the same bits, on the 1-, 4- and 8-lane
     // types (the ±0 rule, both scalings and the clamps included).
     use cloudref::shader::math::exp_m1_lanes;
-    use cloudref::shader::{Lane, Lanes};
     let mut xs: Vec<f32> = f32_sweep(-110.0, 95.0, 4099).collect();
     xs.extend(f32_sweep(-1e-3, 1e-3, 64));
     xs.extend([
@@ -400,20 +411,7 @@ fn exp_m1_lanes_is_exp_m1_f32_in_every_lane() {
         1e-30,
         -1e-30,
     ]);
-    let bits = |v: f32| if v.is_nan() { u32::MAX } else { v.to_bits() };
-    for chunk in xs.chunks(8) {
-        let at = |l: usize| chunk[l % chunk.len()];
-        let want: Vec<u32> = (0..8).map(|l| bits(exp_m1_f32(at(l)))).collect();
-        let v4 = exp_m1_lanes(Lanes::<4>::from_fn(at));
-        let v8 = exp_m1_lanes(Lanes::<8>::from_fn(at));
-        for (l, &w) in want.iter().enumerate() {
-            assert_eq!(bits(exp_m1_lanes(at(l))), w, "f32 lane at {}", at(l));
-            if l < 4 {
-                assert_eq!(bits(v4.lane(l)), w, "4 lanes at {}", at(l));
-            }
-            assert_eq!(bits(v8.lane(l)), w, "8 lanes at {}", at(l));
-        }
-    }
+    assert_lanes(&xs, exp_m1_f32, exp_m1_lanes, exp_m1_lanes, exp_m1_lanes);
 }
 
 #[test]

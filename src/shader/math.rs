@@ -281,17 +281,25 @@ pub fn exp_f32(x: f32) -> f32 {
     (p * pow2i(n1)) * pow2i(n2)
 }
 
-/// [`exp_f32`] per lane: the same operations in the same order (the
-/// reduction, `p = (q + r) + 1`, the two power-of-two scalings), so every
-/// lane is `exp_f32` of its input bit for bit (tests/kernel_math.rs).
+/// [`exp_reduce`] per lane: `(n, r, q)` of every lane bit for bit (the
+/// products by the coefficients commute, which IEEE multiplication does
+/// exactly).
 #[inline(always)]
-pub fn exp_lanes<L: Lane>(x: L) -> L {
+fn exp_reduce_lanes<L: Lane>(x: L) -> (L, L, L) {
     let c = &EXP_COEFFS;
     let x = clamp(x, L::splat(EXP_ARG_MIN), L::splat(EXP_ARG_MAX));
     let n = floor_small(x * std::f32::consts::LOG2_E + 0.5);
     let r = (x - n * EXP_LN2_HI) - n * EXP_LN2_LO;
     let p = ((((r * c[0] + c[1]) * r + c[2]) * r + c[3]) * r + c[4]) * r + c[5];
-    let q = p * (r * r);
+    (n, r, p * (r * r))
+}
+
+/// [`exp_f32`] per lane: the same operations in the same order (the
+/// reduction, `p = (q + r) + 1`, the two power-of-two scalings), so every
+/// lane is `exp_f32` of its input bit for bit (tests/kernel_math.rs).
+#[inline(always)]
+pub fn exp_lanes<L: Lane>(x: L) -> L {
+    let (n, r, q) = exp_reduce_lanes(x);
     let e_r = (q + r) + 1.0;
     let n1 = floor_small(n * 0.5);
     let n2 = n - n1;
@@ -339,12 +347,7 @@ pub fn exp_m1_f32(x: f32) -> f32 {
 /// input bit for bit (tests/kernel_math.rs).
 #[inline(always)]
 pub fn exp_m1_lanes<L: Lane>(x: L) -> L {
-    let c = &EXP_COEFFS;
-    let xc = clamp(x, L::splat(EXP_ARG_MIN), L::splat(EXP_ARG_MAX));
-    let n = floor_small(xc * std::f32::consts::LOG2_E + 0.5);
-    let r = (xc - n * EXP_LN2_HI) - n * EXP_LN2_LO;
-    let pp = ((((r * c[0] + c[1]) * r + c[2]) * r + c[3]) * r + c[4]) * r + c[5];
-    let q = pp * (r * r);
+    let (n, r, q) = exp_reduce_lanes(x);
     let p = r + q;
     let nc = n.max(L::splat(-125.0));
     let h = L::from_fn(|l| pow2i(nc.lane(l) - 1.0));
