@@ -293,19 +293,13 @@ pub fn shade_segment(
             out.has_ms = true;
             out.ms_point = p;
             for (li, light) in k.lights.iter().enumerate() {
-                // `render.diffuse_iterations`: the sky and ground lights'
-                // own cap (the same bits as `prm` where it is the same).
-                let lp;
-                let lprm = if light.iterations == prm.iterations {
-                    prm
-                } else {
-                    lp = KernelParams {
-                        iterations: light.iterations,
-                        ..*prm
-                    };
-                    &lp
+                // each light's own cap (`render.diffuse_iterations` for
+                // the sky and ground lights)
+                let lprm = KernelParams {
+                    iterations: light.iterations,
+                    ..*prm
                 };
-                let rs = collector_search_groups(k.model, light.maps, light.to_light, p, u, lprm);
+                let rs = collector_search_groups(k.model, light.maps, light.to_light, p, u, &lprm);
                 for (g, r) in rs.iter().enumerate() {
                     // `render.model = "finite"`: T times the share of the
                     // collector on the cloud (the paper's bits otherwise).
