@@ -249,14 +249,17 @@ impl World<'_> {
                         None => return,
                     }
                 }
-                None => {
-                    let layer = order_layer(k);
-                    for c in 0..3 {
-                        acc[layer][c] += w[c] * self.environment[c];
-                    }
-                    return;
-                }
+                None => return self.escape(&w, &mut acc[order_layer(k)]),
             }
+        }
+    }
+
+    /// An escaped walk: its weights times the environment's radiance into
+    /// its order's layer.
+    #[inline]
+    fn escape(&self, w: &[f64; 3], layer: &mut [f64; 3]) {
+        for c in 0..3 {
+            layer[c] += w[c] * self.environment[c];
         }
     }
 
@@ -315,13 +318,7 @@ impl World<'_> {
                         None => return,
                     }
                 }
-                None => {
-                    let layer = order_layer(k);
-                    for c in 0..3 {
-                        acc[layer][c] += w[c] * self.environment[c];
-                    }
-                    return;
-                }
+                None => return self.escape(&w, &mut acc[order_layer(k)]),
             }
         }
     }
