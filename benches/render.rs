@@ -8,7 +8,9 @@
 //! The cumulus also runs with `render.model = "finite"` and with
 //! `render.search = "anderson"` (`cumulus_finite_…`, `cumulus_anderson_…`),
 //! and both scenes with the sky and ground lights' searches capped at 2
-//! iterations (`render.diffuse_iterations = 2`: `…_diffuse2_…`).
+//! iterations (`render.diffuse_iterations = 2`: `…_diffuse2_…`) and with
+//! the collector searches on every second pixel (`render.ms_stride = 2`:
+//! `…_stride2_…`).
 //! Run: `cargo bench --bench render` (or `-- cumulus` for one scene).
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -26,7 +28,7 @@ fn bench(c: &mut Criterion) {
     g.warm_up_time(Duration::from_secs(1));
     g.measurement_time(Duration::from_secs(20));
     type Overrides<'a> = &'a [(&'a str, &'a str)];
-    let variants: [(&str, &str, Overrides); 6] = [
+    let variants: [(&str, &str, Overrides); 8] = [
         ("cumulus", "cumulus", &[]),
         (
             "cumulus_finite",
@@ -43,11 +45,17 @@ fn bench(c: &mut Criterion) {
             "cumulus",
             &[("render.diffuse_iterations", "2")],
         ),
+        ("cumulus_stride2", "cumulus", &[("render.ms_stride", "2")]),
         ("stratocumulus", "stratocumulus", &[]),
         (
             "stratocumulus_diffuse2",
             "stratocumulus",
             &[("render.diffuse_iterations", "2")],
+        ),
+        (
+            "stratocumulus_stride2",
+            "stratocumulus",
+            &[("render.ms_stride", "2")],
         ),
     ];
     for (name, file, sets) in variants {

@@ -553,3 +553,109 @@ fn diffuse_iterations_caps_only_the_sky_and_ground_searches() {
     assert!(!same_bits(&base.film, &one.film, "group.2"));
     assert_eq!(base.stats.mean_iterations, one.stats.mean_iterations);
 }
+
+/// `render.ms_stride = 2`: the lattice pixels (even x and y) keep every
+/// layer's bits; a pixel that searched keeps them too; an interpolated one
+/// (no sun search: `iters` 0) keeps its opacity and single scattering and
+/// has group radiance within the tolerance's reach of the searched image.
+/// The counts add up, a tiny tolerance interpolates less, and the result
+/// does not depend on the tile size or the thread count.
+#[test]
+fn ms_stride_interpolates_only_where_the_lattice_agrees() {
+    let (w, h) = (48u32, 36u32);
+    let base = render(&scene("cumulus.toml", &[]), w, h);
+    let strided = |sets: &[(&str, &str)]| {
+        let mut all = vec![("render.ms_stride", "2")];
+        all.extend_from_slice(sets);
+        render(&scene("cumulus.toml", &all), w, h)
+    };
+    let s2 = strided(&[]);
+    let (bf, sf) = (&base.film, &s2.film);
+    let layers: Vec<String> = bf.layers().iter().map(|l| l.name().to_string()).collect();
+    let px_same = |x: usize, y: usize| {
+        layers.iter().all(|l| {
+            let (a, b) = (bf.layer_by_name(l).unwrap(), sf.layer_by_name(l).unwrap());
+            (0..a.channels().len()).all(|c| a.get(x, y, c).to_bits() == b.get(x, y, c).to_bits())
+        })
+    };
+    let mut interpolated = 0u64;
+    let (mut ms_base, mut ms_s2) = (0.0f64, 0.0f64);
+    for y in 0..h as usize {
+        for x in 0..w as usize {
+            let searched = get(sf, "iters", 0, x, y) > 0.0;
+            if x % 2 == 0 && y % 2 == 0 || searched || get(bf, "iters", 0, x, y) == 0.0 {
+                assert!(px_same(x, y), "({x}, {y}) changed");
+                continue;
+            }
+            interpolated += 1;
+            for c in 0..3 {
+                let (a, b) = (get(bf, "single", c, x, y), get(sf, "single", c, x, y));
+                assert_eq!(a.to_bits(), b.to_bits());
+            }
+            assert_eq!(
+                get(bf, "", 3, x, y).to_bits(),
+                get(sf, "", 3, x, y).to_bits()
+            );
+            // Per group the pixel's radiance per unit weight lies between
+            // its corners' (a bilinear blend of theirs). Every pixel here
+            // has one segment, whose weight is its opacity A (to rounding).
+            let (x0, y0) = (x - x % 2, y - y % 2);
+            let corners: Vec<(usize, usize)> =
+                [(x0, y0), (x0 + 2, y0), (x0, y0 + 2), (x0 + 2, y0 + 2)]
+                    .into_iter()
+                    .filter(|&(cx, cy)| (cx == x0 || x % 2 == 1) && (cy == y0 || y % 2 == 1))
+                    .collect();
+            let unit = |g: &str, x: usize, y: usize| {
+                let a = get(sf, "", 3, x, y) as f64;
+                (0..3).map(|c| get(sf, g, c, x, y) as f64).sum::<f64>() / a
+            };
+            for g in ["group.2", "group.9-12", "group.31+"] {
+                let (a, b) = (get(bf, g, 1, x, y), get(sf, g, 1, x, y));
+                assert!(b.is_finite() && b >= 0.0);
+                if get(sf, "", 3, x, y) > 1e-3 {
+                    let u = unit(g, x, y);
+                    let cs: Vec<f64> = corners.iter().map(|&(cx, cy)| unit(g, cx, cy)).collect();
+                    let (lo, hi) = cs
+                        .iter()
+                        .fold((f64::MAX, 0.0f64), |(l, h), &v| (l.min(v), h.max(v)));
+                    assert!(
+                        u >= lo * (1.0 - 1e-3) && u <= hi * (1.0 + 1e-3),
+                        "{g} ({x}, {y}): {u} outside [{lo}, {hi}]"
+                    );
+                    // the corners agree to the tolerance (R + G + B)
+                    assert!(
+                        hi - lo <= 0.25 * hi * (1.0 + 1e-3),
+                        "{g} ({x}, {y}): {cs:?}"
+                    );
+                }
+                ms_base += a as f64;
+                ms_s2 += b as f64;
+            }
+        }
+    }
+    assert_eq!(interpolated, s2.stats.ms_interpolated_pixels);
+    assert!(interpolated >= 30, "{interpolated} interpolated");
+    assert_eq!(base.stats.ms_interpolated_pixels, 0);
+    assert_eq!(s2.stats.ms_pixels + interpolated, base.stats.ms_pixels);
+    assert!((ms_s2 / ms_base - 1.0).abs() < 0.01, "{ms_s2} vs {ms_base}");
+
+    let tight = strided(&[("render.ms_tolerance", "0.01")]);
+    assert!(tight.stats.ms_interpolated_pixels < interpolated / 2);
+
+    let tiles = strided(&[("render.tile_size", "7")]);
+    let one_thread = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(|| strided(&[]));
+    for l in &layers {
+        assert!(same_bits(sf, &tiles.film, l), "{l}: tile size");
+        assert!(same_bits(sf, &one_thread.film, l), "{l}: threads");
+    }
+    // the GPU kernel searches every pixel: it refuses the stride
+    let s = scene("cumulus.toml", &[("render.ms_stride", "2")]);
+    assert!(cloudref::gpu::unsupported(&s, assets().model.as_ref()).is_some());
+    assert!(
+        cloudref::gpu::unsupported(&scene("cumulus.toml", &[]), assets().model.as_ref()).is_none()
+    );
+}

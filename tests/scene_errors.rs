@@ -91,6 +91,11 @@ fn out_of_range_values_are_rejected_with_line_and_fix() {
             "[render]\ndiffuse_iterations = 0\n",
             "render.diffuse_iterations (line 2)",
         ),
+        ("[render]\nms_stride = 9\n", "render.ms_stride (line 2)"),
+        (
+            "[render]\nms_tolerance = 0\n",
+            "render.ms_tolerance (line 2)",
+        ),
         (
             "[cloud]\nshape = \"sphere\"\n[cloud.sphere]\nradius = -3\n",
             "cloud.sphere.radius (line 4)",

@@ -71,6 +71,7 @@ fn settings() -> TradeoffSettings {
     TradeoffSettings {
         iterations: vec![1, 10],
         diffuse_iterations: vec![1, 10],
+        ms_stride: vec![1, 2],
         march_steps: vec![4],
         lightmap_resolution: vec![64],
         transport: true,
@@ -101,6 +102,8 @@ fn one_row_per_configuration_and_shared_measurements() {
         ("collector", "iterations", "10"),
         ("collector", "diffuse_iterations", "1"),
         ("collector", "diffuse_iterations", "10"),
+        ("collector", "ms_stride", "1"),
+        ("collector", "ms_stride", "2"),
         ("collector", "march_steps", "4"),
         ("collector", "lightmap_resolution", "64"),
         ("collector", "transport", "table"),
@@ -133,6 +136,7 @@ fn one_row_per_configuration_and_shared_measurements() {
     for (k, v) in [
         ("iterations", "10"),
         ("diffuse_iterations", "10"),
+        ("ms_stride", "1"),
         ("transport", "table"),
         ("groups", "on"),
         ("order1", "truncated"),
@@ -155,6 +159,7 @@ fn one_row_per_configuration_and_shared_measurements() {
     // A coarser knob changes the image (the sweep really re-renders).
     assert_ne!(row(o, "iterations", "1").rel_rms, b.rel_rms);
     assert_ne!(row(o, "diffuse_iterations", "1").rel_rms, b.rel_rms);
+    assert_ne!(row(o, "ms_stride", "2").rel_rms, b.rel_rms);
     assert_ne!(row(o, "lightmap_resolution", "64").rel_rms, b.rel_rms);
     // The sky's order 1 adds light; eq. 1 removes some (the truncated
     // medium's order 1 that is physical order ≥ 2).

@@ -179,6 +179,7 @@ pub fn run(a: Args) -> Result<i32> {
                 "seconds": secs,
                 "groups": names,
                 "ms_pixels": out.stats.ms_pixels,
+                "ms_interpolated_pixels": out.stats.ms_interpolated_pixels,
                 "converged_share": out.stats.converged_share,
                 "mean_iterations": out.stats.mean_iterations,
                 "cloud_s": out.stats.cloud_s,
@@ -213,6 +214,12 @@ pub fn run(a: Args) -> Result<i32> {
             out.stats.kernel_s,
             backend_text(&out.stats.backend)
         );
+        if scene.render.ms_stride > 1 {
+            println!(
+                "  multiple scattering: {} pixels searched, {} interpolated (render.ms_stride = {})",
+                out.stats.ms_pixels, out.stats.ms_interpolated_pixels, scene.render.ms_stride
+            );
+        }
         for (g, n) in names.iter().enumerate() {
             println!(
                 "  group {n:>5}: converged {:5.1} %, mean iterations {:.2}",
@@ -271,6 +278,7 @@ fn run_sequence(
             "maps_s": out.stats.maps_s,
             "kernel_s": out.stats.kernel_s,
             "ms_pixels": out.stats.ms_pixels,
+            "ms_interpolated_pixels": out.stats.ms_interpolated_pixels,
             "converged_share": out.stats.converged_share,
             "backend": out.stats.backend.backend,
             "adapter": out.stats.backend.adapter,

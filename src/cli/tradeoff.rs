@@ -36,6 +36,10 @@ pub struct Args {
     /// ("none": not swept; swept only with a sky or ground light).
     #[arg(long, default_value = "1,2,3,5")]
     pub diffuse_iterations: String,
+    /// render.ms_stride values, the multiple scattering's pixel stride at the
+    /// scene's render.ms_tolerance ("none": not swept).
+    #[arg(long, default_value = "1,2,3")]
+    pub ms_stride: String,
     /// render.march_steps values ("none": not swept).
     #[arg(long, default_value = "4,8,16,32,64")]
     pub march_steps: String,
@@ -109,6 +113,7 @@ pub fn run(a: Args) -> Result<i32> {
     let settings = TradeoffSettings {
         iterations: list("--iterations", &a.iterations)?,
         diffuse_iterations: list("--diffuse-iterations", &a.diffuse_iterations)?,
+        ms_stride: list("--ms-stride", &a.ms_stride)?,
         march_steps: list("--march-steps", &a.march_steps)?,
         lightmap_resolution: list("--lightmap-resolution", &a.lightmap_resolution)?,
         transport: !a.no_transport,

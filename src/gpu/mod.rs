@@ -202,9 +202,15 @@ impl Unavailable {
 /// Why the GPU kernel cannot render `scene` with `model` as it stands, if
 /// it cannot (checked before any adapter is opened).
 pub fn unsupported(
-    _scene: &crate::scene::Scene,
+    scene: &crate::scene::Scene,
     model: &dyn crate::transport::CanonicalModel,
 ) -> Option<String> {
+    if scene.render.ms_stride > 1 {
+        return Some(format!(
+            "the GPU kernel searches every pixel, not a lattice of stride {} (render.ms_stride)",
+            scene.render.ms_stride
+        ));
+    }
     if model
         .as_fit()
         .is_some_and(|f| f.form() == crate::transport::fit::Form::Tapered)

@@ -11,6 +11,7 @@ pub mod kernel;
 pub mod phase_cache;
 pub mod post;
 pub mod sequence;
+mod stride;
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -170,8 +171,11 @@ pub fn parse_group(name: &str) -> Result<usize> {
 /// Convergence statistics of the sun's collector searches.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct RenderStats {
-    /// Pixels where multiple scattering was evaluated.
+    /// Pixels where multiple scattering was evaluated by a collector search.
     pub ms_pixels: u64,
+    /// Pixels whose multiple scattering was interpolated from the lattice of
+    /// `render.ms_stride` instead (0 with stride 1; not in `ms_pixels`).
+    pub ms_interpolated_pixels: u64,
     /// Per group: share of those pixels whose search converged within the cap.
     pub converged_share: [f64; MS_GROUPS],
     /// Per group: mean iterations.
@@ -718,6 +722,7 @@ impl FilmLayers {
 #[derive(Default)]
 pub(crate) struct SearchCounts {
     ms_pixels: u64,
+    interpolated: u64,
     converged: [u64; MS_GROUPS],
     iterations: [u64; MS_GROUPS],
 }
@@ -742,6 +747,7 @@ impl SearchCounts {
 
     fn merge(&mut self, o: &SearchCounts) {
         self.ms_pixels += o.ms_pixels;
+        self.interpolated += o.interpolated;
         for g in 0..MS_GROUPS {
             self.converged[g] += o.converged[g];
             self.iterations[g] += o.iterations[g];
@@ -752,6 +758,7 @@ impl SearchCounts {
     pub(crate) fn stats(&self) -> RenderStats {
         let mut s = RenderStats {
             ms_pixels: self.ms_pixels,
+            ms_interpolated_pixels: self.interpolated,
             ..RenderStats::default()
         };
         let m = self.ms_pixels.max(1) as f64;
@@ -783,13 +790,24 @@ fn shade_film(
     let ag = settings.aov_group;
     let counts = std::sync::Mutex::new(SearchCounts::default());
     let t_kernel = std::time::Instant::now();
+    // `render.ms_stride`: the lattice pixels shaded first (stride.rs).
+    let stride = scene.render.ms_stride;
+    let lattice =
+        (stride > 1).then(|| stride::Lattice::shade(k, w, h, stride, scene.render.ms_tolerance));
     film.render_tiles(tile, |t| {
         let r = t.rect();
         let mut buf = [0f32; MS_GROUPS];
         let mut local = SearchCounts::default();
         for y in r.y0..r.y0 + r.height {
             for x in r.x0..r.x0 + r.width {
-                let px: PixelOut = kernel::shade_pixel(k, x as u32, y as u32);
+                let px: PixelOut = match &lattice {
+                    Some(l) => {
+                        let (px, interpolated) = l.pixel(k, x as u32, y as u32);
+                        local.interpolated += interpolated as u64;
+                        px
+                    }
+                    None => kernel::shade_pixel(k, x as u32, y as u32),
+                };
                 t.set(ids.rgba, x, y, &[px.rgb.x, px.rgb.y, px.rgb.z, px.alpha]);
                 local.add(|g| px.search[g].iterations, |g| px.search[g].converged);
                 let Some(a) = &ids.aovs else {

@@ -752,6 +752,29 @@ pub struct RenderSettings {
     /// transport times the share of its collector on the cloud).
     /// Default `"paper"`.
     pub model: Model,
+    /// The multiple scattering's pixel stride, 1..=8: `1` (every pixel
+    /// searched, the paper's) or `S` (the collector searches run on every
+    /// S-th pixel in x and y; a pixel between four such pixels whose
+    /// transports agree to `ms_tolerance` interpolates theirs, the others
+    /// search). Default 1.
+    #[serde(skip_serializing_if = "is_one")]
+    pub ms_stride: u32,
+    /// With `ms_stride > 1`: the agreement a pixel's corner transports need
+    /// for it to interpolate, per group `max − min ≤ ms_tolerance · max`,
+    /// in (0, 1]. Default 0.25.
+    #[serde(skip_serializing_if = "is_default_ms_tolerance")]
+    pub ms_tolerance: f32,
+}
+
+/// The default of `render.ms_tolerance`.
+pub const DEFAULT_MS_TOLERANCE: f32 = 0.25;
+
+fn is_one(v: &u32) -> bool {
+    *v == 1
+}
+
+fn is_default_ms_tolerance(v: &f32) -> bool {
+    *v == DEFAULT_MS_TOLERANCE
 }
 
 impl Default for RenderSettings {
@@ -774,6 +797,8 @@ impl Default for RenderSettings {
             order1_attenuation: Order1Attenuation::Surface,
             search: SearchScheme::Paper,
             model: Model::Paper,
+            ms_stride: 1,
+            ms_tolerance: DEFAULT_MS_TOLERANCE,
         }
     }
 }

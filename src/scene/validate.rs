@@ -461,6 +461,20 @@ pub(super) fn validate(s: &mut Scene, text: &str, overrides: &[(&str, &str)]) ->
             "e.g. 3, or leave it out to search the sky and ground lights like the sun",
         )?;
     }
+    c.range_u(
+        "render.ms_stride",
+        r.ms_stride,
+        1,
+        8,
+        "1 searches every pixel (the paper's); e.g. 2",
+    )?;
+    if !(r.ms_tolerance > 0.0 && r.ms_tolerance <= 1.0) {
+        return Err(c.err(
+            "render.ms_tolerance",
+            format!("must be in (0, 1], got {}", r.ms_tolerance),
+            "e.g. 0.25",
+        ));
+    }
     c.positive("render.tolerance", r.tolerance, "e.g. 0.01")?;
     c.positive("render.sigma0_m", r.sigma0_m, "e.g. 1000")?;
     c.range_u("render.march_steps", r.march_steps, 1, 100_000, "e.g. 32")?;

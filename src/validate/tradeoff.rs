@@ -67,6 +67,9 @@ pub struct TradeoffSettings {
     /// `render.diffuse_iterations` values (the sky and ground lights' search
     /// cap; swept only when the scene has a sky or ground light).
     pub diffuse_iterations: Vec<u32>,
+    /// `render.ms_stride` values (the multiple scattering's pixel stride, at
+    /// the scene's `render.ms_tolerance`).
+    pub ms_stride: Vec<u32>,
     /// `render.march_steps` values.
     pub march_steps: Vec<u32>,
     /// `render.lightmap_resolution` values.
@@ -101,6 +104,7 @@ impl Default for TradeoffSettings {
         TradeoffSettings {
             iterations: vec![1, 2, 3, 5, 10, 20],
             diffuse_iterations: vec![1, 2, 3, 5],
+            ms_stride: vec![1, 2, 3],
             march_steps: vec![4, 8, 16, 32, 64],
             lightmap_resolution: vec![128, 256, 512, 1024],
             transport: true,
@@ -122,7 +126,7 @@ impl Default for TradeoffSettings {
 pub struct TradeoffRow {
     /// `collector` (the renderer) or `reference` (the Monte-Carlo tracer).
     pub method: String,
-    /// The knob varied: `baseline`, `iterations`, `diffuse_iterations`, `march_steps`,
+    /// The knob varied: `baseline`, `iterations`, `diffuse_iterations`, `ms_stride`, `march_steps`,
     /// `lightmap_resolution`, `transport`, `groups`, `order1`,
     /// `order1_lights`, `order1_attenuation`, `model`, `search`, `spp`.
     pub knob: String,
@@ -344,11 +348,12 @@ fn check(s: &TradeoffSettings) -> Result<()> {
     }
     if s.iterations.contains(&0)
         || s.diffuse_iterations.contains(&0)
+        || s.ms_stride.contains(&0)
         || s.march_steps.contains(&0)
         || s.lightmap_resolution.contains(&0)
     {
         return Err(Error::arg(
-            "--iterations/--diffuse-iterations/--march-steps/--lightmap-resolution",
+            "--iterations/--diffuse-iterations/--ms-stride/--march-steps/--lightmap-resolution",
             "values must be ≥ 1",
             "e.g. --iterations 1,2,5,10",
         ));
@@ -470,6 +475,7 @@ pub fn tradeoff(
             "diffuse_iterations".to_string(),
             r.diffuse_iterations.unwrap_or(r.iterations).to_string(),
         ),
+        ("ms_stride".to_string(), r.ms_stride.to_string()),
         ("march_steps".to_string(), r.march_steps.to_string()),
         (
             "lightmap_resolution".to_string(),
@@ -537,6 +543,9 @@ pub fn tradeoff(
                 v.to_string(),
             ));
         }
+    }
+    for &v in &settings.ms_stride {
+        configs.push(one("ms_stride", "ms_stride", v.to_string(), v.to_string()));
     }
     for &v in &settings.march_steps {
         configs.push(one(
@@ -631,12 +640,14 @@ pub fn tradeoff(
     for c in &configs {
         let scene = load(&c.sets)?;
         let key = format!(
-            "{}|{}|{}|{}|{:?}|{}|{:?}|{:?}|{:?}|{:?}|{:?}",
+            "{}|{}|{}|{}|{}|{}|{:?}|{}|{:?}|{:?}|{:?}|{:?}|{:?}",
             scene.render.iterations,
             scene
                 .render
                 .diffuse_iterations
                 .unwrap_or(scene.render.iterations),
+            scene.render.ms_stride,
+            scene.render.ms_tolerance,
             scene.render.march_steps,
             scene.render.lightmap_resolution,
             scene.render.transport,

@@ -7,7 +7,7 @@ use glam::Vec3;
 
 use super::collector::collector_search_groups;
 use super::shading_point::ShadingPoint;
-use super::{Kernel, KernelParams, PixelOut, MIN_TRANSMITTANCE};
+use super::{Kernel, KernelParams, PixelOut, MIN_TRANSMITTANCE, MS_GROUPS};
 use crate::lightmaps::{LightMaps, OpticalDepthMap};
 use crate::shader::math::{exp_f32, exp_lanes, exp_m1_f32, exp_m1_lanes, ln_1p_f32, ln_f32};
 use crate::shader::{Lane, Lanes};
@@ -160,8 +160,11 @@ impl SingleLight<'_> {
 
 /// One enter/exit segment [t0, t1] of the eye ray through the mesh: eqs. 1, 2
 /// marched with exponentially spaced samples, then the multiple-scattering
-/// point p and the 8 collector searches per light. Accumulates radiance into
-/// `out` weighted by the incoming eye transmittance `*trans`, updates it.
+/// point p. Accumulates single scattering into `out` weighted by the
+/// incoming eye transmittance `*trans`, updates it, and returns the
+/// segment's multiple-scattering request (its 8 collector searches per
+/// light: [`shade_ms`]) when multiple scattering is on and the segment's
+/// weight is positive.
 pub fn shade_segment(
     k: &Kernel,
     o: Vec3,
@@ -170,7 +173,7 @@ pub fn shade_segment(
     t1: f32,
     trans: &mut f32,
     out: &mut PixelOut,
-) {
+) -> Option<MsRequest> {
     let prm = &k.params;
     let kappa = prm.kappa;
     let len = (t1 - t0).max(0.0);
@@ -282,38 +285,63 @@ pub fn shade_segment(
             }
         };
     }
-    if prm.multiple_scattering {
-        // p: the first point with ρ ≥ ρ0, else the densest sample; the
-        // group radiance is weighted by the segment's opacity (the shader's
-        // output blended over what lies behind, as the paper's deferred pass).
-        let p = sp.point();
-        let u = -dir;
-        let w = w_in * segment_opacity(tau);
-        if w > 0.0 {
-            out.has_ms = true;
-            out.ms_point = p;
-            for (li, light) in k.lights.iter().enumerate() {
-                // each light's own cap (`render.diffuse_iterations` for
-                // the sky and ground lights)
-                let lprm = KernelParams {
-                    iterations: light.iterations,
-                    ..*prm
-                };
-                let rs = collector_search_groups(k.model, light.maps, light.to_light, p, u, &lprm);
-                for (g, r) in rs.iter().enumerate() {
-                    // `render.model = "finite"`: T times the share of the
-                    // collector on the cloud (the paper's bits otherwise).
-                    let t = match light.coverage {
-                        Some(sat) if r.t > 0.0 => r.t * sat.lateral_coverage(r.c, r.sigma),
-                        _ => r.t,
-                    };
-                    out.groups[g] += light.irradiance * (t * w);
-                    if li == 0 {
-                        out.search[g] = *r;
-                    }
-                }
+    *trans *= exp_f32(-tau);
+    // p: the first point with ρ ≥ ρ0, else the densest sample; the group
+    // radiance is weighted by the segment's opacity (the shader's output
+    // blended over what lies behind, as the paper's deferred pass).
+    let w = w_in * segment_opacity(tau);
+    (prm.multiple_scattering && w > 0.0).then(|| MsRequest { p: sp.point(), w })
+}
+
+/// A segment's multiple-scattering evaluation, as [`shade_segment`] leaves
+/// it to its caller: the shading point `p` and the weight `w` (the eye
+/// transmittance into the segment times its opacity) of the group radiance.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MsRequest {
+    /// The shading point p (world, m).
+    pub p: Vec3,
+    /// The weight of the segment's group radiance, > 0.
+    pub w: f32,
+}
+
+/// The 8 collector searches per light at a segment's shading point (§6.1):
+/// adds `E · (T · w)` per light and group to `out.groups` (lights in
+/// order), writes the sun's searches to `out.search`; with `unweighted`,
+/// also adds `E · T` there (the group radiance per unit weight).
+pub fn shade_ms(
+    k: &Kernel,
+    req: &MsRequest,
+    dir: Vec3,
+    out: &mut PixelOut,
+    mut unweighted: Option<&mut [Vec3; MS_GROUPS]>,
+) {
+    let prm = &k.params;
+    let (p, w) = (req.p, req.w);
+    let u = -dir;
+    out.has_ms = true;
+    out.ms_point = p;
+    for (li, light) in k.lights.iter().enumerate() {
+        // each light's own cap (`render.diffuse_iterations` for the sky
+        // and ground lights)
+        let lprm = KernelParams {
+            iterations: light.iterations,
+            ..*prm
+        };
+        let rs = collector_search_groups(k.model, light.maps, light.to_light, p, u, &lprm);
+        for (g, r) in rs.iter().enumerate() {
+            // `render.model = "finite"`: T times the share of the
+            // collector on the cloud (the paper's bits otherwise).
+            let t = match light.coverage {
+                Some(sat) if r.t > 0.0 => r.t * sat.lateral_coverage(r.c, r.sigma),
+                _ => r.t,
+            };
+            out.groups[g] += light.irradiance * (t * w);
+            if let Some(acc) = unweighted.as_deref_mut() {
+                acc[g] += light.irradiance * t;
+            }
+            if li == 0 {
+                out.search[g] = *r;
             }
         }
     }
-    *trans *= exp_f32(-tau);
 }

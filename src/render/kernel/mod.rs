@@ -3,8 +3,8 @@
 //!
 //! | section | file | functions |
 //! |---|---|---|
-//! | §8.1 Pixel | [`pixel`] | `camera_ray`, `ground_distance`, `eye_segments`, `shade_pixel` |
-//! | §6.2–6.3 Eye-ray march | [`march`] | `shade_segment`, `march_abscissa`, `segment_inscatter` (eq. 1), `step_optical_depth` (eq. 2), `segment_opacity` |
+//! | §8.1 Pixel | [`pixel`] | `camera_ray`, `ground_distance`, `eye_segments`, `shade_pixel`, `shade_pixel_with` |
+//! | §6.2–6.3 Eye-ray march | [`march`] | `shade_segment`, `shade_ms`, `march_abscissa`, `segment_inscatter` (eq. 1), `step_optical_depth` (eq. 2), `segment_opacity` |
 //! | §6.1 The shading point p | [`shading_point`] | `ShadingPoint` |
 //! | §6.1 / figure 9 Collector search | [`collector`] | `collector_search`, `collector_search_groups`, `slab_frame`, `view_angles`, `collector_world` |
 //! | Sky and ground lights, ground | [`lights`] | `Light`, `shade_ground` |
@@ -44,10 +44,12 @@ pub use collector::{
 };
 pub use lights::{shade_ground, Light};
 pub use march::{
-    cutoff_safe_depth, march_abscissa, segment_inscatter, segment_opacity, shade_segment,
-    step_optical_depth,
+    cutoff_safe_depth, march_abscissa, segment_inscatter, segment_opacity, shade_ms, shade_segment,
+    step_optical_depth, MsRequest,
 };
-pub use pixel::{camera_ray, eye_segments, ground_distance, shade_pixel, CameraRig};
+pub use pixel::{
+    camera_ray, eye_segments, ground_distance, shade_pixel, shade_pixel_with, CameraRig, MsRequests,
+};
 pub use shading_point::ShadingPoint;
 
 /// Number of multiple-scattering order groups (table groups 1..=8:

@@ -4,7 +4,7 @@
 use glam::Vec3;
 
 use super::lights::shade_ground;
-use super::march::shade_segment;
+use super::march::{shade_ms, shade_segment, MsRequest};
 use super::{Kernel, PixelOut, MAX_SEGMENTS, MIN_TRANSMITTANCE};
 use crate::geometry::bvh::Ray;
 use crate::render::post::aerial_perspective;
@@ -128,6 +128,41 @@ pub fn eye_segments(
 /// The whole pixel: eye ray, ground plane first, cloud segments, aerial
 /// perspective, composite over the background.
 pub fn shade_pixel(k: &Kernel, x: u32, y: u32) -> PixelOut {
+    shade_pixel_with(k, x, y, |reqs, dir, out| {
+        for r in reqs {
+            shade_ms(k, r, dir, out, None);
+        }
+    })
+}
+
+/// The segments' multiple-scattering requests of one pixel, front to back
+/// (at most [`MAX_SEGMENTS`]).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct MsRequests {
+    reqs: [MsRequest; MAX_SEGMENTS],
+    n: usize,
+}
+
+impl MsRequests {
+    /// The requests, front to back.
+    pub fn as_slice(&self) -> &[MsRequest] {
+        &self.reqs[..self.n]
+    }
+}
+
+/// [`shade_pixel`] with the multiple scattering left to `ms`: it receives
+/// the segments' requests front to back, the eye-ray direction and the
+/// pixel's output (single scattering done), and fills `groups`, `search`,
+/// `has_ms` and `ms_point` before the composite. [`shade_pixel`]'s `ms`
+/// runs [`shade_ms`] on each request in order; the order of the f32
+/// operations on every output is that of a march that searched segment by
+/// segment (a segment's searches read nothing the march writes).
+pub fn shade_pixel_with(
+    k: &Kernel,
+    x: u32,
+    y: u32,
+    ms: impl FnOnce(&[MsRequest], Vec3, &mut PixelOut),
+) -> PixelOut {
     let prm = &k.params;
     let o = k.camera.origin;
     let dir = camera_ray(&k.camera, x, y);
@@ -135,11 +170,16 @@ pub fn shade_pixel(k: &Kernel, x: u32, y: u32) -> PixelOut {
     let t_ground = ground_distance(k, o, dir);
     let mut trans = 1.0f32;
     let mut t_first = f32::INFINITY;
+    let mut reqs = MsRequests::default();
     eye_segments(k, o, dir, t_ground, |t_in, t_out| {
         t_first = t_first.min(t_in);
-        shade_segment(k, o, dir, t_in, t_out, &mut trans, &mut out);
+        if let Some(r) = shade_segment(k, o, dir, t_in, t_out, &mut trans, &mut out) {
+            reqs.reqs[reqs.n] = r;
+            reqs.n += 1;
+        }
         trans >= MIN_TRANSMITTANCE
     });
+    ms(reqs.as_slice(), dir, &mut out);
     out.alpha = 1.0 - trans;
     let cloud: Vec3 = out.single + out.groups.iter().copied().sum::<Vec3>();
     let (to_sun, e_sun) = k
