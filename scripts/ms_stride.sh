@@ -3,8 +3,10 @@
 # others interpolated where the lattice agrees to `render.ms_tolerance`)
 # changes: for each scene, renders at each stride and tolerance and compares
 # with the stride-1 render (every pixel searched, the paper's): the share of
-# the multiple-scattering pixels interpolated (`ms_interpolated_pixels` of
-# `render --json`), the kernel's seconds (`kernel_s`, one run: compare
+# the (pixel, light, group) transports interpolated instead of searched
+# (`ms_interpolated_transports` of `render --json` over 8 × 3 lights × the
+# stride-1 render's `ms_pixels`: the shipped scenes have the sun, the sky and
+# the ground light), the kernel's seconds (`kernel_s`, one run: compare
 # within a run), Σ strided / Σ searched of the main layer (green), the
 # mean, 95th and 99th percentile of the per-pixel relative change, and the
 # mean HDR-FLIP error (`cloudref compare`).
@@ -40,15 +42,15 @@ PY
       "$B" render "scenes/$s.toml" "${common[@]}" --set "render.ms_stride=$st" \
         --set "render.ms_tolerance=$tol" -o "$tmp/s.png" --exr "$tmp/s.exr" > "$tmp/s.json"
       "$B" compare "$tmp/s.exr" "$tmp/full.exr" --json > "$tmp/c.json" || true
-      python3 - "$tmp/s.json" "$tmp/c.json" "$s" "$st" "$tol" <<'PY'
+      python3 - "$tmp/s.json" "$tmp/c.json" "$s" "$st" "$tol" "$tmp/full.json" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1]))
 c = json.load(open(sys.argv[2]))
+n = json.load(open(sys.argv[6]))["ms_pixels"]
 g = next(ch for ch in c["channels"] if ch["name"] == "G")
 p = {q["p"]: q["value"] for q in g["rel"]["percentiles"]}
-n = r["ms_pixels"] + r["ms_interpolated_pixels"]
 print("| `%s` | %s | %s | %.1f %% | %.2f | %.5f | %.3f %% | %.2f %% | %.2f %% | %.4f |" % (
-    sys.argv[3], sys.argv[4], sys.argv[5], 100 * r["ms_interpolated_pixels"] / max(n, 1),
+    sys.argv[3], sys.argv[4], sys.argv[5], 100 * r["ms_interpolated_transports"] / max(24 * n, 1),
     r["kernel_s"], g["mean_ratio"], 100 * g["rel"]["mean"], 100 * p[95.0], 100 * p[99.0],
     c["flip"]["mean"]))
 PY

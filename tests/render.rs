@@ -555,9 +555,10 @@ fn diffuse_iterations_caps_only_the_sky_and_ground_searches() {
 }
 
 /// `render.ms_stride = 2`: the lattice pixels (even x and y) keep every
-/// layer's bits; a pixel that searched keeps them too; an interpolated one
-/// (no sun search: `iters` 0) keeps its opacity and single scattering and
-/// has group radiance within the tolerance's reach of the searched image.
+/// layer's bits, and so does a pixel that interpolated nothing (its
+/// `interpolated` layer all 0); a pixel that interpolated keeps its opacity
+/// and single scattering, and where a group's three lights were all
+/// interpolated its radiance per unit weight lies between its corners'.
 /// The counts add up, a tiny tolerance interpolates less, and the result
 /// does not depend on the tile size or the thread count.
 #[test]
@@ -571,6 +572,7 @@ fn ms_stride_interpolates_only_where_the_lattice_agrees() {
     };
     let s2 = strided(&[]);
     let (bf, sf) = (&base.film, &s2.film);
+    assert!(bf.layer_by_name("interpolated").is_none());
     let layers: Vec<String> = bf.layers().iter().map(|l| l.name().to_string()).collect();
     let px_same = |x: usize, y: usize| {
         layers.iter().all(|l| {
@@ -578,16 +580,25 @@ fn ms_stride_interpolates_only_where_the_lattice_agrees() {
             (0..a.channels().len()).all(|c| a.get(x, y, c).to_bits() == b.get(x, y, c).to_bits())
         })
     };
-    let mut interpolated = 0u64;
+    // Σ over the corners' lights of E·T per unit weight: every pixel used
+    // here has one segment, whose weight is its opacity A (to rounding).
+    let unit = |g: &str, x: usize, y: usize| {
+        let a = get(sf, "", 3, x, y) as f64;
+        (0..3).map(|c| get(sf, g, c, x, y) as f64).sum::<f64>() / a
+    };
+    let names = cloudref::render::ms_group_names();
+    let (mut pixels, mut transports, mut checked) = (0u64, 0u64, 0u64);
     let (mut ms_base, mut ms_s2) = (0.0f64, 0.0f64);
     for y in 0..h as usize {
         for x in 0..w as usize {
-            let searched = get(sf, "iters", 0, x, y) > 0.0;
-            if x % 2 == 0 && y % 2 == 0 || searched || get(bf, "iters", 0, x, y) == 0.0 {
+            let n: Vec<f32> = (0..8).map(|g| get(sf, "interpolated", g, x, y)).collect();
+            let lattice = x % 2 == 0 && y % 2 == 0;
+            if lattice || n.iter().all(|&v| v == 0.0) {
                 assert!(px_same(x, y), "({x}, {y}) changed");
                 continue;
             }
-            interpolated += 1;
+            pixels += 1;
+            transports += n.iter().map(|&v| v as u64).sum::<u64>();
             for c in 0..3 {
                 let (a, b) = (get(bf, "single", c, x, y), get(sf, "single", c, x, y));
                 assert_eq!(a.to_bits(), b.to_bits());
@@ -596,51 +607,45 @@ fn ms_stride_interpolates_only_where_the_lattice_agrees() {
                 get(bf, "", 3, x, y).to_bits(),
                 get(sf, "", 3, x, y).to_bits()
             );
-            // Per group the pixel's radiance per unit weight lies between
-            // its corners' (a bilinear blend of theirs). Every pixel here
-            // has one segment, whose weight is its opacity A (to rounding).
             let (x0, y0) = (x - x % 2, y - y % 2);
             let corners: Vec<(usize, usize)> =
                 [(x0, y0), (x0 + 2, y0), (x0, y0 + 2), (x0 + 2, y0 + 2)]
                     .into_iter()
                     .filter(|&(cx, cy)| (cx == x0 || x % 2 == 1) && (cy == y0 || y % 2 == 1))
                     .collect();
-            let unit = |g: &str, x: usize, y: usize| {
-                let a = get(sf, "", 3, x, y) as f64;
-                (0..3).map(|c| get(sf, g, c, x, y) as f64).sum::<f64>() / a
-            };
-            for g in ["group.2", "group.9-12", "group.31+"] {
-                let (a, b) = (get(bf, g, 1, x, y), get(sf, g, 1, x, y));
+            for (gi, name) in names.iter().enumerate() {
+                let g = format!("group.{name}");
+                let (a, b) = (get(bf, &g, 1, x, y), get(sf, &g, 1, x, y));
                 assert!(b.is_finite() && b >= 0.0);
-                if get(sf, "", 3, x, y) > 1e-3 {
-                    let u = unit(g, x, y);
-                    let cs: Vec<f64> = corners.iter().map(|&(cx, cy)| unit(g, cx, cy)).collect();
-                    let (lo, hi) = cs
-                        .iter()
-                        .fold((f64::MAX, 0.0f64), |(l, h), &v| (l.min(v), h.max(v)));
-                    assert!(
-                        u >= lo * (1.0 - 1e-3) && u <= hi * (1.0 + 1e-3),
-                        "{g} ({x}, {y}): {u} outside [{lo}, {hi}]"
-                    );
-                    // the corners agree to the tolerance (R + G + B)
-                    assert!(
-                        hi - lo <= 0.25 * hi * (1.0 + 1e-3),
-                        "{g} ({x}, {y}): {cs:?}"
-                    );
-                }
                 ms_base += a as f64;
                 ms_s2 += b as f64;
+                if n[gi] < 3.0 || get(sf, "", 3, x, y) <= 1e-3 {
+                    continue;
+                }
+                checked += 1;
+                let u = unit(&g, x, y);
+                let cs: Vec<f64> = corners.iter().map(|&(cx, cy)| unit(&g, cx, cy)).collect();
+                let (lo, hi) = cs
+                    .iter()
+                    .fold((f64::MAX, 0.0f64), |(l, h), &v| (l.min(v), h.max(v)));
+                assert!(
+                    u >= lo * (1.0 - 1e-3) && u <= hi * (1.0 + 1e-3),
+                    "{g} ({x}, {y}): {u} outside [{lo}, {hi}]"
+                );
             }
         }
     }
-    assert_eq!(interpolated, s2.stats.ms_interpolated_pixels);
-    assert!(interpolated >= 30, "{interpolated} interpolated");
+    assert_eq!(pixels, s2.stats.ms_interpolated_pixels);
+    assert_eq!(transports, s2.stats.ms_interpolated_transports);
+    assert!(
+        pixels >= 30 && checked >= 100,
+        "{pixels} pixels, {checked} groups"
+    );
     assert_eq!(base.stats.ms_interpolated_pixels, 0);
-    assert_eq!(s2.stats.ms_pixels + interpolated, base.stats.ms_pixels);
     assert!((ms_s2 / ms_base - 1.0).abs() < 0.01, "{ms_s2} vs {ms_base}");
 
     let tight = strided(&[("render.ms_tolerance", "0.01")]);
-    assert!(tight.stats.ms_interpolated_pixels < interpolated / 2);
+    assert!(tight.stats.ms_interpolated_transports < transports / 2);
 
     let tiles = strided(&[("render.tile_size", "7")]);
     let one_thread = rayon::ThreadPoolBuilder::new()
@@ -648,9 +653,17 @@ fn ms_stride_interpolates_only_where_the_lattice_agrees() {
         .build()
         .unwrap()
         .install(|| strided(&[]));
-    for l in &layers {
-        assert!(same_bits(sf, &tiles.film, l), "{l}: tile size");
-        assert!(same_bits(sf, &one_thread.film, l), "{l}: threads");
+    for l in sf.layers() {
+        assert!(
+            same_bits(sf, &tiles.film, l.name()),
+            "{}: tile size",
+            l.name()
+        );
+        assert!(
+            same_bits(sf, &one_thread.film, l.name()),
+            "{}: threads",
+            l.name()
+        );
     }
     // the GPU kernel searches every pixel: it refuses the stride
     let s = scene("cumulus.toml", &[("render.ms_stride", "2")]);

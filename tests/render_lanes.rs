@@ -2,7 +2,8 @@
 //! scalar reference, bit for bit: `TransportTable::lookup_lanes` against
 //! `TransportTable::lookup` per lane, and `collector_search_groups` (8 groups
 //! in lockstep, the renderer's path) against `collector_search` per group
-//! (the path `cloudref converge` observes), over random and extreme inputs:
+//! (the path `cloudref converge` observes) — and its masked form
+//! (`render.ms_stride`) on the lanes it searches —, over random and extreme inputs:
 //! uncovered texels, σ₀ = 0, grazing and horizontal light, the iteration cap
 //! at 1, 2 and 10, the table and a model seen only through the trait.
 
@@ -12,7 +13,8 @@ use std::sync::OnceLock;
 use cloudref::geometry::CloudGeometry;
 use cloudref::lightmaps::{LightMapSettings, LightMaps};
 use cloudref::render::kernel::{
-    collector_search, collector_search_groups, CollectorResult, KernelParams,
+    collector_search, collector_search_groups, collector_search_groups_masked, CollectorResult,
+    KernelParams,
 };
 use cloudref::render::{Frame, RenderSettings};
 use cloudref::scene::Scene;
@@ -184,6 +186,9 @@ fn check_search(model: &dyn CanonicalModel, k: usize, p: Vec3, u: Vec3, prm: &Ke
     let (_, _, maps) = cumulus();
     let (to_light, m) = &maps[k];
     let lanes = collector_search_groups(model, m, *to_light, p, u, prm);
+    // `render.ms_stride`'s masked search: a mask from the inputs' bits
+    let mask = (p.x.to_bits() ^ p.z.to_bits().rotate_left(7) ^ u.y.to_bits()) & 0xff;
+    let masked = collector_search_groups_masked(model, m, *to_light, p, u, prm, mask);
     for (g, r) in lanes.iter().enumerate() {
         let want = collector_search(model, m, *to_light, Group::multiple(g), p, u, prm);
         assert_eq!(
@@ -191,6 +196,17 @@ fn check_search(model: &dyn CanonicalModel, k: usize, p: Vec3, u: Vec3, prm: &Ke
             result_bits(&want),
             "{} light {k}, group {g}, p {p}, u {u}, {prm:?}: {r:?} vs {want:?}",
             model.name()
+        );
+        // a searched lane is the full search's; the others did not run
+        let want = if mask & (1 << g) != 0 {
+            want
+        } else {
+            CollectorResult::default()
+        };
+        assert_eq!(
+            result_bits(&masked[g]),
+            result_bits(&want),
+            "masked {mask:#b}: light {k}, group {g}, p {p}, u {u}, {prm:?}"
         );
     }
 }

@@ -180,6 +180,7 @@ pub fn run(a: Args) -> Result<i32> {
                 "groups": names,
                 "ms_pixels": out.stats.ms_pixels,
                 "ms_interpolated_pixels": out.stats.ms_interpolated_pixels,
+                "ms_interpolated_transports": out.stats.ms_interpolated_transports,
                 "converged_share": out.stats.converged_share,
                 "mean_iterations": out.stats.mean_iterations,
                 "cloud_s": out.stats.cloud_s,
@@ -216,8 +217,11 @@ pub fn run(a: Args) -> Result<i32> {
         );
         if scene.render.ms_stride > 1 {
             println!(
-                "  multiple scattering: {} pixels searched, {} interpolated (render.ms_stride = {})",
-                out.stats.ms_pixels, out.stats.ms_interpolated_pixels, scene.render.ms_stride
+                "  multiple scattering: {} pixels searched, {} interpolated, {} light-group transports interpolated (render.ms_stride = {})",
+                out.stats.ms_pixels,
+                out.stats.ms_interpolated_pixels,
+                out.stats.ms_interpolated_transports,
+                scene.render.ms_stride
             );
         }
         for (g, n) in names.iter().enumerate() {
@@ -279,6 +283,7 @@ fn run_sequence(
             "kernel_s": out.stats.kernel_s,
             "ms_pixels": out.stats.ms_pixels,
             "ms_interpolated_pixels": out.stats.ms_interpolated_pixels,
+            "ms_interpolated_transports": out.stats.ms_interpolated_transports,
             "converged_share": out.stats.converged_share,
             "backend": out.stats.backend.backend,
             "adapter": out.stats.backend.adapter,

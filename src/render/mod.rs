@@ -171,11 +171,16 @@ pub fn parse_group(name: &str) -> Result<usize> {
 /// Convergence statistics of the sun's collector searches.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct RenderStats {
-    /// Pixels where multiple scattering was evaluated by a collector search.
+    /// Pixels where a collector search ran (the sun's, for at least one
+    /// group); `converged_share` and `mean_iterations` are over the
+    /// searches that ran, per group.
     pub ms_pixels: u64,
-    /// Pixels whose multiple scattering was interpolated from the lattice of
-    /// `render.ms_stride` instead (0 with stride 1; not in `ms_pixels`).
+    /// Pixels of which at least one light's group transport was
+    /// interpolated from the `render.ms_stride` lattice (0 with stride 1).
     pub ms_interpolated_pixels: u64,
+    /// The (pixel, light, group) transports interpolated instead of
+    /// searched (0 with stride 1).
+    pub ms_interpolated_transports: u64,
     /// Per group: share of those pixels whose search converged within the cap.
     pub converged_share: [f64; MS_GROUPS],
     /// Per group: mean iterations.
@@ -198,7 +203,9 @@ pub struct RenderStats {
 /// (R, G, B), `group.<name>` (R, G, B) for each multiple-scattering group,
 /// `iters` and `step` and `converged` (channels = the 8 group names; the
 /// sun's search), `collector` (cx, cy, cz, sigma, d, t for the AOV group:
-/// world metres, d and t in optical depths).
+/// world metres, d and t in optical depths), and with `render.ms_stride > 1`
+/// `interpolated` (channels = the group names: how many lights' transports
+/// of the group were interpolated from the lattice, not searched).
 pub struct RenderOutput {
     /// The image and AOVs.
     pub film: Film,
@@ -649,6 +656,8 @@ pub(crate) struct AovLayers {
     pub step: crate::film::LayerId,
     pub conv: crate::film::LayerId,
     pub coll: crate::film::LayerId,
+    /// `render.ms_stride > 1`: per group, the lights interpolated.
+    pub interp: Option<crate::film::LayerId>,
 }
 
 impl FilmLayers {
@@ -675,6 +684,11 @@ impl FilmLayers {
             let step = film.add_layer("step", &names)?;
             let conv = film.add_layer("converged", &names)?;
             let coll = film.add_layer("collector", &["cx", "cy", "cz", "sigma", "d", "t"])?;
+            let interp = if scene.render.ms_stride > 1 {
+                Some(film.add_layer("interpolated", &names)?)
+            } else {
+                None
+            };
             Some(AovLayers {
                 single,
                 groups,
@@ -682,6 +696,7 @@ impl FilmLayers {
                 step,
                 conv,
                 coll,
+                interp,
             })
         };
         film.set_attribute("cloudref.scene", &scene.source.display().to_string());
@@ -723,32 +738,49 @@ impl FilmLayers {
 pub(crate) struct SearchCounts {
     ms_pixels: u64,
     interpolated: u64,
+    interpolated_lanes: u64,
+    searched: [u64; MS_GROUPS],
     converged: [u64; MS_GROUPS],
     iterations: [u64; MS_GROUPS],
 }
 
 impl SearchCounts {
     /// Adds one pixel's searches (iteration counts and converged flags of
-    /// the 8 groups); a pixel counts where group 0 ran at least once.
+    /// the 8 groups): a group counts where its search ran at least once, a
+    /// pixel where one of its groups did. Without `render.ms_stride` every
+    /// group of a pixel runs or none does.
     pub(crate) fn add(
         &mut self,
         iterations: impl Fn(usize) -> u32,
         converged: impl Fn(usize) -> bool,
     ) {
-        if iterations(0) == 0 {
-            return;
-        }
-        self.ms_pixels += 1;
+        let mut any = false;
         for g in 0..MS_GROUPS {
+            if iterations(g) == 0 {
+                continue;
+            }
+            any = true;
+            self.searched[g] += 1;
             self.converged[g] += converged(g) as u64;
             self.iterations[g] += iterations(g) as u64;
         }
+        self.ms_pixels += any as u64;
+    }
+
+    /// Adds one pixel's interpolated transports (per group, the number of
+    /// lights interpolated).
+    pub(crate) fn add_interpolated(&mut self, per_group: &[u8; MS_GROUPS]) {
+        let n: u64 = per_group.iter().map(|&v| v as u64).sum();
+        self.interpolated += (n > 0) as u64;
+        self.interpolated_lanes += n;
     }
 
     fn merge(&mut self, o: &SearchCounts) {
         self.ms_pixels += o.ms_pixels;
         self.interpolated += o.interpolated;
+        self.interpolated_lanes += o.interpolated_lanes;
         for g in 0..MS_GROUPS {
+            self.searched[g] += o.searched[g];
             self.converged[g] += o.converged[g];
             self.iterations[g] += o.iterations[g];
         }
@@ -759,10 +791,11 @@ impl SearchCounts {
         let mut s = RenderStats {
             ms_pixels: self.ms_pixels,
             ms_interpolated_pixels: self.interpolated,
+            ms_interpolated_transports: self.interpolated_lanes,
             ..RenderStats::default()
         };
-        let m = self.ms_pixels.max(1) as f64;
         for g in 0..MS_GROUPS {
+            let m = self.searched[g].max(1) as f64;
             s.converged_share[g] = self.converged[g] as f64 / m;
             s.mean_iterations[g] = self.iterations[g] as f64 / m;
         }
@@ -801,13 +834,10 @@ fn shade_film(
         for y in r.y0..r.y0 + r.height {
             for x in r.x0..r.x0 + r.width {
                 let px: PixelOut = match &lattice {
-                    Some(l) => {
-                        let (px, interpolated) = l.pixel(k, x as u32, y as u32);
-                        local.interpolated += interpolated as u64;
-                        px
-                    }
+                    Some(l) => l.pixel(k, x as u32, y as u32),
                     None => kernel::shade_pixel(k, x as u32, y as u32),
                 };
+                local.add_interpolated(&px.interpolated);
                 t.set(ids.rgba, x, y, &[px.rgb.x, px.rgb.y, px.rgb.z, px.alpha]);
                 local.add(|g| px.search[g].iterations, |g| px.search[g].converged);
                 let Some(a) = &ids.aovs else {
@@ -836,6 +866,12 @@ fn shade_film(
                     y,
                     &[s.c.x, s.c.y, s.c.z, s.sigma, s.d_tau, s.t_tau],
                 );
+                if let Some(id) = a.interp {
+                    for (g, b) in buf.iter_mut().enumerate() {
+                        *b = px.interpolated[g] as f32;
+                    }
+                    t.set(id, x, y, &buf);
+                }
             }
         }
         counts

@@ -4,31 +4,35 @@
 //!
 //! With stride S the pixels (i·S, j·S) — the lattice — are shaded in full
 //! first. Every other pixel marches its own eye ray (opacity, single
-//! scattering, its shading point p and weight w) and then, where the rule
-//! below allows, takes its group radiance from the lattice instead of
-//! searching: per group `w · Σ_c b_c U_c`, with `U_c` the lattice pixel c's
-//! group radiance per unit weight (`Σ_lights E · T`), `b_c` the bilinear
-//! weights of the pixel between its lattice corners (corners of weight 0
-//! left out, the rest in the order (x₀, y₀), (x₁, y₀), (x₀, y₁), (x₁, y₁)).
-//! The rule: the pixel's eye ray and every corner's have exactly one
-//! multiple-scattering segment; every corner lies in the image; the pixel's
-//! distance to p lies within one optical depth (1/κ) of the corners' range
-//! of distances to theirs; and per group the corners' `U` (R + G + B) agree,
-//! `max − min ≤ ms_tolerance · max`. Elsewhere the pixel searches as with
-//! stride 1. The lattice depends on the image size only, so the result is
-//! the same for every tile size and thread count.
+//! scattering, its shading point p and weight w) and then, per light l and
+//! group g, takes that light's group radiance from the lattice instead of
+//! searching where the rule below allows: `w · Σ_c b_c U_c,l,g`, with
+//! `U_c,l,g = E_l · T` the lattice pixel c's radiance per unit weight, `b_c`
+//! the bilinear weights of the pixel between its lattice corners (corners
+//! of weight 0 left out, the rest in the order (x₀, y₀), (x₁, y₀), (x₀, y₁),
+//! (x₁, y₁)). The rule: the pixel's eye ray and every corner's have exactly
+//! one multiple-scattering segment; every corner lies in the image; the
+//! pixel's distance to p lies within one optical depth (1/κ) of the
+//! corners' range of distances to theirs (else every search runs); and the
+//! corners' `U_c,l,g` (R + G + B) agree, `max − min ≤ ms_tolerance · max`.
+//! The (l, g) that fail it are searched (the light's lockstep search with
+//! those groups' lanes only). The lattice depends on the image size only,
+//! so the result is the same for every tile size and thread count.
 
 use glam::Vec3;
 use rayon::prelude::*;
 
-use super::kernel::{self, shade_ms, Kernel, MsRequest, PixelOut, MS_GROUPS};
+use super::kernel::{
+    self, collector_search_groups_masked, shade_ms, Kernel, KernelParams, MsRequest, PixelOut,
+    MAX_LIGHTS, MS_GROUPS,
+};
 
 /// One lattice pixel: its full output and what the others interpolate.
 #[derive(Clone, Copy, Debug, Default)]
 struct Node {
     out: PixelOut,
-    /// Σ_lights E · T per group (radiance per unit weight).
-    unit: [Vec3; MS_GROUPS],
+    /// E · T per light and group (radiance per unit weight).
+    unit: [[Vec3; MS_GROUPS]; MAX_LIGHTS],
     /// The distance from the eye to its shading point.
     dist: f32,
     /// Exactly one multiple-scattering segment.
@@ -56,7 +60,7 @@ impl Lattice {
             .into_par_iter()
             .map(|i| {
                 let (x, y) = ((i % cols) * s, (i / cols) * s);
-                let mut unit = [Vec3::ZERO; MS_GROUPS];
+                let mut unit = [[Vec3::ZERO; MS_GROUPS]; MAX_LIGHTS];
                 let mut single = None;
                 let out = kernel::shade_pixel_with(k, x, y, |reqs, dir, out| {
                     for r in reqs {
@@ -85,45 +89,29 @@ impl Lattice {
     }
 
     /// Pixel (x, y): a lattice pixel's stored output, else the pixel
-    /// marched and its multiple scattering interpolated where the rule
-    /// allows (module docs), searched elsewhere. The flag says whether it
-    /// was interpolated.
-    pub(crate) fn pixel(&self, k: &Kernel, x: u32, y: u32) -> (PixelOut, bool) {
+    /// marched and each light's group transport interpolated where the rule
+    /// allows (module docs), searched elsewhere.
+    pub(crate) fn pixel(&self, k: &Kernel, x: u32, y: u32) -> PixelOut {
         let s = self.stride;
         if x.is_multiple_of(s) && y.is_multiple_of(s) {
-            return (
-                self.nodes[((y / s) * self.cols + x / s) as usize].out,
-                false,
-            );
+            return self.nodes[((y / s) * self.cols + x / s) as usize].out;
         }
-        let mut interpolated = false;
-        let out = kernel::shade_pixel_with(k, x, y, |reqs, dir, out| {
-            if let Some(unit) = self.interpolate(k, x, y, reqs) {
-                let r = &reqs[0];
-                for (g, u) in unit.iter().enumerate() {
-                    out.groups[g] = *u * r.w;
-                }
-                out.has_ms = true;
-                out.ms_point = r.p;
-                interpolated = true;
-            } else {
-                for r in reqs {
-                    shade_ms(k, r, dir, out, None);
+        kernel::shade_pixel_with(k, x, y, |reqs, dir, out| {
+            match self.corners(k, x, y, reqs) {
+                Some(c) => self.shade_interpolated(k, &reqs[0], dir, &c, out),
+                None => {
+                    for r in reqs {
+                        shade_ms(k, r, dir, out, None);
+                    }
                 }
             }
-        });
-        (out, interpolated)
+        })
     }
 
-    /// The interpolated radiance per unit weight of pixel (x, y) with its
-    /// requests `reqs`, or `None` where the rule refuses (module docs).
-    fn interpolate(
-        &self,
-        k: &Kernel,
-        x: u32,
-        y: u32,
-        reqs: &[MsRequest],
-    ) -> Option<[Vec3; MS_GROUPS]> {
+    /// The lattice corners of pixel (x, y) with their bilinear weights, or
+    /// `None` where the rule's segment, image and distance conditions fail
+    /// (module docs).
+    fn corners(&self, k: &Kernel, x: u32, y: u32, reqs: &[MsRequest]) -> Option<Corners> {
         let [r] = reqs else {
             return None;
         };
@@ -134,8 +122,7 @@ impl Lattice {
             return None;
         }
         let (fx, fy) = (rx as f32 / s as f32, ry as f32 / s as f32);
-        let mut corners = [(0usize, 0.0f32); 4];
-        let mut n = 0;
+        let mut c = Corners::default();
         for (di, dj, b) in [
             (0, 0, (1.0 - fx) * (1.0 - fy)),
             (1, 0, fx * (1.0 - fy)),
@@ -143,13 +130,13 @@ impl Lattice {
             (1, 1, fx * fy),
         ] {
             if b > 0.0 {
-                corners[n] = (((j0 + dj) * self.cols + i0 + di) as usize, b);
-                n += 1;
+                c.at[c.n] = (((j0 + dj) * self.cols + i0 + di) as usize, b);
+                c.n += 1;
             }
         }
-        let corners = &corners[..n];
-        let node = |c: usize| &self.nodes[c];
-        if corners.iter().any(|&(c, _)| !node(c).single_segment) {
+        let corners = &c.at[..c.n];
+        let node = |i: usize| &self.nodes[i];
+        if corners.iter().any(|&(i, _)| !node(i).single_segment) {
             return None;
         }
         // The pixel sees the corners' surface: its distance to p within one
@@ -158,30 +145,89 @@ impl Lattice {
         let slack = 1.0 / k.params.kappa;
         let (lo, hi) = corners
             .iter()
-            .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &(c, _)| {
-                (a.min(node(c).dist), b.max(node(c).dist))
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &(i, _)| {
+                (a.min(node(i).dist), b.max(node(i).dist))
             });
         let near = dist >= lo - slack && dist <= hi + slack;
-        if !near {
-            return None;
-        }
-        let mut unit = [Vec3::ZERO; MS_GROUPS];
-        for (g, u) in unit.iter_mut().enumerate() {
-            let (mut lo, mut hi) = (f32::INFINITY, 0.0f32);
-            for &(c, _) in corners {
-                let v = node(c).unit[g];
-                let m = v.x + v.y + v.z;
-                lo = lo.min(m);
-                hi = hi.max(m);
-            }
-            let agree = hi - lo <= self.tolerance * hi;
-            if !agree {
-                return None;
-            }
-            for &(c, b) in corners {
-                *u += node(c).unit[g] * b;
-            }
-        }
-        Some(unit)
+        near.then_some(c)
     }
+
+    /// The segment's multiple scattering with each light's agreeing groups
+    /// interpolated from `c` and the others searched (module docs), into
+    /// `out` as [`shade_ms`] writes it (lights in order, then groups).
+    fn shade_interpolated(
+        &self,
+        k: &Kernel,
+        r: &MsRequest,
+        dir: Vec3,
+        c: &Corners,
+        out: &mut PixelOut,
+    ) {
+        let corners = &c.at[..c.n];
+        let (p, w) = (r.p, r.w);
+        out.has_ms = true;
+        out.ms_point = p;
+        for (li, light) in k.lights.iter().enumerate() {
+            let mut unit = [Vec3::ZERO; MS_GROUPS];
+            let mut search = 0u32;
+            for (g, u) in unit.iter_mut().enumerate() {
+                let (mut lo, mut hi) = (f32::INFINITY, 0.0f32);
+                for &(i, _) in corners {
+                    let v = self.nodes[i].unit[li][g];
+                    let m = v.x + v.y + v.z;
+                    lo = lo.min(m);
+                    hi = hi.max(m);
+                }
+                let agree = hi - lo <= self.tolerance * hi;
+                if agree {
+                    for &(i, b) in corners {
+                        *u += self.nodes[i].unit[li][g] * b;
+                    }
+                } else {
+                    search |= 1 << g;
+                }
+            }
+            let rs = if search != 0 {
+                let lprm = KernelParams {
+                    iterations: light.iterations,
+                    ..k.params
+                };
+                let u = -dir;
+                collector_search_groups_masked(
+                    k.model,
+                    light.maps,
+                    light.to_light,
+                    p,
+                    u,
+                    &lprm,
+                    search,
+                )
+            } else {
+                Default::default()
+            };
+            for g in 0..MS_GROUPS {
+                if search & (1 << g) == 0 {
+                    out.groups[g] += unit[g] * w;
+                    out.interpolated[g] += 1;
+                    continue;
+                }
+                let r = &rs[g];
+                let t = match light.coverage {
+                    Some(sat) if r.t > 0.0 => r.t * sat.lateral_coverage(r.c, r.sigma),
+                    _ => r.t,
+                };
+                out.groups[g] += light.irradiance * (t * w);
+                if li == 0 {
+                    out.search[g] = *r;
+                }
+            }
+        }
+    }
+}
+
+/// A pixel's lattice corners: (node index, bilinear weight), `n` of them.
+#[derive(Clone, Copy, Debug, Default)]
+struct Corners {
+    at: [(usize, f32); 4],
+    n: usize,
 }

@@ -761,13 +761,13 @@ pub struct RenderSettings {
     pub ms_stride: u32,
     /// With `ms_stride > 1`: the agreement a pixel's corner transports need
     /// for it to interpolate, per group `max − min ≤ ms_tolerance · max`,
-    /// in (0, 1]. Default 0.25.
+    /// in (0, 1]. Default 0.1.
     #[serde(skip_serializing_if = "is_default_ms_tolerance")]
     pub ms_tolerance: f32,
 }
 
 /// The default of `render.ms_tolerance`.
-pub const DEFAULT_MS_TOLERANCE: f32 = 0.25;
+pub const DEFAULT_MS_TOLERANCE: f32 = 0.1;
 
 fn is_one(v: &u32) -> bool {
     *v == 1

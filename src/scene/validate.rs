@@ -472,7 +472,7 @@ pub(super) fn validate(s: &mut Scene, text: &str, overrides: &[(&str, &str)]) ->
         return Err(c.err(
             "render.ms_tolerance",
             format!("must be in (0, 1], got {}", r.ms_tolerance),
-            "e.g. 0.25",
+            "e.g. 0.1",
         ));
     }
     c.positive("render.tolerance", r.tolerance, "e.g. 0.01")?;

@@ -117,6 +117,7 @@ pub fn collector_search_traced<F: FnMut(&SearchStep)>(
         p,
         u,
         prm,
+        u32::MAX,
         &mut res,
         |_, s| observe(s),
     );
@@ -134,6 +135,23 @@ pub fn collector_search_groups(
     u: Vec3,
     prm: &KernelParams,
 ) -> [CollectorResult; MS_GROUPS] {
+    collector_search_groups_masked(model, maps, to_light, p, u, prm, u32::MAX)
+}
+
+/// [`collector_search_groups`] for the groups whose bit is set in `mask`
+/// only (bit g: group g); the others' results are the default (no
+/// iteration). Each searched group's lanes are the same operations, so its
+/// result is the same bits as in the unmasked search.
+#[inline]
+pub fn collector_search_groups_masked(
+    model: &dyn CanonicalModel,
+    maps: &LightMaps,
+    to_light: Vec3,
+    p: Vec3,
+    u: Vec3,
+    prm: &KernelParams,
+    mask: u32,
+) -> [CollectorResult; MS_GROUPS] {
     let mut res = [CollectorResult::default(); MS_GROUPS];
     let groups: [Group; MS_GROUPS] = std::array::from_fn(Group::multiple);
     search::<Lanes<MS_GROUPS>>(
@@ -144,6 +162,7 @@ pub fn collector_search_groups(
         p,
         u,
         prm,
+        mask,
         &mut res,
         |_, _| {},
     );
@@ -163,15 +182,16 @@ fn search<L: Lane>(
     p: Vec3,
     u: Vec3,
     prm: &KernelParams,
+    mask: u32,
     res: &mut [CollectorResult],
     mut observe: impl FnMut(usize, &SearchStep),
 ) {
     const { assert!(L::WIDTH <= MS_GROUPS) };
     if prm.anderson {
-        return search_anderson::<L>(model, groups, maps, to_light, p, u, prm, res, observe);
+        return search_anderson::<L>(model, groups, maps, to_light, p, u, prm, mask, res, observe);
     }
     let (kappa, tol, extend) = (prm.kappa, prm.tolerance, prm.extend_slab);
-    let all = (1u32 << L::WIDTH) - 1;
+    let all = ((1u32 << L::WIDTH) - 1) & mask;
     // Iteration 0, shared by every lane (c₀ = p, σ₀): step 2, the tangent
     // slab, and step 3, the canonical inputs, at one lane; no cloud on the
     // light ray at σ₀: T = 0.
@@ -230,11 +250,12 @@ fn search_anderson<L: Lane>(
     p: Vec3,
     u: Vec3,
     prm: &KernelParams,
+    mask: u32,
     res: &mut [CollectorResult],
     mut observe: impl FnMut(usize, &SearchStep),
 ) {
     let (kappa, tol, extend) = (prm.kappa, prm.tolerance, prm.extend_slab);
-    let all = (1u32 << L::WIDTH) - 1;
+    let all = ((1u32 << L::WIDTH) - 1) & mask;
     let zero = L::splat(0.0);
     let Some((slab, inp, can)) = start::<L>(model, groups, maps, to_light, p, u, prm) else {
         return;

@@ -7,7 +7,7 @@ use glam::Vec3;
 
 use super::collector::collector_search_groups;
 use super::shading_point::ShadingPoint;
-use super::{Kernel, KernelParams, PixelOut, MIN_TRANSMITTANCE, MS_GROUPS};
+use super::{Kernel, KernelParams, PixelOut, MAX_LIGHTS, MIN_TRANSMITTANCE, MS_GROUPS};
 use crate::lightmaps::{LightMaps, OpticalDepthMap};
 use crate::shader::math::{exp_f32, exp_lanes, exp_m1_f32, exp_m1_lanes, ln_1p_f32, ln_f32};
 use crate::shader::{Lane, Lanes};
@@ -122,9 +122,6 @@ pub fn cutoff_safe_depth(trans: f32) -> f32 {
         f32::NEG_INFINITY
     }
 }
-
-/// The most lights a kernel has (sun, sky, ground).
-const MAX_LIGHTS: usize = 3;
 
 /// One single-scattered light's state along a segment's march.
 #[derive(Clone, Copy)]
@@ -307,13 +304,13 @@ pub struct MsRequest {
 /// The 8 collector searches per light at a segment's shading point (§6.1):
 /// adds `E · (T · w)` per light and group to `out.groups` (lights in
 /// order), writes the sun's searches to `out.search`; with `unweighted`,
-/// also adds `E · T` there (the group radiance per unit weight).
+/// also adds `E · T` per light there (the group radiance per unit weight).
 pub fn shade_ms(
     k: &Kernel,
     req: &MsRequest,
     dir: Vec3,
     out: &mut PixelOut,
-    mut unweighted: Option<&mut [Vec3; MS_GROUPS]>,
+    mut unweighted: Option<&mut [[Vec3; MS_GROUPS]; MAX_LIGHTS]>,
 ) {
     let prm = &k.params;
     let (p, w) = (req.p, req.w);
@@ -337,7 +334,7 @@ pub fn shade_ms(
             };
             out.groups[g] += light.irradiance * (t * w);
             if let Some(acc) = unweighted.as_deref_mut() {
-                acc[g] += light.irradiance * t;
+                acc[li][g] += light.irradiance * t;
             }
             if li == 0 {
                 out.search[g] = *r;

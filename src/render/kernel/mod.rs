@@ -39,8 +39,8 @@ pub mod shading_point;
 
 pub use crate::shader::math::{atan2_f32, ATAN_COEFFS};
 pub use collector::{
-    collector_search, collector_search_groups, collector_search_traced, collector_world,
-    slab_frame, view_angles, SearchStep,
+    collector_search, collector_search_groups, collector_search_groups_masked,
+    collector_search_traced, collector_world, slab_frame, view_angles, SearchStep,
 };
 pub use lights::{shade_ground, Light};
 pub use march::{
@@ -55,6 +55,9 @@ pub use shading_point::ShadingPoint;
 /// Number of multiple-scattering order groups (table groups 1..=8:
 /// 2, 3-4, 5-6, 7-8, 9-12, 13-18, 19-30, 31+).
 pub const MS_GROUPS: usize = 8;
+
+/// The most lights a kernel has (sun, sky, ground).
+pub const MAX_LIGHTS: usize = 3;
 
 /// Segments of the eye ray through a non-convex mesh (enter/exit pairs)
 /// shaded before the ray is treated as leaving the cloud.
@@ -177,6 +180,9 @@ pub struct PixelOut {
     /// The multiple-scattering shading point p whose sun searches are in
     /// `search` (world, m; the last shaded segment's), when `has_ms`.
     pub ms_point: Vec3,
+    /// Per group, how many lights' transports were interpolated from the
+    /// `render.ms_stride` lattice instead of searched (0 with stride 1).
+    pub interpolated: [u8; MS_GROUPS],
 }
 
 /// The kernel: scene resources plus uniforms.
