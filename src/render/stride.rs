@@ -23,8 +23,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use super::kernel::{
-    self, collector_search_groups_masked, shade_ms, Kernel, KernelParams, MsRequest, PixelOut,
-    MAX_LIGHTS, MS_GROUPS,
+    self, shade_ms, shade_ms_blend, Kernel, MsRequest, PixelOut, MAX_LIGHTS, MS_GROUPS,
 };
 
 /// One lattice pixel: its full output and what the others interpolate.
@@ -164,10 +163,7 @@ impl Lattice {
         out: &mut PixelOut,
     ) {
         let corners = &c.at[..c.n];
-        let (p, w) = (r.p, r.w);
-        out.has_ms = true;
-        out.ms_point = p;
-        for (li, light) in k.lights.iter().enumerate() {
+        shade_ms_blend(k, r, dir, out, None, |li| {
             let mut unit = [Vec3::ZERO; MS_GROUPS];
             let mut search = 0u32;
             for (g, u) in unit.iter_mut().enumerate() {
@@ -187,41 +183,8 @@ impl Lattice {
                     search |= 1 << g;
                 }
             }
-            let rs = if search != 0 {
-                let lprm = KernelParams {
-                    iterations: light.iterations,
-                    ..k.params
-                };
-                let u = -dir;
-                collector_search_groups_masked(
-                    k.model,
-                    light.maps,
-                    light.to_light,
-                    p,
-                    u,
-                    &lprm,
-                    search,
-                )
-            } else {
-                Default::default()
-            };
-            for g in 0..MS_GROUPS {
-                if search & (1 << g) == 0 {
-                    out.groups[g] += unit[g] * w;
-                    out.interpolated[g] += 1;
-                    continue;
-                }
-                let r = &rs[g];
-                let t = match light.coverage {
-                    Some(sat) if r.t > 0.0 => r.t * sat.lateral_coverage(r.c, r.sigma),
-                    _ => r.t,
-                };
-                out.groups[g] += light.irradiance * (t * w);
-                if li == 0 {
-                    out.search[g] = *r;
-                }
-            }
-        }
+            (search, unit)
+        });
     }
 }
 

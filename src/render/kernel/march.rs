@@ -5,9 +5,11 @@
 
 use glam::Vec3;
 
-use super::collector::collector_search_groups;
+use super::collector::collector_search_groups_masked;
 use super::shading_point::ShadingPoint;
-use super::{Kernel, KernelParams, PixelOut, MAX_LIGHTS, MIN_TRANSMITTANCE, MS_GROUPS};
+use super::{
+    CollectorResult, Kernel, KernelParams, PixelOut, MAX_LIGHTS, MIN_TRANSMITTANCE, MS_GROUPS,
+};
 use crate::lightmaps::{LightMaps, OpticalDepthMap};
 use crate::shader::math::{exp_f32, exp_lanes, exp_m1_f32, exp_m1_lanes, ln_1p_f32, ln_f32};
 use crate::shader::{Lane, Lanes};
@@ -310,7 +312,26 @@ pub fn shade_ms(
     req: &MsRequest,
     dir: Vec3,
     out: &mut PixelOut,
+    unweighted: Option<&mut [[Vec3; MS_GROUPS]; MAX_LIGHTS]>,
+) {
+    shade_ms_blend(k, req, dir, out, unweighted, |_| {
+        (u32::MAX, [Vec3::ZERO; MS_GROUPS])
+    });
+}
+
+/// [`shade_ms`] with some transports given instead of searched
+/// (`render.ms_stride`): `given(l)` returns light l's mask of the groups to
+/// search and, for the others, their radiance per unit weight, added as
+/// `unit · w` (and counted in `out.interpolated`). A light with no group to
+/// search runs no search; the searched groups' lanes are those of the full
+/// search, bit for bit.
+pub fn shade_ms_blend(
+    k: &Kernel,
+    req: &MsRequest,
+    dir: Vec3,
+    out: &mut PixelOut,
     mut unweighted: Option<&mut [[Vec3; MS_GROUPS]; MAX_LIGHTS]>,
+    mut given: impl FnMut(usize) -> (u32, [Vec3; MS_GROUPS]),
 ) {
     let prm = &k.params;
     let (p, w) = (req.p, req.w);
@@ -318,14 +339,24 @@ pub fn shade_ms(
     out.has_ms = true;
     out.ms_point = p;
     for (li, light) in k.lights.iter().enumerate() {
+        let (search, unit) = given(li);
         // each light's own cap (`render.diffuse_iterations` for the sky
         // and ground lights)
         let lprm = KernelParams {
             iterations: light.iterations,
             ..*prm
         };
-        let rs = collector_search_groups(k.model, light.maps, light.to_light, p, u, &lprm);
+        let rs = if search & ((1 << MS_GROUPS) - 1) != 0 {
+            collector_search_groups_masked(k.model, light.maps, light.to_light, p, u, &lprm, search)
+        } else {
+            [CollectorResult::default(); MS_GROUPS]
+        };
         for (g, r) in rs.iter().enumerate() {
+            if search & (1 << g) == 0 {
+                out.groups[g] += unit[g] * w;
+                out.interpolated[g] += 1;
+                continue;
+            }
             // `render.model = "finite"`: T times the share of the
             // collector on the cloud (the paper's bits otherwise).
             let t = match light.coverage {

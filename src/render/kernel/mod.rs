@@ -44,8 +44,8 @@ pub use collector::{
 };
 pub use lights::{shade_ground, Light};
 pub use march::{
-    cutoff_safe_depth, march_abscissa, segment_inscatter, segment_opacity, shade_ms, shade_segment,
-    step_optical_depth, MsRequest,
+    cutoff_safe_depth, march_abscissa, segment_inscatter, segment_opacity, shade_ms,
+    shade_ms_blend, shade_segment, step_optical_depth, MsRequest,
 };
 pub use pixel::{
     camera_ray, eye_segments, ground_distance, shade_pixel, shade_pixel_with, CameraRig, MsRequests,
