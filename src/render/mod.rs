@@ -660,7 +660,67 @@ pub(crate) struct AovLayers {
     pub interp: Option<crate::film::LayerId>,
 }
 
+/// The most words [`pixel_words`] writes for one pixel.
+pub(crate) const PIXEL_WORDS: usize = 4 + 3 + 3 * MS_GROUPS + 4 * MS_GROUPS + 6;
+
+/// One pixel's film words, in the order of [`FilmLayers::set_words`]: RGBA,
+/// then (with the AOVs) single, the groups' RGB, the sun's iterations,
+/// steps and converged flags, the AOV group's collector, and (with
+/// `render.ms_stride > 1`) the interpolated counts; `out.len()` words of
+/// them (`FilmLayers::words`).
+pub(crate) fn pixel_words(px: &PixelOut, ag: usize, out: &mut [f32]) {
+    let s = &px.search[ag];
+    let words = [px.rgb.x, px.rgb.y, px.rgb.z, px.alpha]
+        .into_iter()
+        .chain(px.single.to_array())
+        .chain(px.groups.iter().flat_map(|g| g.to_array()))
+        .chain(px.search.iter().map(|r| r.iterations as f32))
+        .chain(px.search.iter().map(|r| r.step))
+        .chain(
+            px.search
+                .iter()
+                .map(|r| if r.converged { 1.0 } else { 0.0 }),
+        )
+        .chain([s.c.x, s.c.y, s.c.z, s.sigma, s.d_tau, s.t_tau])
+        .chain(px.interpolated.iter().map(|&v| v as f32));
+    for (o, v) in out.iter_mut().zip(words) {
+        *o = v;
+    }
+}
+
 impl FilmLayers {
+    /// The words of one pixel of this film ([`pixel_words`]).
+    pub(crate) fn words(&self) -> usize {
+        match &self.aovs {
+            None => 4,
+            Some(a) => PIXEL_WORDS - 8 + if a.interp.is_some() { 8 } else { 0 },
+        }
+    }
+
+    /// Writes one pixel's [`pixel_words`] into the tile.
+    pub(crate) fn set_words(&self, t: &mut crate::film::Tile, x: usize, y: usize, w: &[f32]) {
+        t.set(self.rgba, x, y, &w[0..4]);
+        let Some(a) = &self.aovs else {
+            return;
+        };
+        t.set(a.single, x, y, &w[4..7]);
+        for (g, id) in a.groups.iter().enumerate() {
+            t.set(*id, x, y, &w[7 + 3 * g..10 + 3 * g]);
+        }
+        let o = 7 + 3 * MS_GROUPS;
+        t.set(a.iters, x, y, &w[o..o + MS_GROUPS]);
+        let o = o + MS_GROUPS;
+        t.set(a.step, x, y, &w[o..o + MS_GROUPS]);
+        let o = o + MS_GROUPS;
+        t.set(a.conv, x, y, &w[o..o + MS_GROUPS]);
+        let o = o + MS_GROUPS;
+        t.set(a.coll, x, y, &w[o..o + 6]);
+        if let Some(id) = a.interp {
+            let o = o + 6;
+            t.set(id, x, y, &w[o..o + MS_GROUPS]);
+        }
+    }
+
     /// A `w`×`h` film with its layers and the attributes of the render.
     pub(crate) fn new(
         scene: &Scene,
@@ -767,6 +827,12 @@ impl SearchCounts {
         self.ms_pixels += any as u64;
     }
 
+    /// Adds one pixel's searches and interpolated transports.
+    pub(crate) fn add_pixel(&mut self, px: &PixelOut) {
+        self.add_interpolated(&px.interpolated);
+        self.add(|g| px.search[g].iterations, |g| px.search[g].converged);
+    }
+
     /// Adds one pixel's interpolated transports (per group, the number of
     /// lights interpolated).
     pub(crate) fn add_interpolated(&mut self, per_group: &[u8; MS_GROUPS]) {
@@ -775,7 +841,7 @@ impl SearchCounts {
         self.interpolated_lanes += n;
     }
 
-    fn merge(&mut self, o: &SearchCounts) {
+    pub(crate) fn merge(&mut self, o: &SearchCounts) {
         self.ms_pixels += o.ms_pixels;
         self.interpolated += o.interpolated;
         self.interpolated_lanes += o.interpolated_lanes;
@@ -825,53 +891,30 @@ fn shade_film(
     let t_kernel = std::time::Instant::now();
     // `render.ms_stride`: the lattice pixels shaded first (stride.rs).
     let stride = scene.render.ms_stride;
-    let lattice =
-        (stride > 1).then(|| stride::Lattice::shade(k, w, h, stride, scene.render.ms_tolerance));
+    let lattice = (stride > 1).then(|| {
+        let (l, c) = stride::Lattice::shade(k, w, h, stride, scene.render.ms_tolerance, &ids, ag);
+        counts.lock().unwrap_or_else(|e| e.into_inner()).merge(&c);
+        l
+    });
+    let nw = ids.words();
     film.render_tiles(tile, |t| {
         let r = t.rect();
-        let mut buf = [0f32; MS_GROUPS];
         let mut local = SearchCounts::default();
+        let mut words = [0f32; PIXEL_WORDS];
         for y in r.y0..r.y0 + r.height {
             for x in r.x0..r.x0 + r.width {
-                let px: PixelOut = match &lattice {
-                    Some(l) => l.pixel(k, x as u32, y as u32),
-                    None => kernel::shade_pixel(k, x as u32, y as u32),
-                };
-                local.add_interpolated(&px.interpolated);
-                t.set(ids.rgba, x, y, &[px.rgb.x, px.rgb.y, px.rgb.z, px.alpha]);
-                local.add(|g| px.search[g].iterations, |g| px.search[g].converged);
-                let Some(a) = &ids.aovs else {
+                let (x32, y32) = (x as u32, y as u32);
+                if let Some(stored) = lattice.as_ref().and_then(|l| l.stored(x32, y32)) {
+                    ids.set_words(t, x, y, stored);
                     continue;
+                }
+                let px: PixelOut = match &lattice {
+                    Some(l) => l.pixel(k, x32, y32),
+                    None => kernel::shade_pixel(k, x32, y32),
                 };
-                t.set(a.single, x, y, &px.single.to_array());
-                for (g, id) in a.groups.iter().enumerate() {
-                    t.set(*id, x, y, &px.groups[g].to_array());
-                }
-                for (g, b) in buf.iter_mut().enumerate() {
-                    *b = px.search[g].iterations as f32;
-                }
-                t.set(a.iters, x, y, &buf);
-                for (g, b) in buf.iter_mut().enumerate() {
-                    *b = px.search[g].step;
-                }
-                t.set(a.step, x, y, &buf);
-                for (g, b) in buf.iter_mut().enumerate() {
-                    *b = if px.search[g].converged { 1.0 } else { 0.0 };
-                }
-                t.set(a.conv, x, y, &buf);
-                let s = &px.search[ag];
-                t.set(
-                    a.coll,
-                    x,
-                    y,
-                    &[s.c.x, s.c.y, s.c.z, s.sigma, s.d_tau, s.t_tau],
-                );
-                if let Some(id) = a.interp {
-                    for (g, b) in buf.iter_mut().enumerate() {
-                        *b = px.interpolated[g] as f32;
-                    }
-                    t.set(id, x, y, &buf);
-                }
+                local.add_pixel(&px);
+                pixel_words(&px, ag, &mut words[..nw]);
+                ids.set_words(t, x, y, &words[..nw]);
             }
         }
         counts

@@ -25,11 +25,11 @@ use rayon::prelude::*;
 use super::kernel::{
     self, shade_ms, shade_ms_blend, Kernel, MsRequest, PixelOut, MAX_LIGHTS, MS_GROUPS,
 };
+use super::{pixel_words, FilmLayers, SearchCounts};
 
-/// One lattice pixel: its full output and what the others interpolate.
+/// What the other pixels interpolate from one lattice pixel.
 #[derive(Clone, Copy, Debug, Default)]
 struct Node {
-    out: PixelOut,
     /// E · T per light and group (radiance per unit weight).
     unit: [[Vec3; MS_GROUPS]; MAX_LIGHTS],
     /// The distance from the eye to its shading point.
@@ -46,55 +46,92 @@ pub(crate) struct Lattice {
     height: u32,
     cols: u32,
     nodes: Vec<Node>,
+    /// The lattice pixels' film words (`pixel_words`), `words` per node.
+    film: Vec<f32>,
+    words: usize,
 }
 
 impl Lattice {
     /// Shades the lattice pixels (i·stride, j·stride) of a `width × height`
-    /// image, rows in parallel.
-    pub(crate) fn shade(k: &Kernel, width: u32, height: u32, stride: u32, tolerance: f32) -> Self {
+    /// image, in parallel: their film words for `layers` (AOV group `ag`),
+    /// what the others interpolate, and their searches' counts.
+    pub(crate) fn shade(
+        k: &Kernel,
+        width: u32,
+        height: u32,
+        stride: u32,
+        tolerance: f32,
+        layers: &FilmLayers,
+        ag: usize,
+    ) -> (Self, SearchCounts) {
         let s = stride.max(1);
         let cols = (width - 1) / s + 1;
         let rows = (height - 1) / s + 1;
-        let nodes: Vec<Node> = (0..cols * rows)
-            .into_par_iter()
-            .map(|i| {
-                let (x, y) = ((i % cols) * s, (i / cols) * s);
-                let mut unit = [[Vec3::ZERO; MS_GROUPS]; MAX_LIGHTS];
-                let mut single = None;
-                let out = kernel::shade_pixel_with(k, x, y, |reqs, dir, out| {
-                    for r in reqs {
-                        shade_ms(k, r, dir, out, Some(&mut unit));
-                    }
-                    if let [r] = reqs {
-                        single = Some(r.p.distance(k.camera.origin));
-                    }
-                });
-                Node {
-                    out,
-                    unit,
-                    dist: single.unwrap_or(0.0),
-                    single_segment: single.is_some(),
+        let words = layers.words();
+        let n = (cols * rows) as usize;
+        let mut nodes = vec![Node::default(); n];
+        let mut film = vec![0f32; n * words];
+        // Row by row in parallel, each row's nodes and words in place; the
+        // counts are integer sums (any order gives the same).
+        let counts = nodes
+            .par_chunks_mut(cols as usize)
+            .zip(film.par_chunks_mut(cols as usize * words))
+            .enumerate()
+            .map(|(j, (row, row_words))| {
+                let mut counts = SearchCounts::default();
+                for (i, node) in row.iter_mut().enumerate() {
+                    let (x, y) = (i as u32 * s, j as u32 * s);
+                    let mut unit = [[Vec3::ZERO; MS_GROUPS]; MAX_LIGHTS];
+                    let mut single = None;
+                    let out = kernel::shade_pixel_with(k, x, y, |reqs, dir, out| {
+                        for r in reqs {
+                            shade_ms(k, r, dir, out, Some(&mut unit));
+                        }
+                        if let [r] = reqs {
+                            single = Some(r.p.distance(k.camera.origin));
+                        }
+                    });
+                    pixel_words(&out, ag, &mut row_words[i * words..(i + 1) * words]);
+                    counts.add_pixel(&out);
+                    *node = Node {
+                        unit,
+                        dist: single.unwrap_or(0.0),
+                        single_segment: single.is_some(),
+                    };
                 }
+                counts
             })
-            .collect();
-        Lattice {
+            .reduce(SearchCounts::default, |mut a, b| {
+                a.merge(&b);
+                a
+            });
+        let lattice = Lattice {
             stride: s,
             tolerance,
             width,
             height,
             cols,
             nodes,
-        }
+            film,
+            words,
+        };
+        (lattice, counts)
     }
 
-    /// Pixel (x, y): a lattice pixel's stored output, else the pixel
-    /// marched and each light's group transport interpolated where the rule
-    /// allows (module docs), searched elsewhere.
-    pub(crate) fn pixel(&self, k: &Kernel, x: u32, y: u32) -> PixelOut {
+    /// The film words of pixel (x, y) when it is a lattice pixel.
+    pub(crate) fn stored(&self, x: u32, y: u32) -> Option<&[f32]> {
         let s = self.stride;
-        if x.is_multiple_of(s) && y.is_multiple_of(s) {
-            return self.nodes[((y / s) * self.cols + x / s) as usize].out;
+        if !(x.is_multiple_of(s) && y.is_multiple_of(s)) {
+            return None;
         }
+        let i = ((y / s) * self.cols + x / s) as usize;
+        Some(&self.film[i * self.words..(i + 1) * self.words])
+    }
+
+    /// Pixel (x, y) off the lattice ([`Lattice::stored`] has the lattice's):
+    /// marched, and each light's group transport interpolated where the
+    /// rule allows (module docs), searched elsewhere.
+    pub(crate) fn pixel(&self, k: &Kernel, x: u32, y: u32) -> PixelOut {
         kernel::shade_pixel_with(k, x, y, |reqs, dir, out| {
             match self.corners(k, x, y, reqs) {
                 Some(c) => self.shade_interpolated(k, &reqs[0], dir, &c, out),
