@@ -15,7 +15,7 @@
 #
 # Knobs (environment): SCENES (default: cumulus cumulus-sidelit stratocumulus
 # stratocumulus-below), STRIDES (default: 2 3), TOLERANCES (default: 0.1 0.25
-# 0.5), W, H (default: the scenes' 800×600). About 2 min on 2 cores.
+# 0.5), W, H (default: the scenes' 800×600). About 2.5 min on 2 cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SCENES=${SCENES:-"cumulus cumulus-sidelit stratocumulus stratocumulus-below"}
