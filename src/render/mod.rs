@@ -699,25 +699,31 @@ impl FilmLayers {
 
     /// Writes one pixel's [`pixel_words`] into the tile.
     pub(crate) fn set_words(&self, t: &mut crate::film::Tile, x: usize, y: usize, w: &[f32]) {
-        t.set(self.rgba, x, y, &w[0..4]);
+        self.split_words(w, |id, v| t.set(id, x, y, v));
+    }
+
+    /// Hands each layer its slice of one pixel's words (the order of
+    /// [`pixel_words`], which is also the GPU kernel's output order).
+    fn split_words(&self, w: &[f32], mut put: impl FnMut(crate::film::LayerId, &[f32])) {
+        put(self.rgba, &w[0..4]);
         let Some(a) = &self.aovs else {
             return;
         };
-        t.set(a.single, x, y, &w[4..7]);
+        put(a.single, &w[4..7]);
         for (g, id) in a.groups.iter().enumerate() {
-            t.set(*id, x, y, &w[7 + 3 * g..10 + 3 * g]);
+            put(*id, &w[7 + 3 * g..10 + 3 * g]);
         }
         let o = 7 + 3 * MS_GROUPS;
-        t.set(a.iters, x, y, &w[o..o + MS_GROUPS]);
+        put(a.iters, &w[o..o + MS_GROUPS]);
         let o = o + MS_GROUPS;
-        t.set(a.step, x, y, &w[o..o + MS_GROUPS]);
+        put(a.step, &w[o..o + MS_GROUPS]);
         let o = o + MS_GROUPS;
-        t.set(a.conv, x, y, &w[o..o + MS_GROUPS]);
+        put(a.conv, &w[o..o + MS_GROUPS]);
         let o = o + MS_GROUPS;
-        t.set(a.coll, x, y, &w[o..o + 6]);
+        put(a.coll, &w[o..o + 6]);
         if let Some(id) = a.interp {
             let o = o + 6;
-            t.set(id, x, y, &w[o..o + MS_GROUPS]);
+            put(id, &w[o..o + MS_GROUPS]);
         }
     }
 
@@ -769,26 +775,7 @@ impl FilmLayers {
     /// 8 groups' RGB, iters, step, converged, collector, in that order).
     #[cfg(feature = "gpu")]
     pub(crate) fn write(&self, film: &mut Film, x: usize, y: usize, px: &[f32]) {
-        film.layer_mut(self.rgba).set_pixel(x, y, &px[0..4]);
-        let Some(a) = &self.aovs else {
-            return;
-        };
-        film.layer_mut(a.single).set_pixel(x, y, &px[4..7]);
-        for (g, id) in a.groups.iter().enumerate() {
-            film.layer_mut(*id)
-                .set_pixel(x, y, &px[7 + 3 * g..10 + 3 * g]);
-        }
-        let o = 7 + 3 * MS_GROUPS;
-        film.layer_mut(a.iters)
-            .set_pixel(x, y, &px[o..o + MS_GROUPS]);
-        let o = o + MS_GROUPS;
-        film.layer_mut(a.step)
-            .set_pixel(x, y, &px[o..o + MS_GROUPS]);
-        let o = o + MS_GROUPS;
-        film.layer_mut(a.conv)
-            .set_pixel(x, y, &px[o..o + MS_GROUPS]);
-        let o = o + MS_GROUPS;
-        film.layer_mut(a.coll).set_pixel(x, y, &px[o..o + 6]);
+        self.split_words(px, |id, v| film.layer_mut(id).set_pixel(x, y, v));
     }
 }
 
