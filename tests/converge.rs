@@ -56,6 +56,7 @@ fn setup() -> &'static Setup {
                 ..Default::default()
             },
             samples: 12,
+            pixels: Vec::new(),
             cap_factor: 3,
             other_scheme: true,
         };
@@ -193,6 +194,51 @@ fn trajectories_pass_through_the_renders_search_bit_for_bit() {
     assert_eq!(got, picked);
 }
 
+/// `--pixel X,Y`: the named pixels come after the strided ones, each the
+/// same trajectory as when the stride picks it; a pixel off the cloud or off
+/// the image is an error naming the flag.
+#[test]
+fn named_pixels_are_traced_after_the_strided_ones() {
+    let s = setup();
+    let (a, b) = (&s.out.trajectories[7], &s.out.trajectories[2]);
+    let set = ConvergeSettings {
+        samples: 3,
+        pixels: vec![(a.x, a.y), (b.x, b.y)],
+        other_scheme: false,
+        ..s.settings.clone()
+    };
+    let out = converge_with(&s.scene, &set, &s.assets, &s.cloud).unwrap();
+    assert_eq!(out.trajectories.len(), 5);
+    let strided = ConvergeSettings {
+        pixels: Vec::new(),
+        ..set.clone()
+    };
+    let only = converge_with(&s.scene, &strided, &s.assets, &s.cloud).unwrap();
+    assert_eq!(out.trajectories[..3], only.trajectories[..]);
+    assert_eq!(&out.trajectories[3], a);
+    assert_eq!(&out.trajectories[4], b);
+    // The histograms do not depend on what is traced.
+    assert_eq!(out.groups, s.out.groups);
+    let iters = s.render.film.layer_by_name("iters").unwrap();
+    let sky = (0..s.out.height)
+        .flat_map(|y| (0..s.out.width).map(move |x| (x, y)))
+        .find(|&(x, y)| iters.get(x as usize, y as usize, 0) == 0.0)
+        .expect("a pixel without a search");
+    for bad in [sky, (s.out.width, 0), (0, s.out.height)] {
+        let e = converge_with(
+            &s.scene,
+            &ConvergeSettings {
+                pixels: vec![bad],
+                ..set.clone()
+            },
+            &s.assets,
+            &s.cloud,
+        )
+        .expect_err("a pixel without a search is refused");
+        assert!(e.to_string().contains("--pixel"), "{e}");
+    }
+}
+
 #[test]
 fn stride_sample_is_even_distinct_and_bounded() {
     assert_eq!(stride_sample(10, 5), vec![1, 3, 5, 7, 9]);
@@ -267,6 +313,8 @@ fn cli_rejects_bad_flags_and_writes_nothing() {
         vec!["--cap-factor", "0"],
         vec!["--set", "render.iterations"],
         vec!["--width", "0"],
+        vec!["--pixel", "3x4"],
+        vec!["--pixel", "4000,0"],
     ] {
         let o = Command::new(env!("CARGO_BIN_EXE_cloudref"))
             .arg("converge")

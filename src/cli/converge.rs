@@ -32,6 +32,10 @@ pub struct Args {
     /// Pixels whose searches are traced iteration by iteration (fixed stride over the MS pixels).
     #[arg(long, default_value_t = 16)]
     pub samples: usize,
+    /// Also trace this pixel, `X,Y` (column, row; row 0 at the top), after
+    /// the --samples ones (repeatable; it must be on the cloud).
+    #[arg(long = "pixel", value_name = "X,Y")]
+    pub pixel: Vec<String>,
     /// The raised cap is this many times render.iterations.
     #[arg(long, default_value_t = 3)]
     pub cap_factor: u32,
@@ -81,6 +85,11 @@ pub fn run(a: Args) -> Result<i32> {
             ..Default::default()
         },
         samples: a.samples,
+        pixels: a
+            .pixel
+            .iter()
+            .map(|s| parse_pixel(s))
+            .collect::<Result<Vec<_>>>()?,
         cap_factor: a.cap_factor,
         other_scheme: !a.no_other_scheme,
     };
@@ -133,4 +142,18 @@ pub fn run(a: Args) -> Result<i32> {
     }
     println!("wrote {} files to {}", written.len(), a.output.display());
     Ok(0)
+}
+
+/// `X,Y` as two pixel indices.
+fn parse_pixel(s: &str) -> Result<(u32, u32)> {
+    let parsed = s
+        .split_once(',')
+        .and_then(|(x, y)| Some((x.trim().parse().ok()?, y.trim().parse().ok()?)));
+    parsed.ok_or_else(|| {
+        cloudref::Error::arg(
+            "--pixel",
+            format!("{s:?} is not X,Y"),
+            "a column and a row, e.g. --pixel 360,470",
+        )
+    })
 }

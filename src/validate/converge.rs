@@ -23,7 +23,8 @@
 //!   so it answers "would more iterations converge?".
 //! - **Trajectories**: `samples` MS pixels taken at a fixed stride in
 //!   row-major order of the MS pixels (the k-th of n is the
-//!   ⌊(k + ½)·n/samples⌋-th): deterministic, no random numbers. For each,
+//!   ⌊(k + ½)·n/samples⌋-th): deterministic, no random numbers; then the
+//!   `pixels` asked for by name (`--pixel X,Y`), in order. For each,
 //!   every iteration of the sun search of every group under the raised cap,
 //!   through [`kernel::collector_search_traced`] (p = the pixel's
 //!   `ms_point`, u = −camera ray).
@@ -59,6 +60,9 @@ pub struct ConvergeSettings {
     pub render: RenderSettings,
     /// Trajectories to record (MS pixels at a fixed stride); 0 records none.
     pub samples: usize,
+    /// Pixels `(x, y)` traced after the `samples` strided ones, in this
+    /// order (each must be an MS pixel of the frame).
+    pub pixels: Vec<(u32, u32)>,
     /// The raised cap is `cap_factor × render.iterations` (≥ 1).
     pub cap_factor: u32,
     /// Also run the other collector search (`render.search` paper ↔
@@ -71,6 +75,7 @@ impl Default for ConvergeSettings {
         ConvergeSettings {
             render: RenderSettings::default(),
             samples: 16,
+            pixels: Vec::new(),
             cap_factor: 3,
             other_scheme: true,
         }
@@ -304,7 +309,14 @@ pub fn converge_with(
     other_prm.anderson = !frame.params.anderson;
     let scheme_name = |a: bool| if a { "anderson" } else { "paper" };
     let names = ms_group_names();
-    let out = frame.with_kernel(cloud, assets, |k| {
+    if let Some(&(x, y)) = settings.pixels.iter().find(|(x, y)| *x >= w || *y >= h) {
+        return Err(Error::arg(
+            "--pixel",
+            format!("{x},{y} is outside the {w}×{h} image"),
+            format!("0 ≤ x < {w}, 0 ≤ y < {h} (row 0 at the top)"),
+        ));
+    }
+    let out = frame.with_kernel(cloud, assets, |k| -> Result<_> {
         // The render's pixels, row-major.
         let px: Vec<(u32, u32, kernel::PixelOut)> = (0..h)
             .into_par_iter()
@@ -431,7 +443,20 @@ pub fn converge_with(
                     .collect(),
             }
         });
-        let trajectories: Vec<Trajectory> = stride_sample(ms.len(), settings.samples)
+        let mut traced = stride_sample(ms.len(), settings.samples);
+        for &(x, y) in &settings.pixels {
+            let i = ms
+                .binary_search_by_key(&(y, x), |(px, py, _)| (*py, *px))
+                .map_err(|_| {
+                    Error::arg(
+                        "--pixel",
+                        format!("{x},{y}: the sun's collector search made no lookup there (no cloud on the eye ray, or no light on it)"),
+                        "pick a pixel on the cloud (render --exr and read the `iters.2` layer: > 0)",
+                    )
+                })?;
+            traced.push(i);
+        }
+        let trajectories: Vec<Trajectory> = traced
             .into_iter()
             .map(|i| {
                 let (x, y, o) = ms[i];
@@ -482,8 +507,8 @@ pub fn converge_with(
                 }
             })
             .collect();
-        (n_ms, groups, trajectories, other)
-    });
+        Ok((n_ms, groups, trajectories, other))
+    })?;
     Ok(ConvergeOutput {
         scene: scene.source.clone(),
         width: w,
@@ -542,7 +567,8 @@ pub fn summary_json(out: &ConvergeOutput) -> serde_json::Value {
 /// - `converge_ratio.csv`: `bin, log10_lo, log10_hi, cap.<g>…, raised.<g>…`
 ///   (first row `zero`: exact fixed points), `converge_ratio.png`;
 /// - `converge_trajectories.csv`: `sample, x, y, group, iteration, step_m,
-///   sigma_m, step_over_sigma, t, rel_dt, converged, within_cap`;
+///   sigma_m, step_over_sigma, t, rel_dt, converged, within_cap, c_x_m,
+///   c_y_m, c_z_m, d_tau, t_tau` (c = c_{i+1}; d, t of the lookup);
 ///   `converge_traj_<g>.png` (step/σ per iteration) and
 ///   `converge_dt_<g>.png` (|ΔT|/T per iteration) per group;
 /// - `converge_schemes.csv`: `scheme, group, converged_share,
@@ -620,13 +646,13 @@ pub fn write_converge(dir: impl AsRef<Path>, out: &ConvergeOutput) -> Result<Vec
     put("converge_ratio.csv", s.into_bytes())?;
     // Trajectories.
     let mut s = String::from(
-        "sample,x,y,group,iteration,step_m,sigma_m,step_over_sigma,t,rel_dt,converged,within_cap\n",
+        "sample,x,y,group,iteration,step_m,sigma_m,step_over_sigma,t,rel_dt,converged,within_cap,c_x_m,c_y_m,c_z_m,d_tau,t_tau\n",
     );
     for (i, t) in out.trajectories.iter().enumerate() {
         for (g, pts) in t.groups.iter().enumerate() {
             for q in pts {
                 s += &format!(
-                    "{i},{},{},{},{},{:e},{:e},{},{:e},{},{},{}\n",
+                    "{i},{},{},{},{},{:e},{:e},{},{:e},{},{},{},{:e},{:e},{:e},{:e},{:e}\n",
                     t.x,
                     t.y,
                     names[g],
@@ -637,7 +663,12 @@ pub fn write_converge(dir: impl AsRef<Path>, out: &ConvergeOutput) -> Result<Vec
                     q.t,
                     q.rel_dt.map_or(String::new(), csv_f),
                     q.converged as u8,
-                    (q.iteration < out.cap) as u8
+                    (q.iteration < out.cap) as u8,
+                    q.c[0],
+                    q.c[1],
+                    q.c[2],
+                    q.d_tau,
+                    q.t_tau
                 );
             }
         }
