@@ -672,3 +672,99 @@ fn ms_stride_interpolates_only_where_the_lattice_agrees() {
         cloudref::gpu::unsupported(&scene("cumulus.toml", &[]), assets().model.as_ref()).is_none()
     );
 }
+
+/// Every pixel's kernel output of `s` at `w`×`h` (the render's own kernel).
+fn pixels(s: &Scene, w: u32, h: u32) -> Vec<cloudref::render::kernel::PixelOut> {
+    use cloudref::geometry::CloudGeometry;
+    use cloudref::render::Frame;
+    let st = RenderSettings {
+        width: Some(w),
+        height: Some(h),
+        ..RenderSettings::default()
+    };
+    let cloud = CloudGeometry::build_at(s, s.time).unwrap();
+    let frame = Frame::prepare(s, &st, &cloud).unwrap();
+    frame.with_kernel(&cloud, assets(), |k| {
+        (0..w * h)
+            .map(|i| cloudref::render::kernel::shade_pixel(k, i % w, i / w))
+            .collect()
+    })
+}
+
+/// The search for p with the optical-depth cap, step by step on a ray along
+/// +x (abscissa = position): the ρ0 crossing when it comes first, the cap's
+/// point (at its exact fraction of the step) when that comes first, the
+/// nearer of the two inside one step, and the densest sample when neither
+/// fires.
+#[test]
+fn shading_point_stops_at_rho0_or_at_the_depth_cap_whichever_comes_first() {
+    use cloudref::render::kernel::shading_point::{ShadingPoint, StepDepth};
+    let at = |x: f32| Vec3::new(x, 0.0, 0.0);
+    // ρ per step end, over steps of 1 m, each step adding dτ = 0.4
+    let run = |rho: &[f32], cap: f32| {
+        let mut sp = ShadingPoint::start(at(0.0), 0.0, 0.5);
+        for (i, &r) in rho.iter().enumerate() {
+            if !sp.searching() {
+                break;
+            }
+            let depth = StepDepth {
+                tau: 0.4 * i as f32,
+                dtau: 0.4,
+                cap,
+            };
+            sp.step(r, at(i as f32 + 1.0), i as f32, 1.0, depth, at);
+        }
+        sp.point().x
+    };
+    let inf = f32::INFINITY;
+    // ρ0 = 0.5 crossed in the second step, at 1 + 0.25/0.5
+    assert_eq!(run(&[0.25, 0.75, 1.0], inf), 1.5);
+    assert_eq!(run(&[0.25, 0.75, 1.0], 10.0), 1.5);
+    // the cap 0.6 is reached in the second step at 1 + 0.2/0.4, before ρ0
+    assert_eq!(run(&[0.1, 0.2, 0.3, 0.9], 0.6), 1.5);
+    // both in the second step: the crossing at 1.9 and the cap at 1.5
+    assert_eq!(run(&[0.1, 0.55], 0.6), 1.5);
+    // ... and the crossing at 1.89 before the cap at 1.975
+    assert_eq!(run(&[0.1, 0.55], 0.79), 1.0 + (0.5f32 - 0.1) / (0.55 - 0.1));
+    // neither: the densest sample
+    assert_eq!(run(&[0.1, 0.3, 0.2], inf), 2.0);
+    assert_eq!(run(&[0.1, 0.3, 0.2], 100.0), 2.0);
+}
+
+/// `render.shading_depth` on the base's rim: it moves the shading point p
+/// of some pixels nearer to the camera (the eye rays that cross more than
+/// the cap before ρ reaches ρ0) and changes nothing else of the march
+/// (opacity and single scattering keep their bits). A cap no ray reaches is
+/// no cap.
+#[test]
+fn shading_depth_moves_rim_shading_points_nearer_and_changes_nothing_else() {
+    let (w, h) = (48u32, 36u32);
+    let rim = |cap: Option<&'static str>| {
+        let mut sets = vec![
+            ("camera.look_at", "[-150.0, 1140.0, 0.0]"),
+            ("camera.fov_deg", "14.0"),
+        ];
+        sets.extend(cap.map(|c| ("render.shading_depth", c)));
+        scene("cumulus.toml", &sets)
+    };
+    let none = rim(None);
+    let cam = none.camera.position;
+    let base = pixels(&none, w, h);
+    let far = pixels(&rim(Some("1e30")), w, h);
+    assert_eq!(base, far);
+    let capped = pixels(&rim(Some("1")), w, h);
+    let mut nearer = 0;
+    for (a, b) in base.iter().zip(&capped) {
+        assert_eq!(a.alpha.to_bits(), b.alpha.to_bits());
+        assert_eq!(
+            a.single.to_array().map(f32::to_bits),
+            b.single.to_array().map(f32::to_bits)
+        );
+        assert_eq!(a.has_ms, b.has_ms);
+        if a.has_ms {
+            let (da, db) = (a.ms_point.distance(cam), b.ms_point.distance(cam));
+            nearer += (db < da - 1.0) as usize;
+        }
+    }
+    assert!(nearer > 0, "no rim pixel's p moved");
+}

@@ -436,6 +436,7 @@ fn params(kappa: f32) -> KernelParams {
     KernelParams {
         kappa,
         rho0: 0.5,
+        shading_depth: f32::INFINITY,
         march_steps: 8,
         iterations: 10,
         tolerance: 0.1,

@@ -93,6 +93,14 @@ fn out_of_range_values_are_rejected_with_line_and_fix() {
         ),
         ("[render]\nms_stride = 9\n", "render.ms_stride (line 2)"),
         (
+            "[render]\nshading_depth = 0\n",
+            "render.shading_depth (line 2)",
+        ),
+        (
+            "[render]\nshading_depth = -1.5\n",
+            "render.shading_depth (line 2)",
+        ),
+        (
             "[render]\nms_tolerance = 0\n",
             "render.ms_tolerance (line 2)",
         ),

@@ -118,6 +118,7 @@ fn one_row_per_configuration_and_shared_measurements() {
         ("collector", "model", "finite"),
         ("collector", "search", "paper"),
         ("collector", "search", "anderson"),
+        ("collector", "shading_depth", "1"),
         ("reference", "spp", "2"),
         ("reference", "spp", "8"),
         ("reference", "spp", "32"),
@@ -156,6 +157,9 @@ fn one_row_per_configuration_and_shared_measurements() {
         assert!(r.rel_rms >= 0.0 && r.rel_rms.is_finite(), "{r:?}");
         assert!(r.mean_abs >= 0.0 && r.mean_abs.is_finite(), "{r:?}");
     }
+    // Without a Hypertexture p is the mesh entry (ρ = 1): the cap on the
+    // shading point's optical depth changes nothing.
+    assert_eq!(row(o, "shading_depth", "1").rel_rms, b.rel_rms);
     // A coarser knob changes the image (the sweep really re-renders).
     assert_ne!(row(o, "iterations", "1").rel_rms, b.rel_rms);
     assert_ne!(row(o, "diffuse_iterations", "1").rel_rms, b.rel_rms);

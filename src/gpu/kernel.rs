@@ -264,7 +264,8 @@ fn params_and_maps(k: &Kernel, model: Model<'_>, phase_n: usize) -> (Vec<u32>, V
         | (k.cloud.hypertexture().is_some() as u32) << 5
         | (matches!(model, Model::Fit(_)) as u32) << 6
         | (prm.order1.is_some() as u32) << 7
-        | (prm.anderson as u32) << 8;
+        | (prm.anderson as u32) << 8
+        | (prm.shading_depth.is_finite() as u32) << 9;
     p.extend([prm.march_steps, prm.iterations, flags, prm.aov_group as u32]);
     let ap = prm.aerial.unwrap_or_default();
     let (gh, albedo) = prm.ground.unwrap_or((0.0, glam::Vec3::ZERO));
@@ -272,7 +273,12 @@ fn params_and_maps(k: &Kernel, model: Model<'_>, phase_n: usize) -> (Vec<u32>, V
     p.extend(v4(ap.beta_mie, gh));
     p.extend(v4(albedo, f32::INFINITY));
     debug_assert_eq!(p.len(), INF_WORD + 1);
-    p.extend(v4(prm.background, 0.0));
+    let cap = if prm.shading_depth.is_finite() {
+        prm.shading_depth
+    } else {
+        0.0
+    };
+    p.extend(v4(prm.background, cap));
     p.extend(v4(prm.sky_irradiance, 0.0));
     let mut lo = [0u32; 8];
     let mut span = [0u32; 8];

@@ -401,6 +401,7 @@ impl Frame {
         let params = KernelParams {
             kappa: cloud.extinction(),
             rho0: cloud.iso_level(),
+            shading_depth: scene.render.shading_depth.unwrap_or(f32::INFINITY),
             march_steps: scene.render.march_steps,
             iterations: scene.render.iterations,
             tolerance: scene.render.tolerance,

@@ -711,6 +711,12 @@ pub struct RenderSettings {
     /// (the paper's: every light searched alike).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub diffuse_iterations: Option<u32>,
+    /// The eye optical depth into a cloud segment at which the shading point
+    /// p stops being searched for if ρ has not reached ρ0 before (> 0;
+    /// docs/algorithm.md, §6.1 The shading point). Left out: no cap, p is
+    /// the first point with ρ ≥ ρ0.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shading_depth: Option<f32>,
     /// Collector convergence tolerance: stop when ‖c_i − c_{i−1}‖ < tolerance · σ_i. Default 0.01.
     pub tolerance: f32,
     /// Initial collector size σ0, m, > 0. Default 1000.
@@ -782,6 +788,7 @@ impl Default for RenderSettings {
         RenderSettings {
             iterations: 10,
             diffuse_iterations: None,
+            shading_depth: None,
             tolerance: 0.01,
             sigma0_m: 1000.0,
             march_steps: 32,

@@ -461,6 +461,15 @@ pub(super) fn validate(s: &mut Scene, text: &str, overrides: &[(&str, &str)]) ->
             "e.g. 3, or leave it out to search the sky and ground lights like the sun",
         )?;
     }
+    if let Some(t) = r.shading_depth {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(c.err(
+                "render.shading_depth",
+                format!("must be a finite optical depth > 0, got {t}"),
+                "e.g. 1, or leave it out for the first point with ρ ≥ ρ0",
+            ));
+        }
+    }
     c.range_u(
         "render.ms_stride",
         r.ms_stride,

@@ -82,8 +82,8 @@ pub struct TradeoffSettings {
     /// sky or ground light) `render.order1_lights` = sun and all, and (with
     /// a Hypertexture) `render.order1_attenuation` = surface and density.
     pub order1: bool,
-    /// Compare `render.model` = paper and finite, and `render.search` =
-    /// paper and anderson.
+    /// Compare `render.model` = paper and finite, `render.search` =
+    /// paper and anderson, and `render.shading_depth` = 1 against the scene's.
     pub model: bool,
     /// Samples per pixel of the reference-tracer rows (each ≥ 2; empty: none).
     pub reference_spp: Vec<u64>,
@@ -512,6 +512,11 @@ pub fn tradeoff(
             }
             .to_string(),
         ),
+        (
+            "shading_depth".to_string(),
+            r.shading_depth
+                .map_or_else(|| "none".to_string(), |t| t.to_string()),
+        ),
     ];
     let mut configs = vec![Config {
         knob: "baseline",
@@ -607,6 +612,13 @@ pub fn tradeoff(
         for o in ["paper", "anderson"] {
             configs.push(one("search", "search", format!("\"{o}\""), o.into()));
         }
+        // the shading point's optical-depth cap at the mean visible depth
+        configs.push(one(
+            "shading_depth",
+            "shading_depth",
+            "1".into(),
+            "1".into(),
+        ));
     }
     // Shared, untimed resources.
     let cloud = CloudGeometry::build_at(&base, base.time)?;
@@ -640,7 +652,7 @@ pub fn tradeoff(
     for c in &configs {
         let scene = load(&c.sets)?;
         let key = format!(
-            "{}|{}|{}|{}|{}|{}|{:?}|{}|{:?}|{:?}|{:?}|{:?}|{:?}",
+            "{}|{}|{}|{}|{}|{}|{:?}|{}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}",
             scene.render.iterations,
             scene
                 .render
@@ -656,7 +668,8 @@ pub fn tradeoff(
             scene.render.order1_lights,
             scene.render.order1_attenuation,
             scene.render.model,
-            scene.render.search
+            scene.render.search,
+            scene.render.shading_depth.map(f32::to_bits)
         );
         let m = match done.iter().find(|d| d.0 == key) {
             Some(d) => (d.1, d.2, d.3, d.4),

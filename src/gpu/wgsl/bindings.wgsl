@@ -24,7 +24,7 @@ struct Params {
     beta_r: vec4<f32>,      // w: g_mie
     beta_m: vec4<f32>,      // w: ground height
     albedo: vec4<f32>,      // w: +inf
-    background: vec4<f32>,
+    background: vec4<f32>,  // w: render.shading_depth (FLAG_SHADING_DEPTH)
     sky_irradiance: vec4<f32>,
     ax_lo: array<f32, 8>,
     ax_span: array<f32, 8>,
@@ -62,6 +62,7 @@ const FLAG_HYPER: u32 = 32u;
 const FLAG_FIT: u32 = 64u;
 const FLAG_ORDER1: u32 = 128u;
 const FLAG_ANDERSON: u32 = 256u;
+const FLAG_SHADING_DEPTH: u32 = 512u;
 
 @group(0) @binding(0) var<storage, read> prm: Params;
 @group(0) @binding(1) var<uniform> chunk: vec4<u32>; // first pixel, count

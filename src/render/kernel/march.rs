@@ -6,7 +6,7 @@
 use glam::Vec3;
 
 use super::collector::collector_search_groups_masked;
-use super::shading_point::ShadingPoint;
+use super::shading_point::{ShadingPoint, StepDepth};
 use super::{
     CollectorResult, Kernel, KernelParams, PixelOut, MAX_LIGHTS, MIN_TRANSMITTANCE, MS_GROUPS,
 };
@@ -230,7 +230,12 @@ pub fn shade_segment(
         let rho = dens(pm);
         let dtau = step_optical_depth(kappa, rho, dx);
         if sp.searching() {
-            sp.step(dens(pe), pe, x_prev, dx, |xs| o + dir * (t0 + xs));
+            let depth = StepDepth {
+                tau,
+                dtau,
+                cap: prm.shading_depth,
+            };
+            sp.step(dens(pe), pe, x_prev, dx, depth, |xs| o + dir * (t0 + xs));
         }
         if prm.single_scattering {
             for s in ss.iter_mut().flatten() {

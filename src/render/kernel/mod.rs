@@ -73,6 +73,10 @@ pub struct KernelParams {
     pub kappa: f32,
     /// Surface iso-level ρ0.
     pub rho0: f32,
+    /// `render.shading_depth`: the eye optical depth into a segment at which
+    /// the search for the shading point p ends if ρ has not reached ρ0
+    /// before (∞: no cap, the first point with ρ ≥ ρ0).
+    pub shading_depth: f32,
     /// Samples of the eye-ray march per segment.
     pub march_steps: u32,
     /// Cap on collector-search iterations.

@@ -108,7 +108,7 @@ fn shade_segment(o: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32, trans: ptr<func
         let rho = density(pm);
         let dtau = step_optical_depth(kappa, rho, dx);
         if (!sp.found) {
-            shading_point_step(&sp, density(pe), pe, x_prev, dx, o, dir, t0);
+            shading_point_step(&sp, density(pe), pe, x_prev, dx, o, dir, t0, tau, dtau);
         }
         if (single_on) {
             for (var li = 0u; li < n_lights; li = li + 1u) {
