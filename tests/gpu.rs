@@ -188,15 +188,12 @@ fn stage_gpu_kernel_matches_the_cpu_kernel_bit_for_bit() {
     ];
     let mut side = finite.to_vec();
     side.push(("sun.direction", "[1.0, 0.0, 0.0]"));
-    // the base's rim with its shading points capped in optical depth
-    let rim = [
-        ("render.shading_depth", "1.0"),
-        ("camera.look_at", "[-150.0, 1140.0, 0.0]"),
-        ("camera.fov_deg", "14.0"),
-    ];
+    // shading points capped in optical depth (the silhouette's and the
+    // base rim's grazing eye rays)
+    let rim = [("render.shading_depth", "1.0")];
     let variants = [
         (
-            "cumulus.toml zoomed on the base's rim, render.shading_depth = 1",
+            "cumulus.toml, render.shading_depth = 1",
             Scene::load_with_overrides(root().join("scenes/cumulus.toml"), &rim).unwrap(),
         ),
         (
