@@ -63,7 +63,7 @@ pub struct Args {
     #[arg(long)]
     pub no_order1: bool,
     /// Do not compare the models and searches (render.model paper/finite,
-    /// render.search paper/anderson).
+    /// render.search paper/anderson, render.shading_depth 1).
     #[arg(long)]
     pub no_model: bool,
     /// Pixels compared: reference opacity above this.
