@@ -5,9 +5,11 @@
 //! iteration builds the three lights' maps and runs the kernel
 //! ([`render_cloud`]), i.e. one frame of a static cloud. Each sample takes
 //! seconds, so the sample size is criterion's minimum (10).
-//! The cumulus also runs with `render.model = "finite"` and with
-//! `render.search = "anderson"` (`cumulus_finite_…`, `cumulus_anderson_…`),
-//! and both scenes with the sky and ground lights' searches capped at 2
+//! The cumulus runs as shipped (`cumulus_…`: the finite-extent model and the
+//! shading-depth cap) and as `scenes/cumulus-paper.toml` (`cumulus_paper_…`:
+//! the paper's method); the paper's cumulus also runs with
+//! `render.model = "finite"` and with `render.search = "anderson"`
+//! (`cumulus_finite_…`, `cumulus_anderson_…`), and both with the sky and ground lights' searches capped at 2
 //! iterations (`render.diffuse_iterations = 2`: `…_diffuse2_…`) and with
 //! the collector searches on every second pixel (`render.ms_stride = 2`:
 //! `…_stride2_…`).
@@ -28,24 +30,33 @@ fn bench(c: &mut Criterion) {
     g.warm_up_time(Duration::from_secs(1));
     g.measurement_time(Duration::from_secs(20));
     type Overrides<'a> = &'a [(&'a str, &'a str)];
-    let variants: [(&str, &str, Overrides); 8] = [
+    // `cumulus` is the default scene as shipped (the finite-extent model and
+    // the shading-depth cap); `cumulus_paper` the same cloud and view with
+    // the paper's method, and the other cumulus variants are one setting
+    // away from the paper's.
+    let variants: [(&str, &str, Overrides); 9] = [
         ("cumulus", "cumulus", &[]),
+        ("cumulus_paper", "cumulus-paper", &[]),
         (
             "cumulus_finite",
-            "cumulus",
+            "cumulus-paper",
             &[("render.model", "\"finite\"")],
         ),
         (
             "cumulus_anderson",
-            "cumulus",
+            "cumulus-paper",
             &[("render.search", "\"anderson\"")],
         ),
         (
             "cumulus_diffuse2",
-            "cumulus",
+            "cumulus-paper",
             &[("render.diffuse_iterations", "2")],
         ),
-        ("cumulus_stride2", "cumulus", &[("render.ms_stride", "2")]),
+        (
+            "cumulus_stride2",
+            "cumulus-paper",
+            &[("render.ms_stride", "2")],
+        ),
         ("stratocumulus", "stratocumulus", &[]),
         (
             "stratocumulus_diffuse2",

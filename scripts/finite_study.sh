@@ -54,9 +54,9 @@ for s in scenes/*.toml; do
 done
 # the shipped cumulus one light at a time
 cases+=(
-  "cumulus, sun only|scenes/cumulus.toml|32|24|64|$NOAP --set sky.enabled=false --set ground_light.enabled=false"
-  "cumulus, sky only|scenes/cumulus.toml|32|24|64|$NOAP --set sun.irradiance=[0,0,0] --set ground_light.enabled=false"
-  "cumulus, ground light only|scenes/cumulus.toml|32|24|64|$NOAP --set sun.irradiance=[0,0,0] --set sky.enabled=false"
+  "cumulus, sun only|scenes/cumulus-paper.toml|32|24|64|$NOAP --set sky.enabled=false --set ground_light.enabled=false"
+  "cumulus, sky only|scenes/cumulus-paper.toml|32|24|64|$NOAP --set sun.irradiance=[0,0,0] --set ground_light.enabled=false"
+  "cumulus, ground light only|scenes/cumulus-paper.toml|32|24|64|$NOAP --set sun.irradiance=[0,0,0] --set sky.enabled=false"
 )
 models=(paper finite)
 searches=(paper)

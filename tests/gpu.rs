@@ -188,17 +188,14 @@ fn stage_gpu_kernel_matches_the_cpu_kernel_bit_for_bit() {
     ];
     let mut side = finite.to_vec();
     side.push(("sun.direction", "[1.0, 0.0, 0.0]"));
-    // shading points capped in optical depth (the silhouette's and the
-    // base rim's grazing eye rays)
-    let rim = [("render.shading_depth", "1.0")];
+    // (the shipped scenes cover the shading-depth cap and the finite-extent
+    // model: `cumulus.toml` and its views set both, `cumulus-paper.toml`
+    // neither)
+    let anderson = [("render.search", "\"anderson\"")];
     let variants = [
         (
-            "cumulus.toml, render.shading_depth = 1",
-            Scene::load_with_overrides(root().join("scenes/cumulus.toml"), &rim).unwrap(),
-        ),
-        (
-            "cumulus.toml, the finite-extent model and the Anderson search",
-            Scene::load_with_overrides(root().join("scenes/cumulus.toml"), &finite).unwrap(),
+            "cumulus.toml (the finite-extent model, the shading-depth cap), the Anderson search",
+            Scene::load_with_overrides(root().join("scenes/cumulus.toml"), &anderson).unwrap(),
         ),
         (
             "sphere.toml side-lit, the finite-extent model and the Anderson search",
@@ -258,6 +255,8 @@ fn stage_gpu_kernel_matches_the_cpu_kernel_bit_for_bit() {
         evaluated.push(name);
     }
     for must in [
+        "cumulus.toml",
+        "cumulus-paper.toml",
         "slab.toml",
         "thick-box.toml",
         "sphere.toml",

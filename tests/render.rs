@@ -564,11 +564,11 @@ fn diffuse_iterations_caps_only_the_sky_and_ground_searches() {
 #[test]
 fn ms_stride_interpolates_only_where_the_lattice_agrees() {
     let (w, h) = (48u32, 36u32);
-    let base = render(&scene("cumulus.toml", &[]), w, h);
+    let base = render(&scene("cumulus-paper.toml", &[]), w, h);
     let strided = |sets: &[(&str, &str)]| {
         let mut all = vec![("render.ms_stride", "2")];
         all.extend_from_slice(sets);
-        render(&scene("cumulus.toml", &all), w, h)
+        render(&scene("cumulus-paper.toml", &all), w, h)
     };
     let s2 = strided(&[]);
     let (bf, sf) = (&base.film, &s2.film);
@@ -745,7 +745,7 @@ fn shading_depth_moves_rim_shading_points_nearer_and_changes_nothing_else() {
             ("camera.fov_deg", "14.0"),
         ];
         sets.extend(cap.map(|c| ("render.shading_depth", c)));
-        scene("cumulus.toml", &sets)
+        scene("cumulus-paper.toml", &sets)
     };
     let none = rim(None);
     let cam = none.camera.position;

@@ -81,3 +81,23 @@ fn the_default_scene_is_a_cumulus_with_hypertexture_and_stratocumulus_animates()
     assert_eq!(a.triangles, b.triangles);
     assert_ne!(a.positions, b.positions);
 }
+
+/// The default cumulus renders with the finite-extent model and the shading
+/// depth cap; `cumulus-paper.toml` is the same cloud, view and lights with
+/// the paper's method as published (the file a port of the paper validates
+/// against). Nothing else may drift apart between the two.
+#[test]
+fn the_default_cumulus_and_its_paper_twin_differ_only_in_the_model_and_the_cap() {
+    use cloudref::scene::Model;
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let default = Scene::load(dir.join("cumulus.toml")).unwrap();
+    let mut paper = Scene::load(dir.join("cumulus-paper.toml")).unwrap();
+    assert_eq!(default.render.model, Model::Finite);
+    assert_eq!(default.render.shading_depth, Some(1.0));
+    assert_eq!(paper.render.model, Model::Paper);
+    assert_eq!(paper.render.shading_depth, None);
+    paper.render.model = default.render.model;
+    paper.render.shading_depth = default.render.shading_depth;
+    paper.source = default.source.clone();
+    assert_eq!(paper, default);
+}
