@@ -318,3 +318,30 @@ fn render_json_reports_version_threads_and_effective_settings() {
     assert_eq!(s["aov_group"], "3-4");
     assert_eq!(s["groups"].as_array().map(|g| g.len()), Some(8));
 }
+
+/// A reader that goes away (`cloudref … | head`) ends the command quietly,
+/// by SIGPIPE as Unix tools end, never with a panic on stderr.
+#[cfg(unix)]
+#[test]
+fn a_closed_stdout_ends_the_command_without_a_panic() {
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::Stdio;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_cloudref"))
+        .args(["info"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // close the read end before the command writes
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    // ended by SIGPIPE (13 on Linux and the BSDs), or, had it written all
+    // before the pipe closed, a success
+    assert!(
+        out.status.signal() == Some(13) || out.status.success(),
+        "{:?}: {err}",
+        out.status
+    );
+}
