@@ -768,3 +768,74 @@ fn shading_depth_moves_rim_shading_points_nearer_and_changes_nothing_else() {
     }
     assert!(nearer > 0, "no rim pixel's p moved");
 }
+
+/// The eye ray's segments lie inside the mesh and the ray between them
+/// outside, also where the ray grazes a silhouette edge or vertex (an
+/// entering and an exiting triangle at one `t`). On the default cumulus at
+/// 800×600, the pixels (350, 203) and (484, 252) graze a turret's silhouette
+/// in front of the body: taking the graze's exit as an entry swapped inside
+/// and outside for the rest of the ray, and they showed the sky through the
+/// cloud (opacity 0). Rows 195–260 hold both and about 52 000 other rays.
+#[test]
+fn eye_segments_stay_inside_the_mesh_where_the_ray_grazes_the_silhouette() {
+    use cloudref::geometry::CloudGeometry;
+    use cloudref::render::kernel::eye_segments;
+    use cloudref::render::Frame;
+    let (w, h) = (800u32, 600u32);
+    let s = Scene::load(root().join("scenes/cumulus.toml")).unwrap();
+    let st = RenderSettings {
+        width: Some(w),
+        height: Some(h),
+        ..RenderSettings::default()
+    };
+    let cloud = CloudGeometry::build_at(&s, s.time).unwrap();
+    let frame = Frame::prepare(&s, &st, &cloud).unwrap();
+    let bvh = cloud.bvh();
+    let (mut rays, mut long) = (0usize, 0usize);
+    let mut bad = Vec::new();
+    frame.with_kernel(&cloud, assets(), |k| {
+        for y in 195..=260 {
+            for x in 0..w {
+                let o = k.camera.origin;
+                let dir = camera_ray(&k.camera, x, y);
+                let mut segs = Vec::new();
+                eye_segments(k, o, dir, f32::INFINITY, |a, b| {
+                    segs.push((a, b));
+                    true
+                });
+                rays += 1;
+                let mut prev = 0.0f32;
+                for (i, &(a, b)) in segs.iter().enumerate() {
+                    assert!(a <= b, "({x}, {y}) segment {i}: {a} > {b}");
+                    // inside: the middle of a segment longer than a metre
+                    if b - a > 1.0 {
+                        long += 1;
+                        if !bvh.contains(o + dir * (0.5 * (a + b))) {
+                            bad.push(format!("({x}, {y}) segment {i} [{a}, {b}] outside"));
+                        }
+                    }
+                    // outside: the middle of a gap longer than a metre
+                    if i > 0 && a - prev > 1.0 && bvh.contains(o + dir * (0.5 * (prev + a))) {
+                        bad.push(format!("({x}, {y}) gap [{prev}, {a}] inside"));
+                    }
+                    prev = b;
+                }
+            }
+        }
+        // and the two pixels are opaque: the body is behind them
+        for (x, y) in [(350, 203), (484, 252)] {
+            let a = cloudref::render::kernel::shade_pixel(k, x, y).alpha;
+            assert!(a > 0.99, "({x}, {y}): opacity {a}");
+        }
+    });
+    assert!(
+        rays == 66 * 800 && long > 20_000,
+        "{rays} rays, {long} long segments"
+    );
+    assert!(
+        bad.is_empty(),
+        "{} bad: {:?}",
+        bad.len(),
+        &bad[..bad.len().min(8)]
+    );
+}

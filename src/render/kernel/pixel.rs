@@ -88,6 +88,19 @@ pub fn ground_distance(k: &Kernel, o: Vec3, dir: Vec3) -> f32 {
 /// [`MAX_SEGMENTS`] `(t_in, t_out)` pairs, each ended at `t_ground`. `visit`
 /// receives each pair and returns whether the walk goes on (the kernel stops
 /// at its transmittance cut-off; the GPU's input builder takes them all).
+///
+/// A segment starts at an entering crossing and ends at an exiting one; the
+/// next entry is searched from just past the exit ([`reentry_gap`]), since
+/// the ray may leave one lobe of the mesh and enter the next within a
+/// centimetre. A ray through an edge or vertex of the silhouette (a graze)
+/// hits an entering and an exiting triangle at one `t`, and the closest hit
+/// is either: an
+/// exit met while looking for an entry is stepped over, and an entry met
+/// while looking for an exit replaces the segment's start (the ray was
+/// outside after the graze). Without this one graze would swap inside and
+/// outside for the rest of the ray, and a pixel in front of a thick body
+/// would see through it. At most [`MAX_GRAZES`] are corrected per ray; then
+/// the hit is taken as it comes.
 #[inline]
 pub fn eye_segments(
     k: &Kernel,
@@ -96,33 +109,63 @@ pub fn eye_segments(
     t_ground: f32,
     mut visit: impl FnMut(f32, f32) -> bool,
 ) {
+    let bvh = k.cloud.bvh();
     let mut t = 0.0f32;
     let mut inside = k.params.camera_inside;
-    for _ in 0..MAX_SEGMENTS {
-        let t_in = if inside {
+    let mut grazes = 0usize;
+    'segments: for _ in 0..MAX_SEGMENTS {
+        let mut t_in = if inside {
             t
         } else {
-            let ray = Ray::new(o + dir * t, dir);
-            match k.cloud.bvh().closest_hit(&ray, f32::INFINITY) {
-                Some(h) => t + h.t,
-                None => break,
+            loop {
+                let ray = Ray::new(o + dir * t, dir);
+                match bvh.closest_hit(&ray, f32::INFINITY) {
+                    Some(h) if h.entering || grazes == MAX_GRAZES => break t + h.t,
+                    Some(h) => {
+                        grazes += 1;
+                        let t_hit = t + h.t;
+                        t = t_hit + reentry_gap(t_hit);
+                    }
+                    None => break 'segments,
+                }
             }
         };
-        if t_in >= t_ground {
-            break;
-        }
-        let eps = 1e-2 + 1e-5 * t_in;
-        let ray = Ray::new(o + dir * (t_in + eps), dir);
-        let t_out = match k.cloud.bvh().closest_hit(&ray, f32::INFINITY) {
-            Some(h) => (t_in + eps + h.t).min(t_ground),
-            None => (t_in + eps).min(t_ground),
+        let t_out = loop {
+            if t_in >= t_ground {
+                break 'segments;
+            }
+            let eps = 1e-2 + 1e-5 * t_in;
+            let ray = Ray::new(o + dir * (t_in + eps), dir);
+            match bvh.closest_hit(&ray, f32::INFINITY) {
+                Some(h) if !h.entering || grazes == MAX_GRAZES => {
+                    break (t_in + eps + h.t).min(t_ground)
+                }
+                Some(h) => {
+                    grazes += 1;
+                    t_in = t_in + eps + h.t;
+                }
+                None => break (t_in + eps).min(t_ground),
+            }
         };
         if !visit(t_in, t_out) {
             break;
         }
-        t = t_out + eps;
+        t = t_out + reentry_gap(t_out);
         inside = false;
     }
+}
+
+/// Grazes of the silhouette (see [`eye_segments`]) corrected per eye ray.
+pub const MAX_GRAZES: usize = 4;
+
+/// How far past an exit (or a stepped-over graze) at `t` the search for the
+/// next entry starts: about a dozen f32 steps of `t`, so that a surface the
+/// ray re-enters a centimetre later (two lobes of the mesh almost touching)
+/// is found. Hitting the exit's own triangle again is harmless: that hit
+/// is an exit, stepped over as a graze.
+#[inline]
+fn reentry_gap(t: f32) -> f32 {
+    1e-4 + 1e-6 * t
 }
 
 /// The whole pixel: eye ray, ground plane first, cloud segments, aerial
