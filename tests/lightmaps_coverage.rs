@@ -178,3 +178,57 @@ fn a_box_one_kilometre_wide_keeps_the_gaussian_share_of_a_wide_collector() {
         );
     }
 }
+
+/// The kernel's coverage reads the per-cell table (`CoverageSat::cells`,
+/// one 16-byte entry per box corner) and gives the bits of the
+/// specification's form, `lateral_coverage` over the nodes with `sat_box`
+/// per box (the GPU kernel's): on 0/1 and fractional coverages, collectors
+/// inside, across the edge and outside the map, and σ from below a texel to
+/// beyond the map.
+#[test]
+fn the_cell_table_gives_the_bits_of_the_node_form() {
+    use cloudref::shader::lightmap::lateral_coverage;
+    type Field = Box<dyn Fn(usize, usize) -> f32>;
+    let fields: [(&str, Field); 3] = [
+        (
+            "disc",
+            Box::new(|i, j| {
+                let (x, y) = (i as f32 - 70.0, j as f32 - 60.0);
+                if x * x + y * y < 2500.0 {
+                    1.0
+                } else {
+                    0.0
+                }
+            }),
+        ),
+        (
+            "fractional",
+            Box::new(|i, j| ((i * 7 + j * 13) % 17) as f32 / 16.0),
+        ),
+        ("stripes", Box::new(|i, _| (i / 9 % 2) as f32)),
+    ];
+    let mut n = 0;
+    for (name, a) in fields {
+        let sat = synthetic(128, a);
+        let mut h = 0x9e37_79b9u32;
+        let mut next = || {
+            h ^= h << 13;
+            h ^= h >> 17;
+            h ^= h << 5;
+            h as f32 / u32::MAX as f32
+        };
+        for _ in 0..4000 {
+            let c = Vec3::new(-40.0 + 208.0 * next(), -40.0 + 208.0 * next(), 10.0);
+            let sigma = 0.3 * (1000.0f32).powf(next());
+            let spec = lateral_coverage(&sat.view, &sat.nodes, c, sigma);
+            let got = sat.lateral_coverage(c, sigma);
+            assert_eq!(
+                spec.to_bits(),
+                got.to_bits(),
+                "{name} c {c} σ {sigma}: {spec} vs {got}"
+            );
+            n += (spec > 0.0 && spec < 1.0) as usize;
+        }
+    }
+    assert!(n > 3000, "{n} partial coverages");
+}

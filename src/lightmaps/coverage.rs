@@ -19,6 +19,10 @@ pub struct CoverageSat {
     pub nodes: Level<1>,
     /// The light-view transform of the maps it was built from.
     pub view: lm::LightView,
+    /// [`lm::sat_cell_values`] of every cell (`width × height` of the
+    /// coverage, row-major): what the kernel reads, one 16-byte entry per
+    /// box corner.
+    pub cells: Vec<[f32; 4]>,
 }
 
 impl CoverageSat {
@@ -50,20 +54,23 @@ impl CoverageSat {
                 nodes[(j + 1) * (w + 1) + i + 1] = [nodes[j * (w + 1) + i + 1][0] + run];
             }
         }
-        CoverageSat {
-            nodes: Level {
-                width: w + 1,
-                height: h + 1,
-                texels: nodes,
-            },
-            view,
-        }
+        let nodes = Level {
+            width: w + 1,
+            height: h + 1,
+            texels: nodes,
+        };
+        let cells = (0..h)
+            .flat_map(|j| (0..w).map(move |i| (i, j)))
+            .map(|(i, j)| lm::sat_cell_values(&nodes, i, j))
+            .collect();
+        CoverageSat { nodes, view, cells }
     }
 
     /// The fraction of a collector (centre `c`, RMS radius `sigma`, metres)
     /// on the cloud ([`crate::shader::lightmap::lateral_coverage`]).
     #[inline]
     pub fn lateral_coverage(&self, c: Vec3, sigma: f32) -> f32 {
-        lm::lateral_coverage(&self.view, &self.nodes, c, sigma)
+        let (nx, ny) = (self.nodes.width - 1, self.nodes.height - 1);
+        lm::lateral_coverage_cells(&self.view, &self.cells, nx, ny, c, sigma)
     }
 }

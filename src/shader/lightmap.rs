@@ -242,6 +242,81 @@ pub fn sat_box(sat: &Level<1>, x0: f32, x1: f32, y0: f32, y1: f32) -> f32 {
     whole + edges + corners
 }
 
+/// The four values [`sat_box`] reads at a node `(i, j)` of a summed-area
+/// table, for one cell: `[S_ij, R_ij, C_ij, A_ij]` with `R_ij = S_{i+1,j} −
+/// S_ij`, `C_ij = S_{i,j+1} − S_ij` and `A_ij = (S_{i+1,j+1} − S_{i,j+1}) −
+/// (S_{i+1,j} − S_ij)`, the same f32 operations in the same order. A table of
+/// these (one per cell, 16 bytes) lets [`lateral_coverage_cells`] read one
+/// cache line per box corner instead of two rows of nodes.
+#[inline]
+pub fn sat_cell_values(sat: &Level<1>, i: usize, j: usize) -> [f32; 4] {
+    let s = |i: usize, j: usize| sat.at(i, j)[0];
+    [
+        s(i, j),
+        s(i + 1, j) - s(i, j),
+        s(i, j + 1) - s(i, j),
+        (s(i + 1, j + 1) - s(i, j + 1)) - (s(i + 1, j) - s(i, j)),
+    ]
+}
+
+/// [`lateral_coverage`] from the table of [`sat_cell_values`] of every cell
+/// (`nx × ny` cells, row-major, `nx + 1` and `ny + 1` the node counts): the
+/// same arithmetic in the same order, hence the same bits
+/// (`tests/lightmaps_coverage.rs`); the cells of the six box edges along
+/// each axis are found once instead of once per box.
+#[inline]
+pub fn lateral_coverage_cells(
+    view: &LightView,
+    cells: &[[f32; 4]],
+    nx: usize,
+    ny: usize,
+    c: Vec3,
+    sigma: f32,
+) -> f32 {
+    debug_assert_eq!(cells.len(), nx * ny);
+    let l = view.to_light(V3::from(c));
+    let (x, y) = (l.x * view.inv_texel, l.y * view.inv_texel);
+    let s = (sigma * std::f32::consts::FRAC_1_SQRT_2) * view.inv_texel;
+    let (fnx, fny) = (nx as f32, ny as f32);
+    let cl = |v: f32, n: f32| super::math::clamp(v, 0.0, n);
+    // per box k along an axis: its half-width and its two edges' cells
+    let box_edges = |centre: f32, n: f32, cells_n: usize| {
+        COVERAGE_BOXES.map(|(k, _)| {
+            let b = k * s;
+            let (lo, hi) = (cl(centre - b, n), cl(centre + b, n));
+            (b, sat_cell(lo, cells_n), sat_cell(hi, cells_n))
+        })
+    };
+    let xs = box_edges(x, fnx, nx);
+    let ys = box_edges(y, fny, ny);
+    let at = |i: usize, j: usize| -> &[f32; 4] { &cells[j * nx + i] };
+    let mut sum = 0.0f32;
+    for (m, &(_, wm)) in COVERAGE_BOXES.iter().enumerate() {
+        let (by, (j0, fy0), (j1, fy1)) = ys[m];
+        for (kx, &(_, wk)) in COVERAGE_BOXES.iter().enumerate() {
+            let (bx, (i0, fx0), (i1, fx1)) = xs[kx];
+            let area = (2.0 * bx) * (2.0 * by);
+            if area > 0.0 {
+                let (q00, q10, q01, q11) = (at(i0, j0), at(i1, j0), at(i0, j1), at(i1, j1));
+                let whole = (q11[0] - q01[0]) - (q10[0] - q00[0]);
+                let dr1 = q11[1] - q10[1];
+                let dr0 = q01[1] - q00[1];
+                let dc1 = q11[2] - q01[2];
+                let dc0 = q10[2] - q00[2];
+                let edges = (fx1 * dr1 - fx0 * dr0) + (fy1 * dc1 - fy0 * dc0);
+                let corners = ((fx1 * fy1) * q11[3] - (fx0 * fy1) * q01[3])
+                    - ((fx1 * fy0) * q10[3] - (fx0 * fy0) * q00[3]);
+                sum += (wk * wm) * ((whole + edges + corners) / area);
+            }
+        }
+    }
+    if sum > 0.0 {
+        sum.min(1.0)
+    } else {
+        0.0
+    }
+}
+
 /// The fraction of a collector's entry points that fall on the cloud
 /// (`render.model = "finite"`, `docs/algorithm.md`, *The finite-extent
 /// model*): the level-0 coverage `A` of the light maps (zero outside the
