@@ -227,18 +227,29 @@ pub fn sat_box(sat: &Level<1>, x0: f32, x1: f32, y0: f32, y1: f32) -> f32 {
     let (i1, fx1) = sat_cell(x1, nx);
     let (j0, fy0) = sat_cell(y0, ny);
     let (j1, fy1) = sat_cell(y1, ny);
-    let s = |i: usize, j: usize| sat.at(i, j)[0];
-    let r = |i: usize, j: usize| s(i + 1, j) - s(i, j);
-    let c = |i: usize, j: usize| s(i, j + 1) - s(i, j);
-    let a = |i: usize, j: usize| (s(i + 1, j + 1) - s(i, j + 1)) - (s(i + 1, j) - s(i, j));
-    let whole = (s(i1, j1) - s(i0, j1)) - (s(i1, j0) - s(i0, j0));
-    let dr1 = r(i1, j1) - r(i1, j0);
-    let dr0 = r(i0, j1) - r(i0, j0);
-    let dc1 = c(i1, j1) - c(i0, j1);
-    let dc0 = c(i1, j0) - c(i0, j0);
+    let q = |i: usize, j: usize| sat_cell_values(sat, i, j);
+    box_mass(
+        [&q(i0, j0), &q(i1, j0), &q(i0, j1), &q(i1, j1)],
+        (fx0, fx1),
+        (fy0, fy1),
+    )
+}
+
+/// [`sat_box`]'s sum from the [`sat_cell_values`] `[S, R, C, A]` of its
+/// four corner cells `[(i0, j0), (i1, j0), (i0, j1), (i1, j1)]` and the
+/// corners' fractions `(fx0, fx1)`, `(fy0, fy1)`, in the order of the
+/// formula above.
+#[inline(always)]
+fn box_mass(q: [&[f32; 4]; 4], (fx0, fx1): (f32, f32), (fy0, fy1): (f32, f32)) -> f32 {
+    let [q00, q10, q01, q11] = q;
+    let whole = (q11[0] - q01[0]) - (q10[0] - q00[0]);
+    let dr1 = q11[1] - q10[1];
+    let dr0 = q01[1] - q00[1];
+    let dc1 = q11[2] - q01[2];
+    let dc0 = q10[2] - q00[2];
     let edges = (fx1 * dr1 - fx0 * dr0) + (fy1 * dc1 - fy0 * dc0);
-    let corners = ((fx1 * fy1) * a(i1, j1) - (fx0 * fy1) * a(i0, j1))
-        - ((fx1 * fy0) * a(i1, j0) - (fx0 * fy0) * a(i0, j0));
+    let corners = ((fx1 * fy1) * q11[3] - (fx0 * fy1) * q01[3])
+        - ((fx1 * fy0) * q10[3] - (fx0 * fy0) * q00[3]);
     whole + edges + corners
 }
 
@@ -297,16 +308,8 @@ pub fn lateral_coverage_cells(
             let (bx, (i0, fx0), (i1, fx1)) = xs[kx];
             let area = (2.0 * bx) * (2.0 * by);
             if area > 0.0 {
-                let (q00, q10, q01, q11) = (at(i0, j0), at(i1, j0), at(i0, j1), at(i1, j1));
-                let whole = (q11[0] - q01[0]) - (q10[0] - q00[0]);
-                let dr1 = q11[1] - q10[1];
-                let dr0 = q01[1] - q00[1];
-                let dc1 = q11[2] - q01[2];
-                let dc0 = q10[2] - q00[2];
-                let edges = (fx1 * dr1 - fx0 * dr0) + (fy1 * dc1 - fy0 * dc0);
-                let corners = ((fx1 * fy1) * q11[3] - (fx0 * fy1) * q01[3])
-                    - ((fx1 * fy0) * q10[3] - (fx0 * fy0) * q00[3]);
-                sum += (wk * wm) * ((whole + edges + corners) / area);
+                let q = [at(i0, j0), at(i1, j0), at(i0, j1), at(i1, j1)];
+                sum += (wk * wm) * (box_mass(q, (fx0, fx1), (fy0, fy1)) / area);
             }
         }
     }
