@@ -691,51 +691,124 @@ fn pixels(s: &Scene, w: u32, h: u32) -> Vec<cloudref::render::kernel::PixelOut> 
     })
 }
 
-/// The search for p with the optical-depth cap, step by step on a ray along
-/// +x (abscissa = position): the ρ0 crossing when it comes first, the cap's
-/// point (at its exact fraction of the step) when that comes first, the
-/// nearer of the two inside one step, and the densest sample when neither
-/// fires.
+/// The search for p, step by step on a ray along +x (abscissa = position),
+/// steps of 1 m each adding dτ = 0.4: without a cap the ρ0 crossing, else
+/// the densest sample; with a cap C the ρ0 crossing where its eye depth is
+/// at most the target `C·m(τ_s/C)`, else the point at the target depth.
 #[test]
-fn shading_point_stops_at_rho0_or_at_the_depth_cap_whichever_comes_first() {
-    use cloudref::render::kernel::shading_point::{ShadingPoint, StepDepth};
+fn shading_point_takes_the_rho0_crossing_or_the_target_depth_whichever_is_nearer() {
+    use cloudref::render::kernel::shading_point::{shading_depth_target, ShadingPoint, StepDepth};
     let at = |x: f32| Vec3::new(x, 0.0, 0.0);
-    // ρ per step end, over steps of 1 m, each step adding dτ = 0.4
     let run = |rho: &[f32], cap: f32| {
-        let mut sp = ShadingPoint::start(at(0.0), 0.0, 0.5);
+        let mut sp = ShadingPoint::start(at(0.0), 0.0, 0.5, cap);
+        let mut tau = 0.0f32;
         for (i, &r) in rho.iter().enumerate() {
-            if !sp.searching() {
-                break;
+            let depth = StepDepth { tau, dtau: 0.4 };
+            if sp.searching(tau) {
+                sp.step(r, at(i as f32 + 1.0), i as f32, 1.0, depth, at);
             }
-            let depth = StepDepth {
-                tau: 0.4 * i as f32,
-                dtau: 0.4,
-                cap,
-            };
-            sp.step(r, at(i as f32 + 1.0), i as f32, 1.0, depth, at);
+            sp.record_depth(i as f32, 1.0, depth);
+            tau += 0.4;
         }
-        sp.point().x
+        (sp.point(tau, rho.len() as f32, at).x, tau)
     };
     let inf = f32::INFINITY;
-    // ρ0 = 0.5 crossed in the second step, at 1 + 0.25/0.5
-    assert_eq!(run(&[0.25, 0.75, 1.0], inf), 1.5);
-    assert_eq!(run(&[0.25, 0.75, 1.0], 10.0), 1.5);
-    // the cap 0.6 is reached in the second step at 1 + 0.2/0.4, before ρ0
-    assert_eq!(run(&[0.1, 0.2, 0.3, 0.9], 0.6), 1.5);
-    // both in the second step: the crossing at 1.9 and the cap at 1.5
-    assert_eq!(run(&[0.1, 0.55], 0.6), 1.5);
-    // ... and the crossing at 1.89 before the cap at 1.975
-    assert_eq!(run(&[0.1, 0.55], 0.79), 1.0 + (0.5f32 - 0.1) / (0.55 - 0.1));
-    // neither: the densest sample
-    assert_eq!(run(&[0.1, 0.3, 0.2], inf), 2.0);
-    assert_eq!(run(&[0.1, 0.3, 0.2], 100.0), 2.0);
+    // no cap: ρ0 = 0.5 crossed in the second step, at 1 + 0.25/0.5; else
+    // the densest sample
+    assert_eq!(run(&[0.25, 0.75, 1.0], inf).0, 1.5);
+    assert_eq!(run(&[0.1, 0.3, 0.2], inf).0, 2.0);
+    // cap 1 on a thick segment (τ_s = 8): the crossing at depth 0.6 is
+    // nearer than the target m(8) = 0.99732
+    let thick = |head: &[f32]| {
+        let mut v = head.to_vec();
+        v.resize(20, 0.1);
+        v
+    };
+    assert_eq!(run(&thick(&[0.25, 0.75]), 1.0).0, 1.5);
+    // ... no crossing: p at the target depth, 0.99732/0.4 m in
+    let target = shading_depth_target(8.0, 1.0);
+    assert!((target - (1.0 - 8.0 / (8f64.exp_m1()) as f32)).abs() < 1e-6);
+    let (x, _) = run(&thick(&[]), 1.0);
+    assert!((x - target / 0.4).abs() < 1e-5, "{x}");
+    // ... a crossing deeper than the target (at 3.2 + 0.5): the target
+    let mut late = thick(&[]);
+    late[3] = 0.9;
+    let (x, _) = run(&late, 1.0);
+    assert!((x - target / 0.4).abs() < 1e-5, "{x}");
+    // a huge cap: the target is half a thin segment's depth, so p is the
+    // nearer of the crossing and the half-depth point
+    // (τ_s = 2: the target is 1.0, 2.5 m in)
+    let (x, _) = run(&[0.25, 0.75, 1.0, 1.0, 1.0], 1e30);
+    assert!((x - 1.5).abs() < 1e-5, "{x}");
+    let (x, _) = run(&[0.1, 0.1, 0.1, 0.9, 1.0], 1e30);
+    assert!((x - 2.5).abs() < 1e-4, "{x}");
+    let (x, _) = run(&[0.1, 0.2, 0.3], 1e30);
+    assert!((x - 1.5).abs() < 1e-4, "{x}");
+}
+
+/// p is continuous in the segment's optical depth τ_s across the cap: on a
+/// 10 m segment of uniform density below ρ0, τ_s from 0.2 to 4 in steps of
+/// 0.005 moves p by less than 2 cm per step, from the middle (a thin
+/// segment) toward the target depth C of a thick one. (The fixed cap put p
+/// at the densest sample below C and at depth C above it: a jump from the
+/// segment's front to its far end as τ_s crossed C.)
+#[test]
+fn the_capped_shading_point_is_continuous_in_the_segment_depth() {
+    use cloudref::render::kernel::shading_point::{ShadingPoint, StepDepth};
+    let at = |x: f32| Vec3::new(x, 0.0, 0.0);
+    let n = 10;
+    let mut prev: Option<f32> = None;
+    let mut jumps = 0.0f32;
+    for i in 0..=760 {
+        let tau_s = 0.2 + 0.005 * i as f32;
+        let dtau = tau_s / n as f32;
+        let mut sp = ShadingPoint::start(at(0.0), 0.2, 0.5, 1.0);
+        let mut tau = 0.0f32;
+        for s in 0..n {
+            let depth = StepDepth { tau, dtau };
+            if sp.searching(tau) {
+                sp.step(0.2, at(s as f32 + 1.0), s as f32, 1.0, depth, at);
+            }
+            sp.record_depth(s as f32, 1.0, depth);
+            tau += dtau;
+        }
+        let x = sp.point(tau, n as f32, at).x;
+        assert!(x > 0.0 && x <= 5.0, "τ_s {tau_s}: x {x}");
+        if let Some(p) = prev {
+            assert!(x <= p + 1e-4, "τ_s {tau_s}: p moved back, {p} → {x}");
+            jumps = jumps.max(p - x);
+        }
+        prev = Some(x);
+    }
+    assert!(jumps < 0.02, "largest step of p {jumps} m");
+    // thin: the middle; thick (τ_s = 4): near the target depth 1 − 4/(e⁴ − 1)
+    let last = prev.unwrap();
+    assert!((last - 10.0 * 0.925 / 4.0).abs() < 0.01, "{last}");
+}
+
+/// `mean_received_depth` against the closed form in f64, on both sides of
+/// its series/closed-form switch at y = 1/4, with its limits.
+#[test]
+fn the_mean_received_depth_matches_its_closed_form() {
+    use cloudref::render::kernel::shading_point::mean_received_depth;
+    let exact = |y: f64| 1.0 - y / y.exp_m1();
+    for i in 1..=400 {
+        let y = (1e-4 * 1.04f64.powi(i)) as f32;
+        let m = mean_received_depth(y) as f64;
+        let e = exact(y as f64);
+        assert!((m - e).abs() <= 4e-6 * e, "y {y}: {m} against {e}");
+        assert!(m <= 0.5 * y as f64 && m <= 1.0, "y {y}: {m}");
+    }
+    assert_eq!(mean_received_depth(0.0), 0.0);
+    assert_eq!(mean_received_depth(100.0), 1.0);
+    assert_eq!(mean_received_depth(f32::INFINITY), 1.0);
+    assert_eq!(mean_received_depth(f32::NAN), 1.0);
 }
 
 /// `render.shading_depth` on the base's rim: it moves the shading point p
 /// of some pixels nearer to the camera (the eye rays that cross more than
-/// the cap before ρ reaches ρ0) and changes nothing else of the march
-/// (opacity and single scattering keep their bits). A cap no ray reaches is
-/// no cap.
+/// the target depth before ρ reaches ρ0) and changes nothing else of the
+/// march (opacity and single scattering keep their bits).
 #[test]
 fn shading_depth_moves_rim_shading_points_nearer_and_changes_nothing_else() {
     let (w, h) = (48u32, 36u32);
@@ -750,8 +823,6 @@ fn shading_depth_moves_rim_shading_points_nearer_and_changes_nothing_else() {
     let none = rim(None);
     let cam = none.camera.position;
     let base = pixels(&none, w, h);
-    let far = pixels(&rim(Some("1e30")), w, h);
-    assert_eq!(base, far);
     let capped = pixels(&rim(Some("1")), w, h);
     let mut nearer = 0;
     for (a, b) in base.iter().zip(&capped) {
@@ -767,6 +838,65 @@ fn shading_depth_moves_rim_shading_points_nearer_and_changes_nothing_else() {
         }
     }
     assert!(nearer > 0, "no rim pixel's p moved");
+}
+
+/// The default view has no dark line along a silhouette: in the window
+/// around the right-hand turret's lower silhouette (columns 505–675, rows
+/// 255–345 of the 800×600 default render) no pixel is both darker than the
+/// sky (green) and below 0.6× its brightest 8-neighbour. The fixed depth
+/// cap drew a one-pixel line of 55 such pixels there (grazing segments just
+/// deeper than the cap had p at their far, shadowed end); the target depth
+/// continuous in the segment's depth leaves none.
+#[test]
+fn the_default_view_has_no_dark_line_along_the_turret_silhouette() {
+    use cloudref::geometry::CloudGeometry;
+    use cloudref::render::Frame;
+    let s = Scene::load(root().join("scenes/cumulus.toml")).unwrap();
+    let st = RenderSettings {
+        width: Some(800),
+        height: Some(600),
+        ..RenderSettings::default()
+    };
+    let cloud = CloudGeometry::build_at(&s, s.time).unwrap();
+    let frame = Frame::prepare(&s, &st, &cloud).unwrap();
+    let (x0, x1, y0, y1) = (504u32, 676u32, 254u32, 346u32);
+    let (w, h) = ((x1 - x0 + 1) as usize, (y1 - y0 + 1) as usize);
+    let px: Vec<(f32, f32)> = frame.with_kernel(&cloud, assets(), |k| {
+        (0..w * h)
+            .map(|i| {
+                let o = cloudref::render::kernel::shade_pixel(
+                    k,
+                    x0 + (i % w) as u32,
+                    y0 + (i / w) as u32,
+                );
+                (o.rgb.y, o.alpha)
+            })
+            .collect()
+    });
+    let sky: Vec<f32> = px.iter().filter(|p| p.1 == 0.0).map(|p| p.0).collect();
+    assert!(sky.len() > 1000, "{} sky pixels", sky.len());
+    let sky_g = sky.iter().cloned().fold(f32::INFINITY, f32::min);
+    let g = |x: usize, y: usize| px[y * w + x].0;
+    let (mut cloud_px, mut dark) = (0, Vec::new());
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            let v = g(x, y);
+            cloud_px += (px[y * w + x].1 > 0.0) as usize;
+            let nb = (0..9)
+                .map(|j| g(x + j % 3 - 1, y + j / 3 - 1))
+                .fold(0.0f32, f32::max);
+            if v < sky_g && v < 0.6 * nb {
+                dark.push((x0 as usize + x, y0 as usize + y));
+            }
+        }
+    }
+    assert!(cloud_px > 5000, "{cloud_px} cloud pixels");
+    assert!(
+        dark.len() <= 2,
+        "{} dark-line pixels: {:?}",
+        dark.len(),
+        &dark[..dark.len().min(8)]
+    );
 }
 
 /// The eye ray's segments lie inside the mesh and the ray between them

@@ -219,7 +219,12 @@ pub fn shade_segment(
         }
     };
     // §6.1: the shading point, searched along the march.
-    let mut sp = ShadingPoint::start(o + dir * t0, dens(o + dir * t0), prm.rho0);
+    let mut sp = ShadingPoint::start(
+        o + dir * t0,
+        dens(o + dir * t0),
+        prm.rho0,
+        prm.shading_depth,
+    );
     let scale = MarchScale::new(len, kappa);
     let tau_safe = cutoff_safe_depth(*trans);
     for i in 1..=n {
@@ -229,14 +234,11 @@ pub fn shade_segment(
         let pe = o + dir * (t0 + x);
         let rho = dens(pm);
         let dtau = step_optical_depth(kappa, rho, dx);
-        if sp.searching() {
-            let depth = StepDepth {
-                tau,
-                dtau,
-                cap: prm.shading_depth,
-            };
+        let depth = StepDepth { tau, dtau };
+        if sp.searching(tau) {
             sp.step(dens(pe), pe, x_prev, dx, depth, |xs| o + dir * (t0 + xs));
         }
+        sp.record_depth(x_prev, dx, depth);
         if prm.single_scattering {
             for s in ss.iter_mut().flatten() {
                 let l = s.light_depth(pe, kappa);
@@ -294,7 +296,10 @@ pub fn shade_segment(
     // radiance is weighted by the segment's opacity (the shader's output
     // blended over what lies behind, as the paper's deferred pass).
     let w = w_in * segment_opacity(tau);
-    (prm.multiple_scattering && w > 0.0).then(|| MsRequest { p: sp.point(), w })
+    (prm.multiple_scattering && w > 0.0).then(|| MsRequest {
+        p: sp.point(tau, x_prev, |xs| o + dir * (t0 + xs)),
+        w,
+    })
 }
 
 /// A segment's multiple-scattering evaluation, as [`shade_segment`] leaves

@@ -73,9 +73,9 @@ pub struct KernelParams {
     pub kappa: f32,
     /// Surface iso-level ρ0.
     pub rho0: f32,
-    /// `render.shading_depth`: the eye optical depth into a segment at which
-    /// the search for the shading point p ends if ρ has not reached ρ0
-    /// before (∞: no cap, the first point with ρ ≥ ρ0).
+    /// `render.shading_depth` C: p is the first of the ρ0 crossing and the
+    /// point at the eye optical depth `C·m(τ_s/C)` of the segment (∞: no
+    /// cap, the first point with ρ ≥ ρ0, else the densest sample).
     pub shading_depth: f32,
     /// Samples of the eye-ray march per segment.
     pub march_steps: u32,

@@ -107,9 +107,10 @@ fn shade_segment(o: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32, trans: ptr<func
         let pe = o + dir * (t0 + x);
         let rho = density(pm);
         let dtau = step_optical_depth(kappa, rho, dx);
-        if (!sp.found) {
+        if (shading_point_searching(&sp, tau)) {
             shading_point_step(&sp, density(pe), pe, x_prev, dx, o, dir, t0, tau, dtau);
         }
+        shading_point_record_depth(&sp, x_prev, dx, tau, dtau);
         if (single_on) {
             for (var li = 0u; li < n_lights; li = li + 1u) {
                 if (!lit[li]) {
@@ -160,7 +161,7 @@ fn shade_segment(o: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32, trans: ptr<func
         }
     }
     if (has_flag(FLAG_MS)) {
-        let p = shading_point_point(sp);
+        let p = shading_point_point(&sp, tau, x_prev, o, dir, t0);
         let u = -dir;
         let w = w_in * segment_opacity(tau);
         if (w > 0.0) {
