@@ -125,7 +125,7 @@ impl ShadingPoint {
     /// is fed until the last level is reached.
     #[inline]
     pub fn record_depth(&mut self, x_prev: f32, dx: f32, depth: StepDepth) {
-        if !self.cap.is_finite() || !(depth.dtau > 0.0) {
+        if !self.cap.is_finite() || depth.dtau.is_nan() || depth.dtau <= 0.0 {
             return;
         }
         let end = depth.tau + depth.dtau;
