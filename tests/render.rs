@@ -361,6 +361,8 @@ fn no_nan_inf_or_negative_over_shipped_scenes_and_extreme_cases() {
             ],
         ),
         ("ground on", &[("ground.enabled", "true")]),
+        ("shading depth 1e-6", &[("render.shading_depth", "1e-6")]),
+        ("shading depth 1e30", &[("render.shading_depth", "1e30")]),
     ];
     for (what, sets) in cases {
         let s = scene("cumulus.toml", sets);
@@ -784,6 +786,41 @@ fn the_capped_shading_point_is_continuous_in_the_segment_depth() {
     // thin: the middle; thick (τ_s = 4): near the target depth 1 − 4/(e⁴ − 1)
     let last = prev.unwrap();
     assert!((last - 10.0 * 0.925 / 4.0).abs() < 0.01, "{last}");
+}
+
+/// The capped shading point stays on the segment at the extremes: caps from
+/// 10⁻³⁰ to 10³⁰, steps of zero, infinite or NaN optical depth, a segment
+/// whose depth never reaches the first level.
+#[test]
+fn the_capped_shading_point_stays_on_the_segment_at_the_extremes() {
+    use cloudref::render::kernel::shading_point::{ShadingPoint, StepDepth};
+    let at = |x: f32| Vec3::new(x, 0.0, 0.0);
+    for cap in [1e-30f32, 1e-6, 1.0, 1e6, 1e30, f32::MAX] {
+        for dtaus in [
+            &[0.4f32, 0.4, 0.4][..],
+            &[0.0, 0.0, 0.0],
+            &[1e-30, 1e-30, 1e-30],
+            &[0.4, f32::INFINITY, 0.4],
+            &[0.4, f32::NAN, 0.4],
+            &[1e30, 1e30, 1e30],
+        ] {
+            let mut sp = ShadingPoint::start(at(0.0), 0.1, 0.5, cap);
+            let mut tau = 0.0f32;
+            for (i, &d) in dtaus.iter().enumerate() {
+                let depth = StepDepth { tau, dtau: d };
+                if sp.searching(tau) {
+                    sp.step(0.1, at(i as f32 + 1.0), i as f32, 1.0, depth, at);
+                }
+                sp.record_depth(i as f32, 1.0, depth);
+                tau += d;
+            }
+            let x = sp.point(tau, 3.0, at).x;
+            assert!(
+                x.is_finite() && (0.0..=3.0).contains(&x),
+                "cap {cap}, dτ {dtaus:?}: x {x}"
+            );
+        }
+    }
 }
 
 /// `mean_received_depth` against the closed form in f64, on both sides of

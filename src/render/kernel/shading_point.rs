@@ -131,7 +131,8 @@ impl ShadingPoint {
         let end = depth.tau + depth.dtau;
         while self.n_levels < SHADING_LEVELS {
             let lk = self.level(self.n_levels + 1);
-            if end < lk {
+            // (a NaN depth records nothing)
+            if end.is_nan() || end < lk {
                 break;
             }
             let f = ((lk - depth.tau) / depth.dtau).clamp(0.0, 1.0);

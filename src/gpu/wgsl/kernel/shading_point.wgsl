@@ -89,7 +89,7 @@ fn shading_point_record_depth(sp: ptr<function, ShadingPoint>, x_prev: f32, dx: 
             break;
         }
         let lk = shading_level(sp, (*sp).n_levels + 1u);
-        if (end < lk) {
+        if (!(end >= lk)) {
             break;
         }
         let f = clamp_f32((lk - tau) / dtau, 0.0, 1.0);
