@@ -8,7 +8,7 @@
 # converged searches), and the mean lookups (docs/validation.md,
 # *Convergence of the collector search*).
 #
-#   scripts/converge_study.sh          # from the repository root (12 s on 2 cores)
+#   scripts/converge_study.sh          # from the repository root (about 2 min on 2 cores, idle)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet --bin cloudref
