@@ -561,8 +561,10 @@ fn animation_frames_on_the_gpu_match_the_cpu_frames() {
 #[cfg(feature = "gpu")]
 #[test]
 fn shader_math_functions_match_the_cpu_bit_for_bit() {
+    use cloudref::gpu::probe::PROBE_N;
     use cloudref::shader::math::{
-        acos_f32, atan2_f32, exp_f32, exp_m1_f32, ln_1p_f32, ln_f32, log2_ge1, log_f32, sin_cos_f32,
+        acos_f32, atan2_f32, exp_f32, exp_m1_f32, ln_1p_f32, ln_f32, log2_ge1, log_f32,
+        mean_received_depth, sin_cos_f32,
     };
     if !have_gpu() {
         return;
@@ -608,8 +610,8 @@ fn shader_math_functions_match_the_cpu_bit_for_bit() {
         xs.push([x, y]);
     }
     let got = cloudref::gpu::probe::math_probe(&xs).unwrap();
-    let mut bad = [0usize; 10];
-    let mut first: [Option<String>; 10] = Default::default();
+    let mut bad = [0usize; PROBE_N];
+    let mut first: [Option<String>; PROBE_N] = Default::default();
     for (&[x, y], g) in xs.iter().zip(&got) {
         let (s, c) = sin_cos_f32(x);
         let want = [
@@ -623,8 +625,9 @@ fn shader_math_functions_match_the_cpu_bit_for_bit() {
             s,
             c,
             log2_ge1(x.abs().max(1.0)),
+            mean_received_depth(x.abs()),
         ];
-        for f in 0..10 {
+        for f in 0..PROBE_N {
             let (a, b) = (g[f], want[f]);
             if a.to_bits() != b.to_bits() && !(a.is_nan() && b.is_nan()) {
                 bad[f] += 1;
@@ -632,7 +635,7 @@ fn shader_math_functions_match_the_cpu_bit_for_bit() {
             }
         }
     }
-    let report: Vec<String> = (0..10)
+    let report: Vec<String> = (0..PROBE_N)
         .filter(|&f| bad[f] > 0)
         .map(|f| {
             format!(

@@ -8,9 +8,12 @@ use wgpu::util::DeviceExt;
 use super::device::Gpu;
 use super::kernel::{bind_buffers, compute_pipeline, output_buffers, read_back, INF_WORD};
 
+/// The number of functions [`math_probe`] evaluates per input.
+pub const PROBE_N: usize = 11;
+
 /// The functions [`math_probe`] evaluates, in the order of its output, with
 /// the argument each receives from an input pair `(x, y)`.
-pub const PROBE_FUNCTIONS: [&str; 10] = [
+pub const PROBE_FUNCTIONS: [&str; PROBE_N] = [
     "exp_f32(x)",
     "exp_m1_f32(x)",
     "ln_1p_f32(x)",
@@ -21,6 +24,7 @@ pub const PROBE_FUNCTIONS: [&str; 10] = [
     "sin_cos_f32(x).0",
     "sin_cos_f32(x).1",
     "log2_ge1(max(|x|, 1))",
+    "mean_received_depth(|x|)",
 ];
 
 // The kernel's uniforms up to `albedo`, whose w is +∞ (the word
@@ -42,7 +46,7 @@ fn probe(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let x = probe_in[i].x;
     let y = probe_in[i].y;
-    let b = i * 10u;
+    let b = i * 11u;
     // Rust's f32::max: the non-NaN operand
     let xa = abs(x);
     let x_ln = select(1e-30, xa, xa >= 1e-30);
@@ -58,12 +62,13 @@ fn probe(@builtin(global_invocation_id) gid: vec3<u32>) {
     probe_out[b + 7u] = sc.x;
     probe_out[b + 8u] = sc.y;
     probe_out[b + 9u] = log2_ge1(x_lg);
+    probe_out[b + 10u] = mean_received_depth(xa);
 }
 "#;
 
 /// [`PROBE_FUNCTIONS`] at every `(x, y)` of `inputs` (at most 4 194 240), on
 /// the adapter `--backend gpu` would use.
-pub fn math_probe(inputs: &[[f32; 2]]) -> Result<Vec<[f32; 10]>, String> {
+pub fn math_probe(inputs: &[[f32; 2]]) -> Result<Vec<[f32; PROBE_N]>, String> {
     let n = inputs.len();
     if n == 0 || n > 65_535 * 64 {
         return Err(format!("{n} inputs: give 1 to {}", 65_535 * 64));
@@ -98,7 +103,7 @@ pub fn math_probe(inputs: &[[f32; 2]]) -> Result<Vec<[f32; 10]>, String> {
     };
     let b_prm = init("probe params", bytemuck::cast_slice(&prm));
     let b_in = init("probe in", bytemuck::cast_slice(inputs));
-    let bytes = (n * 10 * 4) as u64;
+    let bytes = (n * PROBE_N * 4) as u64;
     let (b_out, b_read) = output_buffers(&gpu, "probe out", bytes);
     let scope = dev.push_error_scope(wgpu::ErrorFilter::Validation);
     let bind = bind_buffers(&gpu, "probe", &layout, &[&b_prm, &b_in, &b_out]);
@@ -116,9 +121,9 @@ pub fn math_probe(inputs: &[[f32; 2]]) -> Result<Vec<[f32; 10]>, String> {
     }
     read_back(&gpu, &b_read, bytes, |words| {
         words
-            .chunks_exact(10)
+            .chunks_exact(PROBE_N)
             .map(|c| {
-                let mut a = [0f32; 10];
+                let mut a = [0f32; PROBE_N];
                 a.copy_from_slice(c);
                 a
             })

@@ -281,6 +281,25 @@ pub fn exp_f32(x: f32) -> f32 {
     (p * pow2i(n1)) * pow2i(n2)
 }
 
+/// The mean optical depth (`render.shading_depth`, `docs/algorithm.md` §6.1)
+/// `m(y) = ∫₀^y τ e^{−τ} dτ / ∫₀^y e^{−τ} dτ
+/// = 1 − y/(e^y − 1)` of the light a segment of optical depth y sends along
+/// the ray (each depth weighted by its transmittance): y/2 for a thin
+/// segment, → 1 for a thick one, increasing, below `min(y/2, 1)`.
+/// Evaluated as `y·(1/2 − y·(1/12 − y²·(1/720 − y²/30240)))` below y = 1/4,
+/// `1 − y / exp_m1_f32(y)` up to 64, 1 above (and for NaN).
+#[inline]
+pub fn mean_received_depth(y: f32) -> f32 {
+    if y < 0.25 {
+        let y2 = y * y;
+        y * (0.5 - y * (1.0 / 12.0 - y2 * (1.0 / 720.0 - y2 * (1.0 / 30240.0))))
+    } else if y < 64.0 {
+        1.0 - y / exp_m1_f32(y)
+    } else {
+        1.0
+    }
+}
+
 /// [`exp_reduce`] per lane: `(n, r, q)` of every lane bit for bit (the
 /// products by the coefficients commute, which IEEE multiplication does
 /// exactly).

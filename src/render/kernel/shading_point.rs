@@ -5,7 +5,7 @@
 //! instead the first of the ρ0 crossing and the point at the eye optical
 //! depth [`shading_depth_target`]`(τ_s, C)` of the segment's total τ_s.
 
-use crate::shader::math::exp_m1_f32;
+pub use crate::shader::math::mean_received_depth;
 use glam::Vec3;
 
 /// The eye optical depth over one march step: `tau` from the segment entry
@@ -21,24 +21,6 @@ pub struct StepDepth {
 /// The number of depth levels `τ_k = C·k/K` (k = 1 … K) whose abscissae the
 /// march records for the capped shading point.
 pub const SHADING_LEVELS: usize = 8;
-
-/// The mean optical depth `m(y) = ∫₀^y τ e^{−τ} dτ / ∫₀^y e^{−τ} dτ
-/// = 1 − y/(e^y − 1)` of the light a segment of optical depth y sends along
-/// the ray (each depth weighted by its transmittance): y/2 for a thin
-/// segment, → 1 for a thick one, increasing, below `min(y/2, 1)`.
-/// Evaluated as `y·(1/2 − y·(1/12 − y²·(1/720 − y²/30240)))` below y = 1/4,
-/// `1 − y / exp_m1_f32(y)` up to 64, 1 above (and for NaN).
-#[inline]
-pub fn mean_received_depth(y: f32) -> f32 {
-    if y < 0.25 {
-        let y2 = y * y;
-        y * (0.5 - y * (1.0 / 12.0 - y2 * (1.0 / 720.0 - y2 * (1.0 / 30240.0))))
-    } else if y < 64.0 {
-        1.0 - y / exp_m1_f32(y)
-    } else {
-        1.0
-    }
-}
 
 /// The capped shading depth of a segment of total eye optical depth
 /// `tau_s`: `τ* = C·m(τ_s/C)` ([`mean_received_depth`]), the mean depth of

@@ -199,3 +199,15 @@ fn sin_cos_f32(x: f32) -> vec2<f32> {
     }
     return vec2<f32>(s, ca);
 }
+
+// math.rs `mean_received_depth`: m(y) = 1 − y/(e^y − 1).
+fn mean_received_depth(y: f32) -> f32 {
+    if (y < 0.25) {
+        let y2 = y * y;
+        return y * (0.5 - y * (1.0 / 12.0 - y2 * (1.0 / 720.0 - y2 * (1.0 / 30240.0))));
+    }
+    if (y < 64.0) {
+        return 1.0 - y / exp_m1_f32(y);
+    }
+    return 1.0;
+}
