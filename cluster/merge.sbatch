@@ -4,7 +4,7 @@
 # `cloudref merge` fails, writing nothing, when a cell is in no part.
 #SBATCH --job-name=cloudref-merge
 #SBATCH --cpus-per-task=1
-#SBATCH --mem=2G
+#SBATCH --mem=4G
 #SBATCH --time=1:00:00
 
 set -euo pipefail

@@ -8,7 +8,7 @@
 # task (cluster/retry-shard.sh) continues from its checkpoint.
 #SBATCH --job-name=cloudref-tables
 #SBATCH --cpus-per-task=16
-#SBATCH --mem=2G
+#SBATCH --mem=4G
 #SBATCH --time=24:00:00
 #SBATCH --requeue
 #SBATCH --open-mode=append

@@ -314,8 +314,11 @@ fn finite_model_brings_a_sphere_within_fifteen_percent() {
 #[test]
 fn finite_model_leaves_the_infinite_slab_unchanged() {
     // Every collector on the 100 km box lies deep inside the light's
-    // coverage: the finite model's factor is 1 to rounding (measured
-    // within 1.5·10⁻⁵).
+    // coverage: the finite model's factor is 1 to rounding. Measured: the
+    // largest change per pixel 1.4·10⁻⁴ (group 3-4, σ = 38 m, under a
+    // texel of the light map, where the Gaussian's narrowest boxes are
+    // fractions of a cell and round in f32), under 4·10⁻⁵ in the other
+    // groups; a collector that reached the box's edge would lose ≥ 10⁻².
     let s = scene(&[]);
     let mut f = s.clone();
     f.render.model = cloudref::scene::Model::Finite;
@@ -325,12 +328,16 @@ fn finite_model_leaves_the_infinite_slab_unchanged() {
         let name = format!("group.{g}");
         let la = a.film.layer_by_name(&name).unwrap().data();
         let lb = b.film.layer_by_name(&name).unwrap().data();
-        for (x, y) in la.iter().zip(lb.iter()) {
-            assert!(
-                (x - y).abs() <= 1e-4 * x.abs(),
-                "group {g}: {x} (paper) against {y} (finite)"
-            );
-        }
+        let worst = la
+            .iter()
+            .zip(lb.iter())
+            .map(|(x, y)| (x - y).abs() / x.abs().max(f32::MIN_POSITIVE))
+            .fold(0.0f32, f32::max);
+        println!("group {g}: largest relative change {worst:.3e}");
+        assert!(
+            worst <= 5e-4,
+            "group {g}: finite changes a pixel by {worst:.3e}"
+        );
     }
 }
 
@@ -338,29 +345,30 @@ fn finite_model_leaves_the_infinite_slab_unchanged() {
 fn thick_slab_in_transmission_gets_the_low_orders_right() {
     // The box cut to 500 m (22.6 optical depths, as scenes/slab.toml) seen
     // from 2 km below, the sun above: p on the far face (d = t). T of the
-    // low orders falls by decades between the table's t nodes (13.9 and
-    // 24.3); the lookup interpolates ln T along ln t, so they agree (with
-    // the linear rule on the old 6-node grid: group 2 ×309, 3-4 ×20,
-    // 5-6 ×15, 7-8 ×8.8, 9-12 ×4.1). Measured 1.86, 0.27, 0.55, 0.85,
-    // 0.92, 0.92 for 2 … 13-18 (the first three faint: 50 %, 84 %, 33 %
-    // reference standard errors); 19-30 0.855 and 31+ 0.923, where T rises
-    // and falls again between the nodes (docs/validation.md).
+    // low orders falls by decades between t nodes, and the high orders
+    // rise and fall again within a factor 2 of t; the lookup interpolates
+    // ln T along ln t on 21 nodes a factor 1.32 apart (with the linear rule
+    // on the old 6-node grid: group 2 ×309, 3-4 ×20, 5-6 ×15, 7-8 ×8.8,
+    // 9-12 ×4.1; with ln T on 11 nodes a factor 1.74 apart 9-12 0.82, 13-18
+    // 0.86, 19-30 0.90, total 0.917 against this reference).
+    // Measured 1.00, 0.62, 0.79, 0.93, 0.99, 0.91, 0.96, 0.98 for 2 … 31+
+    // (3-4 and 5-6 faint: 18 % and 7.5 % reference standard errors), total
+    // 0.967 (docs/validation.md, *Transmission through thick slabs*).
     let r = report(
         &[
             ("cloud.box.max", "[50000,1500,50000]"),
             ("camera.position", "[0,-1000,-1500]"),
             ("camera.look_at", "[0,1000,0]"),
         ],
-        128,
+        2048,
         true,
     );
-    for g in ["2", "3-4", "5-6", "7-8", "9-12", "13-18", "31+"] {
+    for g in MS {
         assert_agrees(get(&r, g), 0.10, "500 m slab in transmission");
     }
-    assert_agrees(get(&r, "19-30"), 0.15, "500 m slab in transmission");
     let (t, se) = total_ratio(&r);
     assert!(
-        (t - 1.0).abs() < 0.12,
+        (t - 1.0).abs() < 0.05 + 3.0 * se,
         "transmitted total {t:.4} (rel. se {se:.4})"
     );
 }

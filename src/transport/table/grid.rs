@@ -40,8 +40,9 @@ pub const MAX_ENTRIES: usize = 1 << 24;
 
 impl Grid {
     /// A named preset: `ci` (a tiny HG grid that CI regenerates bit for bit),
-    /// `default` (the table shipped in `data/`, 6.5 MB) or `fine` (a cluster
-    /// job: 5° angles, 12 depths and thicknesses; see `docs/cluster.md`).
+    /// `default` (the table shipped in `data/`, 12.4 MB: 21 thicknesses a
+    /// factor 1.32 apart) or `fine` (a cluster job: 5° angles, 12 depths and
+    /// 26 thicknesses a factor 1.32 apart; see `docs/cluster.md`).
     pub fn preset(name: &str) -> Result<Grid> {
         let g = |n_phi_v, n_psi, n_phi_l, n_d, n_t, t_min, t_max, max_paths, min_paths| Grid {
             phase: "mie".into(),
@@ -61,8 +62,8 @@ impl Grid {
                 phase: "hg:0.85".into(),
                 ..g(3, 3, 3, 3, 2, 0.5, 8.0, 512, 256)
             }),
-            "default" => Ok(g(13, 5, 7, 6, 11, 0.5, 128.0, 32768, 4096)),
-            "fine" => Ok(g(37, 13, 19, 12, 12, 0.25, 256.0, 1 << 20, 8192)),
+            "default" => Ok(g(13, 5, 7, 6, 21, 0.5, 128.0, 32768, 4096)),
+            "fine" => Ok(g(37, 13, 19, 12, 26, 0.25, 256.0, 1 << 20, 8192)),
             _ => Err(Error::arg(
                 "--grid",
                 format!("unknown preset '{name}'"),
