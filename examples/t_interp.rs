@@ -1,7 +1,8 @@
 //! The table's interpolation along the thickness t, measured: at the
 //! midpoint (in ln t) of every t cell of a table, the slab simulator's T
-//! against `TransportTable::lookup`, on a fixed set of views on the table's
-//! angular and depth nodes (so only the t blend is between nodes).
+//! against `TransportTable::lookup`, on a fixed set of views on the angular
+//! and depth nodes of the `default` preset (so that, for a table of that
+//! preset, only the t blend is between nodes).
 //!
 //! Per view (one d/t, φ_V, ψ_V, μ_L) the error is Σ_g |T̂_g − T_g| / Σ_g T_g
 //! over the order groups 2 … 31+; printed as mean (max) per d/t, then, per
@@ -81,7 +82,7 @@ fn run() -> cloudref::Result<()> {
                     tau: t,
                     depth: dt * t,
                     mu_v: phv.to_radians().cos(),
-                    configs: configs.clone(),
+                    configs,
                 };
                 let opts = ViewOptions {
                     max_paths: paths,
@@ -92,7 +93,7 @@ fn run() -> cloudref::Result<()> {
                 };
                 stream += 1;
                 let r = simulate_view(&medium, &req, &opts)?;
-                for (c, cfg) in configs.iter().enumerate() {
+                for (c, cfg) in req.configs.iter().enumerate() {
                     let (mut err, mut tot) = (0.0, 0.0);
                     for (j, &g) in groups.iter().enumerate() {
                         let truth = r.groups[c][j + 1].t;
