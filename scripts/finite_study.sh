@@ -25,38 +25,38 @@ sph() { echo "--set cloud.sphere.radius=$1 --set camera.position=[0,1500,-$((6 *
 NOAP="--set atmosphere.aerial_perspective=false"
 # name | scene | width | height | spp | overrides
 cases=(
-  "thick-box|scenes/thick-box.toml|16|12|128|"
-  "box 1 km, sun 90°|scenes/thick-box.toml|16|12|128|$(box 500) --set sun.elevation_deg=90"
-  "box 2 km, sun 90°|scenes/thick-box.toml|16|12|128|$(box 1000) --set sun.elevation_deg=90"
-  "box 4 km, sun 90°|scenes/thick-box.toml|16|12|128|$(box 2000) --set sun.elevation_deg=90"
-  "box 100 km, sun 90°|scenes/thick-box.toml|16|12|128|--set sun.elevation_deg=90"
-  "box 1 km, sun 60°|scenes/thick-box.toml|16|12|128|$(box 500) --set sun.elevation_deg=60"
-  "box 2 km, sun 60°|scenes/thick-box.toml|16|12|128|$(box 1000) --set sun.elevation_deg=60"
-  "box 4 km, sun 60°|scenes/thick-box.toml|16|12|128|$(box 2000) --set sun.elevation_deg=60"
-  "box 100 km, sun 60°|scenes/thick-box.toml|16|12|128|--set sun.elevation_deg=60"
-  "box 1 km, sun 30°|scenes/thick-box.toml|16|12|128|$(box 500) --set sun.elevation_deg=30"
-  "box 2 km, sun 30°|scenes/thick-box.toml|16|12|128|$(box 1000) --set sun.elevation_deg=30"
-  "box 4 km, sun 30°|scenes/thick-box.toml|16|12|128|$(box 2000) --set sun.elevation_deg=30"
-  "sphere 125 m, front|scenes/sphere.toml|16|12|128|$(sph 125) --set sun.direction=[0,0,1]"
-  "sphere 125 m, side|scenes/sphere.toml|16|12|128|$(sph 125) --set sun.direction=[1,0,0]"
-  "sphere 125 m, behind|scenes/sphere.toml|16|12|128|$(sph 125) --set sun.direction=[0,0,-1]"
-  "sphere 500 m, front|scenes/sphere.toml|16|12|128|--set sun.direction=[0,0,1]"
-  "sphere 500 m, side|scenes/sphere.toml|16|12|128|--set sun.direction=[1,0,0]"
-  "sphere 500 m, behind|scenes/sphere.toml|16|12|128|--set sun.direction=[0,0,-1]"
-  "sphere 1400 m, front|scenes/sphere.toml|16|12|128|$(sph 1400) --set sun.direction=[0,0,1]"
-  "sphere 1400 m, side|scenes/sphere.toml|16|12|128|$(sph 1400) --set sun.direction=[1,0,0]"
-  "sphere 1400 m, behind|scenes/sphere.toml|16|12|128|$(sph 1400) --set sun.direction=[0,0,-1]"
+  "thick-box|scenes/thick-box.toml|16|12|384|"
+  "box 1 km, sun 90°|scenes/thick-box.toml|16|12|384|$(box 500) --set sun.elevation_deg=90"
+  "box 2 km, sun 90°|scenes/thick-box.toml|16|12|384|$(box 1000) --set sun.elevation_deg=90"
+  "box 4 km, sun 90°|scenes/thick-box.toml|16|12|384|$(box 2000) --set sun.elevation_deg=90"
+  "box 100 km, sun 90°|scenes/thick-box.toml|16|12|384|--set sun.elevation_deg=90"
+  "box 1 km, sun 60°|scenes/thick-box.toml|16|12|384|$(box 500) --set sun.elevation_deg=60"
+  "box 2 km, sun 60°|scenes/thick-box.toml|16|12|384|$(box 1000) --set sun.elevation_deg=60"
+  "box 4 km, sun 60°|scenes/thick-box.toml|16|12|384|$(box 2000) --set sun.elevation_deg=60"
+  "box 100 km, sun 60°|scenes/thick-box.toml|16|12|384|--set sun.elevation_deg=60"
+  "box 1 km, sun 30°|scenes/thick-box.toml|16|12|384|$(box 500) --set sun.elevation_deg=30"
+  "box 2 km, sun 30°|scenes/thick-box.toml|16|12|384|$(box 1000) --set sun.elevation_deg=30"
+  "box 4 km, sun 30°|scenes/thick-box.toml|16|12|384|$(box 2000) --set sun.elevation_deg=30"
+  "sphere 125 m, front|scenes/sphere.toml|16|12|384|$(sph 125) --set sun.direction=[0,0,1]"
+  "sphere 125 m, side|scenes/sphere.toml|16|12|384|$(sph 125) --set sun.direction=[1,0,0]"
+  "sphere 125 m, behind|scenes/sphere.toml|16|12|384|$(sph 125) --set sun.direction=[0,0,-1]"
+  "sphere 500 m, front|scenes/sphere.toml|16|12|384|--set sun.direction=[0,0,1]"
+  "sphere 500 m, side|scenes/sphere.toml|16|12|384|--set sun.direction=[1,0,0]"
+  "sphere 500 m, behind|scenes/sphere.toml|16|12|384|--set sun.direction=[0,0,-1]"
+  "sphere 1400 m, front|scenes/sphere.toml|16|12|384|$(sph 1400) --set sun.direction=[0,0,1]"
+  "sphere 1400 m, side|scenes/sphere.toml|16|12|384|$(sph 1400) --set sun.direction=[1,0,0]"
+  "sphere 1400 m, behind|scenes/sphere.toml|16|12|384|$(sph 1400) --set sun.direction=[0,0,-1]"
 )
 for s in scenes/*.toml; do
   n=$(basename "$s" .toml)
   case $n in thick-box | sphere) continue ;; esac
-  cases+=("$n|$s|32|24|64|$NOAP")
+  cases+=("$n|$s|32|24|192|$NOAP")
 done
 # the shipped cumulus one light at a time
 cases+=(
-  "cumulus, sun only|scenes/cumulus-paper.toml|32|24|64|$NOAP --set sky.enabled=false --set ground_light.enabled=false"
-  "cumulus, sky only|scenes/cumulus-paper.toml|32|24|64|$NOAP --set sun.irradiance=[0,0,0] --set ground_light.enabled=false"
-  "cumulus, ground light only|scenes/cumulus-paper.toml|32|24|64|$NOAP --set sun.irradiance=[0,0,0] --set sky.enabled=false"
+  "cumulus, sun only|scenes/cumulus-paper.toml|32|24|192|$NOAP --set sky.enabled=false --set ground_light.enabled=false"
+  "cumulus, sky only|scenes/cumulus-paper.toml|32|24|192|$NOAP --set sun.irradiance=[0,0,0] --set ground_light.enabled=false"
+  "cumulus, ground light only|scenes/cumulus-paper.toml|32|24|192|$NOAP --set sun.irradiance=[0,0,0] --set sky.enabled=false"
 )
 models=(paper finite)
 searches=(paper)
