@@ -130,6 +130,71 @@ fn tapered_form_recovers_the_paper_form() {
     assert!(e.contains("tapered"), "{e}");
 }
 
+/// `taper_groups`: the groups left out are solved and stored as the paper's
+/// form (Y = 0), so their tables and their lookups are the paper-form fit's
+/// bit for bit; the listed ones carry a Y table; a list without the tapered
+/// form, or naming no group, is refused.
+#[test]
+fn taper_groups_leave_the_other_groups_in_the_paper_form() {
+    let table = synthetic_table();
+    let (paper, _) = fit_table(&table, &FitOptions::default()).unwrap();
+    let opt = FitOptions {
+        form: Form::Tapered,
+        taper_groups: Some(vec![3, 8]),
+        ..FitOptions::default()
+    };
+    let (hybrid, stats) = fit_table(&table, &opt).unwrap();
+    assert_eq!(hybrid.name(), "fit:tapered+nodes");
+    assert_recovered(&hybrid, &table, &stats);
+    let nvt = hybrid.axes().phi_v.n * hybrid.axes().t.n;
+    for (g, (h, p)) in hybrid.groups().iter().zip(paper.groups()).enumerate() {
+        assert_eq!(h.y.len(), nvt, "group {g}");
+        if g == 3 || g == 8 {
+            continue;
+        }
+        assert!(h.y.iter().all(|&y| y == 0.0), "group {g}: {:?}", h.y);
+        let mut h = h.clone();
+        h.y.clear();
+        assert_eq!(&h, p, "group {g}: not the paper form's fit");
+    }
+    let mut rng = 0x2545_f491_4f6c_dd1du64;
+    let mut u = || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng >> 40) as f32 / (1u64 << 24) as f32
+    };
+    for _ in 0..2000 {
+        let (mv, psi, ml) = (2.0 * u() - 1.0, 6.3 * u() - 3.15, u());
+        let t = 0.5 + 60.0 * u();
+        let d = t * u();
+        for g in [0, 1, 2, 4, 5, 6, 7] {
+            let a = hybrid.lookup(Group::new(g), mv, psi, ml, d, t);
+            let b = paper.lookup(Group::new(g), mv, psi, ml, d, t);
+            assert_eq!(
+                [a.t, a.cx, a.cz, a.sigma].map(f32::to_bits),
+                [b.t, b.cx, b.cz, b.sigma].map(f32::to_bits),
+                "group {g} at ({mv}, {psi}, {ml}, {d}, {t})"
+            );
+        }
+    }
+    let bad = FitOptions {
+        taper_groups: Some(vec![3]),
+        ..FitOptions::default()
+    };
+    let e = fit_table(&table, &bad).unwrap_err().to_string();
+    assert!(
+        e.contains("--taper-groups") && e.contains("--form tapered"),
+        "{e}"
+    );
+    let bad = FitOptions {
+        taper_groups: Some(vec![N_GROUPS]),
+        ..opt
+    };
+    let e = fit_table(&table, &bad).unwrap_err().to_string();
+    assert!(e.contains("no order group"), "{e}");
+}
+
 fn assert_recovered(
     model: &FitModel,
     table: &TransportTable,

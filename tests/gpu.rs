@@ -268,7 +268,7 @@ fn stage_gpu_kernel_matches_the_cpu_kernel_bit_for_bit() {
 
 /// The stage test with the compact fit (`render.transport = "fit"`): the
 /// GPU kernel evaluates the fit's tables (`wgsl/shader/fit.wgsl`) and gives
-/// the CPU's bits on every layer, for both forms and both between-node
+/// the CPU's bits on every layer, for the three forms and both between-node
 /// rules, on a scene without and one with a Hypertexture.
 #[test]
 fn stage_gpu_kernel_with_the_compact_fit_matches_the_cpu_bit_for_bit() {
@@ -293,16 +293,40 @@ fn stage_gpu_kernel_with_the_compact_fit_matches_the_cpu_bit_for_bit() {
                 .map(|k| 0.02 * (k as f32 * 0.5).cos())
                 .collect();
             g.s_v = (0..ax.phi_v.n).map(|k| 0.01 * k as f32).collect();
+            g.y = Vec::new();
             g
         })
         .collect();
-    let extended =
-        FitModel::new(Form::Extended, Interp::Params, ax, groups, fit.t_range()).unwrap();
+    let extended = FitModel::new(
+        Form::Extended,
+        Interp::Params,
+        ax.clone(),
+        groups,
+        fit.t_range(),
+    )
+    .unwrap();
+    // the tapered form's Y on the shipped fit's paper tables: made-up values,
+    // 0 on some nodes (the factor 1 there) and up to 3 elsewhere
+    let groups = fit
+        .groups()
+        .iter()
+        .map(|g| {
+            let mut g = g.clone();
+            (g.c2, g.o_v, g.s_v) = (Vec::new(), Vec::new(), Vec::new());
+            g.y = (0..ax.t.n * ax.phi_v.n)
+                .map(|k| (1.5 + 1.5 * (k as f32 * 0.61).sin()).max(0.4) - 0.4)
+                .collect();
+            g
+        })
+        .collect();
+    let tapered = FitModel::new(Form::Tapered, Interp::Params, ax, groups, fit.t_range()).unwrap();
     let models = [
         fit.with_interp(Interp::Params),
         fit.with_interp(Interp::Nodes),
         extended.with_interp(Interp::Params),
         extended.with_interp(Interp::Nodes),
+        tapered.with_interp(Interp::Params),
+        tapered.with_interp(Interp::Nodes),
     ];
     for (name, w, h) in [("sphere.toml", 96, 72), ("cumulus.toml", 48, 36)] {
         let s = Scene::load_with_overrides(

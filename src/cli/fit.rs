@@ -48,6 +48,11 @@ pub struct Args {
     /// tapered (T's depth profile times (1 - d/t)^Y(t,phi_V)).
     #[arg(long, default_value = "paper")]
     pub form: String,
+    /// With --form tapered: the order groups that get the taper, comma-separated
+    /// labels (e.g. 7-8,9-12,19-30,31+); the others are fitted in the paper's
+    /// form and stored with Y = 0. Default: every group.
+    #[arg(long, value_name = "GROUPS")]
+    pub taper_groups: Option<String>,
     /// Between-node rule of A, B1, C, D: params (interpolate the parameters,
     /// the paper's rule) or nodes (blend the 4 neighbouring nodes' profiles).
     /// Default when fitting: nodes. With --fit, re-reads that fit's tables with this rule.
@@ -84,6 +89,29 @@ pub fn run(a: Args) -> Result<i32> {
             )
         })?),
     };
+    let taper_groups = match &a.taper_groups {
+        None => None,
+        Some(s) => Some(
+            s.split(',')
+                .map(|l| {
+                    let l = l.trim();
+                    cloudref::transport::ORDER_GROUPS
+                        .iter()
+                        .position(|g| *g == l)
+                        .ok_or_else(|| {
+                            Error::arg(
+                                "--taper-groups",
+                                format!("unknown order group {l:?}"),
+                                format!(
+                                    "give comma-separated labels among {}",
+                                    cloudref::transport::ORDER_GROUPS.join(", ")
+                                ),
+                            )
+                        })
+                })
+                .collect::<Result<Vec<usize>>>()?,
+        ),
+    };
     let start = std::time::Instant::now();
     let (model, stats) = match &a.fit {
         Some(f) => {
@@ -109,6 +137,7 @@ pub fn run(a: Args) -> Result<i32> {
                 smooth: a.smooth,
                 form,
                 interp: interp.unwrap_or(FitOptions::default().interp),
+                taper_groups,
                 ..FitOptions::default()
             };
             fit_table(&table, &opt)?

@@ -4,11 +4,11 @@
 //!
 //! | words | contents |
 //! |---|---|
-//! | 0, 1 | form (1: extended), between-node rule (1: nodes) |
+//! | 0, 1 | form (0: paper, 1: extended, 2: tapered), between-node rule (1: nodes) |
 //! | 2, 3 | the t range, f32 |
 //! | 4–15 | the axes φ_V, φ_L, ln t, θ: (lo, span, n) each, lo and span as the CPU's `TableAxis::locate` rounds them to f32 |
 //! | 16–19 | groups, first t node, first group record, words per record |
-//! | records | per group the first word of each of its 20 tables (A B1 C D X B2 P E F G H I J K L M N C2 O_v S_v; 0 for an absent one) and its 5 σ constants |
+//! | records | per group the first word of each of its 21 tables (A B1 C D X B2 P E F G H I J K L M N C2 O_v S_v Y; 0 for an absent one) and its 5 σ constants |
 //! | then | the t nodes (optical depths, f32), then every table |
 //!
 //! Integers are stored as their bits (the shader reads them with `bitcast`).
@@ -16,14 +16,18 @@
 use crate::transport::FitModel;
 
 /// Words per group record.
-const RECORD: usize = 25;
+const RECORD: usize = 26;
 
 /// The fit's words (the module docs), padded to whole `vec4`s.
 pub(crate) fn fit_words(fit: &FitModel) -> Vec<f32> {
     let u = f32::from_bits;
     let ax = fit.axes();
     let mut w: Vec<f32> = vec![
-        u((fit.form() == crate::transport::fit::Form::Extended) as u32),
+        u(match fit.form() {
+            crate::transport::fit::Form::Paper => 0,
+            crate::transport::fit::Form::Extended => 1,
+            crate::transport::fit::Form::Tapered => 2,
+        }),
         u((fit.interp() == crate::transport::fit::Interp::Nodes) as u32),
         fit.t_range()[0] as f32,
         fit.t_range()[1] as f32,
@@ -45,7 +49,7 @@ pub(crate) fn fit_words(fit: &FitModel) -> Vec<f32> {
     w.resize(nodes, 0.0);
     w.extend_from_slice(fit.t_nodes());
     for (g, gf) in groups.iter().enumerate() {
-        let tables: [&[f32]; 20] = [
+        let tables: [&[f32]; 21] = [
             &gf.a,
             &gf.b1,
             &gf.c,
@@ -66,6 +70,7 @@ pub(crate) fn fit_words(fit: &FitModel) -> Vec<f32> {
             &gf.c2,
             &gf.o_v,
             &gf.s_v,
+            &gf.y,
         ];
         let rec = records + g * RECORD;
         for (k, t) in tables.iter().enumerate() {
@@ -73,7 +78,7 @@ pub(crate) fn fit_words(fit: &FitModel) -> Vec<f32> {
             w[rec + k] = u(at);
             w.extend_from_slice(t);
         }
-        w[rec + 20..rec + 25].copy_from_slice(&gf.sigma);
+        w[rec + 21..rec + 26].copy_from_slice(&gf.sigma);
     }
     w.resize(w.len().div_ceil(4) * 4, 0.0);
     w

@@ -211,15 +211,6 @@ pub fn unsupported(
             scene.render.ms_stride
         ));
     }
-    if model
-        .as_fit()
-        .is_some_and(|f| f.form() == crate::transport::fit::Form::Tapered)
-    {
-        return Some(
-            "the GPU kernel evaluates the paper and extended forms of the fit, not the tapered one (cloudref fit --form)"
-                .to_string(),
-        );
-    }
     if model.as_table().is_none() && model.as_fit().is_none() {
         return Some(format!(
             "the GPU kernel evaluates the raw table and the compact fit, not the {} model (render.transport)",

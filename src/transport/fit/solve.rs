@@ -59,10 +59,23 @@ pub struct FitOptions {
     pub smooth: f64,
     /// The analytic form to fit.
     pub form: Form,
+    /// [`Form::Tapered`] only: the order groups (indices into
+    /// [`crate::transport::ORDER_GROUPS`]) whose depth profile gets the
+    /// far-face taper; the others are fitted as [`Form::Paper`] (the same
+    /// solve, bit for bit) and stored with Y = 0, which evaluates as the
+    /// paper's form exactly. `None`: every group.
+    pub taper_groups: Option<Vec<usize>>,
     /// The between-node rule the fitted tables are read with (the fit at the
     /// nodes does not depend on it; the smoothness penalty matters only for
     /// [`Interp::Params`]).
     pub interp: Interp,
+}
+
+impl FitOptions {
+    /// Whether group `g`'s depth profile is fitted with the far-face taper.
+    pub fn tapers(&self, g: usize) -> bool {
+        self.form == Form::Tapered && self.taper_groups.as_ref().is_none_or(|v| v.contains(&g))
+    }
 }
 
 impl Default for FitOptions {
@@ -76,6 +89,7 @@ impl Default for FitOptions {
             smooth: 1.0,
             form: Form::Paper,
             interp: Interp::Nodes,
+            taper_groups: None,
         }
     }
 }
@@ -166,6 +180,25 @@ pub fn fit_table(
             "the table is incomplete",
             "finish it with `cloudref precompute --resume` or `cloudref merge`",
         ));
+    }
+    if let Some(v) = &opt.taper_groups {
+        if opt.form != Form::Tapered {
+            return Err(Error::arg(
+                "--taper-groups",
+                format!("the {} form has no taper", opt.form.name()),
+                "give --form tapered with --taper-groups",
+            ));
+        }
+        if let Some(g) = v.iter().find(|&&g| g >= N_GROUPS) {
+            return Err(Error::arg(
+                "--taper-groups",
+                format!("there is no order group {g}"),
+                format!(
+                    "give groups among {}",
+                    crate::transport::ORDER_GROUPS.join(", ")
+                ),
+            ));
+        }
     }
     if opt.n_theta < 2 || opt.max_iter == 0 {
         return Err(Error::arg(
@@ -398,8 +431,9 @@ fn fit_t(
     let oc2 = op + if use_p { nth } else { 0 };
     // extended form: ln C2 per (t, φ_L) node (C = C(t,φ_V)·C2(t,φ_L))
     let ext = opt.form == Form::Extended;
-    // tapered form: Y = y² per (t, φ_V) node (≥ 0; y → 0 gives the paper's)
-    let tapered = opt.form == Form::Tapered;
+    // tapered form: Y = y² per (t, φ_V) node (≥ 0; y → 0 gives the paper's);
+    // a group left out of `taper_groups` is solved as the paper's form
+    let tapered = opt.tapers(g);
     let oy = oc2 + if ext { nlt } else { 0 };
     let np = oy + if tapered { nvt } else { 0 };
     let mut p = vec![0.0; np];
@@ -648,6 +682,8 @@ fn fit_t(
         },
         y: if tapered {
             f(oy, nvt, &|_, x| x * x)
+        } else if opt.form == Form::Tapered {
+            vec![0.0; nvt]
         } else {
             Vec::new()
         },

@@ -1,11 +1,11 @@
 // transport/fit/mod.rs `FitModel::inputs`, `eval` and the functions they call: the
 // compact canonical transport function, read from the `quads` buffer as
 // scalars (gpu/fit.rs `fit_words` writes it: a header of words, then the
-// tables). Header words: 0 form (1: extended), 1 interp (1: nodes),
+// tables). Header words: 0 form (0 paper, 1 extended, 2 tapered), 1 interp (1: nodes),
 // 2, 3 the t range (f32), 4–15 the axes φ_V, φ_L, ln t, θ as (lo, span, n),
 // 16 groups, 17 first t node, 18 first group record, 19 record words; a
-// group record holds 20 table offsets (A B1 C D X B2 P E F G H I J K L M N
-// C2 O_v S_v) then the 5 σ constants.
+// group record holds 21 table offsets (A B1 C D X B2 P E F G H I J K L M N
+// C2 O_v S_v Y) then the 5 σ constants.
 
 fn fw(k: u32) -> f32 {
     return quads[k >> 2u][k & 3u];
@@ -39,7 +39,7 @@ fn fit_table(g: u32, tab: u32) -> u32 {
 }
 
 fn fit_sigma(g: u32, k: u32) -> f32 {
-    return fw(fu(18u) + g * fu(19u) + 20u + k);
+    return fw(fu(18u) + g * fu(19u) + 21u + k);
 }
 
 fn lin1(a: u32, v: u32, x: f32) -> f32 {
@@ -107,6 +107,14 @@ fn depth_profile(a_in: f32, b1: f32, c: f32, dd_in: f32, xx_in: f32, b2: f32, d:
     return a * xx * (num / den) * gauss;
 }
 
+// The tapered form's far-face factor (1 − d/t)^Y (1 for Y ≤ 0).
+fn taper(y: f32, rel: f32) -> f32 {
+    if (y > 0.0) {
+        return exp_f32(y * log_f32(max(1.0 - rel, C_1EM12)));
+    }
+    return 1.0;
+}
+
 fn profile_params(g: u32, x: FitInputs, ext: bool) -> f32 {
     let a = lin2(0u, 2u, fit_table(g, 0u), x.phi_v, x.ln_t);
     let b1 = lin2(0u, 2u, fit_table(g, 1u), x.phi_v, x.ln_t);
@@ -117,7 +125,11 @@ fn profile_params(g: u32, x: FitInputs, ext: bool) -> f32 {
     let dd = lin2(0u, 2u, fit_table(g, 3u), x.phi_v, x.ln_t);
     let xx = lin2(1u, 2u, fit_table(g, 4u), x.phi_l, x.ln_t);
     let b2 = lin2(1u, 2u, fit_table(g, 5u), x.phi_l, x.ln_t);
-    return depth_profile(a, b1, c, dd, xx, b2, x.d);
+    let prof = depth_profile(a, b1, c, dd, xx, b2, x.d);
+    if (fu(0u) == 2u) {
+        return prof * taper(lin2(0u, 2u, fit_table(g, 20u), x.phi_v, x.ln_t), x.d / x.t);
+    }
+    return prof;
 }
 
 // One node's profile of `profile_nodes` (row: the φ_L blend at node jt).
@@ -138,7 +150,11 @@ fn profile_node(g: u32, x: FitInputs, ext: bool, jv: u32, jt: u32, il: u32, il1:
     }
     let tn = fw(fu(17u) + jt);
     let d = min(rel * tn, tn);
-    return depth_profile(fw(fit_table(g, 0u) + k), fw(fit_table(g, 1u) + k), c, fw(fit_table(g, 3u) + k), row_x, row_b2, d);
+    let prof = depth_profile(fw(fit_table(g, 0u) + k), fw(fit_table(g, 1u) + k), c, fw(fit_table(g, 3u) + k), row_x, row_b2, d);
+    if (fu(0u) == 2u) {
+        return prof * taper(fw(fit_table(g, 20u) + k), rel);
+    }
+    return prof;
 }
 
 fn profile_nodes(g: u32, x: FitInputs, ext: bool) -> f32 {
