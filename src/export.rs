@@ -115,7 +115,7 @@ pub struct TableEntry {
 /// The fit part of the manifest.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FitManifest {
-    /// Form name ("paper" or "extended").
+    /// Form name ("paper", "extended" or "tapered").
     pub form: String,
     /// Between-node rule of A, B1, C, D ("params" or "nodes"); absent in
     /// version-1 manifests (then "params").
@@ -242,7 +242,7 @@ fn write_image(
 fn fit_shape(axes: &FitAxes, name: &str) -> ([usize; 2], Vec<String>) {
     let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect();
     match name {
-        "A" | "B1" | "C" | "D" => ([axes.t.n, axes.phi_v.n], s(&["t", "phi_v"])),
+        "A" | "B1" | "C" | "D" | "Y" => ([axes.t.n, axes.phi_v.n], s(&["t", "phi_v"])),
         "X" | "B2" | "C2" => ([axes.t.n, axes.phi_l.n], s(&["t", "phi_l"])),
         "P" => ([1, axes.theta.n], s(&["theta"])),
         "N" => ([axes.phi_l.n, axes.phi_v.n], s(&["phi_l", "phi_v"])),

@@ -192,10 +192,10 @@ fn export_rebuilds_every_table_bit_for_bit() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// The extended form's extra tables (C2, O_v, S_v) and both between-node
-/// rules export and read back bit for bit too.
+/// The extended form's extra tables (C2, O_v, S_v), the tapered form's Y
+/// and both between-node rules export and read back bit for bit too.
 #[test]
-fn extended_form_exports_bit_for_bit() {
+fn extended_and_tapered_forms_export_bit_for_bit() {
     let table = TransportTable::load(Path::new("data/transport-ci.ctt")).unwrap();
     let opt = FitOptions {
         max_iter: 20,
@@ -203,11 +203,26 @@ fn extended_form_exports_bit_for_bit() {
         ..FitOptions::default()
     };
     let (ext, _) = fit_table(&table, &opt).unwrap();
+    // the tapered form, its taper on two groups (the others' Y = 0)
+    let opt = FitOptions {
+        max_iter: 20,
+        form: Form::Tapered,
+        taper_groups: Some(vec![4, 8]),
+        ..FitOptions::default()
+    };
+    let (tap, _) = fit_table(&table, &opt).unwrap();
+    assert!(tap.groups()[8].y.iter().any(|&y| y > 0.0));
     let mut scene = Scene::default();
     scene.render.transport = Transport::Fit;
     let assets = Assets::prepare(&scene, Some(Path::new("data/transport-fit.ctf"))).unwrap();
-    for fit in [ext.clone(), ext.with_interp(Interp::Params)] {
-        let dir = export_dir(&format!("ext-{}", fit.interp().name()));
+    for fit in [
+        ext.clone(),
+        ext.with_interp(Interp::Params),
+        tap.clone(),
+        tap.with_interp(Interp::Params),
+    ] {
+        let form = fit.form().name();
+        let dir = export_dir(&format!("{form}-{}", fit.interp().name()));
         let m = export_tables(
             &dir,
             &ExportSources {
@@ -219,9 +234,9 @@ fn extended_form_exports_bit_for_bit() {
             },
         )
         .unwrap();
-        assert_eq!(m.fit.form, "extended");
-        assert_eq!(m.fit.tables.len(), 21);
-        assert!(m.fit.formulas.iter().any(|f| f.0 == "extended"));
+        assert_eq!(m.fit.form, form);
+        assert_eq!(m.fit.tables.len(), if form == "extended" { 21 } else { 19 });
+        assert!(m.fit.formulas.iter().any(|f| f.0 == form));
         let back = read_fit(&dir).unwrap();
         assert_eq!(back, fit);
         for x in inputs(1000) {
