@@ -373,6 +373,72 @@ fn thick_slab_in_transmission_gets_the_low_orders_right() {
     );
 }
 
+/// The shipped compact fit against the table it was fitted to, on the lit
+/// face of a 500 m slab (22.6 optical depths, as `scenes/slab.toml`: every
+/// lookup at d = 0, between the t nodes 18.4 and 24.3), both against one
+/// reference: the fit's bias within 2 points of the table's, and each
+/// group's fit within 10 % of the table's (or 3 reference standard errors
+/// of it where the group is faint). Measured with the shipped fit (the
+/// far-face taper on groups 9-12 … 31+): bias −0.51 % against the table's
+/// −0.91 %, fit/table 0.97–1.03 per group. The paper's form fitted
+/// to the same table misses the first: −5.11 %, groups 19-30 and 31+ at
+/// 0.929 and 0.923 of the table (its log-Gaussian depth profile is too
+/// peaked to hold the lit face of the high orders, `docs/fit.md`).
+#[test]
+fn fit_keeps_the_table_s_bias_on_a_slab_s_lit_face() {
+    let extra = [("cloud.box.max", "[50000,1500,50000]")];
+    let s = scene(&extra);
+    let m = reference(&s, 512, true);
+    let table = group_bias(
+        &render_with(&s, &RenderSettings::default(), assets())
+            .unwrap()
+            .film,
+        &m,
+        0.01,
+    )
+    .unwrap();
+    let sf = scene(&[extra[0], ("render.transport", "\"fit\"")]);
+    let fa = Assets::prepare(&sf, None).unwrap();
+    assert!(fa.model.name().starts_with("fit:"), "{}", fa.model.name());
+    let fit = group_bias(
+        &render_with(&sf, &RenderSettings::default(), &fa)
+            .unwrap()
+            .film,
+        &m,
+        0.01,
+    )
+    .unwrap();
+    assert_eq!(table.pixels, 48);
+    for g in MS.iter().chain(&["total"]) {
+        let (t, f) = (get(&table, g), get(&fit, g));
+        println!(
+            "  {g:>6} table {:.4} fit {:.4} (reference {:.5} ± {:.5}) fit/table {:.4}",
+            t.ratio,
+            f.ratio,
+            t.reference,
+            t.reference_se,
+            f.render / t.render
+        );
+    }
+    let (t, f) = (get(&table, "total"), get(&fit, "total"));
+    assert!(
+        (f.ratio - t.ratio).abs() <= 0.02,
+        "lit face of the slab: fit bias {:+.4}, table {:+.4}",
+        f.ratio - 1.0,
+        t.ratio - 1.0
+    );
+    for g in MS {
+        let (t, f) = (get(&table, g), get(&fit, g));
+        let se = t.reference_se / t.render.max(1e-30);
+        assert!(
+            (f.render / t.render - 1.0).abs() <= 0.10_f64.max(3.0 * se),
+            "group {g}: fit/table {:.4} (reference rel. se {:.4})",
+            f.render / t.render,
+            se
+        );
+    }
+}
+
 #[test]
 fn extended_slab_changes_only_points_beyond_the_slab() {
     // On the infinite slab seen from above p is on the lit face (d = 0):
