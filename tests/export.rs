@@ -113,7 +113,10 @@ fn export_rebuilds_every_table_bit_for_bit() {
     // the manifest describes every file, with the right image sizes
     let m = read_manifest(&dir).unwrap();
     assert_eq!(m.groups.len(), N_GROUPS);
-    assert_eq!(m.fit.tables.len(), 18);
+    // the shipped fit's tapered form: the paper's 18 tables and Y
+    assert_eq!(m.fit.form, "tapered");
+    assert_eq!(m.fit.tables.len(), 19);
+    assert!(m.fit.formulas.iter().any(|f| f.0 == "tapered"));
     assert!(m
         .fit
         .formulas

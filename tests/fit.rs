@@ -529,7 +529,12 @@ fn cli_refuses_bad_fit_file_with_exit_2() {
 #[test]
 fn shipped_fit_loads_and_is_finite() {
     let m = FitModel::load(Path::new("data/transport-fit.ctf")).unwrap();
-    assert_eq!(m.name(), "fit:paper+nodes");
+    assert_eq!(m.name(), "fit:tapered+nodes");
+    // the taper on groups 9-12 … 31+ (docs/fit.md), none elsewhere
+    for (g, gf) in m.groups().iter().enumerate() {
+        let tapered = gf.y.iter().any(|&y| y > 0.0);
+        assert_eq!(tapered, [5, 6, 7, 8].contains(&g), "group {g}");
+    }
     for g in 0..N_GROUPS {
         for k in 0..=36 {
             let mv = (k as f32 * 5.0f32.to_radians()).cos();
@@ -541,7 +546,7 @@ fn shipped_fit_loads_and_is_finite() {
 
 /// The shipped fit between the table's nodes (the midpoints of every
 /// (φ_V, ln t) cell): with its "nodes" rule it follows the table's own
-/// interpolation about as well as it fits the nodes (docs/fit.md: 13–33 %
+/// interpolation about as well as it fits the nodes (docs/fit.md: 6–37 %
 /// T-weighted, summed light within 15 % for group 1 and 3 % for the rest);
 /// the same tables read with the paper's parameter rule miss by 25–2500 %,
 /// which this bound catches.

@@ -439,8 +439,10 @@ fn fit_model_renders_through_the_same_kernel() {
 /// Acceptance test for the compact fit: on the slab, every group's
 /// multiple scattering (summed green channel) from the shipped fit is within
 /// a factor FIT_FACTOR of the table's. Measured with data/transport-fit.ctf
-/// (docs/fit.md, paper form read with the "nodes" rule): ratios 0.97 (group
-/// 2), 1.00, 1.01, 0.96, 0.93, 0.90, 0.92, 0.89 (31+), image 0.93. A fit
+/// (docs/fit.md, the tapered form on groups 9-12 … 31+, read with the
+/// "nodes" rule): ratios 1.027 (group 2), 0.989, 0.987, 0.998, 1.000, 0.996,
+/// 0.998, 0.992 (31+), image 0.995 (the paper form alone: 0.874 and 0.864
+/// for 19-30 and 31+, image 0.930). A fit
 /// whose parameters are interpolated between nodes gives 1.69 … 0.82 and
 /// fails this bound; the fit's T-weighted error is 14–41 % per group between
 /// the nodes, so 1.25 is the honest bound for a refit, not a noise margin.
