@@ -482,6 +482,29 @@ fn theta_is_the_scattering_angle() {
     assert!(x.theta.abs() < 1e-3, "{}", x.theta);
 }
 
+/// `--taper-groups` names order groups by their labels, and only with the
+/// tapered form: anything else exits 2 naming the flag and the fix.
+#[test]
+fn cli_refuses_bad_taper_groups_with_exit_2() {
+    for (form, groups, says) in [
+        ("tapered", "9-12,bogus", "unknown order group \"bogus\""),
+        ("tapered", "9-12,,31+", "unknown order group \"\""),
+        ("paper", "31+", "--form tapered"),
+    ] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_cloudref"))
+            .args(["fit", "--table", "data/transport-ci.ctt", "--report"])
+            .args(["--form", form, "--taper-groups", groups])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{form} {groups}: {err}");
+        assert!(
+            err.contains("--taper-groups") && err.contains(says),
+            "{err}"
+        );
+    }
+}
+
 #[test]
 fn cli_refuses_bad_fit_file_with_exit_2() {
     let dir = std::env::temp_dir().join(format!("cloudref-fitcli-{}", std::process::id()));

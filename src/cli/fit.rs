@@ -95,9 +95,8 @@ pub fn run(a: Args) -> Result<i32> {
             s.split(',')
                 .map(|l| {
                     let l = l.trim();
-                    cloudref::transport::ORDER_GROUPS
-                        .iter()
-                        .position(|g| *g == l)
+                    cloudref::transport::Group::from_label(l)
+                        .map(|g| g.index())
                         .ok_or_else(|| {
                             Error::arg(
                                 "--taper-groups",
