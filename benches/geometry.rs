@@ -1,4 +1,5 @@
-//! Geometry speed: BVH rays/s (closest hit, occlusion, all crossings),
+//! Geometry speed: BVH rays/s (closest hit, occlusion, all crossings), the
+//! crossing grid's walk (whole rays, and stopped after 50 m inside),
 //! distance-field build time and memory, hypertexture density and noise
 //! evaluations/s. Run: `cargo bench --bench geometry`.
 //! The 512³ distance field (the paper's resolution) is built once outside
@@ -7,8 +8,12 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use cloudref::geometry::generate::{cumulus, stratocumulus, CumulusParams, StratocumulusParams};
-use cloudref::geometry::{Bvh, DistanceField, Hypertexture, HypertextureParams, Mesh, Perlin, Ray};
+use cloudref::geometry::generate::{
+    cumulus, icosphere, stratocumulus, CumulusParams, StratocumulusParams,
+};
+use cloudref::geometry::{
+    Bvh, CrossingGrid, DistanceField, Hypertexture, HypertextureParams, Mesh, Perlin, Ray,
+};
 use cloudref::rng::Rng;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use glam::Vec3;
@@ -40,6 +45,7 @@ fn bench_bvh(c: &mut Criterion) {
             "stratocumulus",
             stratocumulus(&StratocumulusParams::default(), 0.0),
         ),
+        ("sphere", icosphere(Vec3::new(0.0, 1500.0, 0.0), 500.0, 5)),
     ];
     let mut g = c.benchmark_group("bvh");
     g.throughput(Throughput::Elements(RAYS as u64));
@@ -81,6 +87,44 @@ fn bench_bvh(c: &mut Criterion) {
                 black_box(n)
             })
         });
+        let t = Instant::now();
+        let grid = CrossingGrid::build(&bvh).unwrap();
+        eprintln!(
+            "crossing grid {name}: {:?}, {:?} cells of {:.1} m, {} listed",
+            t.elapsed(),
+            grid.dims(),
+            grid.cell(),
+            grid.listed()
+        );
+        // the walk over the whole ray, and stopped after 50 m inside (a
+        // free flight or a shadow ray that ends there)
+        for (label, reach) in [("grid_walk", f64::INFINITY), ("grid_walk_50m", 50.0)] {
+            let (mut pieces, mut hits) = (Vec::new(), Vec::new());
+            g.bench_function(format!("{label}/{name}"), |b| {
+                b.iter(|| {
+                    let mut n = 0.0f64;
+                    for r in &rays {
+                        let (o, d) = (r.origin.as_dvec3(), r.dir.as_dvec3());
+                        let mut wk = grid.walk(&bvh, o, d, f64::INFINITY);
+                        let mut inside = 0.0;
+                        'ray: loop {
+                            pieces.clear();
+                            if !wk.advance(&mut pieces, &mut hits) {
+                                break;
+                            }
+                            for &(a, b) in &pieces {
+                                inside += b - a;
+                                if inside >= reach {
+                                    break 'ray;
+                                }
+                            }
+                        }
+                        n += inside;
+                    }
+                    black_box(n)
+                })
+            });
+        }
     }
     g.finish();
 }

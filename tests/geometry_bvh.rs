@@ -1,7 +1,9 @@
 //! BVH queries against analytic shapes.
 
-use cloudref::geometry::generate::{box_mesh, cumulus, icosphere, CumulusParams};
-use cloudref::geometry::{Bvh, Crossing, Mesh, Ray};
+use cloudref::geometry::generate::{
+    box_mesh, cumulus, icosphere, stratocumulus, CumulusParams, StratocumulusParams,
+};
+use cloudref::geometry::{Bvh, Crossing, CrossingGrid, Mesh, Ray};
 use cloudref::rng::Rng;
 use glam::Vec3;
 
@@ -170,4 +172,115 @@ fn empty_and_degenerate_input_do_not_panic() {
     assert!(bvh
         .closest_hit(&Ray::new(Vec3::ZERO, Vec3::splat(f32::NAN)), 1.0)
         .is_none());
+}
+
+/// The inside intervals of a ray over `[0, t_max]` from the BVH's repaired
+/// crossings (a leading exit: the ray starts inside).
+fn bvh_intervals(bvh: &Bvh, o: Vec3, d: Vec3, t_max: f64) -> Vec<(f64, f64)> {
+    let mut cr = Vec::new();
+    bvh.crossings(&Ray::new(o, d), &mut cr);
+    let mut out = Vec::new();
+    let mut start = None;
+    for (i, c) in cr.iter().enumerate() {
+        let t = c.t as f64;
+        if c.entering {
+            start = Some(t);
+        } else {
+            let a = if i == 0 { 0.0 } else { start.unwrap_or(t) };
+            let (a, b) = (a.max(0.0), t.min(t_max));
+            if b > a {
+                out.push((a, b));
+            }
+            start = None;
+        }
+    }
+    out
+}
+
+/// The grid walk's pieces over `[0, t_max]`, the contiguous ones joined.
+fn walk_intervals(grid: &CrossingGrid, bvh: &Bvh, o: Vec3, d: Vec3, t_max: f64) -> Vec<(f64, f64)> {
+    let mut wk = grid.walk(bvh, o.as_dvec3(), d.as_dvec3(), t_max);
+    let (mut pieces, mut hits) = (Vec::new(), Vec::new());
+    while wk.advance(&mut pieces, &mut hits) {}
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    for (a, b) in pieces {
+        match out.last_mut() {
+            Some(last) if last.1 == a => last.1 = b,
+            _ => out.push((a, b)),
+        }
+    }
+    out
+}
+
+/// `CrossingGrid`'s walk against the BVH's crossings on `n` rays of each
+/// kind (from points of the bounds in any direction and along the axes,
+/// from outside toward the bounds), over the whole ray and up to a
+/// random `t_max`: the same inside intervals, ends within 10⁻⁶ of the
+/// mesh's size (the walk's pieces meet at cell faces in f64). Returns the
+/// intervals compared.
+fn walk_agrees(name: &str, mesh: &Mesh, n: usize, seed: u64) -> usize {
+    let bvh = Bvh::build(mesh);
+    let grid = CrossingGrid::build(&bvh).expect("a grid");
+    let (lo, hi) = mesh.bounds();
+    let (centre, size) = ((lo + hi) * 0.5, (hi - lo).length());
+    let tol = 1e-6 * size as f64;
+    let mut rng = Rng::new(seed);
+    let mut compared = 0;
+    for k in 0..3 * n {
+        let inside = lo + (hi - lo) * Vec3::new(rng.f32(), rng.f32(), rng.f32());
+        let (o, d) = match k % 3 {
+            0 => (inside, unit(&mut rng)),
+            1 => {
+                let o = centre + unit(&mut rng) * size;
+                (o, (inside - o).normalize())
+            }
+            _ => {
+                let axis = [Vec3::X, Vec3::Y, Vec3::Z][rng.below(3) as usize];
+                (inside, if rng.f32() < 0.5 { axis } else { -axis })
+            }
+        };
+        for t_max in [f64::INFINITY, (rng.f32() * 2.0 * size) as f64] {
+            let a = bvh_intervals(&bvh, o, d, t_max);
+            let b = walk_intervals(&grid, &bvh, o, d, t_max);
+            let same = a.len() == b.len()
+                && a.iter()
+                    .zip(&b)
+                    .all(|(x, y)| (x.0 - y.0).abs() <= tol && (x.1 - y.1).abs() <= tol);
+            assert!(
+                same,
+                "{name}: ray {k} {o:?} {d:?} to {t_max}: BVH {a:?}, grid {b:?}"
+            );
+            compared += a.len();
+        }
+    }
+    compared
+}
+
+#[test]
+fn crossing_grid_walk_gives_the_bvh_s_intervals() {
+    let sphere = icosphere(Vec3::new(0.0, 1500.0, 0.0), 500.0, 5);
+    assert!(walk_agrees("sphere", &sphere, 2000, 1) > 4000);
+    assert!(walk_agrees("cumulus", &cumulus(&CumulusParams::default()), 2000, 2) > 4000);
+    let strato = stratocumulus(&StratocumulusParams::default(), 0.0);
+    assert!(walk_agrees("stratocumulus", &strato, 300, 3) > 300);
+    let cube = box_mesh(Vec3::new(-1.0, -1.0, -1.0), Vec3::new(1.0, 1.0, 1.0));
+    assert!(walk_agrees("box", &cube, 500, 4) > 500);
+}
+
+#[test]
+fn crossing_grid_contains_agrees_with_the_bvh() {
+    let mesh = cumulus(&CumulusParams::default());
+    let bvh = Bvh::build(&mesh);
+    let grid = CrossingGrid::build(&bvh).unwrap();
+    let (lo, hi) = mesh.bounds();
+    let mut rng = Rng::new(7);
+    let mut inside = 0;
+    for _ in 0..5000 {
+        let p = lo + (hi - lo) * Vec3::new(rng.f32(), rng.f32(), rng.f32());
+        let b = bvh.contains(p);
+        assert_eq!(grid.contains(&bvh, p.as_dvec3()), b, "{p:?}");
+        inside += b as usize;
+    }
+    assert!(inside > 500, "{inside}");
+    assert!(!grid.contains(&bvh, (hi + (hi - lo)).as_dvec3()));
 }

@@ -83,7 +83,7 @@ pub struct Crossing {
 
 /// Per-ray constants of the watertight test (Woop et al. 2013, §3).
 #[derive(Clone, Copy)]
-struct WoopRay {
+pub(super) struct WoopRay {
     org: Vec3,
     kx: usize,
     ky: usize,
@@ -94,7 +94,7 @@ struct WoopRay {
 }
 
 impl WoopRay {
-    fn new(r: &Ray) -> Self {
+    pub(super) fn new(r: &Ray) -> Self {
         let a = r.dir.abs();
         let kz = if a.x >= a.y && a.x >= a.z {
             0
@@ -121,7 +121,7 @@ impl WoopRay {
 
     /// Ray parameter of the hit with triangle (v0, v1, v2), or +∞.
     #[inline(always)]
-    fn intersect(&self, v: &[Vec3; 3]) -> f32 {
+    pub(super) fn intersect(&self, v: &[Vec3; 3]) -> f32 {
         let (kx, ky, kz) = (self.kx, self.ky, self.kz);
         let a = v[0] - self.org;
         let b = v[1] - self.org;
@@ -168,11 +168,11 @@ impl WoopRay {
 pub struct Bvh {
     bvh: Bvh2,
     /// Triangle corners in leaf order.
-    tris: Vec<[Vec3; 3]>,
+    pub(super) tris: Vec<[Vec3; 3]>,
     /// Unit outward normals in leaf order.
-    normals: Vec<Vec3>,
+    pub(super) normals: Vec<Vec3>,
     /// Original triangle index per leaf-order slot.
-    ids: Vec<u32>,
+    pub(super) ids: Vec<u32>,
     merge_eps: f32,
     lo: Vec3,
     hi: Vec3,
