@@ -528,3 +528,93 @@ fn safe_balls_keep_the_free_flight_law_and_the_transmittance() {
         }
     }
 }
+
+/// The reference's tracker with the crossing grid (safe balls and the
+/// grid's lazy walk, with the roulette piece by piece) against the tracker that queries the
+/// mesh's crossings for every ray, on the shipped cumulus's mesh (turrets:
+/// rays that leave and enter again) from points anywhere in its bounds,
+/// inside, outside and near the surface, in random directions: for each of
+/// 24 rays the free flight's escape share and mean collision depth, and
+/// the transmittance's mean (exact without the grid), within 4 standard
+/// errors.
+#[test]
+fn crossing_grid_keeps_the_free_flight_law_and_the_transmittance() {
+    let text = std::fs::read_to_string("scenes/cumulus.toml").unwrap();
+    let s = scene(&text, &[("cloud.hypertexture.enabled", "false")]);
+    let geo = CloudGeometry::build(&s).unwrap();
+    // the cumulus is below the triangle count where the reference's tracker
+    // takes the grid: forced on
+    let with = Tracker::with_safe_grid(&geo).with_crossing_grid(true);
+    let without = Tracker::new(&geo);
+    let (lo, hi) = geo.bounds();
+    let (lo, hi) = (lo.as_dvec3(), hi.as_dvec3());
+    let mut rng = Rng::new(11);
+    let mut sc = Scratch::default();
+    let kappa = 0.01;
+    let (mut tested_inside, mut tested_outside) = (0, 0);
+    for k in 0..24 {
+        let o = lo + (hi - lo) * DVec3::new(rng.f64(), rng.f64(), rng.f64());
+        let z = 2.0 * rng.f64() - 1.0;
+        let phi = std::f64::consts::TAU * rng.f64();
+        let sz = (1.0 - z * z).sqrt();
+        let d = DVec3::new(sz * phi.cos(), sz * phi.sin(), z);
+        if geo.bvh().contains(o.as_vec3()) {
+            tested_inside += 1;
+        } else {
+            tested_outside += 1;
+        }
+        let n = 20_000;
+        // free flights: [escapes, Σ t, Σ t²] of the collisions
+        let mut f = [[0f64; 3]; 2];
+        for (i, tk) in [&with, &without].iter().enumerate() {
+            for _ in 0..n {
+                match tk.free_flight(o, d, f64::INFINITY, kappa, &mut rng, &mut sc) {
+                    Some(t) => {
+                        f[i][1] += t;
+                        f[i][2] += t * t;
+                    }
+                    None => f[i][0] += 1.0,
+                }
+            }
+        }
+        let nf = n as f64;
+        let (pa, pb) = (f[0][0] / nf, f[1][0] / nf);
+        let se = ((pa * (1.0 - pa) + pb * (1.0 - pb)) / nf).sqrt();
+        assert!(
+            (pa - pb).abs() <= 4.0 * se + 1e-9,
+            "ray {k}: escapes {pa} vs {pb}"
+        );
+        let (ca, cb) = (nf - f[0][0], nf - f[1][0]);
+        if ca > 100.0 && cb > 100.0 {
+            let (ma, mb) = (f[0][1] / ca, f[1][1] / cb);
+            let va = f[0][2] / ca - ma * ma;
+            let vb = f[1][2] / cb - mb * mb;
+            let se = (va / ca + vb / cb).sqrt();
+            assert!(
+                (ma - mb).abs() <= 4.0 * se,
+                "ray {k}: mean depth {ma} vs {mb} ± {se}"
+            );
+        }
+        // transmittance: exact without the grid
+        let exact = without.transmittance(o, d, f64::INFINITY, kappa, &mut rng, &mut sc);
+        let (mut a, mut a2) = (0.0, 0.0);
+        for _ in 0..n {
+            let x = with.transmittance(o, d, f64::INFINITY, kappa, &mut rng, &mut sc);
+            a += x;
+            a2 += x * x;
+        }
+        let m = a / nf;
+        // the sample's standard error, or at least the roulette's own (a
+        // survivor carries about 0.1: variance ≈ 0.1 T), for the faint rays
+        // that no sample survives
+        let se = ((a2 / nf - m * m).max(0.1 * exact - exact * exact).max(0.0) / nf).sqrt();
+        assert!(
+            (m - exact).abs() <= 4.0 * se + 1e-12,
+            "ray {k}: T {m} vs {exact} ± {se}"
+        );
+    }
+    assert!(
+        tested_inside >= 4 && tested_outside >= 4,
+        "{tested_inside} {tested_outside}"
+    );
+}

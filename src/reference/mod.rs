@@ -53,7 +53,7 @@ pub mod tracker;
 
 pub use media::{ChannelMedium, Media};
 pub use path::{order_layer, Ground, Light, World, GROUP_LAYERS, N_ORDER_LAYERS};
-pub use tracker::{Scratch, Tracker};
+pub use tracker::{Scratch, Tracker, GRID_MIN_TRIANGLES};
 
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;

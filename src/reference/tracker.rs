@@ -11,7 +11,23 @@
 //! grid over the mesh bounds would hold κ in every voxel the mesh touches
 //! (the bound ρ ≤ 1 cannot be tightened voxel by voxel for amplitudes ≥ ½)
 //! and 0 elsewhere, i.e. the same majorant with a voxelised boundary; the
-//! crossings skip the empty space exactly and need no DDA.
+//! crossings skip the empty space exactly.
+//!
+//! **The crossing grid** ([`Tracker::with_safe_grid`], the reference's
+//! tracker, on meshes of at least [`GRID_MIN_TRIANGLES`] triangles;
+//! [`Tracker::with_crossing_grid`] chooses): the inside intervals come lazily, cell by cell, from a
+//! [`CrossingGrid`]'s walk (`crate::geometry::grid`: the same intervals as
+//! the crossings on a closed mesh), so a flight that collides after a few
+//! metres or a shadow ray that ends early pays only for the cells it
+//! reaches. The pieces of an interval in consecutive cells are tracked one
+//! after the other, each with a fresh exponential (memoryless: the same law
+//! as one flight over the interval). The transmittance is taken piece by
+//! piece (exp(−κ len) without the hypertexture, ratio tracking with it), and
+//! after each piece Russian roulette plays when the estimate is below
+//! [`RR_TRANSMITTANCE`], as after the ball: a shadow ray deep in the cloud
+//! ends after a few cells instead of walking to the surface. Unbiased; other
+//! random numbers than the crossings' tracker
+//! (`tests/reference_walks.rs`).
 //!
 //! **Three channels on one walk** ([`Tracker::free_flight_rgb`],
 //! [`Tracker::transmittance_rgb`]): with per-channel extinctions κ_c the
@@ -49,18 +65,25 @@
 use glam::DVec3;
 
 use super::safe::SafeGrid;
-use crate::geometry::{CloudGeometry, Crossing, Ray};
+use crate::geometry::{CloudGeometry, Crossing, CrossingGrid, Ray};
 use crate::rng::Rng;
 
 /// The estimate below which the three-channel ratio tracking plays
 /// Russian roulette ([`Tracker::transmittance_rgb`]).
 pub const RR_TRANSMITTANCE: f64 = 0.1;
 
+/// [`Tracker::with_safe_grid`] walks the [`CrossingGrid`] on meshes of at
+/// least this many triangles; on smaller ones the BVH's crossings of the
+/// whole ray cost less (`docs/performance.md`, *The crossing grid*).
+pub const GRID_MIN_TRIANGLES: usize = 10_000;
+
 /// Scratch buffers of one thread (no allocation per ray once warmed up).
 #[derive(Default)]
 pub struct Scratch {
     crossings: Vec<Crossing>,
     intervals: Vec<(f64, f64)>,
+    pieces: Vec<(f64, f64)>,
+    hits: Vec<(f32, u32, bool)>,
 }
 
 /// The cloud's extinction field over a [`CloudGeometry`].
@@ -68,6 +91,7 @@ pub struct Tracker<'a> {
     geo: &'a CloudGeometry,
     homogeneous: bool,
     safe: Option<SafeGrid>,
+    grid: Option<CrossingGrid>,
 }
 
 impl<'a> Tracker<'a> {
@@ -77,17 +101,72 @@ impl<'a> Tracker<'a> {
             geo,
             homogeneous: geo.hypertexture().is_none(),
             safe: None,
+            grid: None,
         }
     }
 
-    /// A tracker over `geo` with a [`SafeGrid`]: a ray that starts deep in
-    /// the cloud tracks its ball of known interior first and queries the
-    /// mesh's crossings only past it (module docs, *Safe balls*). The same
+    /// A tracker over `geo` with a [`SafeGrid`] and, on a mesh of at least
+    /// [`GRID_MIN_TRIANGLES`] triangles, a [`CrossingGrid`]: a ray that
+    /// starts deep in the cloud tracks its ball of known interior first and
+    /// queries the mesh (the grid's walk, or the crossings) only past it
+    /// (module docs, *Safe balls*, *The crossing grid*). The same
     /// distributions as [`Tracker::new`]'s; other random numbers.
     pub fn with_safe_grid(geo: &'a CloudGeometry) -> Self {
-        Tracker {
+        let tracker = Tracker {
             safe: SafeGrid::build(geo),
             ..Tracker::new(geo)
+        };
+        tracker.with_crossing_grid(geo.bvh().triangle_count() >= GRID_MIN_TRIANGLES)
+    }
+
+    /// This tracker with the [`CrossingGrid`] (`on`) or with the mesh's
+    /// crossings for every ray (module docs, *The crossing grid*).
+    pub fn with_crossing_grid(mut self, on: bool) -> Self {
+        self.grid = if on {
+            CrossingGrid::build(self.geo.bvh())
+        } else {
+            None
+        };
+        self
+    }
+
+    /// Calls `f(a, b)` on the inside pieces `[a, b)` of the ray clipped to
+    /// `[r, t_max]`, in order, until it returns false: with the crossing
+    /// grid, the pieces of its lazy walk, cell by cell (*The crossing
+    /// grid*); without it, the intervals of the crossings.
+    #[inline]
+    fn pieces(
+        &self,
+        o: DVec3,
+        dir: DVec3,
+        t_max: f64,
+        r: f64,
+        s: &mut Scratch,
+        mut f: impl FnMut(f64, f64) -> bool,
+    ) {
+        let Some(g) = &self.grid else {
+            self.intervals_past(o, dir, t_max, r, s);
+            for &(a, b) in &s.intervals {
+                if !f(a, b) {
+                    return;
+                }
+            }
+            return;
+        };
+        // a ray from a ball of known interior starts inside
+        let known = (r > 0.0).then_some(true);
+        let mut wk = g.walk_from(self.geo.bvh(), o, dir, t_max, known);
+        loop {
+            s.pieces.clear();
+            if !wk.advance(&mut s.pieces, &mut s.hits) {
+                return;
+            }
+            for &(a, b) in &s.pieces {
+                let a = a.max(r);
+                if b > a && !f(a, b) {
+                    return;
+                }
+            }
         }
     }
 
@@ -176,20 +255,21 @@ impl<'a> Tracker<'a> {
             }
         }
         // past the ball a fresh flight from r (the exponential is memoryless)
-        self.intervals_past(o, dir, t_max, r, s);
-        for &(a, b) in &s.intervals {
+        let mut hit = None;
+        self.pieces(o, dir, t_max, r, s, |a, b| {
             let mut t = a;
             loop {
                 t += -rng.f64_open0().ln() / kappa;
                 if t >= b {
-                    break;
+                    return true;
                 }
                 if self.homogeneous || rng.f64() < self.rho(o + dir * t) {
-                    return Some(t);
+                    hit = Some(t);
+                    return false;
                 }
             }
-        }
-        None
+        });
+        hit
     }
 
     /// One tentative collision of spectral tracking at `p` (module docs):
@@ -264,20 +344,30 @@ impl<'a> Tracker<'a> {
                 }
             }
         }
-        self.intervals_past(o, dir, t_max, r, s);
-        for &(a, b) in &s.intervals {
+        // `Some(None)`: every weight became zero
+        let mut hit: Option<Option<f64>> = None;
+        self.pieces(o, dir, t_max, r, s, |a, b| {
             let mut t = a;
             loop {
                 t += -rng.f64_open0().ln() / kmax;
                 if t >= b {
-                    break;
+                    return true;
                 }
-                if always || self.spectral_collision(o + dir * t, kappa, kmax, w, rng)? {
-                    return Some(t);
+                let real = always
+                    || match self.spectral_collision(o + dir * t, kappa, kmax, w, rng) {
+                        Some(real) => real,
+                        None => {
+                            hit = Some(None);
+                            return false;
+                        }
+                    };
+                if real {
+                    hit = Some(Some(t));
+                    return false;
                 }
             }
-        }
-        None
+        });
+        hit.flatten()
     }
 
     /// Unbiased estimates of the three transmittances exp(−∫₀^t_max κ_c ρ)
@@ -308,15 +398,26 @@ impl<'a> Tracker<'a> {
                 return [0.0; 3];
             }
         }
-        self.intervals_past(o, dir, t_max, r, s);
-        if self.homogeneous {
+        if self.homogeneous && self.grid.is_none() {
+            self.intervals_past(o, dir, t_max, r, s);
             let len: f64 = s.intervals.iter().map(|(a, b)| b - a).sum();
             return [0, 1, 2].map(|c| tr[c] * (-kappa[c] * len).exp());
         }
-        for &(a, b) in &s.intervals {
-            if !ratio_rgb(self, o, dir, a, b, kappa, kmax, &mut tr, rng) {
-                return [0.0; 3];
-            }
+        let mut alive = true;
+        self.pieces(o, dir, t_max, r, s, |a, b| {
+            alive = if self.homogeneous {
+                // piece by piece, with the roulette once the estimates are low
+                for c in 0..3 {
+                    tr[c] *= (-kappa[c] * (b - a)).exp();
+                }
+                roulette(&mut tr, rng)
+            } else {
+                ratio_rgb(self, o, dir, a, b, kappa, kmax, &mut tr, rng)
+            };
+            alive
+        });
+        if !alive {
+            return [0.0; 3];
         }
         tr.map(|x| x.max(0.0))
     }
@@ -360,24 +461,40 @@ impl<'a> Tracker<'a> {
             }
             tr = t3[0];
         }
-        self.intervals_past(o, dir, t_max, r, s);
-        if self.homogeneous {
+        if self.homogeneous && self.grid.is_none() {
+            self.intervals_past(o, dir, t_max, r, s);
             let len: f64 = s.intervals.iter().map(|(a, b)| b - a).sum();
             return tr * (-kappa * len).exp();
         }
-        for &(a, b) in &s.intervals {
+        self.pieces(o, dir, t_max, r, s, |a, b| {
+            if self.homogeneous {
+                // piece by piece, with the roulette once the estimate is low
+                tr *= (-kappa * (b - a)).exp();
+                let mut t3 = [tr; 3];
+                let alive = roulette(&mut t3, rng);
+                tr = t3[0];
+                return alive;
+            }
             let mut t = a;
             loop {
                 t += -rng.f64_open0().ln() / kappa;
                 if t >= b {
-                    break;
+                    if self.grid.is_none() {
+                        return true;
+                    }
+                    // the roulette once the estimate is low, piece by piece
+                    let mut t3 = [tr; 3];
+                    let alive = roulette(&mut t3, rng);
+                    tr = t3[0];
+                    return alive;
                 }
                 tr *= 1.0 - self.rho(o + dir * t);
                 if tr <= 0.0 {
-                    return 0.0;
+                    tr = 0.0;
+                    return false;
                 }
             }
-        }
+        });
         tr
     }
 }
