@@ -337,6 +337,29 @@ impl Bvh {
         repaired
     }
 
+    /// For each node `x0 + i·cell` (i < n) of the row of points
+    /// `(x, y, z)` along +x, whether it is inside the mesh by the repaired
+    /// crossings of one ray from `(x0 − cell, y, z)` along +x: the last
+    /// crossing at or before the node is an entry (the inside bits of the
+    /// reference's safe grid and of the crossing grid).
+    pub fn inside_on_row(&self, x0: f64, y: f64, z: f64, cell: f64, n: usize) -> Vec<bool> {
+        let start = x0 - cell;
+        let mut cr = Vec::new();
+        self.crossings(
+            &Ray::new(DVec3::new(start, y, z).as_vec3(), Vec3::X),
+            &mut cr,
+        );
+        (0..n)
+            .map(|i| {
+                let t = (x0 + i as f64 * cell - start) as f32;
+                cr.iter()
+                    .rev()
+                    .find(|c| c.t <= t)
+                    .is_some_and(|c| c.entering)
+            })
+            .collect()
+    }
+
     /// True when `p` is inside the closed mesh: the majority vote of three
     /// crossing rays along fixed, non-axis-aligned directions (a ray starts
     /// inside when its first repaired crossing is an exit).

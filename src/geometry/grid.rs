@@ -162,18 +162,7 @@ impl CrossingGrid {
                 let (j, k) = (r % nd[1], r / nd[1]);
                 let y = origin.y + j as f64 * cell;
                 let z = origin.z + k as f64 * cell;
-                let x0 = origin.x - cell;
-                let mut cr = Vec::new();
-                bvh.crossings(&Ray::new(DVec3::new(x0, y, z).as_vec3(), Vec3::X), &mut cr);
-                (0..nd[0])
-                    .map(|i| {
-                        let t = (origin.x + i as f64 * cell - x0) as f32;
-                        cr.iter()
-                            .rev()
-                            .find(|c| c.t <= t)
-                            .is_some_and(|c| c.entering)
-                    })
-                    .collect()
+                bvh.inside_on_row(origin.x, y, z, cell, nd[0])
             })
             .collect();
         let mut inside = vec![0u64; (nd[0] * nd[1] * nd[2]).div_ceil(64)];
@@ -457,10 +446,5 @@ impl GridWalk<'_> {
             self.t_next[a] += self.t_delta[a];
         }
         true
-    }
-
-    /// The ray's origin and direction (f64).
-    pub fn ray(&self) -> (DVec3, DVec3) {
-        (self.o, self.d)
     }
 }

@@ -15,10 +15,10 @@
 //! that radius around p lies in the surface-free ball of n, on n's side:
 //! inside.
 
-use glam::{DVec3, Vec3};
+use glam::DVec3;
 use rayon::prelude::*;
 
-use crate::geometry::{CloudGeometry, Ray};
+use crate::geometry::CloudGeometry;
 
 /// Nodes along the longest axis of the mesh bounds.
 pub const RESOLUTION: usize = 32;
@@ -55,18 +55,10 @@ impl SafeGrid {
                 let (j, k) = (r % dims[1], r / dims[1]);
                 let y = origin.y + j as f64 * cell;
                 let z = origin.z + k as f64 * cell;
-                let start = DVec3::new(origin.x - cell, y, z);
-                let mut cr = Vec::new();
-                bvh.crossings(&Ray::new(start.as_vec3(), Vec3::X), &mut cr);
+                let inside = bvh.inside_on_row(origin.x, y, z, cell, dims[0]);
                 let mut row = vec![0f32; dims[0]];
                 for (i, v) in row.iter_mut().enumerate() {
-                    let t = (origin.x + i as f64 * cell - start.x) as f32;
-                    // inside: after an entry with no exit before t
-                    let inside = cr
-                        .iter()
-                        .rev()
-                        .find(|c| c.t <= t)
-                        .is_some_and(|c| c.entering);
+                    let inside = inside[i];
                     if inside {
                         let p = DVec3::new(origin.x + i as f64 * cell, y, z);
                         let dist = bvh
