@@ -278,10 +278,12 @@ impl CrossingGrid {
         t_max: f64,
         inside: Option<bool>,
     ) -> GridWalk<'a> {
+        let ray = Ray::new(o.as_vec3(), dir.as_vec3());
         let mut wk = GridWalk {
             grid: self,
             bvh,
-            ray: Ray::new(o.as_vec3(), dir.as_vec3()),
+            ray,
+            woop: WoopRay::new(&ray),
             o,
             d: dir,
             idx: [0; 3],
@@ -344,6 +346,7 @@ pub struct GridWalk<'a> {
     grid: &'a CrossingGrid,
     bvh: &'a Bvh,
     ray: Ray,
+    woop: WoopRay,
     o: DVec3,
     d: DVec3,
     idx: [i64; 3],
@@ -389,7 +392,7 @@ impl GridWalk<'_> {
             }
         } else {
             hits.clear();
-            let w = WoopRay::new(&self.ray);
+            let w = &self.woop;
             // the planes' crossings first: a triangle whose plane the ray
             // crosses well outside the cell's range has no hit there
             let slack = 1e-2 * g.cell;
