@@ -6,8 +6,9 @@
 //!
 //! **Build.** The grid's box is the mesh's bounds grown by a fraction of
 //! a cell; the cell is 1.5 times the median triangle's largest extent
-//! (within caps on the cell count). Every cell lists the (leaf-order) triangles whose bounding
-//! box, grown by a margin of 10⁻³ cell, overlaps it. Every node (cell
+//! (within caps on the cell count). Every cell lists the (leaf-order)
+//! triangles whose bounding box, grown by a margin of 10⁻³ cell, overlaps
+//! it. Every node (cell
 //! corner) holds whether it is inside the mesh, from one crossing ray per
 //! row of nodes along +x (the repaired crossings, as the distance field's
 //! build).
@@ -16,7 +17,9 @@
 //! f64), each cell covering the parameter range `[t_k, t_{k+1})` between
 //! the walk's face crossings. A cell without triangles keeps the state
 //! (inside or outside) it was entered with. In a cell with triangles each
-//! listed triangle is tested with the BVH's watertight test, and its hit
+//! listed triangle whose plane the ray crosses within the cell's range
+//! (with a slack of 10⁻² cell / |n · dir|; every triangle where
+//! |n · dir| ≤ 10⁻³) is tested with the BVH's watertight test, and its hit
 //! counts there when its `t` lies in the cell's range (so exactly once:
 //! the ranges tile the ray, and the margin lists a triangle in every cell
 //! its hit can fall in). The hits are sorted by `t` (then triangle id) and
