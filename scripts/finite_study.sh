@@ -2,7 +2,8 @@
 # The finite-extent model against the Monte-Carlo reference on the cases of
 # docs/validation.md (*The finite-extent model*): boxes 1 km thick of
 # growing width (sun overhead, at 60° and at 30° elevation), spheres of
-# radius 125, 500 and 1400 m lit from the front, the side and behind, and
+# radius 125, 500 and 1400 m lit from the front, the side and behind, a
+# cylinder and a sphere of the same light-view coverage seen from above, and
 # the shipped scenes (the cumulus also one light at a time). For each case
 # one reference (`cloudref reference --truncated`) and the per-group sums of `cloudref tradeoff`'s baseline with
 # render.model = "paper" and "finite" (and, with STUDY_SEARCH=1, both again
@@ -46,6 +47,8 @@ cases=(
   "sphere 1400 m, front|scenes/sphere.toml|16|12|384|$(sph 1400) --set sun.direction=[0,0,1]"
   "sphere 1400 m, side|scenes/sphere.toml|16|12|384|$(sph 1400) --set sun.direction=[1,0,0]"
   "sphere 1400 m, behind|scenes/sphere.toml|16|12|384|$(sph 1400) --set sun.direction=[0,0,-1]"
+  "cylinder 500 m, top, sun 90°|tests/data/cylinder.toml|16|12|384|"
+  "sphere 500 m, top, sun 90°|tests/data/sphere-top.toml|16|12|384|"
 )
 for s in scenes/*.toml; do
   n=$(basename "$s" .toml)

@@ -13,6 +13,10 @@
 //!   makes the render's group 31+ too bright (the infinite tangent slab keeps
 //!   light that a finite cloud loses through its sides), while a box 4× as
 //!   wide as thick is already an infinite slab for both;
+//! - a cylinder and a sphere of the same light-view coverage get nearly the
+//!   same finite-model render, while the sphere's reference is darker in the
+//!   high orders: the coverage cannot see a surface that curves away below
+//!   the collector;
 //! - seen from below (transmission), the low orders agree: the table
 //!   interpolates ln T between its ln t nodes (exponentially small values);
 //! - the reference's order 1 is the single-scattering integral of a
@@ -669,5 +673,48 @@ fn order_one_through_the_hypertexture_density() {
         surface.ratio > 1.15,
         "the depth maps' l should miss the band's partial density: {:.3}",
         surface.ratio
+    );
+}
+
+/// `tests/data/<name>.toml` at 8×6.
+fn data_scene(name: &str) -> Scene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(format!("{name}.toml"));
+    Scene::load_with_overrides(path, &[("camera.width", "8"), ("camera.height", "6")]).unwrap()
+}
+
+#[test]
+fn finite_model_cannot_see_a_sphere_curve_away_below_its_top() {
+    // A 500 m cylinder and a 500 m sphere, the same disc seen from the
+    // overhead sun, both seen from above at their top: the light-view
+    // coverage the finite model reads is the same. Measured at 16×12
+    // (docs/validation.md, *Where the bias lives*, §5): group 31+ 1.21
+    // (cylinder) and 1.54 (sphere); references 101.7 and 90.1.
+    let (_, cyl) = reports_of(&data_scene("cylinder"), 256);
+    let (_, sph) = reports_of(&data_scene("sphere-top"), 256);
+    let (c31, s31) = (get(&cyl, "31+"), get(&sph, "31+"));
+    let se = |g: &GroupBias| g.reference_se / g.reference;
+    assert!(
+        c31.ratio < 1.35 * (1.0 + 3.0 * se(c31)),
+        "cylinder, finite model, group 31+ ratio {}",
+        c31.ratio
+    );
+    assert!(
+        s31.ratio > 1.35 * (1.0 - 3.0 * se(s31)) && s31.ratio > 1.15 * c31.ratio,
+        "sphere, finite model, group 31+ ratio {} (cylinder {})",
+        s31.ratio,
+        c31.ratio
+    );
+    // The sphere's reference is darker than the cylinder's, and the
+    // render sees less of the difference.
+    let (rc, mc) = ms_sums(&cyl);
+    let (rs, ms) = ms_sums(&sph);
+    assert!(ms < 0.95 * mc, "references: sphere {ms}, cylinder {mc}");
+    assert!(
+        rs / rc > ms / mc + 0.03,
+        "render sphere/cylinder {} against the reference's {}",
+        rs / rc,
+        ms / mc
     );
 }
