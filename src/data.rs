@@ -1,14 +1,16 @@
 //! The shipped data files, built into the binary so that an installed
 //! `cloudref` (`cargo install --path .`) needs no source tree.
 //!
-//! Each default data file of `data/` — the transport table, the compact fit
-//! and the RGB phase texture of the default droplets — is embedded with
+//! Each default data file of `data/` — the transport table, the compact fit,
+//! the RGB phase texture of the default droplets and their full Mie phase
+//! functions (for the reference tracer) — is embedded with
 //! `include_bytes!`. Where a render's data comes from, first match wins:
 //!
 //! 1. an explicit path (`--table`, `--fit`, [`crate::render::RenderSettings::table`]);
 //! 2. the directory named by the environment variable [`DATA_ENV`]
 //!    (`CLOUDREF_DATA=<dir>`: `<dir>/transport.ctt`, `<dir>/transport-fit.ctf`,
-//!    `<dir>/phase-rgb-default.lut`), when it is set and not empty;
+//!    `<dir>/phase-rgb-default.lut`, `<dir>/phase-mie-default.cpm`), when it
+//!    is set and not empty;
 //! 3. the embedded copy.
 //!
 //! The working directory is never searched: a stray `data/transport.ctt`
@@ -57,8 +59,15 @@ pub static PHASE_LUT: Shipped = Shipped {
     bytes: include_bytes!("../data/phase-rgb-default.lut"),
 };
 
+/// The full Mie phase functions of the default droplets at R, G, B, for the
+/// reference tracer (`data/phase-mie-default.cpm`).
+pub static PHASE_MIE: Shipped = Shipped {
+    name: "data/phase-mie-default.cpm",
+    bytes: include_bytes!("../data/phase-mie-default.cpm"),
+};
+
 /// The shipped files, in the order above.
-pub static SHIPPED: [&Shipped; 3] = [&TRANSPORT_TABLE, &TRANSPORT_FIT, &PHASE_LUT];
+pub static SHIPPED: [&Shipped; 4] = [&TRANSPORT_TABLE, &TRANSPORT_FIT, &PHASE_LUT, &PHASE_MIE];
 
 /// Where one data file is read from.
 #[derive(Clone, Debug, PartialEq)]

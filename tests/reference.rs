@@ -544,3 +544,110 @@ fn bad_settings_are_errors() {
     }
     assert!(Media::uniform(hg(0.5), 0.0).is_err());
 }
+
+#[test]
+fn shipped_mie_phases_are_exactly_the_computed_ones() {
+    // ~2 s of CPU: the guard that keeps data/phase-mie-default.cpm in step
+    // with the optics code (regenerate with the command in mie_phases' docs).
+    use cloudref::reference::mie_phases::{self, MieHeader};
+    use cloudref::render::phase_cache::PhaseSource;
+    let d = cloudref::scene::Droplets::default();
+    let (shipped, src) = mie_phases::full_phases(&d, None).unwrap();
+    assert!(
+        matches!(src, PhaseSource::Embedded(_)),
+        "the default droplets read the embedded file"
+    );
+    let fresh = mie_phases::compute(&d).unwrap();
+    assert!(
+        shipped == fresh,
+        "every field of every channel, bit for bit"
+    );
+    // the parts round-trip: the file is what this build writes
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let bytes = std::fs::read(root.join(mie_phases::DEFAULT_MIE_PHASES)).unwrap();
+    let header = MieHeader::for_droplets(&d, &fresh);
+    assert_eq!(mie_phases::to_bytes(&header, &fresh).unwrap(), bytes);
+    // Other droplets are computed, not read.
+    let mut other = d.clone();
+    other.r_e_um = 6.5;
+    assert!(!header.matches(&other) && header.matches(&d));
+}
+
+#[test]
+fn corrupt_mie_phase_file_is_a_clear_error() {
+    use cloudref::reference::mie_phases;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("cloudref-mie-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join("bad.cpm");
+    let good = std::fs::read(root.join(mie_phases::DEFAULT_MIE_PHASES)).unwrap();
+    let d = cloudref::scene::Droplets::default();
+    let err = |b: &[u8]| {
+        std::fs::write(&p, b).unwrap();
+        mie_phases::full_phases(&d, Some(&p))
+            .unwrap_err()
+            .to_string()
+    };
+    let mut flipped = good.clone();
+    let n = flipped.len();
+    flipped[n / 2] ^= 0x40;
+    let e = err(&flipped);
+    assert!(e.contains("bad.cpm") && e.contains("checksum"), "{e}");
+    let e = err(&good[..20]);
+    assert!(e.contains("bad.cpm") && e.contains("magic"), "{e}");
+    let e = err(b"CLDRLUT\0 not this kind of file");
+    assert!(e.contains("magic"), "{e}");
+    // a body that passes the checksum but not the table's checks: the CDF
+    // of the first channel no longer ends at 1 (re-hashed)
+    let h = u32::from_le_bytes(good[12..16].try_into().unwrap()) as usize;
+    let header: serde_json::Value = serde_json::from_slice(&good[16..16 + h]).unwrap();
+    let k = header["nodes"][0].as_u64().unwrap() as usize;
+    let mut bad = good[..n - 8].to_vec();
+    let last_cdf = 16 + h + 8 * (3 * k - 1);
+    bad[last_cdf..last_cdf + 8].copy_from_slice(&0.5f64.to_le_bytes());
+    let sum = cloudref::util::checksum::fnv1a64(&bad);
+    bad.extend_from_slice(&sum.to_le_bytes());
+    let e = err(&bad);
+    assert!(e.contains("bad.cpm") && e.contains("CDF"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn cli_write_mie_phases_reproduces_the_shipped_file_byte_for_byte() {
+    use cloudref::reference::mie_phases;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = std::env::temp_dir().join(format!("cloudref-wmie-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join("x.cpm");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_cloudref"))
+        .current_dir(root)
+        .args([
+            "reference",
+            "scenes/cumulus.toml",
+            "--json",
+            "--write-mie-phases",
+        ])
+        .arg(&p)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["mie_phases"].as_str().unwrap().ends_with("x.cpm"));
+    let shipped = std::fs::read(root.join(mie_phases::DEFAULT_MIE_PHASES)).unwrap();
+    assert_eq!(std::fs::read(&p).unwrap(), shipped);
+    // a name that announces another format is refused before any work
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_cloudref"))
+        .current_dir(root)
+        .args(["reference", "scenes/cumulus.toml", "--write-mie-phases"])
+        .arg(dir.join("y.exr"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--write-mie-phases"));
+    assert!(!dir.join("y.exr").exists());
+    std::fs::remove_dir_all(&dir).ok();
+}

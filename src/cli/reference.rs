@@ -72,6 +72,11 @@ pub struct Args {
     /// Print a JSON summary on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Compute the scene droplets' full Mie phase functions at R, G, B and
+    /// write them (with their parameters) to this file, e.g.
+    /// data/phase-mie-default.cpm, instead of tracing.
+    #[arg(long, value_name = "FILE")]
+    pub write_mie_phases: Option<PathBuf>,
 }
 
 /// Runs the command.
@@ -88,6 +93,23 @@ pub fn run(a: Args) -> Result<i32> {
     }
     let refs: Vec<(&str, &str)> = sets.iter().map(|(k, v)| (k.as_str(), v.as_str())).collect();
     let scene = Scene::load_with_overrides(&a.scene, &refs)?;
+    if let Some(p) = &a.write_mie_phases {
+        cloudref::util::atomic::check_output_file(
+            p,
+            "--write-mie-phases",
+            cloudref::util::atomic::OutputFormat::MiePhases,
+        )?;
+        cloudref::reference::mie_phases::write(p, &scene.cloud.droplets())?;
+        if a.json {
+            println!(
+                "{}",
+                serde_json::json!({ "mie_phases": p.display().to_string() })
+            );
+        } else {
+            println!("wrote {}", p.display());
+        }
+        return Ok(0);
+    }
     // Fail before the (possibly hours-long) run, not after it.
     cloudref::util::atomic::check_output_file(
         &a.output,

@@ -41,6 +41,25 @@ fn seg_mass(h: f64, p0: f64, p1: f64) -> f64 {
     TWO_PI * 0.5 * h * (p0 + p1)
 }
 
+/// The segment-search guides of nodes `mu` and CDF `cdf`:
+/// `guide_mu[b] = partition_point(μ_i ≤ −1 + 2b/M)`, `guide_cdf[b] =
+/// partition_point(cdf_i ≤ b/M)`, b = 0 … M.
+fn guides(mu: &[f64], cdf: &[f64]) -> (Vec<u32>, Vec<u32>) {
+    let guide_mu = (0..=GUIDE)
+        .map(|b| {
+            let m = -1.0 + 2.0 * (b as f64 / GUIDE as f64);
+            mu.partition_point(|&x| x <= m) as u32
+        })
+        .collect();
+    let guide_cdf = (0..=GUIDE)
+        .map(|b| {
+            let u = b as f64 / GUIDE as f64;
+            cdf.partition_point(|&c| c <= u) as u32
+        })
+        .collect();
+    (guide_mu, guide_cdf)
+}
+
 impl TabulatedPhase {
     /// Builds from values at nodes μ (any order, each in [−1, 1], no
     /// duplicates; −1 and 1 must be present). Values must be finite and ≥ 0
@@ -110,24 +129,74 @@ impl TabulatedPhase {
         // acc is 1 up to rounding; make the last entry exactly 1 so u < 1 always lands.
         let last = cdf.len() - 1;
         cdf[last] = 1.0;
-        let guide_mu = (0..=GUIDE)
-            .map(|b| {
-                let m = -1.0 + 2.0 * (b as f64 / GUIDE as f64);
-                mu_s.partition_point(|&x| x <= m) as u32
-            })
-            .collect();
-        let guide_cdf = (0..=GUIDE)
-            .map(|b| {
-                let u = b as f64 / GUIDE as f64;
-                cdf.partition_point(|&c| c <= u) as u32
-            })
-            .collect();
+        let (guide_mu, guide_cdf) = guides(&mu_s, &cdf);
         Ok(TabulatedPhase {
             mu: mu_s,
             p: p_n,
             cdf,
             g: gm / acc,
             raw_integral: total,
+            guide_mu,
+            guide_cdf,
+        })
+    }
+
+    /// The table's whole state but the guides, which are a function of it:
+    /// `(nodes μ, normalised values, CDF at the nodes, g, raw integral)`.
+    /// [`TabulatedPhase::from_parts`] rebuilds the same table bit for bit, so
+    /// a file holding these is as good as recomputing the phase function.
+    pub fn parts(&self) -> (&[f64], &[f64], &[f64], f64, f64) {
+        (&self.mu, &self.p, &self.cdf, self.g, self.raw_integral)
+    }
+
+    /// The table of [`TabulatedPhase::parts`]: the guides recomputed as
+    /// [`TabulatedPhase::from_mu`] computes them. The parts are checked
+    /// (as many values and CDF entries as nodes, at least 2; nodes strictly
+    /// ascending from −1 to 1; values finite and ≥ 0; the CDF from 0 to 1,
+    /// non-decreasing; g and the raw integral finite, the integral > 0);
+    /// the error says which check failed.
+    pub fn from_parts(
+        mu: Vec<f64>,
+        p: Vec<f64>,
+        cdf: Vec<f64>,
+        g: f64,
+        raw_integral: f64,
+    ) -> std::result::Result<Self, String> {
+        let n = mu.len();
+        if n < 2 || p.len() != n || cdf.len() != n {
+            return Err(format!(
+                "{n} nodes, {} values and {} CDF entries (need as many, at least 2)",
+                p.len(),
+                cdf.len()
+            ));
+        }
+        if mu[0] != -1.0
+            || mu[n - 1] != 1.0
+            || mu.iter().any(|m| !m.is_finite())
+            || mu.windows(2).any(|w| w[1] <= w[0])
+        {
+            return Err("the nodes are not strictly ascending from -1 to 1".into());
+        }
+        if p.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+            return Err("a value is negative or not finite".into());
+        }
+        if cdf[0] != 0.0
+            || cdf[n - 1] != 1.0
+            || cdf.iter().any(|c| !c.is_finite())
+            || cdf.windows(2).any(|w| w[1] < w[0])
+        {
+            return Err("the CDF does not rise from 0 to 1".into());
+        }
+        if !(g.is_finite() && raw_integral.is_finite() && raw_integral > 0.0) {
+            return Err(format!("g = {g}, raw integral = {raw_integral}"));
+        }
+        let (guide_mu, guide_cdf) = guides(&mu, &cdf);
+        Ok(TabulatedPhase {
+            mu,
+            p,
+            cdf,
+            g,
+            raw_integral,
             guide_mu,
             guide_cdf,
         })

@@ -154,7 +154,9 @@ impl Media {
     /// The scene's media: `cloud.optics_table` when given (3 wavelengths,
     /// untruncated, or truncated only together with `truncated`), else the
     /// water-cloud Mie spectrum of `[cloud.droplets]` at 650/550/450 nm
-    /// (a few seconds). κ is `geometry.extinction` (eq. 4).
+    /// (read from the shipped file for the default droplets,
+    /// [`super::mie_phases`]; a few seconds to compute for others). κ is
+    /// `geometry.extinction` (eq. 4).
     pub fn from_scene(scene: &Scene, geometry: &CloudGeometry, truncated: bool) -> Result<Media> {
         let kappa = geometry.extinction() as f64;
         if let Some(path) = &scene.cloud.optics_table {
@@ -192,8 +194,9 @@ impl Media {
             }
             return Self::from_full_phases(p, kappa, truncated);
         }
-        let optics = scene.cloud.droplets().rgb_optics()?;
-        Self::from_optics(&optics, kappa, truncated)
+        // the default droplets' phase functions are shipped, bit for bit
+        let (phases, _) = super::mie_phases::full_phases(&scene.cloud.droplets(), None)?;
+        Self::from_full_phases(phases, kappa, truncated)
     }
 }
 

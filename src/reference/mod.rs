@@ -47,6 +47,7 @@
 
 pub mod checkpoint;
 pub mod media;
+pub mod mie_phases;
 pub mod path;
 pub mod safe;
 pub mod tracker;

@@ -104,6 +104,8 @@ pub enum OutputFormat {
     Fit,
     /// RGB phase texture (`.lut`).
     PhaseLut,
+    /// The full Mie phase functions of R, G, B (`.cpm`).
+    MiePhases,
     /// Wavefront OBJ mesh.
     Obj,
     /// Optics table file (binary format v1; no conventional extension).
@@ -123,6 +125,7 @@ impl OutputFormat {
             OutputFormat::Table => "a transport table",
             OutputFormat::Fit => "a compact transport fit",
             OutputFormat::PhaseLut => "an RGB phase texture",
+            OutputFormat::MiePhases => "a table of Mie phase functions",
             OutputFormat::Obj => "a Wavefront OBJ mesh",
             OutputFormat::OpticsTable => "an optics table (binary format v1)",
             OutputFormat::Json => "a JSON document",
@@ -138,6 +141,7 @@ impl OutputFormat {
             OutputFormat::Table => Some("ctt"),
             OutputFormat::Fit => Some("ctf"),
             OutputFormat::PhaseLut => Some("lut"),
+            OutputFormat::MiePhases => Some("cpm"),
             OutputFormat::Obj => Some("obj"),
             OutputFormat::OpticsTable => None,
             OutputFormat::Json => Some("json"),
@@ -155,6 +159,7 @@ fn extension_meaning(ext: &str) -> Option<&'static str> {
         "ctt" => "a transport table",
         "ctf" => "a compact transport fit",
         "lut" => "an RGB phase texture",
+        "cpm" => "a table of Mie phase functions",
         "obj" => "a Wavefront OBJ mesh",
         "json" => "a JSON document",
         "csv" => "a CSV table",
