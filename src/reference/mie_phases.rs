@@ -16,14 +16,10 @@
 //! `cloudref reference scenes/cumulus.toml --write-mie-phases data/phase-mie-default.cpm`.
 //!
 //! # File format (version 1, little-endian)
-//! | offset | type | field |
-//! |---|---|---|
-//! | 0 | 8 bytes | magic `CLDRMIE\0` |
-//! | 8 | u32 | version = 1 |
-//! | 12 | u32 | H, length of the JSON header in bytes |
-//! | 16 | H bytes | JSON [`MieHeader`] (`nodes`: K_c per channel) |
-//! | 16 + H | per channel c = R, G, B: K_c × f64 μ, K_c × f64 p, K_c × f64 CDF, f64 g, f64 raw integral | [`TabulatedPhase::parts`] |
-//! | end − 8 | u64 | FNV-1a 64 of every preceding byte |
+//! The framing of [`crate::util::framed`] with the magic `CLDRMIE\0`, the
+//! JSON [`MieHeader`] (`nodes`: K_c per channel) and the body: per channel
+//! c = R, G, B, K_c × f64 μ, K_c × f64 p, K_c × f64 CDF, f64 g, f64 raw
+//! integral ([`TabulatedPhase::parts`]).
 
 use std::path::Path;
 
@@ -34,7 +30,7 @@ use crate::optics::poly::DEFAULT_RGB_NM;
 use crate::optics::TabulatedPhase;
 use crate::render::phase_cache::PhaseSource;
 use crate::scene::Droplets;
-use crate::util::checksum::fnv1a64;
+use crate::util::framed;
 use crate::{Error, Result};
 
 /// The shipped file, relative to the repository root (embedded:
@@ -93,57 +89,30 @@ impl MieHeader {
     }
 }
 
+/// The file's framing ([`crate::util::framed`]).
+const KIND: framed::Kind<'static> = framed::Kind {
+    magic: MAGIC,
+    version: VERSION,
+    name: "Mie phase file",
+    fix: "regenerate it with `cloudref reference SCENE --write-mie-phases FILE`, or delete it",
+};
+
 /// Serialises the phase functions with their header.
 pub fn to_bytes(header: &MieHeader, phases: &[TabulatedPhase; 3]) -> Result<Vec<u8>> {
-    let json = serde_json::to_vec(header)
-        .map_err(|e| Error::arg("Mie phase header", e.to_string(), "report this bug"))?;
-    let mut b = Vec::with_capacity(
-        24 + json.len() + phases.iter().map(|p| 24 * p.mu().len() + 16).sum::<usize>(),
-    );
-    b.extend_from_slice(MAGIC);
-    b.extend_from_slice(&VERSION.to_le_bytes());
-    b.extend_from_slice(&(json.len() as u32).to_le_bytes());
-    b.extend_from_slice(&json);
+    let mut body = Vec::with_capacity(phases.iter().map(|p| 24 * p.mu().len() + 16).sum());
     for p in phases {
         let (mu, v, cdf, g, raw) = p.parts();
         for x in mu.iter().chain(v).chain(cdf).chain([&g, &raw]) {
-            b.extend_from_slice(&x.to_le_bytes());
+            body.extend_from_slice(&x.to_le_bytes());
         }
     }
-    let h = fnv1a64(&b);
-    b.extend_from_slice(&h.to_le_bytes());
-    Ok(b)
+    framed::frame(&KIND, header, &body)
 }
 
 /// Parses and validates a file's bytes (`path` names it in errors).
 pub fn from_bytes(b: &[u8], path: &Path) -> Result<(MieHeader, [TabulatedPhase; 3])> {
-    let fix = "regenerate it with `cloudref reference SCENE --write-mie-phases FILE`, or delete it";
-    let bad = |field: &str, msg: String| Error::input(path, field, msg, fix);
-    if b.len() < 24 || &b[0..8] != MAGIC {
-        return Err(bad("magic", "not a cloudref Mie phase file".into()));
-    }
-    let u32_at = |o: usize| u32::from_le_bytes([b[o], b[o + 1], b[o + 2], b[o + 3]]);
-    if u32_at(8) != VERSION {
-        return Err(bad(
-            "version",
-            format!("version {}, this cloudref reads {VERSION}", u32_at(8)),
-        ));
-    }
-    let h = u32_at(12) as usize;
-    if b.len() < 24 + h {
-        return Err(bad("size", format!("{} bytes: truncated", b.len())));
-    }
-    let mut hb = [0u8; 8];
-    hb.copy_from_slice(&b[b.len() - 8..]);
-    if u64::from_le_bytes(hb) != fnv1a64(&b[..b.len() - 8]) {
-        return Err(bad(
-            "checksum",
-            "FNV-1a hash mismatch (corrupt file)".into(),
-        ));
-    }
-    let header: MieHeader = serde_json::from_slice(&b[16..16 + h])
-        .map_err(|e| bad("header", format!("bad JSON header: {e}")))?;
-    let body = &b[16 + h..b.len() - 8];
+    let bad = |field: &str, msg: String| Error::input(path, field, msg, KIND.fix);
+    let (header, body): (MieHeader, &[u8]) = framed::unframe(&KIND, b, path)?;
     let need: usize = header
         .nodes
         .iter()

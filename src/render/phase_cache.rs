@@ -32,7 +32,7 @@ use crate::data::DataSource;
 use crate::optics::lut::{RgbPhaseLut, LUT_SIZE};
 use crate::optics::poly::DEFAULT_RGB_NM;
 use crate::scene::Droplets;
-use crate::util::checksum::fnv1a64;
+use crate::util::framed;
 use crate::{Error, Result};
 
 /// The shipped texture, relative to the repository root (embedded:
@@ -105,54 +105,29 @@ pub enum PhaseSource {
     Computed,
 }
 
+/// The file's framing ([`crate::util::framed`]).
+const KIND: framed::Kind<'static> = framed::Kind {
+    magic: MAGIC,
+    version: VERSION,
+    name: "phase-LUT file",
+    fix: "regenerate it with `cloudref render SCENE --write-phase-lut FILE`, or delete it",
+};
+
 /// Serialises a texture with its header.
 pub fn to_bytes(header: &LutHeader, lut: &RgbPhaseLut) -> Result<Vec<u8>> {
-    let json = serde_json::to_vec(header)
-        .map_err(|e| Error::arg("phase LUT header", e.to_string(), "report this bug"))?;
-    let mut b = Vec::with_capacity(24 + json.len() + 12 * lut.texels.len());
-    b.extend_from_slice(MAGIC);
-    b.extend_from_slice(&VERSION.to_le_bytes());
-    b.extend_from_slice(&(json.len() as u32).to_le_bytes());
-    b.extend_from_slice(&json);
+    let mut body = Vec::with_capacity(12 * lut.texels.len());
     for t in &lut.texels {
         for v in t {
-            b.extend_from_slice(&v.to_le_bytes());
+            body.extend_from_slice(&v.to_le_bytes());
         }
     }
-    let h = fnv1a64(&b);
-    b.extend_from_slice(&h.to_le_bytes());
-    Ok(b)
+    framed::frame(&KIND, header, &body)
 }
 
 /// Parses and validates a file's bytes (`path` names it in errors).
 pub fn from_bytes(b: &[u8], path: &Path) -> Result<(LutHeader, RgbPhaseLut)> {
-    let fix = "regenerate it with `cloudref render SCENE --write-phase-lut FILE`, or delete it";
-    let bad = |field: &str, msg: String| Error::input(path, field, msg, fix);
-    if b.len() < 24 || &b[0..8] != MAGIC {
-        return Err(bad("magic", "not a cloudref phase-LUT file".into()));
-    }
-    let u32_at = |o: usize| u32::from_le_bytes([b[o], b[o + 1], b[o + 2], b[o + 3]]);
-    if u32_at(8) != VERSION {
-        return Err(bad(
-            "version",
-            format!("version {}, this cloudref reads {VERSION}", u32_at(8)),
-        ));
-    }
-    let h = u32_at(12) as usize;
-    if b.len() < 24 + h {
-        return Err(bad("size", format!("{} bytes: truncated", b.len())));
-    }
-    let mut hb = [0u8; 8];
-    hb.copy_from_slice(&b[b.len() - 8..]);
-    if u64::from_le_bytes(hb) != fnv1a64(&b[..b.len() - 8]) {
-        return Err(bad(
-            "checksum",
-            "FNV-1a hash mismatch (corrupt file)".into(),
-        ));
-    }
-    let header: LutHeader = serde_json::from_slice(&b[16..16 + h])
-        .map_err(|e| bad("header", format!("bad JSON header: {e}")))?;
-    let body = &b[16 + h..b.len() - 8];
+    let bad = |field: &str, msg: String| Error::input(path, field, msg, KIND.fix);
+    let (header, body): (LutHeader, &[u8]) = framed::unframe(&KIND, b, path)?;
     if !(2..=1 << 20).contains(&header.size) || body.len() != header.size * 12 {
         return Err(bad(
             "size",

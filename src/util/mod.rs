@@ -2,3 +2,4 @@
 
 pub mod atomic;
 pub mod checksum;
+pub mod framed;
