@@ -618,3 +618,73 @@ fn crossing_grid_keeps_the_free_flight_law_and_the_transmittance() {
         "{tested_inside} {tested_outside}"
     );
 }
+
+/// A walk from a collision point may start in the inside state
+/// (`Scratch::set_origin_inside`): on the side-lit sphere's mesh (20 480
+/// triangles, the crossing grid on) free flights and shadow rays from
+/// collision points give the same bits with the hint as with the inside
+/// test, and the hint is really used: from a point outside, pointed away
+/// from the mesh, it makes the ray collide where it escapes.
+#[test]
+fn collision_points_start_their_walks_inside_with_the_same_results() {
+    let text = std::fs::read_to_string("scenes/sphere.toml").unwrap();
+    let s = scene(&text, &[]);
+    let geo = CloudGeometry::build(&s).unwrap();
+    assert!(geo.bvh().triangle_count() >= cloudref::reference::GRID_MIN_TRIANGLES);
+    let tk = Tracker::with_safe_grid(&geo);
+    let (lo, hi) = geo.bounds();
+    let (lo, hi) = (lo.as_dvec3(), hi.as_dvec3());
+    let (c, r) = ((lo + hi) * 0.5, (hi.x - lo.x) * 0.5);
+    let kappa = geo.extinction() as f64;
+    let mut rng = Rng::new(5);
+    let mut sc = Scratch::default();
+    let unit = |rng: &mut Rng| {
+        let z = 2.0 * rng.f64() - 1.0;
+        let phi = std::f64::consts::TAU * rng.f64();
+        let sz = (1.0 - z * z).sqrt();
+        DVec3::new(sz * phi.cos(), sz * phi.sin(), z)
+    };
+    let mut points = 0;
+    while points < 2000 {
+        // a collision point: a flight from outside toward the sphere
+        let o = c + unit(&mut rng) * (2.0 * r);
+        let d = (c + unit(&mut rng) * (0.9 * r) - o).normalize();
+        sc.set_origin_inside(false);
+        let Some(t) = tk.free_flight(o, d, f64::INFINITY, kappa, &mut rng, &mut sc) else {
+            continue;
+        };
+        points += 1;
+        let x = o + d * t;
+        let dir = unit(&mut rng);
+        let mut results = Vec::new();
+        for hint in [false, true] {
+            let mut g = rng.clone();
+            sc.set_origin_inside(hint);
+            let f = tk.free_flight(x, dir, f64::INFINITY, kappa, &mut g, &mut sc);
+            let tr = tk.transmittance(x, dir, f64::INFINITY, kappa, &mut g, &mut sc);
+            results.push((f.map(f64::to_bits), tr.to_bits()));
+        }
+        assert_eq!(
+            results[0], results[1],
+            "collision point {x:?}, direction {dir:?}"
+        );
+        rng.f64();
+    }
+    // outside the sphere, in a corner of its grid's box, pointed away from
+    // it: without the hint every flight escapes; with it the ray reads as
+    // inside up to the box's edge (≈ 90 m, 4 optical depths) and collides
+    let o = c + DVec3::splat(0.9 * r);
+    let away = DVec3::ONE.normalize();
+    let mut collide = [0; 2];
+    for (i, hint) in [false, true].into_iter().enumerate() {
+        for _ in 0..20 {
+            sc.set_origin_inside(hint);
+            let f = tk.free_flight(o, away, f64::INFINITY, kappa, &mut rng, &mut sc);
+            collide[i] += f.is_some() as usize;
+        }
+    }
+    assert!(
+        collide[0] == 0 && collide[1] >= 15,
+        "collisions without / with the hint: {collide:?}"
+    );
+}

@@ -535,6 +535,7 @@ fn sample(
         Some(g) if d.y < 0.0 && o.y > g.height => (g.height - o.y) / d.y,
         _ => f64::INFINITY,
     };
+    s.set_origin_inside(false);
     out[3] = 1.0
         - world
             .tracker

@@ -188,6 +188,7 @@ impl World<'_> {
         let mut w = [1.0f64; 3];
         let (mut x, mut d) = (o, d);
         let mut k = 0u32;
+        s.set_origin_inside(false);
         loop {
             let tg = self.ground_t(x, d);
             let flight = self
@@ -201,6 +202,8 @@ impl World<'_> {
                 Some(t) => {
                     x += d * t;
                     k += 1;
+                    // the shadow rays and the next flight start inside
+                    s.set_origin_inside(true);
                     let layer = order_layer(k);
                     for l in &self.lights {
                         let cos = l.to_light.dot(d).clamp(-1.0, 1.0); // = −ℓ·d
@@ -239,6 +242,7 @@ impl World<'_> {
                 }
                 None if tg.is_finite() => {
                     let Some(g) = self.ground else { return };
+                    s.set_origin_inside(false);
                     x += d * tg;
                     x.y = g.height;
                     self.ground_nee(&w, &g, &mut acc[order_layer(k)], |l| {
@@ -282,12 +286,15 @@ impl World<'_> {
             .map(|ch| if ch == m { 1.0f64 } else { 0.0 });
         let (mut x, mut d) = (o, d);
         let mut k = 0u32;
+        s.set_origin_inside(false);
         loop {
             let tg = self.ground_t(x, d);
             match self.tracker.free_flight(x, d, tg, kappa, rng, s) {
                 Some(t) => {
                     x += d * t;
                     k += 1;
+                    // the shadow rays and the next flight start inside
+                    s.set_origin_inside(true);
                     let layer = order_layer(k);
                     for l in &self.lights {
                         let cos = l.to_light.dot(d); // = −ℓ·d
@@ -308,6 +315,7 @@ impl World<'_> {
                 None if tg.is_finite() => {
                     // the ground (tg finite implies Some(ground))
                     let Some(g) = self.ground else { return };
+                    s.set_origin_inside(false);
                     x += d * tg;
                     x.y = g.height;
                     self.ground_nee(&w, &g, &mut acc[order_layer(k)], |l| {

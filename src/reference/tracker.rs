@@ -84,6 +84,24 @@ pub struct Scratch {
     intervals: Vec<(f64, f64)>,
     pieces: Vec<(f64, f64)>,
     hits: Vec<(f32, u32, bool)>,
+    /// The origin of the next queries is a collision point, inside the
+    /// mesh by construction ([`Scratch::set_origin_inside`]).
+    origin_inside: bool,
+}
+
+impl Scratch {
+    /// Says whether the origin of the next queries made with this scratch
+    /// is known to be inside the mesh: a collision point of a walk, which
+    /// lies inside the piece its free flight sampled it in. With the
+    /// crossing grid the walks then start in the inside state instead of
+    /// testing their origin (`CrossingGrid::contains`); the intervals are
+    /// the same. Set it after each collision, clear it where a walk's point
+    /// leaves the cloud (a ground bounce) and before a camera ray; it is
+    /// false in a new scratch.
+    #[inline]
+    pub fn set_origin_inside(&mut self, inside: bool) {
+        self.origin_inside = inside;
+    }
 }
 
 /// The cloud's extinction field over a [`CloudGeometry`].
@@ -153,8 +171,9 @@ impl<'a> Tracker<'a> {
             }
             return;
         };
-        // a ray from a ball of known interior starts inside
-        let known = (r > 0.0).then_some(true);
+        // a ray from a ball of known interior, or from a collision point,
+        // starts inside
+        let known = (r > 0.0 || s.origin_inside).then_some(true);
         let mut wk = g.walk_from(self.geo.bvh(), o, dir, t_max, known);
         loop {
             s.pieces.clear();
