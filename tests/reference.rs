@@ -609,6 +609,16 @@ fn corrupt_mie_phase_file_is_a_clear_error() {
     bad.extend_from_slice(&sum.to_le_bytes());
     let e = err(&bad);
     assert!(e.contains("bad.cpm") && e.contains("CDF"), "{e}");
+    // node counts that do not fit the body (absurd ones included): a size error
+    let (mut header, phases) = mie_phases::from_bytes(&good, &p).unwrap();
+    for nodes in [
+        [usize::MAX / 2; 3],
+        [header.nodes[0] + 1, header.nodes[1], header.nodes[2]],
+    ] {
+        header.nodes = nodes;
+        let e = err(&mie_phases::to_bytes(&header, &phases).unwrap());
+        assert!(e.contains("bad.cpm") && e.contains("size"), "{e}");
+    }
     std::fs::remove_dir_all(&dir).ok();
 }
 

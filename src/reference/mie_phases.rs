@@ -113,11 +113,10 @@ pub fn to_bytes(header: &MieHeader, phases: &[TabulatedPhase; 3]) -> Result<Vec<
 pub fn from_bytes(b: &[u8], path: &Path) -> Result<(MieHeader, [TabulatedPhase; 3])> {
     let bad = |field: &str, msg: String| Error::input(path, field, msg, KIND.fix);
     let (header, body): (MieHeader, &[u8]) = framed::unframe(&KIND, b, path)?;
-    let need: usize = header
-        .nodes
-        .iter()
-        .map(|&k| (24 * k).saturating_add(16))
-        .sum();
+    // saturating: a header with absurd counts is a size error, not an overflow
+    let need = header.nodes.iter().fold(0usize, |n, &k| {
+        n.saturating_add(k.saturating_mul(24).saturating_add(16))
+    });
     if header.nodes.iter().any(|&k| !(2..=1 << 24).contains(&k)) || body.len() != need {
         return Err(bad(
             "size",
