@@ -229,7 +229,7 @@ impl CrossingGrid {
         let g = (p - self.origin) * self.inv_cell;
         let mut i = [0usize; 3];
         for a in 0..3 {
-            let v = g[a].floor();
+            let v = crate::util::exact::floor(g[a]);
             if !(v >= 0.0 && v < self.dims[a] as f64) {
                 return false;
             }
@@ -321,7 +321,8 @@ impl CrossingGrid {
         let p = o + dir * t0;
         for a in 0..3 {
             let n = self.dims[a] as i64;
-            let i = (((p[a] - self.origin[a]) * self.inv_cell).floor() as i64).clamp(0, n - 1);
+            let i = (crate::util::exact::floor((p[a] - self.origin[a]) * self.inv_cell) as i64)
+                .clamp(0, n - 1);
             wk.idx[a] = i;
             if dir[a] > 0.0 {
                 wk.step[a] = 1;

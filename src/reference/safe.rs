@@ -87,7 +87,7 @@ impl SafeGrid {
     #[inline]
     pub fn safe(&self, p: DVec3) -> f64 {
         let g = (p - self.origin) / self.cell;
-        let i = [g.x, g.y, g.z].map(|v| v.round());
+        let i = [g.x, g.y, g.z].map(crate::util::exact::round);
         if i.iter()
             .zip(self.dims)
             .any(|(&v, n)| !(v >= 0.0 && v < n as f64))

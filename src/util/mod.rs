@@ -2,4 +2,5 @@
 
 pub mod atomic;
 pub mod checksum;
+pub mod exact;
 pub mod framed;
