@@ -12,7 +12,9 @@
 //! (`cumulus_finite_…`, `cumulus_anderson_…`), and both with the sky and ground lights' searches capped at 2
 //! iterations (`render.diffuse_iterations = 2`: `…_diffuse2_…`) and with
 //! the collector searches on every second pixel (`render.ms_stride = 2`:
-//! `…_stride2_…`).
+//! `…_stride2_…`); the paper's cumulus also with the sky and ground lights'
+//! maps at 256² (`render.diffuse_lightmap_resolution = 256`, as the shipped
+//! cumulus: `cumulus_diffusemaps256_…`).
 //! Run: `cargo bench --bench render` (or `-- cumulus` for one scene).
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -34,7 +36,7 @@ fn bench(c: &mut Criterion) {
     // the shading-depth cap); `cumulus_paper` the same cloud and view with
     // the paper's method, and the other cumulus variants are one setting
     // away from the paper's.
-    let variants: [(&str, &str, Overrides); 9] = [
+    let variants: [(&str, &str, Overrides); 10] = [
         ("cumulus", "cumulus", &[]),
         ("cumulus_paper", "cumulus-paper", &[]),
         (
@@ -56,6 +58,11 @@ fn bench(c: &mut Criterion) {
             "cumulus_stride2",
             "cumulus-paper",
             &[("render.ms_stride", "2")],
+        ),
+        (
+            "cumulus_diffusemaps256",
+            "cumulus-paper",
+            &[("render.diffuse_lightmap_resolution", "256")],
         ),
         ("stratocumulus", "stratocumulus", &[]),
         (

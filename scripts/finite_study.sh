@@ -88,7 +88,7 @@ for c in "${cases[@]}"; do
     for q in "${searches[@]}"; do
       # shellcheck disable=SC2086
       "$B" tradeoff "$scene" --reference "$ref" --width "$w" --height "$h" $sets --set "render.model=\"$m\"" --set "render.search=\"$q\"" \
-        --iterations none --march-steps none --lightmap-resolution none --no-transport --no-groups \
+        --iterations none --march-steps none --lightmap-resolution none --diffuse-lightmap-resolution none --no-transport --no-groups \
         --no-order1 --no-model --ref-spp none -o "$DIR/trade" --json 2>/dev/null |
         python3 "$DIR/row.py" "$name" "$m" "$q"
     done

@@ -42,7 +42,7 @@ for s in scenes/*.toml; do
   run() {
     # shellcheck disable=SC2086
     "$B" tradeoff "$s" --reference "$ref" --width 32 --height 24 $NOAP "$@" \
-      --iterations none --march-steps none --lightmap-resolution none --no-transport --no-groups \
+      --iterations none --march-steps none --lightmap-resolution none --diffuse-lightmap-resolution none --no-transport --no-groups \
       --no-order1 --no-model --ref-spp none -o "$DIR/trade" --json 2>/dev/null
   }
   run | python3 "$DIR/fitrow.py" "$n" table

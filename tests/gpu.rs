@@ -173,10 +173,12 @@ fn stage_gpu_kernel_matches_the_cpu_kernel_bit_for_bit() {
     let path = root().join("scenes/slab.toml");
     // every light single-scattered, seen from below: the sky light's
     // forward cone is in the view; the sky and ground lights' searches
-    // capped below the sun's (each light's own cap)
+    // capped below the sun's (each light's own cap), their maps smaller
+    // than the sun's (each light's own map size)
     let all_lights = [
         ("render.order1_lights", "\"all\""),
         ("render.diffuse_iterations", "2"),
+        ("render.diffuse_lightmap_resolution", "200"),
     ];
     let density = [
         ("render.order1_attenuation", "\"density\""),
@@ -206,7 +208,7 @@ fn stage_gpu_kernel_matches_the_cpu_kernel_bit_for_bit() {
             Scene::load_with_overrides(root().join("scenes/cumulus.toml"), &density).unwrap(),
         ),
         (
-            "stratocumulus-below.toml, every light single-scattered, the diffuse searches capped at 2",
+            "stratocumulus-below.toml, every light single-scattered, the diffuse searches capped at 2, their maps 200²",
             Scene::load_with_overrides(root().join("scenes/stratocumulus-below.toml"), &all_lights)
                 .unwrap(),
         ),

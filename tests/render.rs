@@ -558,6 +558,76 @@ fn diffuse_iterations_caps_only_the_sky_and_ground_searches() {
     assert_eq!(base.stats.mean_iterations, one.stats.mean_iterations);
 }
 
+/// `render.diffuse_lightmap_resolution` sizes the sky and ground lights'
+/// maps and nothing else: the sun's maps keep the scene's resolution; with
+/// the sky and ground lights off the image keeps every bit; with them on the
+/// sun's single scattering and searches keep theirs, and each group's light
+/// moves by little (the diffuse lights read their maps at their
+/// collectors' scales σ, well above either texel); set to
+/// `render.lightmap_resolution` it is the scene as it was.
+#[test]
+fn diffuse_lightmap_resolution_sizes_only_the_sky_and_ground_maps() {
+    use cloudref::geometry::CloudGeometry;
+    use cloudref::render::Frame;
+    let (w, h) = (40u32, 30u32);
+    let coarse_set = [("render.diffuse_lightmap_resolution", "64")];
+    let s = scene("cumulus-paper.toml", &coarse_set);
+    let st = RenderSettings {
+        width: Some(w),
+        height: Some(h),
+        ..RenderSettings::default()
+    };
+    let cloud = CloudGeometry::build_at(&s, s.time).unwrap();
+    let frame = Frame::prepare(&s, &st, &cloud).unwrap();
+    let size = |m: &cloudref::lightmaps::LightMaps| (m.frame().width, m.frame().height);
+    assert_eq!(size(&frame.sun.0), (128, 128));
+    assert_eq!(size(&frame.sky.as_ref().unwrap().0), (64, 64));
+    assert_eq!(size(&frame.ground.as_ref().unwrap().0), (64, 64));
+
+    let base = render(&scene("cumulus-paper.toml", &[]), w, h);
+    let same = render(
+        &scene(
+            "cumulus-paper.toml",
+            &[("render.diffuse_lightmap_resolution", "128")],
+        ),
+        w,
+        h,
+    );
+    for l in base.film.layers() {
+        assert!(same_bits(&base.film, &same.film, l.name()), "{}", l.name());
+    }
+    let coarse = render(&s, w, h);
+    for layer in ["single", "iters", "step", "converged", "collector"] {
+        assert!(same_bits(&base.film, &coarse.film, layer), "{layer}");
+    }
+    assert!(!same_bits(&base.film, &coarse.film, "group.2"));
+    let sum = |f: &Film, layer: &str| -> f64 {
+        let l = f.layer_by_name(layer).unwrap();
+        (0..h as usize)
+            .flat_map(|y| (0..w as usize).map(move |x| (x, y)))
+            .map(|(x, y)| (0..3).map(|c| l.get(x, y, c) as f64).sum::<f64>())
+            .sum()
+    };
+    for g in cloudref::render::ms_group_names() {
+        let layer = format!("group.{g}");
+        let (a, b) = (sum(&base.film, &layer), sum(&coarse.film, &layer));
+        assert!(a > 0.0 && (b / a - 1.0).abs() < 0.02, "{layer}: {b} / {a}");
+    }
+
+    let dark = [("sky.enabled", "false"), ("ground_light.enabled", "false")];
+    let sun_only = render(&scene("cumulus-paper.toml", &dark), w, h);
+    let mut dark_coarse = dark.to_vec();
+    dark_coarse.extend_from_slice(&coarse_set);
+    let sun_only_coarse = render(&scene("cumulus-paper.toml", &dark_coarse), w, h);
+    for l in sun_only.film.layers() {
+        assert!(
+            same_bits(&sun_only.film, &sun_only_coarse.film, l.name()),
+            "{}",
+            l.name()
+        );
+    }
+}
+
 /// `render.ms_stride = 2`: the lattice pixels (even x and y) keep every
 /// layer's bits, and so does a pixel that interpolated nothing (its
 /// `interpolated` layer all 0); a pixel that interpolated keeps its opacity

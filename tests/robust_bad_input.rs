@@ -138,6 +138,11 @@ fn scene_toml_malformed_truncated_wrong_types_nonfinite_absurd() {
             &["render.lightmap_resolution (line 2)", "fix:"],
         ),
         (
+            "absurd diffuse light map",
+            b"[render]\ndiffuse_lightmap_resolution = 1000000\n",
+            &["render.diffuse_lightmap_resolution (line 2)", "fix:"],
+        ),
+        (
             "absurd iterations",
             b"[render]\niterations = 4000000000\n",
             &["render.iterations (line 2)", "fix:"],

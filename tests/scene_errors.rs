@@ -91,6 +91,10 @@ fn out_of_range_values_are_rejected_with_line_and_fix() {
             "[render]\ndiffuse_iterations = 0\n",
             "render.diffuse_iterations (line 2)",
         ),
+        (
+            "[render]\ndiffuse_lightmap_resolution = 0\n",
+            "render.diffuse_lightmap_resolution (line 2)",
+        ),
         ("[render]\nms_stride = 9\n", "render.ms_stride (line 2)"),
         (
             "[render]\nshading_depth = 0\n",

@@ -46,6 +46,10 @@ pub struct Args {
     /// render.lightmap_resolution values ("none": not swept).
     #[arg(long, default_value = "128,256,512,1024")]
     pub lightmap_resolution: String,
+    /// render.diffuse_lightmap_resolution values, the sky and ground lights'
+    /// maps ("none": not swept; swept only with a sky or ground light).
+    #[arg(long, default_value = "128,256,512")]
+    pub diffuse_lightmap_resolution: String,
     /// Reference-tracer spp values, each ≥ 2 ("none": no reference rows).
     #[arg(long, default_value = "2,4,16,64")]
     pub ref_spp: String,
@@ -116,6 +120,10 @@ pub fn run(a: Args) -> Result<i32> {
         ms_stride: list("--ms-stride", &a.ms_stride)?,
         march_steps: list("--march-steps", &a.march_steps)?,
         lightmap_resolution: list("--lightmap-resolution", &a.lightmap_resolution)?,
+        diffuse_lightmap_resolution: list(
+            "--diffuse-lightmap-resolution",
+            &a.diffuse_lightmap_resolution,
+        )?,
         transport: !a.no_transport,
         groups: !a.no_groups,
         order1: !a.no_order1,

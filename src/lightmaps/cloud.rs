@@ -52,11 +52,29 @@ impl LightMapSettings {
     /// `W = H = render.lightmap_resolution`, checked against the light-map
     /// range with an error that names the scene file and field.
     pub fn from_scene(scene: &Scene) -> crate::Result<Self> {
-        let n = scene.render.lightmap_resolution as usize;
+        Self::checked(
+            scene,
+            scene.render.lightmap_resolution,
+            "render.lightmap_resolution",
+        )
+    }
+
+    /// The sky and ground lights' maps: `W = H =
+    /// render.diffuse_lightmap_resolution`, left out
+    /// `render.lightmap_resolution` (then the same as [`Self::from_scene`]).
+    pub fn diffuse_from_scene(scene: &Scene) -> crate::Result<Self> {
+        match scene.render.diffuse_lightmap_resolution {
+            Some(n) => Self::checked(scene, n, "render.diffuse_lightmap_resolution"),
+            None => Self::from_scene(scene),
+        }
+    }
+
+    fn checked(scene: &Scene, n: u32, field: &str) -> crate::Result<Self> {
+        let n = n as usize;
         if !(super::frame::MIN_RESOLUTION..=super::frame::MAX_RESOLUTION).contains(&n) {
             return Err(crate::Error::input(
                 &scene.source,
-                "render.lightmap_resolution",
+                field,
                 format!(
                     "{n} texels is outside [{}, {}]",
                     super::frame::MIN_RESOLUTION,

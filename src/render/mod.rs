@@ -334,6 +334,9 @@ impl Frame {
             },
         )?;
         let lm = LightMapSettings::from_scene(scene)?;
+        // `render.diffuse_lightmap_resolution`: the sky and ground lights'
+        // maps (left out: the sun's resolution)
+        let lm_diffuse = LightMapSettings::diffuse_from_scene(scene)?;
         let t_maps = std::time::Instant::now();
         let sun_dir = scene.sun.to_sun();
         // The three builds run side by side (rayon::join): each is
@@ -342,7 +345,7 @@ impl Frame {
         // deterministic, so the maps are the same bits as built in turn.
         let build_opt = |on: bool, dir: Vec3| -> Result<Option<LightMaps>> {
             if on {
-                build(cloud, dir, &lm).map(Some)
+                build(cloud, dir, &lm_diffuse).map(Some)
             } else {
                 Ok(None)
             }

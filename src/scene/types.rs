@@ -725,6 +725,11 @@ pub struct RenderSettings {
     pub march_steps: u32,
     /// Light-view map resolution (Zmin, Zmax, N; §7), 1..=16384. Default 512.
     pub lightmap_resolution: u32,
+    /// Light-view map resolution of the sky and ground lights (§8.1's two
+    /// diffuse lights), 1..=16384. Default: `lightmap_resolution` (the
+    /// paper's: every light's maps alike).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub diffuse_lightmap_resolution: Option<u32>,
     /// Distance-field texels along the cloud's longest axis (§8), 8..=4096. Default 256
     /// (the paper used 512³).
     pub distance_field_resolution: u32,
@@ -793,6 +798,7 @@ impl Default for RenderSettings {
             sigma0_m: 1000.0,
             march_steps: 32,
             lightmap_resolution: 512,
+            diffuse_lightmap_resolution: None,
             distance_field_resolution: 256,
             transport: Transport::Table,
             groups: true,

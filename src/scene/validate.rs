@@ -494,6 +494,15 @@ pub(super) fn validate(s: &mut Scene, text: &str, overrides: &[(&str, &str)]) ->
         16_384,
         "e.g. 512",
     )?;
+    if let Some(n) = r.diffuse_lightmap_resolution {
+        c.range_u(
+            "render.diffuse_lightmap_resolution",
+            n,
+            1,
+            16_384,
+            "e.g. 256, or leave it out for the sun's render.lightmap_resolution",
+        )?;
+    }
     c.range_u(
         "render.distance_field_resolution",
         r.distance_field_resolution,

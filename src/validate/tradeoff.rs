@@ -74,6 +74,9 @@ pub struct TradeoffSettings {
     pub march_steps: Vec<u32>,
     /// `render.lightmap_resolution` values.
     pub lightmap_resolution: Vec<u32>,
+    /// `render.diffuse_lightmap_resolution` values (the sky and ground
+    /// lights' maps; swept only when the scene has a sky or ground light).
+    pub diffuse_lightmap_resolution: Vec<u32>,
     /// Compare `render.transport` = table and fit.
     pub transport: bool,
     /// Compare `render.groups` = true and false (single scattering only).
@@ -107,6 +110,7 @@ impl Default for TradeoffSettings {
             ms_stride: vec![1, 2, 3],
             march_steps: vec![4, 8, 16, 32, 64],
             lightmap_resolution: vec![128, 256, 512, 1024],
+            diffuse_lightmap_resolution: vec![128, 256, 512],
             transport: true,
             groups: true,
             order1: true,
@@ -127,7 +131,7 @@ pub struct TradeoffRow {
     /// `collector` (the renderer) or `reference` (the Monte-Carlo tracer).
     pub method: String,
     /// The knob varied: `baseline`, `iterations`, `diffuse_iterations`, `ms_stride`, `march_steps`,
-    /// `lightmap_resolution`, `transport`, `groups`, `order1`,
+    /// `lightmap_resolution`, `diffuse_lightmap_resolution`, `transport`, `groups`, `order1`,
     /// `order1_lights`, `order1_attenuation`, `model`, `search`, `spp`.
     pub knob: String,
     /// Its value (`table`/`fit`, `on`/`off`, numbers).
@@ -351,9 +355,10 @@ fn check(s: &TradeoffSettings) -> Result<()> {
         || s.ms_stride.contains(&0)
         || s.march_steps.contains(&0)
         || s.lightmap_resolution.contains(&0)
+        || s.diffuse_lightmap_resolution.contains(&0)
     {
         return Err(Error::arg(
-            "--iterations/--diffuse-iterations/--ms-stride/--march-steps/--lightmap-resolution",
+            "--iterations/--diffuse-iterations/--ms-stride/--march-steps/--lightmap-resolution/--diffuse-lightmap-resolution",
             "values must be ≥ 1",
             "e.g. --iterations 1,2,5,10",
         ));
@@ -481,6 +486,12 @@ pub fn tradeoff(
             "lightmap_resolution".to_string(),
             r.lightmap_resolution.to_string(),
         ),
+        (
+            "diffuse_lightmap_resolution".to_string(),
+            r.diffuse_lightmap_resolution
+                .unwrap_or(r.lightmap_resolution)
+                .to_string(),
+        ),
         ("transport".to_string(), tname(r.transport).to_string()),
         ("groups".to_string(), onoff(r.groups).to_string()),
         ("order1".to_string(), o1name(r.order1).to_string()),
@@ -568,6 +579,16 @@ pub fn tradeoff(
             v.to_string(),
         ));
     }
+    if env {
+        for &v in &settings.diffuse_lightmap_resolution {
+            configs.push(one(
+                "diffuse_lightmap_resolution",
+                "diffuse_lightmap_resolution",
+                v.to_string(),
+                v.to_string(),
+            ));
+        }
+    }
     if settings.transport {
         for t in ["table", "fit"] {
             configs.push(one("transport", "transport", format!("\"{t}\""), t.into()));
@@ -652,7 +673,7 @@ pub fn tradeoff(
     for c in &configs {
         let scene = load(&c.sets)?;
         let key = format!(
-            "{}|{}|{}|{}|{}|{}|{:?}|{}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}",
+            "{}|{}|{}|{}|{}|{}|{}|{:?}|{}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}",
             scene.render.iterations,
             scene
                 .render
@@ -662,6 +683,10 @@ pub fn tradeoff(
             scene.render.ms_tolerance,
             scene.render.march_steps,
             scene.render.lightmap_resolution,
+            scene
+                .render
+                .diffuse_lightmap_resolution
+                .unwrap_or(scene.render.lightmap_resolution),
             scene.render.transport,
             scene.render.groups,
             scene.render.order1,
