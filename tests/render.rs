@@ -46,6 +46,23 @@ fn render(s: &Scene, w: u32, h: u32) -> RenderOutput {
     render_with(s, &st, assets()).unwrap()
 }
 
+/// The cloud and the prepared frame (light maps, uniforms) of `s` at
+/// `w`×`h`, as the render builds them.
+fn frame_of(
+    s: &Scene,
+    w: u32,
+    h: u32,
+) -> (cloudref::geometry::CloudGeometry, cloudref::render::Frame) {
+    let st = RenderSettings {
+        width: Some(w),
+        height: Some(h),
+        ..RenderSettings::default()
+    };
+    let cloud = cloudref::geometry::CloudGeometry::build_at(s, s.time).unwrap();
+    let frame = cloudref::render::Frame::prepare(s, &st, &cloud).unwrap();
+    (cloud, frame)
+}
+
 fn get(f: &Film, layer: &str, ch: usize, x: usize, y: usize) -> f32 {
     f.layer_by_name(layer).unwrap().get(x, y, ch)
 }
@@ -567,18 +584,10 @@ fn diffuse_iterations_caps_only_the_sky_and_ground_searches() {
 /// `render.lightmap_resolution` it is the scene as it was.
 #[test]
 fn diffuse_lightmap_resolution_sizes_only_the_sky_and_ground_maps() {
-    use cloudref::geometry::CloudGeometry;
-    use cloudref::render::Frame;
     let (w, h) = (40u32, 30u32);
     let coarse_set = [("render.diffuse_lightmap_resolution", "64")];
     let s = scene("cumulus-paper.toml", &coarse_set);
-    let st = RenderSettings {
-        width: Some(w),
-        height: Some(h),
-        ..RenderSettings::default()
-    };
-    let cloud = CloudGeometry::build_at(&s, s.time).unwrap();
-    let frame = Frame::prepare(&s, &st, &cloud).unwrap();
+    let (_, frame) = frame_of(&s, w, h);
     let size = |m: &cloudref::lightmaps::LightMaps| (m.frame().width, m.frame().height);
     assert_eq!(size(&frame.sun.0), (128, 128));
     assert_eq!(size(&frame.sky.as_ref().unwrap().0), (64, 64));
@@ -749,15 +758,7 @@ fn ms_stride_interpolates_only_where_the_lattice_agrees() {
 
 /// Every pixel's kernel output of `s` at `w`×`h` (the render's own kernel).
 fn pixels(s: &Scene, w: u32, h: u32) -> Vec<cloudref::render::kernel::PixelOut> {
-    use cloudref::geometry::CloudGeometry;
-    use cloudref::render::Frame;
-    let st = RenderSettings {
-        width: Some(w),
-        height: Some(h),
-        ..RenderSettings::default()
-    };
-    let cloud = CloudGeometry::build_at(s, s.time).unwrap();
-    let frame = Frame::prepare(s, &st, &cloud).unwrap();
+    let (cloud, frame) = frame_of(s, w, h);
     frame.with_kernel(&cloud, assets(), |k| {
         (0..w * h)
             .map(|i| cloudref::render::kernel::shade_pixel(k, i % w, i / w))
@@ -958,16 +959,8 @@ fn shading_depth_moves_rim_shading_points_nearer_and_changes_nothing_else() {
 /// continuous in the segment's depth leaves none.
 #[test]
 fn the_default_view_has_no_dark_line_along_the_turret_silhouette() {
-    use cloudref::geometry::CloudGeometry;
-    use cloudref::render::Frame;
     let s = Scene::load(root().join("scenes/cumulus.toml")).unwrap();
-    let st = RenderSettings {
-        width: Some(800),
-        height: Some(600),
-        ..RenderSettings::default()
-    };
-    let cloud = CloudGeometry::build_at(&s, s.time).unwrap();
-    let frame = Frame::prepare(&s, &st, &cloud).unwrap();
+    let (cloud, frame) = frame_of(&s, 800, 600);
     let (x0, x1, y0, y1) = (504u32, 676u32, 254u32, 346u32);
     let (w, h) = ((x1 - x0 + 1) as usize, (y1 - y0 + 1) as usize);
     let px: Vec<(f32, f32)> = frame.with_kernel(&cloud, assets(), |k| {
@@ -1017,18 +1010,10 @@ fn the_default_view_has_no_dark_line_along_the_turret_silhouette() {
 /// cloud (opacity 0). Rows 195–260 hold both and about 52 000 other rays.
 #[test]
 fn eye_segments_stay_inside_the_mesh_where_the_ray_grazes_the_silhouette() {
-    use cloudref::geometry::CloudGeometry;
     use cloudref::render::kernel::eye_segments;
-    use cloudref::render::Frame;
     let (w, h) = (800u32, 600u32);
     let s = Scene::load(root().join("scenes/cumulus.toml")).unwrap();
-    let st = RenderSettings {
-        width: Some(w),
-        height: Some(h),
-        ..RenderSettings::default()
-    };
-    let cloud = CloudGeometry::build_at(&s, s.time).unwrap();
-    let frame = Frame::prepare(&s, &st, &cloud).unwrap();
+    let (cloud, frame) = frame_of(&s, w, h);
     let bvh = cloud.bvh();
     let (mut rays, mut long) = (0usize, 0usize);
     let mut bad = Vec::new();

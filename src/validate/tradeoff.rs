@@ -539,54 +539,36 @@ pub fn tradeoff(
         value: shown,
         sets: vec![(format!("render.{key}"), v)],
     };
-    for &v in &settings.iterations {
-        configs.push(one(
-            "iterations",
-            "iterations",
-            v.to_string(),
-            v.to_string(),
-        ));
-    }
     // only a scene with a sky or ground light has a second search to cap
+    // and second maps to size
     let env = (base.sky.enabled && base.sky.color != glam::Vec3::ZERO)
         || (base.ground_light.enabled && base.ground_light.color != glam::Vec3::ZERO);
-    if env {
-        for &v in &settings.diffuse_iterations {
-            configs.push(one(
-                "diffuse_iterations",
-                "diffuse_iterations",
-                v.to_string(),
-                v.to_string(),
-            ));
-        }
-    }
-    for &v in &settings.ms_stride {
-        configs.push(one("ms_stride", "ms_stride", v.to_string(), v.to_string()));
-    }
-    for &v in &settings.march_steps {
-        configs.push(one(
-            "march_steps",
-            "march_steps",
-            v.to_string(),
-            v.to_string(),
-        ));
-    }
-    for &v in &settings.lightmap_resolution {
-        configs.push(one(
-            "lightmap_resolution",
-            "lightmap_resolution",
-            v.to_string(),
-            v.to_string(),
-        ));
-    }
-    if env {
-        for &v in &settings.diffuse_lightmap_resolution {
-            configs.push(one(
-                "diffuse_lightmap_resolution",
-                "diffuse_lightmap_resolution",
-                v.to_string(),
-                v.to_string(),
-            ));
+    let none: &[u32] = &[];
+    let numeric: [(&'static str, &[u32]); 6] = [
+        ("iterations", &settings.iterations),
+        (
+            "diffuse_iterations",
+            if env {
+                &settings.diffuse_iterations
+            } else {
+                none
+            },
+        ),
+        ("ms_stride", &settings.ms_stride),
+        ("march_steps", &settings.march_steps),
+        ("lightmap_resolution", &settings.lightmap_resolution),
+        (
+            "diffuse_lightmap_resolution",
+            if env {
+                &settings.diffuse_lightmap_resolution
+            } else {
+                none
+            },
+        ),
+    ];
+    for (knob, values) in numeric {
+        for &v in values {
+            configs.push(one(knob, knob, v.to_string(), v.to_string()));
         }
     }
     if settings.transport {
