@@ -14,7 +14,11 @@
 //! the collector searches on every second pixel (`render.ms_stride = 2`:
 //! `…_stride2_…`); the paper's cumulus also with the sky and ground lights'
 //! maps at 256² (`render.diffuse_lightmap_resolution = 256`, as the shipped
-//! cumulus: `cumulus_diffusemaps256_…`).
+//! cumulus: `cumulus_diffusemaps256_…`). The stratocumulus runs as shipped
+//! (`stratocumulus_…`: its sky and ground lights capped at 2 iterations,
+//! their maps 256²) and the paper's way (`stratocumulus_paper_…`: every
+//! light searched and mapped alike); its `_diffuse2_` and `_stride2_`
+//! variants are one setting away from the paper's way.
 //! Run: `cargo bench --bench render` (or `-- cumulus` for one scene).
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -36,7 +40,13 @@ fn bench(c: &mut Criterion) {
     // the shading-depth cap); `cumulus_paper` the same cloud and view with
     // the paper's method, and the other cumulus variants are one setting
     // away from the paper's.
-    let variants: [(&str, &str, Overrides); 10] = [
+    // the stratocumulus's sky and ground lights searched and mapped like the
+    // sun's (the paper's way; the shipped file caps them)
+    const PAPER_DIFFUSE: Overrides = &[
+        ("render.diffuse_iterations", "10"),
+        ("render.diffuse_lightmap_resolution", "512"),
+    ];
+    let variants: [(&str, &str, Overrides); 11] = [
         ("cumulus", "cumulus", &[]),
         ("cumulus_paper", "cumulus-paper", &[]),
         (
@@ -65,15 +75,23 @@ fn bench(c: &mut Criterion) {
             &[("render.diffuse_lightmap_resolution", "256")],
         ),
         ("stratocumulus", "stratocumulus", &[]),
+        ("stratocumulus_paper", "stratocumulus", PAPER_DIFFUSE),
         (
             "stratocumulus_diffuse2",
             "stratocumulus",
-            &[("render.diffuse_iterations", "2")],
+            &[
+                ("render.diffuse_iterations", "2"),
+                ("render.diffuse_lightmap_resolution", "512"),
+            ],
         ),
         (
             "stratocumulus_stride2",
             "stratocumulus",
-            &[("render.ms_stride", "2")],
+            &[
+                ("render.ms_stride", "2"),
+                ("render.diffuse_iterations", "10"),
+                ("render.diffuse_lightmap_resolution", "512"),
+            ],
         ),
     ];
     for (name, file, sets) in variants {

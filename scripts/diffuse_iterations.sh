@@ -31,7 +31,10 @@ for g in $GROUPS_; do printf -- '---|'; done
 printf -- '---|---|\n'
 for s in $SCENES; do
   common=(--width "$W" --height "$H" --set atmosphere.aerial_perspective=false --backend cpu)
-  "$B" render "scenes/$s.toml" "${common[@]}" -o "$tmp/full.png" --exr "$tmp/full.exr" > /dev/null
+  # uncapped: every light at render.iterations (10 in every shipped scene;
+  # the stratocumulus caps its diffuse lights at 2 as shipped)
+  "$B" render "scenes/$s.toml" "${common[@]}" --set "render.diffuse_iterations=${ITERATIONS:-10}" \
+    -o "$tmp/full.png" --exr "$tmp/full.exr" > /dev/null
   for c in $CAPS; do
     "$B" render "scenes/$s.toml" "${common[@]}" --set "render.diffuse_iterations=$c" \
       -o "$tmp/cap.png" --exr "$tmp/cap.exr" > /dev/null
