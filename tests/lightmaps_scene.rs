@@ -108,6 +108,24 @@ fn cumulus_scene_hypertexture_zmin_is_the_iso_surface_below_the_mesh() {
         e.contains("render.lightmap_resolution") && e.contains("cumulus.toml"),
         "{e}"
     );
+    // and the sky and ground lights' own size with its own (the sun's
+    // settings untouched by it)
+    let mut bad = scene.clone();
+    bad.render.diffuse_lightmap_resolution = Some(3);
+    let e = LightMapSettings::diffuse_from_scene(&bad)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("render.diffuse_lightmap_resolution") && e.contains("cumulus.toml"),
+        "{e}"
+    );
+    assert!(LightMapSettings::from_scene(&bad).is_ok());
+    bad.render.diffuse_lightmap_resolution = None;
+    let (a, b) = (
+        LightMapSettings::from_scene(&bad).unwrap(),
+        LightMapSettings::diffuse_from_scene(&bad).unwrap(),
+    );
+    assert_eq!((a.width, a.height), (b.width, b.height));
 }
 
 /// The march's cost on the shipped scene at 512² (full distance field):

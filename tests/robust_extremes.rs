@@ -595,8 +595,9 @@ fn assert_clean(name: &str, out: &RenderOutput) {
 /// Extremes not covered by tests/render.rs (grazing sun, sun behind, camera
 /// inside are there): sun below the horizon, the camera exactly on the
 /// sphere's surface, a droplet density giving τ ≈ 10⁷ across the sphere, a
-/// near-zero iso level and hypertexture density, and every shipped scene
-/// with its sun below the horizon and a camera inside the cloud.
+/// near-zero iso level and hypertexture density, every shipped scene
+/// with its sun below the horizon and a camera inside the cloud, and the
+/// sky and ground lights' maps at 4².
 #[test]
 fn renders_at_extreme_suns_cameras_and_densities_are_finite_and_non_negative() {
     type Case<'a> = (&'a str, &'a str, &'a [(&'a str, &'a str)]);
@@ -651,6 +652,14 @@ fn renders_at_extreme_suns_cameras_and_densities_are_finite_and_non_negative() {
     }
     for scene in ["cumulus.toml", "stratocumulus.toml", "slab.toml"] {
         assert_clean(scene, &render(scene, &[("sun.elevation_deg", "-30.0")]));
+    }
+    // the sky and ground lights' maps at the smallest size the maps take,
+    // far below the sun's (their coverage tables and MIP pyramids of 4²)
+    for scene in ["cumulus.toml", "stratocumulus-below.toml"] {
+        assert_clean(
+            &format!("{scene}, 4² diffuse maps"),
+            &render(scene, &[("render.diffuse_lightmap_resolution", "4")]),
+        );
     }
 }
 
