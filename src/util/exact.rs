@@ -34,8 +34,9 @@ pub fn round(x: f64) -> f64 {
     if x.is_nan() || x.abs() >= INTEGRAL {
         return x;
     }
-    let t = x as i64 as f64; // trunc(x), exact
-                             // the fraction, exact: |x − t| < 1 with x and t of the same sign
+    // trunc(x), exact; then the fraction, exact too: |x − t| < 1 with x
+    // and t of the same sign
+    let t = x as i64 as f64;
     let d = x - t;
     if d >= 0.5 {
         t + 1.0
