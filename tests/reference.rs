@@ -628,27 +628,13 @@ fn cli_write_mie_phases_reproduces_the_shipped_file_byte_for_byte() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let dir = std::env::temp_dir().join(format!("cloudref-wmie-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let p = dir.join("x.cpm");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_cloudref"))
-        .current_dir(root)
-        .args([
-            "reference",
-            "scenes/cumulus.toml",
-            "--json",
-            "--write-mie-phases",
-        ])
-        .arg(&p)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    crate::cli_util::assert_writes_the_shipped_file(
+        &["reference", "scenes/cumulus.toml"],
+        "--write-mie-phases",
+        "mie_phases",
+        &dir.join("x.cpm"),
+        mie_phases::DEFAULT_MIE_PHASES,
     );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert!(v["mie_phases"].as_str().unwrap().ends_with("x.cpm"));
-    let shipped = std::fs::read(root.join(mie_phases::DEFAULT_MIE_PHASES)).unwrap();
-    assert_eq!(std::fs::read(&p).unwrap(), shipped);
     // a name that announces another format is refused before any work
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_cloudref"))
         .current_dir(root)

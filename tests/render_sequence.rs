@@ -235,26 +235,12 @@ fn cli_writes_numbered_frames_of_its_shard() {
 fn cli_write_phase_lut_reproduces_the_shipped_file_byte_for_byte() {
     let dir = std::env::temp_dir().join(format!("cloudref-wlut-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let p = dir.join("x.lut");
-    let out = Command::new(env!("CARGO_BIN_EXE_cloudref"))
-        .current_dir(root())
-        .args([
-            "render",
-            "scenes/cumulus.toml",
-            "--json",
-            "--write-phase-lut",
-        ])
-        .arg(&p)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    crate::cli_util::assert_writes_the_shipped_file(
+        &["render", "scenes/cumulus.toml"],
+        "--write-phase-lut",
+        "phase_lut",
+        &dir.join("x.lut"),
+        phase_cache::DEFAULT_PHASE_LUT,
     );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert!(v["phase_lut"].as_str().unwrap().ends_with("x.lut"));
-    let shipped = std::fs::read(root().join(phase_cache::DEFAULT_PHASE_LUT)).unwrap();
-    assert_eq!(std::fs::read(&p).unwrap(), shipped);
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -8,6 +8,7 @@
 //! A new test file gets a `mod` line below (`Cargo.toml` sets
 //! `autotests = false`, so a file not listed here is not built).
 mod cli_outputs;
+mod cli_util;
 mod cluster_slurm;
 mod compare_cli;
 mod compare_layers;
