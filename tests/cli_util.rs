@@ -1,7 +1,18 @@
-//! Helpers shared by the tests that run the `cloudref` binary.
+//! What the tests that run the `cloudref` binary check alike.
 
 use std::path::Path;
-use std::process::Command;
+use std::process::{Command, Output};
+
+/// The JSON a `--json` command printed, after checking that it exited 0
+/// (its stderr in the failure message).
+pub fn json_of(out: &Output) -> serde_json::Value {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
 
 /// Runs `cloudref ARGS… --json FLAG FILE` from the repository root and
 /// checks that it succeeds, that its JSON names `file` under `key`, and that
@@ -23,12 +34,7 @@ pub fn assert_writes_the_shipped_file(
         .arg(file)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = json_of(&out);
     let named = v[key].as_str().unwrap_or_default();
     assert!(
         named.ends_with(&*file.file_name().unwrap().to_string_lossy()),

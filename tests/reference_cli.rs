@@ -32,12 +32,7 @@ fn two_seeds_pass_the_z_test_and_bad_flags_exit_2() {
             .args(["--set", "cloud.sphere.subdivisions=2"])
             .output()
             .unwrap();
-        assert!(
-            st.status.success(),
-            "{}",
-            String::from_utf8_lossy(&st.stderr)
-        );
-        let j: serde_json::Value = serde_json::from_slice(&st.stdout).unwrap();
+        let j = crate::cli_util::json_of(&st);
         assert_eq!(j["spp"], 8);
         outs.push(out);
     }

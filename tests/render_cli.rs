@@ -37,12 +37,7 @@ fn render_writes_png_and_exr_and_reports_convergence() {
         .arg(&exr)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = crate::cli_util::json_of(&out);
     assert_eq!(v["width"], 8);
     assert_eq!(v["ms_pixels"], 48);
     let share = v["converged_share"].as_array().unwrap();

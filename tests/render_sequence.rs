@@ -193,12 +193,7 @@ fn cli_writes_numbered_frames_of_its_shard() {
         .arg(dir.join("f.png"))
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = crate::cli_util::json_of(&out);
     let frames: Vec<u64> = v["frames"]
         .as_array()
         .unwrap()

@@ -206,12 +206,7 @@ fn precompute_killed_after_a_checkpoint_resumes_to_the_same_bytes() {
         .arg(&grid)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = crate::cli_util::json_of(&out);
     assert_eq!(v["cells_resumed"].as_u64().unwrap() as usize, done, "{v}");
     assert_eq!(
         v["cells_computed"].as_u64().unwrap() as usize,
