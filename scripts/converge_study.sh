@@ -6,13 +6,17 @@
 # scene and search: the share of the sun's searches converged within the cap
 # per order group, the T-weighted share (the share of the group's T in
 # converged searches), and the mean lookups (docs/validation.md,
-# *Convergence of the collector search*).
+# *Convergence of the collector search*). STUDY_LIGHT=sky or ground measures
+# that light's searches instead of the sun's (`converge --light`; the scenes
+# without that light are left out).
 #
 #   scripts/converge_study.sh          # from the repository root (about 2 min on 2 cores, idle)
+#   STUDY_LIGHT=sky scripts/converge_study.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet --bin cloudref
 B=target/release/cloudref
+light=${STUDY_LIGHT:-sun}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 cases=()
@@ -39,6 +43,12 @@ echo "|---|---|---|---|---|"
 for c in "${cases[@]}"; do
   IFS='|' read -r name scene sets <<<"$c"
   # shellcheck disable=SC2086
-  "$B" converge "$scene" --width 120 --height 90 --samples 0 $sets -o "$tmp/c" --json |
-    python3 "$tmp/row.py" "$name"
+  if ! "$B" converge "$scene" --width 120 --height 90 --samples 0 $sets --light "$light" \
+    -o "$tmp/c" --json >"$tmp/out.json" 2>"$tmp/err"; then
+    # a scene without the light asked for is left out; any other error stops
+    grep -q "has no $light light" "$tmp/err" && continue
+    cat "$tmp/err" >&2
+    exit 1
+  fi
+  python3 "$tmp/row.py" "$name" <"$tmp/out.json"
 done

@@ -13,7 +13,7 @@ use cloudref::geometry::CloudGeometry;
 use cloudref::render::{kernel, render_cloud, Assets, Frame, RenderOutput, RenderSettings};
 use cloudref::scene::Scene;
 use cloudref::validate::converge::{
-    converge_with, stride_sample, write_converge, ConvergeOutput, ConvergeSettings,
+    converge_with, stride_sample, write_converge, ConvergeLight, ConvergeOutput, ConvergeSettings,
 };
 
 fn root() -> &'static Path {
@@ -59,6 +59,7 @@ fn setup() -> &'static Setup {
             pixels: Vec::new(),
             cap_factor: 3,
             other_scheme: true,
+            light: ConvergeLight::Sun,
         };
         let assets = Assets::prepare(&scene, None).unwrap();
         let cloud = CloudGeometry::build_at(&scene, scene.time).unwrap();
@@ -315,6 +316,10 @@ fn cli_rejects_bad_flags_and_writes_nothing() {
         vec!["--width", "0"],
         vec!["--pixel", "3x4"],
         vec!["--pixel", "4000,0"],
+        // slab.toml has neither diffuse light
+        vec!["--light", "sky"],
+        vec!["--light", "ground"],
+        vec!["--light", "moon"],
     ] {
         let o = Command::new(env!("CARGO_BIN_EXE_cloudref"))
             .arg("converge")
@@ -373,5 +378,133 @@ fn the_other_search_is_the_anderson_render_and_converges_more() {
             o.converged_share,
             p.converged_share
         );
+    }
+}
+
+/// Runs `converge_with` on `scene` (cloud and assets prepared here) for
+/// `light`, 32×24, no other search.
+fn measure(scene: &Scene, light: ConvergeLight, samples: usize) -> ConvergeOutput {
+    let settings = ConvergeSettings {
+        render: RenderSettings {
+            width: Some(32),
+            height: Some(24),
+            ..Default::default()
+        },
+        samples,
+        other_scheme: false,
+        light,
+        ..Default::default()
+    };
+    let assets = Assets::prepare(scene, None).unwrap();
+    let cloud = CloudGeometry::build_at(scene, scene.time).unwrap();
+    converge_with(scene, &settings, &assets, &cloud).unwrap()
+}
+
+/// The sky light is a light toward +y: with the sun overhead (light
+/// travelling along −y), the same map size and the same cap, its searches
+/// are the sun's bit for bit — histograms, shares and every traced
+/// iteration — so `--light sky` measures the searches the render runs for
+/// it, not the sun's or another light's.
+#[test]
+fn the_sky_light_measures_as_a_sun_overhead() {
+    let text = std::fs::read_to_string(root().join("scenes/cumulus.toml")).unwrap();
+    assert!(text.contains("\nelevation_deg = 40.0\n") && text.contains("\nazimuth_deg = -60.0\n"));
+    let text = text
+        .replace(
+            "\nelevation_deg = 40.0\n",
+            "\ndirection = [0.0, -1.0, 0.0]\n",
+        )
+        .replace("\nazimuth_deg = -60.0\n", "\n");
+    let dir = tmp("overhead");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("overhead.toml");
+    std::fs::write(&path, text).unwrap();
+    let scene = Scene::load_with_overrides(
+        &path,
+        &[
+            ("render.lightmap_resolution", "128"),
+            ("render.diffuse_lightmap_resolution", "128"),
+            ("render.distance_field_resolution", "64"),
+            ("render.iterations", "4"),
+        ],
+    )
+    .unwrap();
+    let sun = measure(&scene, ConvergeLight::Sun, 6);
+    let sky = measure(&scene, ConvergeLight::Sky, 6);
+    let ground = measure(&scene, ConvergeLight::Ground, 6);
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(sun.ms_pixels > 100, "{}", sun.ms_pixels);
+    assert_eq!(
+        (sun.light, sky.light),
+        (ConvergeLight::Sun, ConvergeLight::Sky)
+    );
+    assert_eq!(sky.ms_pixels, sun.ms_pixels);
+    assert_eq!(sky.groups, sun.groups);
+    assert_eq!(sky.trajectories, sun.trajectories);
+    // Some searches stop at the cap: the comparison covers every kind.
+    assert!(sun.groups[0].iterations[4] > 0 && sun.groups[0].converged > 0);
+    // The ground light, from below, is another search.
+    assert_ne!(ground.groups, sun.groups);
+}
+
+/// The sky and ground lights are measured under `render.diffuse_iterations`,
+/// the sun under `render.iterations`; every MS pixel is counted once per
+/// group under each cap.
+#[test]
+fn the_diffuse_lights_are_measured_under_their_own_cap() {
+    let s = setup();
+    let mut scene = s.scene.clone();
+    scene.render.diffuse_iterations = Some(2);
+    for (light, cap) in [
+        (ConvergeLight::Sun, 4),
+        (ConvergeLight::Sky, 2),
+        (ConvergeLight::Ground, 2),
+    ] {
+        let out = measure(&scene, light, 2);
+        assert_eq!((out.cap, out.raised_cap), (cap, 3 * cap), "{light:?}");
+        assert!(out.ms_pixels > 100, "{light:?}: {}", out.ms_pixels);
+        for g in &out.groups {
+            assert_eq!(g.iterations.len() as u32, cap + 1, "{light:?}");
+            assert_eq!(g.iterations.iter().sum::<u64>(), out.ms_pixels, "{light:?}");
+            assert_eq!(g.iterations_raised.iter().sum::<u64>(), out.ms_pixels);
+            assert!(g.mean_iterations <= cap as f64 && g.mean_iterations >= 1.0);
+            assert!(g.converged_raised >= g.converged, "{light:?}");
+        }
+        for t in &out.trajectories {
+            for g in &t.groups {
+                assert!(!g.is_empty() && g.len() as u32 <= 3 * cap, "{light:?}");
+            }
+        }
+    }
+    // The sun's measure does not depend on the diffuse lights' cap.
+    assert_eq!(measure(&scene, ConvergeLight::Sun, 0).groups, {
+        let mut a = s.scene.clone();
+        a.render.diffuse_iterations = None;
+        measure(&a, ConvergeLight::Sun, 0).groups
+    });
+}
+
+/// On the infinite slab every light's tangent slab is the slab itself: the
+/// sky light's search (from above, the lit top) and the ground light's
+/// (from below, the lit base) reach their fixed point at the second lookup
+/// in every pixel, as the sun's does.
+#[test]
+fn on_the_slab_every_lights_search_converges_at_the_second_lookup() {
+    let scene = Scene::load_with_overrides(
+        root().join("scenes/slab.toml"),
+        &[("sky.enabled", "true"), ("ground_light.enabled", "true")],
+    )
+    .unwrap();
+    for light in [
+        ConvergeLight::Sun,
+        ConvergeLight::Sky,
+        ConvergeLight::Ground,
+    ] {
+        let out = measure(&scene, light, 0);
+        assert_eq!(out.ms_pixels, 32 * 24, "{light:?}");
+        for g in &out.groups {
+            assert_eq!(g.converged, out.ms_pixels, "{light:?} {}", g.group);
+            assert_eq!(g.mean_iterations, 2.0, "{light:?} {}", g.group);
+        }
     }
 }

@@ -6,10 +6,13 @@ use std::path::PathBuf;
 
 use cloudref::render::RenderSettings;
 use cloudref::scene::Scene;
-use cloudref::validate::converge::{converge, summary_json, write_converge, ConvergeSettings};
+use cloudref::validate::converge::{
+    converge, summary_json, write_converge, ConvergeLight, ConvergeSettings,
+};
 use cloudref::Result;
 
-/// Convergence of the sun's collector searches of a scene's frame: per
+/// Convergence of the sun's (or the sky or ground light's) collector
+/// searches of a scene's frame: per
 /// group, lookups-to-converge and final step/σ histograms, the share
 /// converged within the cap and within a raised cap, and the residual
 /// trajectories of sampled pixels.
@@ -55,6 +58,11 @@ pub struct Args {
     /// Animation time, seconds (default: the scene's `time`).
     #[arg(long)]
     pub time: Option<f32>,
+    /// Whose searches to measure: `sun`, or the diffuse `sky` or `ground`
+    /// light (each under its own cap: render.iterations for the sun,
+    /// render.diffuse_iterations for the others).
+    #[arg(long, value_enum, default_value_t = LightArg::Sun)]
+    pub light: LightArg,
     /// Print summary.json on stdout instead of text.
     #[arg(long)]
     pub json: bool,
@@ -92,6 +100,11 @@ pub fn run(a: Args) -> Result<i32> {
             .collect::<Result<Vec<_>>>()?,
         cap_factor: a.cap_factor,
         other_scheme: !a.no_other_scheme,
+        light: match a.light {
+            LightArg::Sun => ConvergeLight::Sun,
+            LightArg::Sky => ConvergeLight::Sky,
+            LightArg::Ground => ConvergeLight::Ground,
+        },
     };
     let out = converge(&scene, &settings)?;
     let written = write_converge(&a.output, &out)?;
@@ -100,10 +113,11 @@ pub fn run(a: Args) -> Result<i32> {
         return Ok(0);
     }
     println!(
-        "{} ({}x{}): {} MS pixels, cap {}, raised cap {}, tolerance {}, {:.2} s",
+        "{} ({}x{}), {} light: {} MS pixels, cap {}, raised cap {}, tolerance {}, {:.2} s",
         a.scene.display(),
         out.width,
         out.height,
+        out.light.name(),
         out.ms_pixels,
         out.cap,
         out.raised_cap,
@@ -142,6 +156,17 @@ pub fn run(a: Args) -> Result<i32> {
     }
     println!("wrote {} files to {}", written.len(), a.output.display());
     Ok(0)
+}
+
+/// `--light`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+pub enum LightArg {
+    /// The sun.
+    Sun,
+    /// The sky light (toward +y).
+    Sky,
+    /// The ground light (toward −y).
+    Ground,
 }
 
 /// `X,Y` as two pixel indices.

@@ -1,7 +1,8 @@
 //! Convergence of the collector search (`cloudref converge`): how many
 //! fixed-point iterations (paper §6.1, figure 9) each pixel's sun search
+//! (or, with [`ConvergeSettings::light`], its sky or ground light's search)
 //! needs per order group, where its last step stands against the stopping
-//! rule, and whether more iterations than the scene's cap would converge.
+//! rule, and whether more iterations than the light's cap would converge.
 //!
 //! Everything is measured on the **very kernel a render runs**
 //! ([`Frame::prepare`] + [`Frame::with_kernel`] + [`kernel::shade_pixel`]):
@@ -13,7 +14,10 @@
 //! - An **MS pixel** is a pixel whose sun search in group "2" made at least
 //!   one lookup (the render's `iters` AOV > 0, the pixels `RenderStats`
 //!   counts). All groups start from the same p and σ0, so a pixel with one
-//!   lookup in one group has one in all.
+//!   lookup in one group has one in all. For the sky or ground light: a
+//!   pixel with a multiple-scattering segment whose search for that light,
+//!   run again at the render's shading point with the light's cap
+//!   (`render.diffuse_iterations`), made at least one lookup in group "2".
 //! - **Residual** of an iteration: `step/σ = ‖c_{i+1} − c′_i‖ / σ_{i+1}`
 //!   (metres over metres); the search converges when it falls below
 //!   `render.tolerance`. **|ΔT|/T** = `|T_i − T_{i−1}| / T_i` (undefined at
@@ -25,7 +29,7 @@
 //!   row-major order of the MS pixels (the k-th of n is the
 //!   ⌊(k + ½)·n/samples⌋-th): deterministic, no random numbers; then the
 //!   `pixels` asked for by name (`--pixel X,Y`), in order. For each,
-//!   every iteration of the sun search of every group under the raised cap,
+//!   every iteration of the light's search of every group under the raised cap,
 //!   through [`kernel::collector_search_traced`] (p = the pixel's
 //!   `ms_point`, u = −camera ray).
 //!
@@ -68,6 +72,56 @@ pub struct ConvergeSettings {
     /// Also run the other collector search (`render.search` paper ↔
     /// anderson) at the same shading points, for [`ConvergeOutput::other`].
     pub other_scheme: bool,
+    /// Whose searches are measured: the sun's (the default) or the sky or
+    /// ground light's, each under its own cap.
+    pub light: ConvergeLight,
+}
+
+/// The light whose collector searches [`converge`] measures.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ConvergeLight {
+    /// The sun (cap `render.iterations`).
+    #[default]
+    Sun,
+    /// The sky light, toward +y (cap `render.diffuse_iterations`).
+    Sky,
+    /// The ground light, toward −y (cap `render.diffuse_iterations`).
+    Ground,
+}
+
+impl ConvergeLight {
+    /// `"sun"`, `"sky"` or `"ground"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ConvergeLight::Sun => "sun",
+            ConvergeLight::Sky => "sky",
+            ConvergeLight::Ground => "ground",
+        }
+    }
+
+    /// The light's index in [`Frame::lights`] (sun, then sky, then ground,
+    /// each when on), or an error naming the setting that turns it on.
+    fn index(self, frame: &Frame) -> Result<usize> {
+        let (sky, ground) = (frame.sky.is_some(), frame.ground.is_some());
+        match self {
+            ConvergeLight::Sun => Ok(0),
+            ConvergeLight::Sky if sky => Ok(1),
+            ConvergeLight::Ground if ground => Ok(1 + sky as usize),
+            l => {
+                let key = if l == ConvergeLight::Sky {
+                    "sky.enabled"
+                } else {
+                    "ground_light.enabled"
+                };
+                Err(Error::arg(
+                    "--light",
+                    format!("the scene has no {} light ({key} = false)", l.name()),
+                    format!("--set {key}=true, or --light sun"),
+                ))
+            }
+        }
+    }
 }
 
 impl Default for ConvergeSettings {
@@ -78,6 +132,7 @@ impl Default for ConvergeSettings {
             pixels: Vec::new(),
             cap_factor: 3,
             other_scheme: true,
+            light: ConvergeLight::Sun,
         }
     }
 }
@@ -127,7 +182,7 @@ impl RatioHistogram {
     }
 }
 
-/// Convergence of one order group's sun search over the MS pixels.
+/// Convergence of one order group's search (the measured light's) over the MS pixels.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct GroupConvergence {
     /// Group name ("2", "3-4", …, "31+").
@@ -149,7 +204,7 @@ pub struct GroupConvergence {
     pub mean_iterations: f64,
     /// Mean lookups under the raised cap.
     pub mean_iterations_raised: f64,
-    /// Share of the group's Σ T (the sun's canonical T at the cap, summed
+    /// Share of the group's Σ T (the light's canonical T at the cap, summed
     /// over the MS pixels) in the converged searches.
     pub converged_t_share: f64,
     /// Final step/σ under the cap (the render's `step` AOV over its σ).
@@ -230,13 +285,16 @@ pub struct ConvergeOutput {
     pub width: u32,
     /// Image height.
     pub height: u32,
-    /// The scene's cap (`render.iterations`).
+    /// The light's cap (`render.iterations` for the sun,
+    /// `render.diffuse_iterations` for the sky and ground lights).
     pub cap: u32,
     /// The raised cap.
     pub raised_cap: u32,
     /// `render.tolerance`.
     pub tolerance: f32,
-    /// Pixels whose sun search made at least one lookup (see module docs).
+    /// The light whose searches were measured.
+    pub light: ConvergeLight,
+    /// Pixels whose search (the measured light's) made at least one lookup (see module docs).
     pub ms_pixels: u64,
     /// Per group.
     pub groups: Vec<GroupConvergence>,
@@ -300,12 +358,17 @@ pub fn converge_with(
     check(scene, settings)?;
     let t0 = std::time::Instant::now();
     let frame = Frame::prepare(scene, &settings.render, cloud)?;
+    let li = settings.light.index(&frame)?;
     let (w, h) = (frame.width, frame.height);
-    let cap = frame.params.iterations.max(1);
+    // The light's own cap: the sun's `render.iterations`, the sky's and
+    // ground's `render.diffuse_iterations`.
+    let mut light_prm: KernelParams = frame.params;
+    light_prm.iterations = frame.lights()[li].iterations;
+    let cap = light_prm.iterations.max(1);
     let raised_cap = cap * settings.cap_factor;
-    let mut raised_prm: KernelParams = frame.params;
+    let mut raised_prm: KernelParams = light_prm;
     raised_prm.iterations = raised_cap;
-    let mut other_prm: KernelParams = frame.params;
+    let mut other_prm: KernelParams = light_prm;
     other_prm.anderson = !frame.params.anderson;
     let scheme_name = |a: bool| if a { "anderson" } else { "paper" };
     let names = ms_group_names();
@@ -323,18 +386,41 @@ pub fn converge_with(
             .flat_map_iter(|y| (0..w).map(move |x| (x, y)))
             .map(|(x, y)| (x, y, kernel::shade_pixel(k, x, y)))
             .collect();
-        let ms: Vec<&(u32, u32, kernel::PixelOut)> = px
+        let light = &k.lights[li];
+        // The light's searches at the render's shading points: the sun's
+        // are the render's own (`PixelOut::search`); another light's are
+        // run again at the same point and cap, which is what the render
+        // ran (the last multiple-scattering segment's, as for the sun).
+        let searched: Vec<(u32, u32, kernel::PixelOut)> = if li == 0 {
+            px
+        } else {
+            px.into_par_iter()
+                .map(|(x, y, mut o)| {
+                    if o.has_ms {
+                        let u = -kernel::camera_ray(&k.camera, x, y);
+                        o.search = kernel::collector_search_groups(
+                            k.model,
+                            light.maps,
+                            light.to_light,
+                            o.ms_point,
+                            u,
+                            &light_prm,
+                        );
+                    }
+                    (x, y, o)
+                })
+                .collect()
+        };
+        let ms: Vec<&(u32, u32, kernel::PixelOut)> = searched
             .iter()
             .filter(|(_, _, o)| o.search[0].iterations > 0)
             .collect();
-        // Frame::lights always puts the sun first: index 0 exists.
-        let sun = &k.lights[0];
         let search_raised = |x: u32, y: u32, p: glam::Vec3, g: usize| -> CollectorResult {
             let u = -kernel::camera_ray(&k.camera, x, y);
             kernel::collector_search(
                 k.model,
-                sun.maps,
-                sun.to_light,
+                light.maps,
+                light.to_light,
                 Group::multiple(g),
                 p,
                 u,
@@ -410,8 +496,8 @@ pub fn converge_with(
                     let u = -kernel::camera_ray(&k.camera, *x, *y);
                     kernel::collector_search_groups(
                         k.model,
-                        sun.maps,
-                        sun.to_light,
+                        light.maps,
+                        light.to_light,
                         o.ms_point,
                         u,
                         &other_prm,
@@ -450,7 +536,7 @@ pub fn converge_with(
                 .map_err(|_| {
                     Error::arg(
                         "--pixel",
-                        format!("{x},{y}: the sun's collector search made no lookup there (no cloud on the eye ray, or no light on it)"),
+                        format!("{x},{y}: the {} light's collector search made no lookup there (no cloud on the eye ray, or no light on it)", settings.light.name()),
                         "pick a pixel on the cloud (render --exr and read the `iters.2` layer: > 0)",
                     )
                 })?;
@@ -467,8 +553,8 @@ pub fn converge_with(
                         let mut t_prev: Option<f32> = None;
                         kernel::collector_search_traced(
                             k.model,
-                            sun.maps,
-                            sun.to_light,
+                            light.maps,
+                            light.to_light,
                             Group::multiple(g),
                             o.ms_point,
                             u,
@@ -516,6 +602,7 @@ pub fn converge_with(
         cap,
         raised_cap,
         tolerance: frame.params.tolerance,
+        light: settings.light,
         ms_pixels: out.0,
         groups: out.1,
         trajectories: out.2,
@@ -548,6 +635,7 @@ pub fn summary_json(out: &ConvergeOutput) -> serde_json::Value {
         "cap": out.cap,
         "raised_cap": out.raised_cap,
         "tolerance": out.tolerance,
+        "light": out.light,
         "ms_pixels": out.ms_pixels,
         "seconds": out.seconds,
         "samples": out.trajectories.len(),
@@ -738,8 +826,9 @@ pub fn write_converge(dir: impl AsRef<Path>, out: &ConvergeOutput) -> Result<Vec
         let c = if raised { out.raised_cap } else { out.cap };
         let mut p = frame(
             format!(
-                "{}: lookups per sun search (cap {c}, {} MS pixels)",
+                "{}: lookups per {} search (cap {c}, {} MS pixels)",
                 scene_name(out),
+                out.light.name(),
                 out.ms_pixels
             ),
             "lookups (the last bin includes the searches stopped by the cap)",
