@@ -8,7 +8,9 @@
 # converged searches), and the mean lookups (docs/validation.md,
 # *Convergence of the collector search*). STUDY_LIGHT=sky or ground measures
 # that light's searches instead of the sun's (`converge --light`; the scenes
-# without that light are left out).
+# without that light are left out). STUDY_SET adds --set arguments to every
+# case, e.g. STUDY_SET='--set render.diffuse_iterations=10' lifts the diffuse
+# lights' caps of the shipped files.
 #
 #   scripts/converge_study.sh          # from the repository root (about 2 min on 2 cores, idle)
 #   STUDY_LIGHT=sky scripts/converge_study.sh
@@ -17,6 +19,7 @@ cd "$(dirname "$0")/.."
 cargo build --release --quiet --bin cloudref
 B=target/release/cloudref
 light=${STUDY_LIGHT:-sun}
+extra=${STUDY_SET:-}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 cases=()
@@ -43,7 +46,7 @@ echo "|---|---|---|---|---|"
 for c in "${cases[@]}"; do
   IFS='|' read -r name scene sets <<<"$c"
   # shellcheck disable=SC2086
-  if ! "$B" converge "$scene" --width 120 --height 90 --samples 0 $sets --light "$light" \
+  if ! "$B" converge "$scene" --width 120 --height 90 --samples 0 $sets $extra --light "$light" \
     -o "$tmp/c" --json >"$tmp/out.json" 2>"$tmp/err"; then
     # a scene without the light asked for is left out; any other error stops
     grep -q "has no $light light" "$tmp/err" && continue

@@ -401,7 +401,8 @@ fn measure(scene: &Scene, light: ConvergeLight, samples: usize) -> ConvergeOutpu
 }
 
 /// The sky light is a light toward +y: with the sun overhead (light
-/// travelling along −y), the same map size and the same cap, its searches
+/// travelling along −y), the same map size and the same cap (the file's
+/// cap of 2 on the diffuse lights lifted to the sun's), its searches
 /// are the sun's bit for bit — histograms, shares and every traced
 /// iteration — so `--light sky` measures the searches the render runs for
 /// it, not the sun's or another light's.
@@ -426,6 +427,7 @@ fn the_sky_light_measures_as_a_sun_overhead() {
             ("render.diffuse_lightmap_resolution", "128"),
             ("render.distance_field_resolution", "64"),
             ("render.iterations", "4"),
+            ("render.diffuse_iterations", "4"),
         ],
     )
     .unwrap();

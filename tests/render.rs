@@ -535,7 +535,8 @@ fn same_bits(a: &Film, b: &Film, layer: &str) -> bool {
 /// nothing else: with the sun dark the image is that of `render.iterations`
 /// at the same cap; with the sun lit, the sun's search (its AOVs) and single
 /// scattering keep their bits while the groups change, and the cap at
-/// `render.iterations` is the scene as it was.
+/// `render.iterations` is the scene as it was (`cumulus-paper.toml`: no
+/// cap in the file; the default cumulus ships with one, next test).
 #[test]
 fn diffuse_iterations_caps_only_the_sky_and_ground_searches() {
     let (w, h) = (40u32, 30u32);
@@ -543,7 +544,7 @@ fn diffuse_iterations_caps_only_the_sky_and_ground_searches() {
     let with = |sets: &[(&str, &str)]| {
         let mut all = dark.to_vec();
         all.extend_from_slice(sets);
-        render(&scene("cumulus.toml", &all), w, h)
+        render(&scene("cumulus-paper.toml", &all), w, h)
     };
     let capped = with(&[("render.diffuse_iterations", "2")]);
     let two = with(&[("render.iterations", "2")]);
@@ -554,14 +555,14 @@ fn diffuse_iterations_caps_only_the_sky_and_ground_searches() {
     // the cap changes the diffuse lights' light: a cap of 2 is not 10
     assert!(!same_bits(&capped.film, &ten.film, "group.31+"));
 
-    let base = render(&scene("cumulus.toml", &[]), w, h);
+    let base = render(&scene("cumulus-paper.toml", &[]), w, h);
     let same = render(
-        &scene("cumulus.toml", &[("render.diffuse_iterations", "10")]),
+        &scene("cumulus-paper.toml", &[("render.diffuse_iterations", "10")]),
         w,
         h,
     );
     let one = render(
-        &scene("cumulus.toml", &[("render.diffuse_iterations", "1")]),
+        &scene("cumulus-paper.toml", &[("render.diffuse_iterations", "1")]),
         w,
         h,
     );
@@ -573,6 +574,37 @@ fn diffuse_iterations_caps_only_the_sky_and_ground_searches() {
     }
     assert!(!same_bits(&base.film, &one.film, "group.2"));
     assert_eq!(base.stats.mean_iterations, one.stats.mean_iterations);
+}
+
+/// The default cumulus's file caps the sky and ground lights at 2 lookups
+/// and nothing else: its render is the uncapped file's with
+/// `render.diffuse_iterations = 2`, bit for bit on every layer, and the
+/// sun's searches and single scattering are those of the uncapped render.
+#[test]
+fn the_default_cumulus_caps_only_its_diffuse_lights_at_two() {
+    let (w, h) = (40u32, 30u32);
+    let shipped = render(&scene("cumulus.toml", &[]), w, h);
+    let capped = render(
+        &scene("cumulus.toml", &[("render.diffuse_iterations", "2")]),
+        w,
+        h,
+    );
+    let uncapped = render(
+        &scene("cumulus.toml", &[("render.diffuse_iterations", "10")]),
+        w,
+        h,
+    );
+    for l in shipped.film.layers() {
+        assert!(
+            same_bits(&shipped.film, &capped.film, l.name()),
+            "{}",
+            l.name()
+        );
+    }
+    for layer in ["single", "iters", "step", "converged", "collector"] {
+        assert!(same_bits(&shipped.film, &uncapped.film, layer), "{layer}");
+    }
+    assert!(!same_bits(&shipped.film, &uncapped.film, "group.2"));
 }
 
 /// `render.diffuse_lightmap_resolution` sizes the sky and ground lights'
