@@ -531,6 +531,18 @@ fn same_bits(a: &Film, b: &Film, layer: &str) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
+/// The shipped scene `file` at 40×30 with `render.diffuse_iterations` set
+/// to each cap (`None`: the file's own setting).
+fn at_diffuse_caps<const N: usize>(file: &str, caps: [Option<&str>; N]) -> [RenderOutput; N] {
+    caps.map(|c| {
+        let sets: Vec<(&str, &str)> = c
+            .map(|v| ("render.diffuse_iterations", v))
+            .into_iter()
+            .collect();
+        render(&scene(file, &sets), 40, 30)
+    })
+}
+
 /// `render.diffuse_iterations` caps the sky and ground lights' searches and
 /// nothing else: with the sun dark the image is that of `render.iterations`
 /// at the same cap; with the sun lit, the sun's search (its AOVs) and single
@@ -555,17 +567,7 @@ fn diffuse_iterations_caps_only_the_sky_and_ground_searches() {
     // the cap changes the diffuse lights' light: a cap of 2 is not 10
     assert!(!same_bits(&capped.film, &ten.film, "group.31+"));
 
-    let base = render(&scene("cumulus-paper.toml", &[]), w, h);
-    let same = render(
-        &scene("cumulus-paper.toml", &[("render.diffuse_iterations", "10")]),
-        w,
-        h,
-    );
-    let one = render(
-        &scene("cumulus-paper.toml", &[("render.diffuse_iterations", "1")]),
-        w,
-        h,
-    );
+    let [base, same, one] = at_diffuse_caps("cumulus-paper.toml", [None, Some("10"), Some("1")]);
     for l in base.film.layers() {
         assert!(same_bits(&base.film, &same.film, l.name()), "{}", l.name());
     }
@@ -582,18 +584,8 @@ fn diffuse_iterations_caps_only_the_sky_and_ground_searches() {
 /// sun's searches and single scattering are those of the uncapped render.
 #[test]
 fn the_default_cumulus_caps_only_its_diffuse_lights_at_two() {
-    let (w, h) = (40u32, 30u32);
-    let shipped = render(&scene("cumulus.toml", &[]), w, h);
-    let capped = render(
-        &scene("cumulus.toml", &[("render.diffuse_iterations", "2")]),
-        w,
-        h,
-    );
-    let uncapped = render(
-        &scene("cumulus.toml", &[("render.diffuse_iterations", "10")]),
-        w,
-        h,
-    );
+    let [shipped, capped, uncapped] =
+        at_diffuse_caps("cumulus.toml", [None, Some("2"), Some("10")]);
     for l in shipped.film.layers() {
         assert!(
             same_bits(&shipped.film, &capped.film, l.name()),
