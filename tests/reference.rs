@@ -626,13 +626,11 @@ fn corrupt_mie_phase_file_is_a_clear_error() {
 fn cli_write_mie_phases_reproduces_the_shipped_file_byte_for_byte() {
     use cloudref::reference::mie_phases;
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let dir = std::env::temp_dir().join(format!("cloudref-wmie-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    crate::cli_util::assert_writes_the_shipped_file(
+    let dir = crate::cli_util::assert_writes_the_shipped_file(
         &["reference", "scenes/cumulus.toml"],
         "--write-mie-phases",
         "mie_phases",
-        &dir.join("x.cpm"),
+        "x.cpm",
         mie_phases::DEFAULT_MIE_PHASES,
     );
     // a name that announces another format is refused before any work

@@ -228,13 +228,11 @@ fn cli_writes_numbered_frames_of_its_shard() {
 
 #[test]
 fn cli_write_phase_lut_reproduces_the_shipped_file_byte_for_byte() {
-    let dir = std::env::temp_dir().join(format!("cloudref-wlut-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    crate::cli_util::assert_writes_the_shipped_file(
+    let dir = crate::cli_util::assert_writes_the_shipped_file(
         &["render", "scenes/cumulus.toml"],
         "--write-phase-lut",
         "phase_lut",
-        &dir.join("x.lut"),
+        "x.lut",
         phase_cache::DEFAULT_PHASE_LUT,
     );
     std::fs::remove_dir_all(&dir).ok();
