@@ -13,10 +13,13 @@
 #
 # Knobs (environment): STUDY_CASES (a regular expression on the case names,
 # default all), STUDY_DIR (where the references are kept between runs,
-# default a temporary directory).
+# default a temporary directory), STUDY_DEPTH (factors K, e.g. 0.5,1,2: adds
+# the rows of the depth-aware coverage of examples/depth_coverage.rs with
+# L = K·σ, model "finite", search "paper").
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet --bin cloudref
+[ -n "${STUDY_DEPTH:-}" ] && cargo build --release --quiet --example depth_coverage
 B=target/release/cloudref
 DIR=${STUDY_DIR:-$(mktemp -d)}
 mkdir -p "$DIR"
@@ -74,6 +77,16 @@ cells = " | ".join("%.3f" % g[k]["ratio"] if g[k]["reference"] > 0 else "–" fo
 name, model, search = sys.argv[1:4]
 print("| %s | %s | %s | %.3f | %s | %.4g ± %.2g |" % (name, model, search, t["ratio"], cells, t["reference"], t["reference_se"]))
 PY
+cat >"$DIR/depthrow.py" <<'PY'
+import json, sys
+order = ["1", "2", "3-4", "5-6", "7-8", "9-12", "13-18", "19-30", "31+"]
+for line in sys.stdin:
+    d = json.loads(line)
+    g = {e["group"]: e for e in d["groups"]}
+    t = g["total"]
+    cells = " | ".join("%.3f" % g[k]["ratio"] if g[k]["reference"] > 0 else "–" for k in order)
+    print("| %s | finite, depth %s | paper | %.3f | %s | %.4g ± %.2g |" % (sys.argv[1], d["rule"], t["ratio"], cells, t["reference"], t["reference_se"]))
+PY
 head="| case | model | search | total | 1 | 2 | 3-4 | 5-6 | 7-8 | 9-12 | 13-18 | 19-30 | 31+ | reference total ± s.e. |"
 echo "$head"
 echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
@@ -93,4 +106,9 @@ for c in "${cases[@]}"; do
         python3 "$DIR/row.py" "$name" "$m" "$q"
     done
   done
+  if [ -n "${STUDY_DEPTH:-}" ]; then
+    # shellcheck disable=SC2086
+    target/release/examples/depth_coverage "$scene" "$ref" "$STUDY_DEPTH" ${sets//--set /} 'render.model="finite"' |
+      python3 "$DIR/depthrow.py" "$name"
+  fi
 done

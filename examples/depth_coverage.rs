@@ -1,0 +1,289 @@
+//! A depth-aware coverage for the finite-extent model (`render.model =
+//! "finite"`), measured against the reference.
+//!
+//! The finite model scales each group's T by the share C of its collector
+//! (a Gaussian of RMS radius σ around c) that lies on the cloud as the light
+//! sees it: a texel counts fully wherever its light ray meets the cloud. A
+//! cloud that curves away below its lit surface (a sphere, a cumulus) is
+//! covered in the light's view by columns that get shallower toward the
+//! edge, and the light of a group spreads in depth as it spreads sideways.
+//! The variant tried here counts a texel in proportion to how much of that
+//! depth its column holds: A_L(x) = A(x)·min(1, H(x)/L), H the column's
+//! thickness along the light (the level-0 maps' Zmax − Zmin), with
+//! L = K·σ_g per group. C_K is read from summed-area tables of A_L at
+//! L = 12.5·2^e m (e = 0 … 9), interpolated linearly in log₂ L between the
+//! two around K·σ (clamped to the ends).
+//!
+//! For every pixel whose eye ray crosses the mesh once, per light and group,
+//! the kernel's search gives (T, c, σ) and the factor of a K is
+//! Σ_l E_l T_l C_K,l / Σ_l E_l T_l C_l per channel (C the kernel's own
+//! coverage; the segment's weight cancels); pixels whose eye ray crosses the
+//! mesh more than once keep the kernel's value. Per K, the per-group ratios
+//! Σ render / Σ reference over the pixels where the reference's opacity
+//! exceeds 0.01 (`validate::groups::group_bias`; "total" includes order 1,
+//! which the coverage does not touch) are printed as JSON lines; `K = 0` is
+//! the kernel's image itself.
+//!
+//! `cargo run --release --example depth_coverage -- SCENE.toml REFERENCE.exr [K,K,…] [key=value]…`
+//! (the reference of the same scene, size and overrides, `--truncated`; the
+//! scene with `render.model = "finite"`; default K = 0,0.5,1,2; each
+//! `key=value` as `--set` takes it).
+
+use glam::Vec3;
+use rayon::prelude::*;
+
+use cloudref::geometry::CloudGeometry;
+use cloudref::lightmaps::{CoverageSat, LightMaps};
+use cloudref::render::kernel::{self, MS_GROUPS};
+use cloudref::render::{ms_group_names, render_cloud, Assets, Frame, RenderSettings};
+use cloudref::scene::Scene;
+use cloudref::shader::lightmap::channel;
+use cloudref::transport::Group;
+use cloudref::validate::groups::group_bias;
+use cloudref::{Error, Result};
+
+/// The depths L of the tables: 12.5·2^(e/4) m, e = 0 … 39 (12.5 m to
+/// 10.8 km).
+const DEPTHS: usize = 40;
+const L0: f32 = 12.5;
+const PER_OCTAVE: f32 = 4.0;
+
+fn main() {
+    if let Err(e) = run() {
+        eprintln!("error: {e}");
+        std::process::exit(2);
+    }
+}
+
+/// A rule for the depth L.
+#[derive(Clone, Copy)]
+enum Depth {
+    /// The kernel's coverage (no depth).
+    Kernel,
+    /// L = K·σ_g.
+    Sigma(f32),
+    /// L = K·H_c, H_c the column thickness along the light of the slab the
+    /// group's last lookup read (the maps filtered at σ, at c).
+    Column(f32),
+}
+
+impl Depth {
+    fn parse(v: &str) -> Option<Depth> {
+        let k = |t: &str| t.parse().ok().filter(|k: &f32| k.is_finite() && *k > 0.0);
+        match v {
+            "0" => Some(Depth::Kernel),
+            _ if v.starts_with('s') => k(&v[1..]).map(Depth::Sigma),
+            _ if v.starts_with('h') => k(&v[1..]).map(Depth::Column),
+            _ => None,
+        }
+    }
+
+    fn name(self) -> String {
+        match self {
+            Depth::Kernel => "kernel".into(),
+            Depth::Sigma(k) => format!("{k}·σ"),
+            Depth::Column(k) => format!("{k}·H_c"),
+        }
+    }
+}
+
+/// A light's depth-aware tables, one per L.
+struct DepthTables(Vec<CoverageSat>);
+
+impl DepthTables {
+    fn build(maps: &LightMaps) -> DepthTables {
+        let l0 = &maps.pyramid().levels()[0];
+        DepthTables(
+            (0..DEPTHS)
+                .map(|e| {
+                    let l = L0 * (e as f32 / PER_OCTAVE).exp2();
+                    CoverageSat::from_coverage(maps.frame().view(), l0.width, l0.height, |i, j| {
+                        let t = l0.at(i, j);
+                        let a = t[channel::A];
+                        if a > 0.0 {
+                            let h = (t[channel::AZ_MAX] - t[channel::AZ_MIN]) / a;
+                            a * (h / l).clamp(0.0, 1.0)
+                        } else {
+                            0.0
+                        }
+                    })
+                })
+                .collect(),
+        )
+    }
+
+    /// C_L at (c, σ) from the table of the largest L ≤ `l` (the first
+    /// below 12.5 m): a column as thick as `l` counts fully.
+    fn coverage_floor(&self, l: f32, c: Vec3, sigma: f32) -> f32 {
+        let x = ((l / L0).max(1.0).log2() * PER_OCTAVE).min((DEPTHS - 1) as f32);
+        self.0[x.floor() as usize].lateral_coverage(c, sigma)
+    }
+
+    /// C_L at (c, σ): log-linear in L between the tables around `l`.
+    fn coverage(&self, l: f32, c: Vec3, sigma: f32) -> f32 {
+        let x = ((l / L0).max(1.0).log2() * PER_OCTAVE).min((DEPTHS - 1) as f32);
+        let i = (x.floor() as usize).min(DEPTHS - 2);
+        let f = x - i as f32;
+        let (a, b) = (
+            self.0[i].lateral_coverage(c, sigma),
+            self.0[i + 1].lateral_coverage(c, sigma),
+        );
+        a + f * (b - a)
+    }
+}
+
+fn run() -> Result<()> {
+    let args: Vec<String> = std::env::args().collect();
+    let usage = "SCENE.toml REFERENCE.exr [K,K,…] [key=value]…";
+    if args.len() < 3 {
+        return Err(Error::arg(
+            "arguments",
+            format!("{} given", args.len().saturating_sub(1)),
+            usage,
+        ));
+    }
+    let (sets, rest): (Vec<&String>, Vec<&String>) =
+        args[3..].iter().partition(|s| s.contains('='));
+    if rest.len() > 1 {
+        return Err(Error::arg("arguments", format!("{rest:?}"), usage));
+    }
+    let overrides: Vec<(&str, &str)> = sets.iter().filter_map(|s| s.split_once('=')).collect();
+    let scene = Scene::load_with_overrides(&args[1], &overrides)?;
+    let reference = cloudref::film::read_exr(&args[2])?;
+    let ks: Vec<Depth> = match rest.first() {
+        Some(s) => s
+            .split(',')
+            .map(|v| Depth::parse(v.trim()))
+            .collect::<Option<_>>()
+            .ok_or_else(|| {
+                Error::arg(
+                    "rules",
+                    s.to_string(),
+                    "e.g. 0,s0.5,s1,h1 (s: L = K·σ, h: L = K·H_c)",
+                )
+            })?,
+        None => vec![Depth::Kernel, Depth::Sigma(1.0), Depth::Column(1.0)],
+    };
+    let settings = RenderSettings {
+        width: Some(reference.width() as u32),
+        height: Some(reference.height() as u32),
+        ..RenderSettings::default()
+    };
+    let cloud = CloudGeometry::build(&scene)?;
+    let assets = Assets::prepare(&scene, None)?;
+    let base = render_cloud(&scene, &settings, &assets, &cloud)?;
+    let frame = Frame::prepare(&scene, &settings, &cloud)?;
+    let (w, h) = (frame.width, frame.height);
+    let factors: Vec<Vec<[Vec3; MS_GROUPS]>> = frame.with_kernel(&cloud, &assets, |k| {
+        let tables: Vec<DepthTables> = k
+            .lights
+            .iter()
+            .map(|l| DepthTables::build(l.maps))
+            .collect();
+        (0..w * h)
+            .into_par_iter()
+            .map(|i| pixel(k, &tables, &ks, i % w, i / w))
+            .collect::<Result<_>>()
+    })?;
+    let names = ms_group_names();
+    for (r, kf) in ks.iter().enumerate() {
+        let mut film = base.film.clone();
+        for (g, name) in names.iter().enumerate() {
+            let id = film
+                .layer_id(&format!("group.{name}"))
+                .ok_or_else(|| Error::arg("render", "no group layer", "render with groups on"))?;
+            let layer = film.layer_mut(id);
+            for (i, f) in factors.iter().enumerate() {
+                let (x, y) = (i % w as usize, i / w as usize);
+                for (c, m) in f[r][g].to_array().into_iter().enumerate() {
+                    let v = layer.get(x, y, c) * m;
+                    layer.set(x, y, c, v);
+                }
+            }
+        }
+        let rep = group_bias(&film, &reference, 0.01)?;
+        let groups: Vec<serde_json::Value> = rep
+            .groups
+            .iter()
+            .map(|g| serde_json::json!({"group": g.group, "ratio": g.ratio, "reference": g.reference, "reference_se": g.reference_se}))
+            .collect();
+        println!(
+            "{}",
+            serde_json::json!({"rule": kf.name(), "pixels": rep.pixels, "groups": groups})
+        );
+    }
+    Ok(())
+}
+
+/// Per K and group, the factor on the kernel's group radiance.
+fn pixel(
+    k: &kernel::Kernel,
+    tables: &[DepthTables],
+    ks: &[Depth],
+    x: u32,
+    y: u32,
+) -> Result<Vec<[Vec3; MS_GROUPS]>> {
+    let mut f = vec![[Vec3::ONE; MS_GROUPS]; ks.len()];
+    let o = kernel::shade_pixel(k, x, y);
+    if !o.has_ms {
+        return Ok(f);
+    }
+    let dir = kernel::camera_ray(&k.camera, x, y);
+    let t_ground = kernel::ground_distance(k, k.camera.origin, dir);
+    let mut segments = 0;
+    kernel::eye_segments(k, k.camera.origin, dir, t_ground, |_, _| {
+        segments += 1;
+        true
+    });
+    if segments != 1 {
+        return Ok(f);
+    }
+    let (p, u) = (o.ms_point, -dir);
+    for g in 0..MS_GROUPS {
+        let mut num = vec![Vec3::ZERO; ks.len()];
+        let mut den = Vec3::ZERO;
+        for (light, tab) in k.lights.iter().zip(tables) {
+            let Some(cov) = light.coverage else {
+                return Err(Error::arg(
+                    "render.model",
+                    "not \"finite\"",
+                    "measure a scene with render.model = \"finite\" (--set 'render.model=\"finite\"')",
+                ));
+            };
+            let mut prm = k.params;
+            prm.iterations = light.iterations;
+            let r = kernel::collector_search(
+                k.model,
+                light.maps,
+                light.to_light,
+                Group::multiple(g),
+                p,
+                u,
+                &prm,
+            );
+            if r.t <= 0.0 {
+                continue;
+            }
+            den += light.irradiance * (r.t * cov.lateral_coverage(r.c, r.sigma));
+            for (n, &kf) in num.iter_mut().zip(ks) {
+                let c = match kf {
+                    Depth::Kernel => cov.lateral_coverage(r.c, r.sigma),
+                    Depth::Sigma(f) => tab.coverage(f * r.sigma, r.c, r.sigma),
+                    Depth::Column(f) => {
+                        let s = light.maps.surface(r.c, r.sigma);
+                        if s.covered() {
+                            tab.coverage_floor(f * (s.z_max - s.z_min), r.c, r.sigma)
+                        } else {
+                            cov.lateral_coverage(r.c, r.sigma)
+                        }
+                    }
+                };
+                *n += light.irradiance * (r.t * c);
+            }
+        }
+        for (fr, n) in f.iter_mut().zip(&num) {
+            fr[g] = Vec3::select(den.cmpgt(Vec3::ZERO), *n / den, Vec3::ONE);
+        }
+    }
+    Ok(f)
+}
