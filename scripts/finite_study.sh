@@ -13,13 +13,16 @@
 #
 # Knobs (environment): STUDY_CASES (a regular expression on the case names,
 # default all), STUDY_DIR (where the references are kept between runs,
-# default a temporary directory), STUDY_DEPTH (factors K, e.g. 0.5,1,2: adds
-# the rows of the depth-aware coverage of examples/depth_coverage.rs with
-# L = K·σ, model "finite", search "paper").
+# default a temporary directory), STUDY_DEPTH (rules of the depth-aware
+# coverage of examples/depth_coverage.rs, e.g. 0,h0.75,h1,s1: 0 the finite
+# model itself, hK the depth K·H_c, sK the depth K·σ; adds one row per rule,
+# model "finite", search "paper").
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet --bin cloudref
-[ -n "${STUDY_DEPTH:-}" ] && cargo build --release --quiet --example depth_coverage
+if [ -n "${STUDY_DEPTH:-}" ]; then
+  cargo build --release --quiet --example depth_coverage
+fi
 B=target/release/cloudref
 DIR=${STUDY_DIR:-$(mktemp -d)}
 mkdir -p "$DIR"
