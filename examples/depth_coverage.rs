@@ -1,33 +1,41 @@
 //! A depth-aware coverage for the finite-extent model (`render.model =
-//! "finite"`), measured against the reference.
+//! "finite"`), measured against the reference (`docs/validation.md`, *A
+//! depth-aware coverage, measured*).
 //!
 //! The finite model scales each group's T by the share C of its collector
 //! (a Gaussian of RMS radius σ around c) that lies on the cloud as the light
 //! sees it: a texel counts fully wherever its light ray meets the cloud. A
 //! cloud that curves away below its lit surface (a sphere, a cumulus) is
 //! covered in the light's view by columns that get shallower toward the
-//! edge, and the light of a group spreads in depth as it spreads sideways.
-//! The variant tried here counts a texel in proportion to how much of that
-//! depth its column holds: A_L(x) = A(x)·min(1, H(x)/L), H the column's
-//! thickness along the light (the level-0 maps' Zmax − Zmin), with
-//! L = K·σ_g per group. C_K is read from summed-area tables of A_L at
-//! L = 12.5·2^e m (e = 0 … 9), interpolated linearly in log₂ L between the
-//! two around K·σ (clamped to the ends).
+//! edge. The variant tried here counts a texel in proportion to the depth
+//! its column holds: A_L(x) = A(x)·min(1, H(x)/L), H the column's thickness
+//! along the light (the level-0 maps' Zmax − Zmin), one L per group and
+//! light, from summed-area tables of A_L at L = 12.5·2^(e/4) m, e = 0 … 39.
+//! Rules (comma-separated):
+//! - `0`: the kernel's coverage (its image, to check the reproduction);
+//! - `hK`: L = K·H_c, H_c the thickness along the light of the slab the
+//!   group's lookup read (the maps filtered at σ, at c), from the table of
+//!   the largest L ≤ K·H_c (a layer of uniform thickness keeps C exactly);
+//! - `sK`: L = K·σ, interpolated linearly in log₂ L between the two tables
+//!   around it;
+//! - `mK`: no table: the coverage A of the light maps' trilinear fetch at
+//!   (c, K·σ), the MIP pyramid's filter instead of the Gaussian.
 //!
 //! For every pixel whose eye ray crosses the mesh once, per light and group,
-//! the kernel's search gives (T, c, σ) and the factor of a K is
-//! Σ_l E_l T_l C_K,l / Σ_l E_l T_l C_l per channel (C the kernel's own
+//! the kernel's search gives (T, c, σ) and the factor of a rule is
+//! Σ_l E_l T_l C′_l / Σ_l E_l T_l C_l per channel (C the kernel's own
 //! coverage; the segment's weight cancels); pixels whose eye ray crosses the
-//! mesh more than once keep the kernel's value. Per K, the per-group ratios
-//! Σ render / Σ reference over the pixels where the reference's opacity
-//! exceeds 0.01 (`validate::groups::group_bias`; "total" includes order 1,
-//! which the coverage does not touch) are printed as JSON lines; `K = 0` is
-//! the kernel's image itself.
+//! mesh more than once keep the kernel's value. Per rule, the per-group
+//! ratios Σ render / Σ reference over the pixels where the reference's
+//! opacity exceeds 0.01 (`validate::groups::group_bias`; "total" includes
+//! order 1, which the coverage does not touch) are printed as JSON lines.
 //!
-//! `cargo run --release --example depth_coverage -- SCENE.toml REFERENCE.exr [K,K,…] [key=value]…`
+//! `cargo run --release --example depth_coverage -- SCENE.toml REFERENCE.exr [RULES] [key=value]…`
 //! (the reference of the same scene, size and overrides, `--truncated`; the
-//! scene with `render.model = "finite"`; default K = 0,0.5,1,2; each
-//! `key=value` as `--set` takes it).
+//! scene with `render.model = "finite"`; default rules `0,s1,h1`; each
+//! `key=value` as `--set` takes it). `STUDY_DEPTH=RULES
+//! scripts/finite_study.sh` runs it on every case of the finite model's
+//! table.
 
 use glam::Vec3;
 use rayon::prelude::*;
@@ -65,6 +73,9 @@ enum Depth {
     /// L = K·H_c, H_c the column thickness along the light of the slab the
     /// group's last lookup read (the maps filtered at σ, at c).
     Column(f32),
+    /// No depth: the coverage A of the light maps' trilinear fetch at
+    /// (c, K·σ), the MIP pyramid's filter instead of the Gaussian.
+    Mip(f32),
 }
 
 impl Depth {
@@ -74,6 +85,7 @@ impl Depth {
             "0" => Some(Depth::Kernel),
             _ if v.starts_with('s') => k(&v[1..]).map(Depth::Sigma),
             _ if v.starts_with('h') => k(&v[1..]).map(Depth::Column),
+            _ if v.starts_with('m') => k(&v[1..]).map(Depth::Mip),
             _ => None,
         }
     }
@@ -83,6 +95,7 @@ impl Depth {
             Depth::Kernel => "kernel".into(),
             Depth::Sigma(k) => format!("{k}·σ"),
             Depth::Column(k) => format!("{k}·H_c"),
+            Depth::Mip(k) => format!("MIP at {k}·σ"),
         }
     }
 }
@@ -159,7 +172,7 @@ fn run() -> Result<()> {
                 Error::arg(
                     "rules",
                     s.to_string(),
-                    "e.g. 0,s0.5,s1,h1 (s: L = K·σ, h: L = K·H_c)",
+                    "e.g. 0,s1,h1,m2 (sK: L = K·σ, hK: L = K·H_c, mK: the MIP fetch at K·σ)",
                 )
             })?,
         None => vec![Depth::Kernel, Depth::Sigma(1.0), Depth::Column(1.0)],
@@ -269,6 +282,7 @@ fn pixel(
                 let c = match kf {
                     Depth::Kernel => cov.lateral_coverage(r.c, r.sigma),
                     Depth::Sigma(f) => tab.coverage(f * r.sigma, r.c, r.sigma),
+                    Depth::Mip(f) => light.maps.surface(r.c, f * r.sigma).coverage,
                     Depth::Column(f) => {
                         let s = light.maps.surface(r.c, r.sigma);
                         if s.covered() {

@@ -15,7 +15,8 @@
 # default all), STUDY_DIR (where the references are kept between runs,
 # default a temporary directory), STUDY_DEPTH (rules of the depth-aware
 # coverage of examples/depth_coverage.rs, e.g. 0,h0.75,h1,s1: 0 the finite
-# model itself, hK the depth K·H_c, sK the depth K·σ; adds one row per rule,
+# model itself, hK the depth K·H_c, sK the depth K·σ, mK the maps' MIP
+# coverage at K·σ instead of the summed-area table; adds one row per rule,
 # model "finite", search "paper").
 set -euo pipefail
 cd "$(dirname "$0")/.."
