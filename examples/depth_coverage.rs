@@ -37,17 +37,16 @@
 //! scripts/finite_study.sh` runs it on every case of the finite model's
 //! table.
 
+mod common;
+
 use glam::Vec3;
 use rayon::prelude::*;
 
-use cloudref::geometry::CloudGeometry;
 use cloudref::lightmaps::{CoverageSat, LightMaps};
 use cloudref::render::kernel::{self, MS_GROUPS};
-use cloudref::render::{ms_group_names, render_cloud, Assets, Frame, RenderSettings};
 use cloudref::scene::Scene;
 use cloudref::shader::lightmap::channel;
 use cloudref::transport::Group;
-use cloudref::validate::groups::group_bias;
 use cloudref::{Error, Result};
 
 /// The depths L of the tables: 12.5·2^(e/4) m, e = 0 … 39 (12.5 m to
@@ -177,52 +176,25 @@ fn run() -> Result<()> {
             })?,
         None => vec![Depth::Kernel, Depth::Sigma(1.0), Depth::Column(1.0)],
     };
-    let settings = RenderSettings {
-        width: Some(reference.width() as u32),
-        height: Some(reference.height() as u32),
-        ..RenderSettings::default()
-    };
-    let cloud = CloudGeometry::build(&scene)?;
-    let assets = Assets::prepare(&scene, None)?;
-    let base = render_cloud(&scene, &settings, &assets, &cloud)?;
-    let frame = Frame::prepare(&scene, &settings, &cloud)?;
-    let (w, h) = (frame.width, frame.height);
-    let factors: Vec<Vec<[Vec3; MS_GROUPS]>> = frame.with_kernel(&cloud, &assets, |k| {
-        let tables: Vec<DepthTables> = k
-            .lights
-            .iter()
-            .map(|l| DepthTables::build(l.maps))
-            .collect();
-        (0..w * h)
-            .into_par_iter()
-            .map(|i| pixel(k, &tables, &ks, i % w, i / w))
-            .collect::<Result<_>>()
-    })?;
-    let names = ms_group_names();
+    let prep = common::prepare(&scene, &reference)?;
+    let (w, h) = (prep.frame.width, prep.frame.height);
+    let factors: Vec<Vec<[Vec3; MS_GROUPS]>> =
+        prep.frame.with_kernel(&prep.cloud, &prep.assets, |k| {
+            let tables: Vec<DepthTables> = k
+                .lights
+                .iter()
+                .map(|l| DepthTables::build(l.maps))
+                .collect();
+            (0..w * h)
+                .into_par_iter()
+                .map(|i| pixel(k, &tables, &ks, i % w, i / w))
+                .collect::<Result<_>>()
+        })?;
     for (r, kf) in ks.iter().enumerate() {
-        let mut film = base.film.clone();
-        for (g, name) in names.iter().enumerate() {
-            let id = film
-                .layer_id(&format!("group.{name}"))
-                .ok_or_else(|| Error::arg("render", "no group layer", "render with groups on"))?;
-            let layer = film.layer_mut(id);
-            for (i, f) in factors.iter().enumerate() {
-                let (x, y) = (i % w as usize, i / w as usize);
-                for (c, m) in f[r][g].to_array().into_iter().enumerate() {
-                    let v = layer.get(x, y, c) * m;
-                    layer.set(x, y, c, v);
-                }
-            }
-        }
-        let rep = group_bias(&film, &reference, 0.01)?;
-        let groups: Vec<serde_json::Value> = rep
-            .groups
-            .iter()
-            .map(|g| serde_json::json!({"group": g.group, "ratio": g.ratio, "reference": g.reference, "reference_se": g.reference_se}))
-            .collect();
+        let rep = common::rescaled_bias(&prep.film, &reference, 0.01, |i| factors[i][r])?;
         println!(
             "{}",
-            serde_json::json!({"rule": kf.name(), "pixels": rep.pixels, "groups": groups})
+            serde_json::json!({"rule": kf.name(), "pixels": rep.pixels, "groups": common::groups_json(&rep)})
         );
     }
     Ok(())
@@ -237,21 +209,9 @@ fn pixel(
     y: u32,
 ) -> Result<Vec<[Vec3; MS_GROUPS]>> {
     let mut f = vec![[Vec3::ONE; MS_GROUPS]; ks.len()];
-    let o = kernel::shade_pixel(k, x, y);
-    if !o.has_ms {
+    let Some((p, u)) = common::single_segment_ms(k, x, y) else {
         return Ok(f);
-    }
-    let dir = kernel::camera_ray(&k.camera, x, y);
-    let t_ground = kernel::ground_distance(k, k.camera.origin, dir);
-    let mut segments = 0;
-    kernel::eye_segments(k, k.camera.origin, dir, t_ground, |_, _| {
-        segments += 1;
-        true
-    });
-    if segments != 1 {
-        return Ok(f);
-    }
-    let (p, u) = (o.ms_point, -dir);
+    };
     for g in 0..MS_GROUPS {
         let mut num = vec![Vec3::ZERO; ks.len()];
         let mut den = Vec3::ZERO;

@@ -27,15 +27,14 @@
 //! (the reference of the same scene and size, `--truncated`, aerial
 //! perspective off; `render.model = "paper"`).
 
+mod common;
+
 use glam::Vec3;
 use rayon::prelude::*;
 
-use cloudref::geometry::CloudGeometry;
 use cloudref::render::kernel::{self, MS_GROUPS};
-use cloudref::render::{ms_group_names, render_cloud, Assets, Frame, RenderSettings};
 use cloudref::scene::Scene;
 use cloudref::transport::Group;
-use cloudref::validate::groups::group_bias;
 use cloudref::{Error, Result};
 
 const RULES: [&str; 4] = ["one", "max", "sum", "mean"];
@@ -73,18 +72,10 @@ fn run() -> Result<()> {
             .ok_or_else(|| Error::arg("SIGMA0_2", s.clone(), "a size in metres, e.g. 100"))?,
         None => 100.0,
     };
-    let settings = RenderSettings {
-        width: Some(reference.width() as u32),
-        height: Some(reference.height() as u32),
-        ..RenderSettings::default()
-    };
-    let cloud = CloudGeometry::build(&scene)?;
-    let assets = Assets::prepare(&scene, None)?;
-    let base = render_cloud(&scene, &settings, &assets, &cloud)?;
-    let frame = Frame::prepare(&scene, &settings, &cloud)?;
-    let (w, h) = (frame.width, frame.height);
+    let prep = common::prepare(&scene, &reference)?;
+    let (w, h) = (prep.frame.width, prep.frame.height);
     let t0 = std::time::Instant::now();
-    let px: Vec<PixelGroups> = frame.with_kernel(&cloud, &assets, |k| {
+    let px: Vec<PixelGroups> = prep.frame.with_kernel(&prep.cloud, &prep.assets, |k| {
         let mut prm2 = k.params;
         prm2.sigma0 = sigma2;
         (0..w * h)
@@ -99,23 +90,8 @@ fn run() -> Result<()> {
         h
     );
     let ms: Vec<&PixelGroups> = px.iter().filter(|p| p.ms).collect();
-    let names = ms_group_names();
     for (r, rule) in RULES.iter().enumerate() {
-        let mut film = base.film.clone();
-        for (g, name) in names.iter().enumerate() {
-            let id = film
-                .layer_id(&format!("group.{name}"))
-                .ok_or_else(|| Error::arg("render", "no group layer", "render with groups on"))?;
-            let layer = film.layer_mut(id);
-            for (i, p) in px.iter().enumerate() {
-                let (x, y) = (i % w as usize, i / w as usize);
-                for c in 0..3 {
-                    let v = layer.get(x, y, c) * p.factor[r][g][c];
-                    layer.set(x, y, c, v);
-                }
-            }
-        }
-        let rep = group_bias(&film, &reference, 0.5)?;
+        let rep = common::rescaled_bias(&prep.film, &reference, 0.5, |i| px[i].factor[r])?;
         let groups: Vec<serde_json::Value> = rep
             .groups
             .iter()
@@ -138,22 +114,10 @@ fn pixel(k: &kernel::Kernel, prm2: &kernel::KernelParams, x: u32, y: u32) -> Pix
         distinct: [false; MS_GROUPS],
         ms: false,
     };
-    let o = kernel::shade_pixel(k, x, y);
-    if !o.has_ms {
+    let Some((p, u)) = common::single_segment_ms(k, x, y) else {
         return pg;
-    }
-    let dir = kernel::camera_ray(&k.camera, x, y);
-    let t_ground = kernel::ground_distance(k, k.camera.origin, dir);
-    let mut segments = 0;
-    kernel::eye_segments(k, k.camera.origin, dir, t_ground, |_, _| {
-        segments += 1;
-        true
-    });
-    if segments != 1 {
-        return pg;
-    }
+    };
     pg.ms = true;
-    let (p, u) = (o.ms_point, -dir);
     for (g, d) in pg.distinct.iter_mut().enumerate() {
         let mut num = [Vec3::ZERO; RULES.len()];
         let mut den = Vec3::ZERO;
