@@ -267,17 +267,22 @@ impl CrossingGrid {
     /// A lazy walk along the ray from `o` (direction `dir`, any length: the
     /// parameter is in units of it) over `[0, t_max]` (module docs).
     pub fn walk<'a>(&'a self, bvh: &'a Bvh, o: DVec3, dir: DVec3, t_max: f64) -> GridWalk<'a> {
-        self.walk_from(bvh, o, dir, t_max, None)
+        self.walk_from(bvh, o, dir, 0.0, t_max, None)
     }
 
-    /// [`CrossingGrid::walk`] with the state at `o` given when it is known
-    /// (`Some(true)`: `o` is inside the mesh, e.g. in a ball known to be
-    /// inside), instead of [`CrossingGrid::contains`].
+    /// [`CrossingGrid::walk`] over `[t_min, t_max]` (`0 ≤ t_min ≤ t_max`),
+    /// with the state at `o + dir·t_min` given when it is known
+    /// (`Some(true)`: the point is inside the mesh, e.g. on a ball known to
+    /// be inside, or a collision point), instead of
+    /// [`CrossingGrid::contains`] there. The walk starts in the cell of
+    /// that point: a ray from a ball of known interior does not walk the
+    /// ball's cells.
     pub fn walk_from<'a>(
         &'a self,
         bvh: &'a Bvh,
         o: DVec3,
         dir: DVec3,
+        t_min: f64,
         t_max: f64,
         inside: Option<bool>,
     ) -> GridWalk<'a> {
@@ -297,11 +302,17 @@ impl CrossingGrid {
             t_end: -1.0,
             inside: false,
         };
-        if !dir.is_finite() || dir == DVec3::ZERO || t_max.is_nan() || t_max < 0.0 {
+        if !dir.is_finite()
+            || dir == DVec3::ZERO
+            || t_max.is_nan()
+            || !(t_min >= 0.0 && t_min <= t_max)
+        {
             return wk;
         }
-        // the ray's range in the grid's box
-        let (mut t0, mut t1) = (0.0f64, t_max);
+        // the ray's range in the grid's box (one division per axis: the
+        // parameters below are products with 1/dir)
+        let inv = DVec3::ONE / dir;
+        let (mut t0, mut t1) = (t_min, t_max);
         for a in 0..3 {
             let lo = self.origin[a];
             let hi = lo + self.dims[a] as f64 * self.cell;
@@ -310,7 +321,7 @@ impl CrossingGrid {
                     return wk;
                 }
             } else {
-                let (ta, tb) = ((lo - o[a]) / dir[a], (hi - o[a]) / dir[a]);
+                let (ta, tb) = ((lo - o[a]) * inv[a], (hi - o[a]) * inv[a]);
                 t0 = t0.max(ta.min(tb));
                 t1 = t1.min(ta.max(tb));
             }
@@ -326,20 +337,23 @@ impl CrossingGrid {
             wk.idx[a] = i;
             if dir[a] > 0.0 {
                 wk.step[a] = 1;
-                wk.t_delta[a] = self.cell / dir[a];
-                wk.t_next[a] = (self.origin[a] + (i + 1) as f64 * self.cell - o[a]) / dir[a];
+                wk.t_delta[a] = self.cell * inv[a];
+                wk.t_next[a] = (self.origin[a] + (i + 1) as f64 * self.cell - o[a]) * inv[a];
             } else if dir[a] < 0.0 {
                 wk.step[a] = -1;
-                wk.t_delta[a] = -self.cell / dir[a];
-                wk.t_next[a] = (self.origin[a] + i as f64 * self.cell - o[a]) / dir[a];
+                wk.t_delta[a] = -self.cell * inv[a];
+                wk.t_next[a] = (self.origin[a] + i as f64 * self.cell - o[a]) * inv[a];
             }
         }
         wk.t_cell = t0;
         wk.t_end = t1;
-        // a ray that starts in the box takes the state at its origin; one
+        // a ray that starts in the box takes the state at its start; one
         // that enters it from outside enters it beyond the mesh's bounds:
         // outside
-        wk.inside = t0 == 0.0 && inside.unwrap_or_else(|| self.contains(bvh, o));
+        wk.inside = t0 == t_min
+            && inside.unwrap_or_else(|| {
+                self.contains(bvh, if t_min == 0.0 { o } else { o + dir * t_min })
+            });
         wk
     }
 }

@@ -13,7 +13,7 @@
 //! exact for the closed meshes the scene loader accepts. For a point p with
 //! nearest node n, `safe(p) = D(n) − |p − n|`: when positive, the ball of
 //! that radius around p lies in the surface-free ball of n, on n's side:
-//! inside.
+//! inside (for any node n, so the rounding of "nearest" cannot break it).
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -30,6 +30,7 @@ pub const CAP_CELLS: f64 = 6.0;
 pub struct SafeGrid {
     origin: DVec3,
     cell: f64,
+    inv_cell: f64,
     dims: [usize; 3],
     d: Vec<f32>,
 }
@@ -77,6 +78,7 @@ impl SafeGrid {
         Some(SafeGrid {
             origin,
             cell,
+            inv_cell: 1.0 / cell,
             dims,
             d,
         })
@@ -86,20 +88,20 @@ impl SafeGrid {
     /// the mesh (0 when unknown: near the surface or outside).
     #[inline]
     pub fn safe(&self, p: DVec3) -> f64 {
-        let g = (p - self.origin) / self.cell;
-        let i = [g.x, g.y, g.z].map(crate::util::exact::round);
-        if i.iter()
-            .zip(self.dims)
-            .any(|(&v, n)| !(v >= 0.0 && v < n as f64))
-        {
+        // the node nearest p (any node gives a valid ball: the rule holds
+        // for every node), ⌊g + ½⌋ by truncation of a non-negative value;
+        // NaN and points beyond the nodes fail the range test
+        let g = (p - self.origin) * self.inv_cell + DVec3::splat(0.5);
+        let n = self.dims.map(|n| n as f64);
+        if !(g.x >= 0.0 && g.y >= 0.0 && g.z >= 0.0 && g.x < n[0] && g.y < n[1] && g.z < n[2]) {
             return 0.0;
         }
-        let [x, y, z] = i.map(|v| v as usize);
+        let (x, y, z) = (g.x as usize, g.y as usize, g.z as usize);
         let dn = self.d[x + self.dims[0] * (y + self.dims[1] * z)] as f64;
         if dn <= 0.0 {
             return 0.0;
         }
-        let node = self.origin + DVec3::new(i[0], i[1], i[2]) * self.cell;
+        let node = self.origin + DVec3::new(x as f64, y as f64, z as f64) * self.cell;
         (dn - (p - node).length()).max(0.0)
     }
 }

@@ -174,7 +174,7 @@ impl<'a> Tracker<'a> {
         // a ray from a ball of known interior, or from a collision point,
         // starts inside
         let known = (r > 0.0 || s.origin_inside).then_some(true);
-        let mut wk = g.walk_from(self.geo.bvh(), o, dir, t_max, known);
+        let mut wk = g.walk_from(self.geo.bvh(), o, dir, r, t_max, known);
         loop {
             s.pieces.clear();
             if !wk.advance(&mut s.pieces, &mut s.hits) {
