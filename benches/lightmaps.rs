@@ -3,7 +3,8 @@
 //! texel (the reference), the pyramid alone, and the renderer's queries.
 //!
 //! Run: `cargo bench --bench lightmaps` (numbers in docs/performance.md);
-//! the Hypertexture builds alone: `cargo bench --bench lightmaps -- cumulus_toml`.
+//! the Hypertexture builds alone: `cargo bench --bench lightmaps -- cumulus_toml`;
+//! the finite model's coverage on a render's collectors: `-- coverage`.
 
 use cloudref::geometry::generate::{cumulus, CumulusParams};
 use cloudref::geometry::Bvh;
@@ -140,6 +141,90 @@ fn bench(c: &mut Criterion) {
             )
         })
     });
+    g.finish();
+    coverage(c);
+}
+
+/// The finite model's coverage (`CoverageSat::lateral_coverage`) on the
+/// collectors of a real render: the shipped cumulus at 200×150, every
+/// multiple-scattering pixel in the render's tile order (16×16 tiles, rows
+/// within a tile), each light's search per group run once to record its
+/// (c, σ); the bench replays the recorded calls in that order, so that the
+/// tables' cache behaviour is the render's.
+fn coverage(c: &mut Criterion) {
+    use cloudref::render::kernel::{self, MS_GROUPS};
+    use cloudref::render::{Assets, Frame, RenderSettings};
+    use cloudref::transport::Group;
+    let scene =
+        cloudref::scene::Scene::load(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/cumulus.toml"))
+            .unwrap();
+    let cloud = cloudref::geometry::CloudGeometry::build(&scene).unwrap();
+    let assets = Assets::prepare(&scene, None).unwrap();
+    let settings = RenderSettings {
+        width: Some(200),
+        height: Some(150),
+        ..RenderSettings::default()
+    };
+    let frame = Frame::prepare(&scene, &settings, &cloud).unwrap();
+    let (w, h) = (frame.width, frame.height);
+    let (sats, calls) = frame.with_kernel(&cloud, &assets, |k| {
+        let sats: Vec<_> = k
+            .lights
+            .iter()
+            .map(|l| {
+                l.coverage
+                    .expect("the shipped cumulus uses the finite model")
+                    .clone()
+            })
+            .collect();
+        let mut calls: Vec<(usize, Vec3, f32)> = Vec::new();
+        for (ty, tx) in
+            (0..h.div_ceil(16)).flat_map(|ty| (0..w.div_ceil(16)).map(move |tx| (ty, tx)))
+        {
+            for y in ty * 16..(ty * 16 + 16).min(h) {
+                for x in tx * 16..(tx * 16 + 16).min(w) {
+                    let o = kernel::shade_pixel(k, x, y);
+                    if !o.has_ms {
+                        continue;
+                    }
+                    let u = -kernel::camera_ray(&k.camera, x, y);
+                    for (li, light) in k.lights.iter().enumerate() {
+                        let mut prm = k.params;
+                        prm.iterations = light.iterations;
+                        for g in 0..MS_GROUPS {
+                            let r = kernel::collector_search(
+                                k.model,
+                                light.maps,
+                                light.to_light,
+                                Group::multiple(g),
+                                o.ms_point,
+                                u,
+                                &prm,
+                            );
+                            if r.t > 0.0 {
+                                calls.push((li, r.c, r.sigma));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        (sats, calls)
+    });
+    let mut g = c.benchmark_group("lightmaps");
+    g.sample_size(20);
+    g.bench_function(
+        format!("coverage_cumulus_200x150_{}_calls", calls.len()),
+        |b| {
+            b.iter(|| {
+                let mut s = 0.0f32;
+                for &(li, cc, sigma) in &calls {
+                    s += sats[li].lateral_coverage(cc, sigma);
+                }
+                black_box(s)
+            })
+        },
+    );
     g.finish();
 }
 
