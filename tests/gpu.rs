@@ -194,7 +194,20 @@ fn stage_gpu_kernel_matches_the_cpu_kernel_bit_for_bit() {
     // model: `cumulus.toml` and its views set both, `cumulus-paper.toml`
     // neither)
     let anderson = [("render.search", "\"anderson\"")];
+    // the multiple scattering's pixel stride: the lattice pass, then the
+    // other pixels interpolated where their corners agree (stride 3: the
+    // corner weights 1/3 and 2/3)
+    let stride2 = [("render.ms_stride", "2")];
+    let stride3 = [("render.ms_stride", "3"), ("render.ms_tolerance", "0.25")];
     let variants = [
+        (
+            "stratocumulus.toml, render.ms_stride = 2",
+            Scene::load_with_overrides(root().join("scenes/stratocumulus.toml"), &stride2).unwrap(),
+        ),
+        (
+            "cumulus.toml, render.ms_stride = 3, render.ms_tolerance = 0.25",
+            Scene::load_with_overrides(root().join("scenes/cumulus.toml"), &stride3).unwrap(),
+        ),
         (
             "cumulus.toml (the finite-extent model, the shading-depth cap), the Anderson search",
             Scene::load_with_overrides(root().join("scenes/cumulus.toml"), &anderson).unwrap(),
@@ -239,6 +252,23 @@ fn stage_gpu_kernel_matches_the_cpu_kernel_bit_for_bit() {
         let gpu = render_sized(&s, &a, Backend::Gpu, w, h).unwrap();
         assert_eq!(gpu.stats.backend.backend, "gpu");
         assert_eq!(cpu.stats.backend.backend, "cpu");
+        // the searches' and the lattice's counts (render --json)
+        let counts = |o: &RenderOutput| {
+            (
+                o.stats.ms_pixels,
+                o.stats.ms_interpolated_pixels,
+                o.stats.ms_interpolated_transports,
+                o.stats.converged_share.map(f64::to_bits),
+                o.stats.mean_iterations.map(f64::to_bits),
+            )
+        };
+        assert_eq!(counts(&cpu), counts(&gpu), "{name}: the statistics differ");
+        if s.render.ms_stride > 1 {
+            assert!(
+                cpu.stats.ms_interpolated_transports > 0,
+                "{name}: nothing interpolated"
+            );
+        }
         if gpu.stats.backend.api.as_deref() == Some("Vulkan") {
             assert_eq!(gpu.stats.backend.shader.as_deref(), Some("spirv-exact"));
         }
@@ -258,6 +288,8 @@ fn stage_gpu_kernel_matches_the_cpu_kernel_bit_for_bit() {
     }
     for must in [
         "cumulus.toml",
+        "stratocumulus.toml, render.ms_stride = 2",
+        "cumulus.toml, render.ms_stride = 3, render.ms_tolerance = 0.25",
         "cumulus-paper.toml",
         "slab.toml",
         "thick-box.toml",

@@ -772,12 +772,9 @@ fn ms_stride_interpolates_only_where_the_lattice_agrees() {
             l.name()
         );
     }
-    // the GPU kernel searches every pixel: it refuses the stride
+    // the GPU kernel runs the same lattice (its bits: tests/gpu.rs)
     let s = scene("cumulus.toml", &[("render.ms_stride", "2")]);
-    assert!(cloudref::gpu::unsupported(&s, assets().model.as_ref()).is_some());
-    assert!(
-        cloudref::gpu::unsupported(&scene("cumulus.toml", &[]), assets().model.as_ref()).is_none()
-    );
+    assert!(cloudref::gpu::unsupported(&s, assets().model.as_ref()).is_none());
 }
 
 /// Every pixel's kernel output of `s` at `w`×`h` (the render's own kernel).

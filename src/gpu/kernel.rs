@@ -16,6 +16,7 @@
 //! | 7 `ht_words` | the Hypertexture's noise permutation (256 words), then its distance field's brick table |
 //! | 8 `ht_data` | the distance field's bricks (8³ texels each) |
 //! | 9 `tau_maps` | the optical-depth maps of the lights that have one (`render.order1_attenuation = "density"`), [`TAU_CHANNELS`] words per texel, in light order; then the coverage summed-area tables of the lights that have one (`render.model = "finite"`), one word per node, in light order |
+//! | 10 `nodes` | `render.ms_stride > 1`: per lattice pixel [`NODE_WORDS`] words, written by the lattice pass and read by the others (`wgsl/kernel/ms.wgsl`) |
 
 use rayon::prelude::*;
 use wgpu::util::DeviceExt;
@@ -59,8 +60,17 @@ impl<'a> Model<'a> {
 pub(crate) const SEG_WORDS: usize = 2 + 2 * MAX_SEGMENTS;
 
 /// Words per pixel of the output: RGBA, single, 8 groups (RGB), iters,
-/// step, converged (8 each), collector (6).
-pub(crate) const OUT_WORDS: usize = 4 + 3 + 3 * MS_GROUPS + 3 * MS_GROUPS + 6;
+/// step, converged (8 each), collector (6), interpolated (8).
+pub(crate) const OUT_WORDS: usize = 4 + 3 + 3 * MS_GROUPS + 3 * MS_GROUPS + 6 + MS_GROUPS;
+
+/// Words per lattice node of `render.ms_stride` (binding 10): per light and
+/// group E·T (RGB), the distance to the shading point, the one-segment flag.
+pub(crate) const NODE_WORDS: usize = 3 * MAX_LIGHTS * MS_GROUPS + 2;
+
+/// The passes of one frame (`chunk.z`, `wgsl/kernel/ms.wgsl`).
+const PASS_ALL: u32 = 0;
+const PASS_LATTICE: u32 = 1;
+const PASS_REST: u32 = 2;
 
 /// Pixels per dispatch (bounds one command's run time on a real GPU's watchdog).
 const CHUNK: usize = 1 << 15;
@@ -100,6 +110,7 @@ pub(crate) fn shader_source() -> String {
         include_str!("wgsl/kernel/shading_point.wgsl"),
         include_str!("wgsl/kernel/collector.wgsl"),
         include_str!("wgsl/kernel/march.wgsl"),
+        include_str!("wgsl/kernel/ms.wgsl"),
         include_str!("wgsl/kernel/pixel.wgsl"),
     ] {
         s.push_str(part);
@@ -241,7 +252,12 @@ pub(crate) fn v4(v: glam::Vec3, w: f32) -> [u32; 4] {
 
 /// The uniforms (binding 0, the layout of `Params` in `bindings.wgsl`) and
 /// the light maps (binding 3).
-fn params_and_maps(k: &Kernel, model: Model<'_>, phase_n: usize) -> (Vec<u32>, Vec<f32>) {
+fn params_and_maps(
+    k: &Kernel,
+    model: Model<'_>,
+    phase_n: usize,
+    ms: MsStride,
+) -> (Vec<u32>, Vec<f32>) {
     let prm = &k.params;
     let cam = &k.camera;
     let mut p: Vec<u32> = Vec::new();
@@ -373,7 +389,38 @@ fn params_and_maps(k: &Kernel, model: Model<'_>, phase_n: usize) -> (Vec<u32>, V
             None => p.extend([0u32; 4]),
         }
     }
+    // `ms`: render.ms_stride's lattice (stride.rs: the slack is 1/κ)
+    p.extend([
+        ms.stride,
+        ms.cols(k.camera.width),
+        ms.tolerance.to_bits(),
+        (1.0 / prm.kappa).to_bits(),
+    ]);
     (p, maps)
+}
+
+/// `render.ms_stride` and `render.ms_tolerance` of a frame (stride 1: every
+/// pixel searched, one pass).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct MsStride {
+    pub stride: u32,
+    pub tolerance: f32,
+}
+
+impl MsStride {
+    /// The lattice's columns (or rows, of `height`): pixels 0, S, 2S, … below `width`.
+    fn cols(self, width: u32) -> u32 {
+        (width.max(1) - 1) / self.stride.max(1) + 1
+    }
+
+    /// The lattice's nodes for a `width × height` image (0 with stride 1).
+    fn nodes(self, width: u32, height: u32) -> usize {
+        if self.stride > 1 {
+            self.cols(width) as usize * self.cols(height) as usize
+        } else {
+            0
+        }
+    }
 }
 
 /// Words of the optical-depth maps at the head of binding 9.
@@ -466,7 +513,7 @@ pub(crate) fn check_fits(k: &Kernel) -> Result<(), String> {
 }
 
 /// Bytes of the largest storage buffer a frame binds (for the adapter check).
-pub(crate) fn largest_buffer(k: &Kernel, model: Model<'_>) -> u64 {
+pub(crate) fn largest_buffer(k: &Kernel, model: Model<'_>, ms: MsStride) -> u64 {
     let maps: usize = k
         .lights
         .iter()
@@ -496,6 +543,7 @@ pub(crate) fn largest_buffer(k: &Kernel, model: Model<'_>) -> u64 {
                 .map(|c| c.nodes.texels.len())
                 .sum::<usize>())
             * 4,
+        ms.nodes(k.camera.width, k.camera.height) * NODE_WORDS * 4,
     ]
     .into_iter()
     .max()
@@ -503,8 +551,8 @@ pub(crate) fn largest_buffer(k: &Kernel, model: Model<'_>) -> u64 {
 }
 
 /// The bindings of `bindings.wgsl`: storage buffers read-only except the
-/// output (6), the chunk (1) a uniform.
-const BINDINGS: [(u32, wgpu::BufferBindingType); 10] = {
+/// output (6) and the lattice's nodes (10), the chunk (1) a uniform.
+const BINDINGS: [(u32, wgpu::BufferBindingType); 11] = {
     use wgpu::BufferBindingType::{Storage, Uniform};
     [
         (0, Storage { read_only: true }),
@@ -517,6 +565,7 @@ const BINDINGS: [(u32, wgpu::BufferBindingType); 10] = {
         (7, Storage { read_only: true }),
         (8, Storage { read_only: true }),
         (9, Storage { read_only: true }),
+        (10, Storage { read_only: false }),
     ]
 };
 
@@ -694,13 +743,16 @@ pub(crate) fn read_back<T>(
 }
 
 /// Runs the kernel of `k` on `gpu` into the layers `ids` of `film`; returns
-/// the searches' convergence counts.
+/// the searches' convergence counts. With `ms.stride > 1` the lattice
+/// pixels are shaded first (one pass over them, their nodes kept on the
+/// device), then every other pixel (`render/stride.rs`, the same rule).
 pub(crate) fn shade(
     gpu: &Gpu,
     k: &Kernel,
     model: Model<'_>,
     film: &mut Film,
     ids: &FilmLayers,
+    ms: MsStride,
 ) -> Result<SearchCounts, String> {
     let (w, h) = (k.camera.width as usize, k.camera.height as usize);
     let npx = w * h;
@@ -720,7 +772,7 @@ pub(crate) fn shade(
         .iter()
         .flat_map(|t| [t[0], t[1], t[2], 0.0])
         .collect();
-    let (params, maps) = params_and_maps(k, model, k.phase.texels.len());
+    let (params, maps) = params_and_maps(k, model, k.phase.texels.len(), ms);
     let dev = &gpu.device;
     let storage = |label: &str, bytes: &[u8]| {
         // wgpu refuses empty bindings: at least one word.
@@ -741,6 +793,13 @@ pub(crate) fn shade(
     let b_tau = storage("optical-depth maps", bytemuck::cast_slice(&tau_words(k)));
     let b_ht_words = storage("hypertexture words", bytemuck::cast_slice(&ht_words));
     let b_ht_data = storage("distance bricks", bytemuck::cast_slice(ht_data));
+    let n_nodes = ms.nodes(w as u32, h as u32);
+    let b_nodes = dev.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("lattice nodes"),
+        size: (n_nodes * NODE_WORDS * 4).max(16) as u64,
+        usage: wgpu::BufferUsages::STORAGE,
+        mapped_at_creation: false,
+    });
     let (b_out, b_read) = output_buffers(gpu, "out", (CHUNK.min(npx) * OUT_WORDS * 4) as u64);
     let b_chunk = dev.create_buffer(&wgpu::BufferDescriptor {
         label: Some("chunk"),
@@ -770,36 +829,60 @@ pub(crate) fn shade(
             &b_ht_words,
             &b_ht_data,
             &b_tau,
+            &b_nodes,
         ],
     );
     let mut counts = SearchCounts::default();
-    let mut first = 0usize;
-    while first < npx {
-        let count = CHUNK.min(npx - first);
-        gpu.queue.write_buffer(
-            &b_chunk,
-            0,
-            bytemuck::cast_slice(&[first as u32, count as u32, 0, 0]),
-        );
-        let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
-        {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor::default());
-            pass.set_pipeline(pipeline);
-            pass.set_bind_group(0, &bind, &[]);
-            pass.dispatch_workgroups(count.div_ceil(WORKGROUP) as u32, 1, 1);
-        }
-        let bytes = (count * OUT_WORDS * 4) as u64;
-        enc.copy_buffer_to_buffer(&b_out, 0, &b_read, 0, bytes);
-        gpu.queue.submit([enc.finish()]);
-        read_back(gpu, &b_read, bytes, |words| {
-            for (i, px) in words.chunks_exact(OUT_WORDS).enumerate() {
-                let p = first + i;
-                ids.write(film, p % w, p / w, px);
-                let (it, cv) = (7 + 3 * MS_GROUPS, 7 + 5 * MS_GROUPS);
-                counts.add(|g| px[it + g] as u32, |g| px[cv + g] > 0.5);
+    // (pass, dispatched items, the image pixel of item i)
+    let cols = ms.cols(w as u32) as usize;
+    let s = ms.stride.max(1) as usize;
+    let lattice_pixel = |i: usize| ((i % cols) * s, (i / cols) * s);
+    let on_lattice = |p: usize| (p % w).is_multiple_of(s) && (p / w).is_multiple_of(s);
+    let passes: &[(u32, usize)] = if n_nodes > 0 {
+        &[(PASS_LATTICE, n_nodes), (PASS_REST, npx)]
+    } else {
+        &[(PASS_ALL, npx)]
+    };
+    for &(pass, items) in passes {
+        let mut first = 0usize;
+        while first < items {
+            let count = CHUNK.min(items - first);
+            gpu.queue.write_buffer(
+                &b_chunk,
+                0,
+                bytemuck::cast_slice(&[first as u32, count as u32, pass, 0]),
+            );
+            let mut enc =
+                dev.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+            {
+                let mut cp = enc.begin_compute_pass(&wgpu::ComputePassDescriptor::default());
+                cp.set_pipeline(pipeline);
+                cp.set_bind_group(0, &bind, &[]);
+                cp.dispatch_workgroups(count.div_ceil(WORKGROUP) as u32, 1, 1);
             }
-        })?;
-        first += count;
+            let bytes = (count * OUT_WORDS * 4) as u64;
+            enc.copy_buffer_to_buffer(&b_out, 0, &b_read, 0, bytes);
+            gpu.queue.submit([enc.finish()]);
+            read_back(gpu, &b_read, bytes, |words| {
+                for (i, px) in words.chunks_exact(OUT_WORDS).enumerate() {
+                    let (x, y) = match pass {
+                        PASS_LATTICE => lattice_pixel(first + i),
+                        PASS_REST if on_lattice(first + i) => continue,
+                        _ => ((first + i) % w, (first + i) / w),
+                    };
+                    ids.write(film, x, y, px);
+                    let (it, cv) = (7 + 3 * MS_GROUPS, 7 + 5 * MS_GROUPS);
+                    let ip = 7 + 6 * MS_GROUPS + 6;
+                    let mut per_group = [0u8; MS_GROUPS];
+                    for (g, v) in per_group.iter_mut().enumerate() {
+                        *v = px[ip + g] as u8;
+                    }
+                    counts.add_interpolated(&per_group);
+                    counts.add(|g| px[it + g] as u32, |g| px[cv + g] > 0.5);
+                }
+            })?;
+            first += count;
+        }
     }
     Ok(counts)
 }

@@ -202,15 +202,9 @@ impl Unavailable {
 /// Why the GPU kernel cannot render `scene` with `model` as it stands, if
 /// it cannot (checked before any adapter is opened).
 pub fn unsupported(
-    scene: &crate::scene::Scene,
+    _scene: &crate::scene::Scene,
     model: &dyn crate::transport::CanonicalModel,
 ) -> Option<String> {
-    if scene.render.ms_stride > 1 {
-        return Some(format!(
-            "the GPU kernel searches every pixel, not a lattice of stride {} (render.ms_stride)",
-            scene.render.ms_stride
-        ));
-    }
     if model.as_table().is_none() && model.as_fit().is_none() {
         return Some(format!(
             "the GPU kernel evaluates the raw table and the compact fit, not the {} model (render.transport)",

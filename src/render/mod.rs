@@ -611,8 +611,12 @@ fn gpu_film(
         ))
     })?;
     crate::gpu::kernel::check_fits(k).map_err(Unavailable::scene)?;
+    let ms = crate::gpu::kernel::MsStride {
+        stride: scene.render.ms_stride,
+        tolerance: scene.render.ms_tolerance,
+    };
     let gpu = crate::gpu::device::shared(
-        crate::gpu::kernel::largest_buffer(k, model),
+        crate::gpu::kernel::largest_buffer(k, model, ms),
         settings.backend == crate::gpu::Backend::Gpu,
     )
     .map_err(Unavailable::adapter)?;
@@ -620,7 +624,7 @@ fn gpu_film(
         .map_err(|e| Unavailable::scene(e.to_string()))?;
     let t_kernel = std::time::Instant::now();
     let counts =
-        crate::gpu::kernel::shade(&gpu, k, model, &mut film, &ids).map_err(Unavailable::run)?;
+        crate::gpu::kernel::shade(&gpu, k, model, &mut film, &ids, ms).map_err(Unavailable::run)?;
     let mut stats = counts.stats();
     stats.maps_s = frame.maps_s;
     stats.kernel_s = t_kernel.elapsed().as_secs_f64();

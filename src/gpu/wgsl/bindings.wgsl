@@ -51,6 +51,9 @@ struct Params {
     // `tau_maps` (lightmaps/coverage.rs): first word, nodes per row, rows
     // of nodes, 1 when present
     cov: array<vec4<u32>, 3>,
+    // render.ms_stride (kernel/ms.wgsl): the stride S, the lattice's
+    // columns, render.ms_tolerance and the distance slack 1/κ (f32 bits)
+    ms: vec4<u32>,
 }
 
 const FLAG_EXTEND: u32 = 1u;
@@ -65,7 +68,7 @@ const FLAG_ANDERSON: u32 = 256u;
 const FLAG_SHADING_DEPTH: u32 = 512u;
 
 @group(0) @binding(0) var<storage, read> prm: Params;
-@group(0) @binding(1) var<uniform> chunk: vec4<u32>; // first pixel, count
+@group(0) @binding(1) var<uniform> chunk: vec4<u32>; // first pixel, count, pass (MS_PASS_*)
 @group(0) @binding(2) var<storage, read> segs: array<f32>;
 @group(0) @binding(3) var<storage, read> maps: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read> quads: array<vec4<f32>>;
@@ -74,6 +77,7 @@ const FLAG_SHADING_DEPTH: u32 = 512u;
 @group(0) @binding(7) var<storage, read> ht_words: array<u32>; // permutation, brick table
 @group(0) @binding(8) var<storage, read> ht_data: array<f32>;  // distance bricks
 @group(0) @binding(9) var<storage, read> tau_maps: array<f32>; // optical-depth maps (14 words per texel), then coverage tables
+@group(0) @binding(10) var<storage, read_write> nodes: array<f32>; // render.ms_stride: the lattice's nodes (NODE_WORDS each)
 
 fn has_flag(f: u32) -> bool {
     return (prm.k1.z & f) != 0u;

@@ -15,6 +15,12 @@ struct PixelOut {
 
 var<private> px: PixelOut;
 
+// The segments' multiple-scattering requests (render/kernel/pixel.rs:
+// MsRequests), shaded after the eye ray (pixel.wgsl: shade_ms_all).
+var<private> req_p: array<vec3<f32>, MAX_SEGMENTS>;
+var<private> req_w: array<f32, MAX_SEGMENTS>;
+var<private> n_reqs: u32;
+
 // MarchScale: delta = 1/κ, a = ln(1 + L/δ); at(u) = min(δ·expm1(u·a), L).
 struct MarchScale {
     delta: f32,
@@ -162,26 +168,11 @@ fn shade_segment(o: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32, trans: ptr<func
     }
     if (has_flag(FLAG_MS)) {
         let p = shading_point_point(&sp, tau, x_prev, o, dir, t0);
-        let u = -dir;
         let w = w_in * segment_opacity(tau);
         if (w > 0.0) {
-            px.has_ms = true;
-            px.ms_point = p;
-            for (var li = 0u; li < prm.size.z; li = li + 1u) {
-                for (var g = 0u; g < MS_GROUPS; g = g + 1u) {
-                    let r = collector_search(li, g, p, u);
-                    // render.model = "finite": T times the share of the
-                    // collector on the cloud.
-                    var t = r.t;
-                    if (prm.cov[li].w != 0u && r.t > 0.0) {
-                        t = r.t * lateral_coverage(li, r.c, r.sigma);
-                    }
-                    px.groups[g] = px.groups[g] + prm.lights[li].irradiance.xyz * (t * w);
-                    if (li == 0u) {
-                        px.search[g] = r;
-                    }
-                }
-            }
+            req_p[n_reqs] = p;
+            req_w[n_reqs] = w;
+            n_reqs = n_reqs + 1u;
         }
     }
     *trans = *trans * exp_f32(-tau);

@@ -44,6 +44,7 @@ fn shade_pixel(x: u32, y: u32, pix: u32) {
             break;
         }
     }
+    shade_ms_all(x, y, -dir);
     px.alpha = 1.0 - trans;
     var sum = vec3<f32>(0.0, 0.0, 0.0);
     for (var g = 0u; g < MS_GROUPS; g = g + 1u) {
@@ -73,9 +74,17 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (gid.x >= chunk.y) {
         return;
     }
-    let pix = chunk.x + gid.x;
-    let x = pix % prm.size.x;
-    let y = pix / prm.size.x;
+    // MS_PASS_LATTICE walks the lattice pixels (i·S, j·S); MS_PASS_REST
+    // every pixel but those (their words are the lattice pass's)
+    var pix = chunk.x + gid.x;
+    var x = pix % prm.size.x;
+    var y = pix / prm.size.x;
+    if (chunk.z == MS_PASS_LATTICE) {
+        x = (pix % prm.ms.y) * prm.ms.x;
+        y = (pix / prm.ms.y) * prm.ms.x;
+    } else if (chunk.z == MS_PASS_REST && x % prm.ms.x == 0u && y % prm.ms.x == 0u) {
+        return;
+    }
     let zero = vec3<f32>(0.0, 0.0, 0.0);
     let none = CollectorResult(0.0, 0u, false, 0.0, zero, 0.0, 0.0, 0.0);
     px.rgb = zero;
@@ -86,8 +95,16 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     for (var g = 0u; g < MS_GROUPS; g = g + 1u) {
         px.groups[g] = zero;
         px.search[g] = none;
+        interp[g] = 0u;
     }
-    shade_pixel(x, y, pix);
+    for (var i = 0u; i < 24u; i = i + 1u) {
+        unit[i] = zero;
+    }
+    n_reqs = 0u;
+    shade_pixel(x, y, y * prm.size.x + x);
+    if (chunk.z == MS_PASS_LATTICE) {
+        store_node(pix);
+    }
     var b = gid.x * OUT_WORDS;
     out_px[b] = px.rgb.x;
     out_px[b + 1u] = px.rgb.y;
@@ -116,4 +133,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     out_px[b + 3u] = s.sigma;
     out_px[b + 4u] = s.d_tau;
     out_px[b + 5u] = s.t_tau;
+    b = b + 6u;
+    for (var g = 0u; g < MS_GROUPS; g = g + 1u) {
+        out_px[b + g] = f32(interp[g]);
+    }
 }
