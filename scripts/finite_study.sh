@@ -17,12 +17,18 @@
 # coverage of examples/depth_coverage.rs, e.g. 0,h0.75,h1,s1: 0 the finite
 # model itself, hK the depth K·H_c, sK the depth K·σ, mK the maps' MIP
 # coverage at K·σ instead of the summed-area table; adds one row per rule,
-# model "finite", search "paper").
+# model "finite", search "paper"), STUDY_VIEW (rules of
+# examples/view_side.rs, e.g. paper,far,nearer: the eye mirrored through the
+# tangent slab where the shading point lies on its far face; adds one row
+# per rule, model "finite", search "paper").
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet --bin cloudref
 if [ -n "${STUDY_DEPTH:-}" ]; then
   cargo build --release --quiet --example depth_coverage
+fi
+if [ -n "${STUDY_VIEW:-}" ]; then
+  cargo build --release --quiet --example view_side
 fi
 B=target/release/cloudref
 DIR=${STUDY_DIR:-$(mktemp -d)}
@@ -89,7 +95,7 @@ for line in sys.stdin:
     g = {e["group"]: e for e in d["groups"]}
     t = g["total"]
     cells = " | ".join("%.3f" % g[k]["ratio"] if g[k]["reference"] > 0 else "–" for k in order)
-    print("| %s | finite, depth %s | paper | %.3f | %s | %.4g ± %.2g |" % (sys.argv[1], d["rule"], t["ratio"], cells, t["reference"], t["reference_se"]))
+    print("| %s | finite, %s %s | paper | %.3f | %s | %.4g ± %.2g |" % (sys.argv[1], sys.argv[2], d["rule"], t["ratio"], cells, t["reference"], t["reference_se"]))
 PY
 head="| case | model | search | total | 1 | 2 | 3-4 | 5-6 | 7-8 | 9-12 | 13-18 | 19-30 | 31+ | reference total ± s.e. |"
 echo "$head"
@@ -113,6 +119,11 @@ for c in "${cases[@]}"; do
   if [ -n "${STUDY_DEPTH:-}" ]; then
     # shellcheck disable=SC2086
     target/release/examples/depth_coverage "$scene" "$ref" "$STUDY_DEPTH" ${sets//--set /} 'render.model="finite"' |
-      python3 "$DIR/depthrow.py" "$name"
+      python3 "$DIR/depthrow.py" "$name" depth
+  fi
+  if [ -n "${STUDY_VIEW:-}" ]; then
+    # shellcheck disable=SC2086
+    target/release/examples/view_side "$scene" "$ref" "$STUDY_VIEW" ${sets//--set /} 'render.model="finite"' |
+      python3 "$DIR/depthrow.py" "$name" view
   fi
 done
