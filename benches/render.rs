@@ -17,9 +17,10 @@
 //! maps at 256² (`render.diffuse_lightmap_resolution = 256`, as the shipped
 //! cumulus: `cumulus_diffusemaps256_…`). The stratocumulus runs as shipped
 //! (`stratocumulus_…`: its sky and ground lights capped at 2 iterations,
-//! their maps 256²) and the paper's way (`stratocumulus_paper_…`: every
-//! light searched and mapped alike); its `_diffuse2_` and `_stride2_`
-//! variants are one setting away from the paper's way.
+//! their maps 256², the searches on every second pixel) and the paper's way
+//! (`stratocumulus_paper_…`: every light searched and mapped alike, at every
+//! pixel); its `_diffuse2_` and `_stride2_` variants are one setting away
+//! from the paper's way.
 //! Run: `cargo bench --bench render` (or `-- cumulus` for one scene).
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -42,10 +43,12 @@ fn bench(c: &mut Criterion) {
     // the paper's method, and the other cumulus variants are one setting
     // away from the paper's.
     // the stratocumulus's sky and ground lights searched and mapped like the
-    // sun's (the paper's way; the shipped file caps them)
+    // sun's, every pixel searched (the paper's way; the shipped file caps the
+    // diffuse lights and strides the searches)
     const PAPER_DIFFUSE: Overrides = &[
         ("render.diffuse_iterations", "10"),
         ("render.diffuse_lightmap_resolution", "512"),
+        ("render.ms_stride", "1"),
     ];
     let variants: [(&str, &str, Overrides); 11] = [
         ("cumulus", "cumulus", &[]),
@@ -83,6 +86,7 @@ fn bench(c: &mut Criterion) {
             &[
                 ("render.diffuse_iterations", "2"),
                 ("render.diffuse_lightmap_resolution", "512"),
+                ("render.ms_stride", "1"),
             ],
         ),
         (

@@ -11,7 +11,8 @@
 #
 # Knobs (environment): SCENES (default: cumulus cumulus-sidelit stratocumulus
 # stratocumulus-below), CAPS (default: 3 2 1), W, H (default 400×300).
-# Aerial perspective is off so that only the cloud's light differs.
+# Aerial perspective is off so that only the cloud's light differs, and
+# every pixel is searched (render.ms_stride = 1).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SCENES=${SCENES:-"cumulus cumulus-sidelit stratocumulus stratocumulus-below"}
@@ -30,7 +31,9 @@ printf ' main p95 | main p99 |\n|---|---|'
 for g in $GROUPS_; do printf -- '---|'; done
 printf -- '---|---|\n'
 for s in $SCENES; do
-  common=(--width "$W" --height "$H" --set atmosphere.aerial_perspective=false --backend cpu)
+  # every pixel searched (the shipped stratocumulus strides its searches),
+  # so that only the cap differs
+  common=(--width "$W" --height "$H" --set atmosphere.aerial_perspective=false --set render.ms_stride=1 --backend cpu)
   # uncapped: every light at render.iterations (10 in every shipped scene;
   # the stratocumulus caps its diffuse lights at 2 as shipped)
   "$B" render "scenes/$s.toml" "${common[@]}" --set "render.diffuse_iterations=${ITERATIONS:-10}" \

@@ -37,6 +37,9 @@ PAT=${STUDY_CASES:-.}
 box() { echo "--set cloud.box.min=[-$1,1000,-$1] --set cloud.box.max=[$1,2000,$1]"; }
 sph() { echo "--set cloud.sphere.radius=$1 --set camera.position=[0,1500,-$((6 * $1))]"; }
 NOAP="--set atmosphere.aerial_perspective=false"
+# every pixel searched: the shipped stratocumulus strides its searches, which
+# at 32×24 would interpolate across the whole layer
+STRIDE1="--set render.ms_stride=1"
 # name | scene | width | height | spp | overrides
 cases=(
   "thick-box|scenes/thick-box.toml|16|12|384|"
@@ -66,7 +69,7 @@ cases=(
 for s in scenes/*.toml; do
   n=$(basename "$s" .toml)
   case $n in thick-box | sphere) continue ;; esac
-  cases+=("$n|$s|32|24|192|$NOAP")
+  cases+=("$n|$s|32|24|192|$NOAP $STRIDE1")
 done
 # the shipped cumulus one light at a time
 cases+=(

@@ -20,7 +20,9 @@ cargo build --release --quiet --bin cloudref
 B=target/release/cloudref
 DIR=${STUDY_DIR:-$(mktemp -d)}
 mkdir -p "$DIR"
-NOAP="--set atmosphere.aerial_perspective=false"
+# aerial perspective off, every pixel searched (the shipped stratocumulus
+# strides its searches, which at 32×24 would interpolate across the layer)
+NOAP="--set atmosphere.aerial_perspective=false --set render.ms_stride=1"
 cat >"$DIR/fitrow.py" <<'PY'
 import json, sys
 d = json.load(sys.stdin)["groups"]["groups"]

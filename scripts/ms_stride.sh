@@ -31,7 +31,7 @@ echo '| scene | stride | tolerance | interpolated | `kernel_s` | Σ ratio | mean
 echo '|---|---|---|---|---|---|---|---|---|---|'
 for s in $SCENES; do
   common=(--width "$W" --height "$H" --backend cpu --json)
-  "$B" render "scenes/$s.toml" "${common[@]}" -o "$tmp/full.png" --exr "$tmp/full.exr" > "$tmp/full.json"
+  "$B" render "scenes/$s.toml" "${common[@]}" --set render.ms_stride=1 -o "$tmp/full.png" --exr "$tmp/full.exr" > "$tmp/full.json"
   python3 - "$tmp/full.json" "$s" <<'PY'
 import json, sys
 j = json.load(open(sys.argv[1]))

@@ -195,14 +195,15 @@ fn stage_gpu_kernel_matches_the_cpu_kernel_bit_for_bit() {
     // neither)
     let anderson = [("render.search", "\"anderson\"")];
     // the multiple scattering's pixel stride: the lattice pass, then the
-    // other pixels interpolated where their corners agree (stride 3: the
-    // corner weights 1/3 and 2/3)
-    let stride2 = [("render.ms_stride", "2")];
+    // other pixels interpolated where their corners agree (the shipped
+    // stratocumulus strides at 2; stride 3: the corner weights 1/3 and 2/3);
+    // and the stratocumulus with every pixel searched
+    let stride1 = [("render.ms_stride", "1")];
     let stride3 = [("render.ms_stride", "3"), ("render.ms_tolerance", "0.25")];
     let variants = [
         (
-            "stratocumulus.toml, render.ms_stride = 2",
-            Scene::load_with_overrides(root().join("scenes/stratocumulus.toml"), &stride2).unwrap(),
+            "stratocumulus.toml, render.ms_stride = 1",
+            Scene::load_with_overrides(root().join("scenes/stratocumulus.toml"), &stride1).unwrap(),
         ),
         (
             "cumulus.toml, render.ms_stride = 3, render.ms_tolerance = 0.25",
@@ -288,7 +289,7 @@ fn stage_gpu_kernel_matches_the_cpu_kernel_bit_for_bit() {
     }
     for must in [
         "cumulus.toml",
-        "stratocumulus.toml, render.ms_stride = 2",
+        "stratocumulus.toml, render.ms_stride = 1",
         "cumulus.toml, render.ms_stride = 3, render.ms_tolerance = 0.25",
         "cumulus-paper.toml",
         "slab.toml",

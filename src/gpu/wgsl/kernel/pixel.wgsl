@@ -21,7 +21,7 @@ fn aerial(l: vec3<f32>, dist: f32, a: f32, dir: vec3<f32>, to_sun: vec3<f32>, e_
     return l * fex + lin * a;
 }
 
-fn shade_pixel(x: u32, y: u32, pix: u32) {
+fn shade_pixel(x: u32, y: u32, pix: u32, node: u32) {
     let o = prm.cam_origin.xyz;
     let dir = camera_ray(x, y);
     let sb = pix * SEG_WORDS;
@@ -44,7 +44,7 @@ fn shade_pixel(x: u32, y: u32, pix: u32) {
             break;
         }
     }
-    shade_ms_all(x, y, -dir);
+    shade_ms_all(x, y, -dir, node);
     px.alpha = 1.0 - trans;
     var sum = vec3<f32>(0.0, 0.0, 0.0);
     for (var g = 0u; g < MS_GROUPS; g = g + 1u) {
@@ -97,11 +97,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         px.search[g] = none;
         interp[g] = 0u;
     }
-    for (var i = 0u; i < 24u; i = i + 1u) {
-        unit[i] = zero;
-    }
     n_reqs = 0u;
-    shade_pixel(x, y, y * prm.size.x + x);
+    shade_pixel(x, y, y * prm.size.x + x, pix);
     if (chunk.z == MS_PASS_LATTICE) {
         store_node(pix);
     }
