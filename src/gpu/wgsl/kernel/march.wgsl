@@ -1,6 +1,7 @@
 // render/kernel/march.rs: one enter/exit segment of the eye ray: the
-// exponentially spaced march, eq. 1, eq. 2, the shading point p and the
-// collector searches of every light. The density is the Hypertexture's
+// exponentially spaced march, eq. 1, eq. 2, and the shading point p and
+// weight of its multiple scattering (searched after the eye ray:
+// kernel/ms.wgsl). The density is the Hypertexture's
 // (`density`, geometry/hypertexture.wgsl), 1 without one.
 
 struct PixelOut {

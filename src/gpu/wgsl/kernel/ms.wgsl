@@ -5,7 +5,7 @@
 // (MS_PASS_REST) take a light's group from the lattice where the corners
 // agree and search the rest.
 
-const MS_PASS_ALL: u32 = 0u;
+// (chunk.z = 0: every pixel searched, one pass)
 const MS_PASS_LATTICE: u32 = 1u;
 const MS_PASS_REST: u32 = 2u;
 
