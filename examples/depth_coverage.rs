@@ -19,7 +19,14 @@
 //! - `sK`: L = K·σ, interpolated linearly in log₂ L between the two tables
 //!   around it;
 //! - `mK`: no table: the coverage A of the light maps' trilinear fetch at
-//!   (c, K·σ), the MIP pyramid's filter instead of the Gaussian.
+//!   (c, K·σ), the MIP pyramid's filter instead of the Gaussian;
+//! - `vK`, `xK`, `aK`: the eye's side too. C_e is the coverage of the
+//!   Gaussian of RMS σ around the shading point p in an orthographic map of
+//!   the cloud along the camera's axis (built as a light's, 512²), the
+//!   reciprocal of the light's collector; `vK`: C_l^(1−K)·C_e^K; `xK`:
+//!   C_l·C_e^K; `aK`: C_l·C_e^w with w = K·min(1, 1 − cos θ), θ the angle
+//!   at p between the light and the eye (w = 0 where the eye looks along
+//!   the light, whose map then sees what the eye's does).
 //!
 //! For every pixel whose eye ray crosses the mesh once, per light and group,
 //! the kernel's search gives (T, c, σ) and the factor of a rule is
@@ -75,6 +82,17 @@ enum Depth {
     /// No depth: the coverage A of the light maps' trilinear fetch at
     /// (c, K·σ), the MIP pyramid's filter instead of the Gaussian.
     Mip(f32),
+    /// The eye's side too: C_l^(1−K) · C_e^K, C_e the coverage of the
+    /// Gaussian of RMS σ around the shading point p in an orthographic map
+    /// of the cloud along the camera's axis (reciprocity: the eye's own
+    /// collector).
+    Eye(f32),
+    /// C_l · C_e^K.
+    EyeProduct(f32),
+    /// C_l · C_e^w, w = K·min(1, 1 − cos θ), θ between the light and the
+    /// eye as seen from p (0 when the eye looks along the light: the two
+    /// projections are then the same).
+    EyeAngle(f32),
 }
 
 impl Depth {
@@ -85,6 +103,9 @@ impl Depth {
             _ if v.starts_with('s') => k(&v[1..]).map(Depth::Sigma),
             _ if v.starts_with('h') => k(&v[1..]).map(Depth::Column),
             _ if v.starts_with('m') => k(&v[1..]).map(Depth::Mip),
+            _ if v.starts_with('v') => k(&v[1..]).map(Depth::Eye),
+            _ if v.starts_with('x') => k(&v[1..]).map(Depth::EyeProduct),
+            _ if v.starts_with('a') => k(&v[1..]).map(Depth::EyeAngle),
             _ => None,
         }
     }
@@ -95,6 +116,9 @@ impl Depth {
             Depth::Sigma(k) => format!("{k}·σ"),
             Depth::Column(k) => format!("{k}·H_c"),
             Depth::Mip(k) => format!("MIP at {k}·σ"),
+            Depth::Eye(k) => format!("C_l^(1-{k}) C_e^{k}"),
+            Depth::EyeProduct(k) => format!("C_l C_e^{k}"),
+            Depth::EyeAngle(k) => format!("C_l C_e^({k} min(1, 1-cos))"),
         }
     }
 }
@@ -171,7 +195,7 @@ fn run() -> Result<()> {
                 Error::arg(
                     "rules",
                     s.to_string(),
-                    "e.g. 0,s1,h1,m2 (sK: L = K·σ, hK: L = K·H_c, mK: the MIP fetch at K·σ)",
+                    "e.g. 0,s1,h1,m2,x1 (sK: L = K·σ, hK: L = K·H_c, mK: the MIP fetch at K·σ, vK/xK/aK: the eye's coverage)",
                 )
             })?,
         None => vec![Depth::Kernel, Depth::Sigma(1.0), Depth::Column(1.0)],
@@ -185,9 +209,15 @@ fn run() -> Result<()> {
                 .iter()
                 .map(|l| DepthTables::build(l.maps))
                 .collect();
+            let eye_maps = LightMaps::build_cloud(
+                &prep.cloud,
+                -k.camera.forward,
+                &cloudref::lightmaps::LightMapSettings::default(),
+            )?;
+            let eye = CoverageSat::build(&eye_maps);
             (0..w * h)
                 .into_par_iter()
-                .map(|i| pixel(k, &tables, &ks, i % w, i / w))
+                .map(|i| pixel(k, &tables, &eye, &ks, i % w, i / w))
                 .collect::<Result<_>>()
         })?;
     for (r, kf) in ks.iter().enumerate() {
@@ -204,6 +234,7 @@ fn run() -> Result<()> {
 fn pixel(
     k: &kernel::Kernel,
     tables: &[DepthTables],
+    eye: &CoverageSat,
     ks: &[Depth],
     x: u32,
     y: u32,
@@ -243,6 +274,23 @@ fn pixel(
                     Depth::Kernel => cov.lateral_coverage(r.c, r.sigma),
                     Depth::Sigma(f) => tab.coverage(f * r.sigma, r.c, r.sigma),
                     Depth::Mip(f) => light.maps.surface(r.c, f * r.sigma).coverage,
+                    Depth::Eye(f) => {
+                        let (cl, ce) = (
+                            cov.lateral_coverage(r.c, r.sigma),
+                            eye.lateral_coverage(p, r.sigma),
+                        );
+                        cl.powf(1.0 - f) * ce.powf(f)
+                    }
+                    Depth::EyeAngle(f) => {
+                        let cos = light.to_light.dot(u).clamp(-1.0, 1.0);
+                        let w = f * (1.0 - cos).min(1.0);
+                        cov.lateral_coverage(r.c, r.sigma)
+                            * eye.lateral_coverage(p, r.sigma).powf(w)
+                    }
+                    Depth::EyeProduct(f) => {
+                        cov.lateral_coverage(r.c, r.sigma)
+                            * eye.lateral_coverage(p, r.sigma).powf(f)
+                    }
                     Depth::Column(f) => {
                         let s = light.maps.surface(r.c, r.sigma);
                         if s.covered() {

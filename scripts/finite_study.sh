@@ -16,7 +16,8 @@
 # default a temporary directory), STUDY_DEPTH (rules of the depth-aware
 # coverage of examples/depth_coverage.rs, e.g. 0,h0.75,h1,s1: 0 the finite
 # model itself, hK the depth K·H_c, sK the depth K·σ, mK the maps' MIP
-# coverage at K·σ instead of the summed-area table; adds one row per rule,
+# coverage at K·σ instead of the summed-area table, vK, xK and aK the eye's
+# coverage C_e beside the light's C_l; adds one row per rule,
 # model "finite", search "paper"), STUDY_VIEW (rules of
 # examples/view_side.rs, e.g. paper,far,nearer: the eye mirrored through the
 # tangent slab where the shading point lies on its far face; adds one row
