@@ -17,9 +17,9 @@
 //! maps at 256² (`render.diffuse_lightmap_resolution = 256`, as the shipped
 //! cumulus: `cumulus_diffusemaps256_…`). The stratocumulus runs as shipped
 //! (`stratocumulus_…`: its sky and ground lights capped at 2 iterations,
-//! their maps 256², the searches on every second pixel) and the paper's way
-//! (`stratocumulus_paper_…`: every light searched and mapped alike, at every
-//! pixel); its `_diffuse2_` and `_stride2_` variants are one setting away
+//! their maps 256², the searches on every second pixel, 8 march steps) and
+//! the paper's way (`stratocumulus_paper_…`: every light searched and mapped
+//! alike, at every pixel, 32 march steps); its `_diffuse2_` and `_stride2_` variants are one setting away
 //! from the paper's way.
 //! Run: `cargo bench --bench render` (or `-- cumulus` for one scene).
 
@@ -43,12 +43,14 @@ fn bench(c: &mut Criterion) {
     // the paper's method, and the other cumulus variants are one setting
     // away from the paper's.
     // the stratocumulus's sky and ground lights searched and mapped like the
-    // sun's, every pixel searched (the paper's way; the shipped file caps the
-    // diffuse lights and strides the searches)
+    // sun's, every pixel searched, 32 march steps (the paper's way; the
+    // shipped file caps the diffuse lights, strides the searches and marches
+    // 8 steps)
     const PAPER_DIFFUSE: Overrides = &[
         ("render.diffuse_iterations", "10"),
         ("render.diffuse_lightmap_resolution", "512"),
         ("render.ms_stride", "1"),
+        ("render.march_steps", "32"),
     ];
     let variants: [(&str, &str, Overrides); 11] = [
         ("cumulus", "cumulus", &[]),
@@ -87,6 +89,7 @@ fn bench(c: &mut Criterion) {
                 ("render.diffuse_iterations", "2"),
                 ("render.diffuse_lightmap_resolution", "512"),
                 ("render.ms_stride", "1"),
+                ("render.march_steps", "32"),
             ],
         ),
         (
@@ -96,6 +99,7 @@ fn bench(c: &mut Criterion) {
                 ("render.ms_stride", "2"),
                 ("render.diffuse_iterations", "10"),
                 ("render.diffuse_lightmap_resolution", "512"),
+                ("render.march_steps", "32"),
             ],
         ),
     ];

@@ -31,9 +31,9 @@ printf ' main p95 | main p99 |\n|---|---|'
 for g in $GROUPS_; do printf -- '---|'; done
 printf -- '---|---|\n'
 for s in $SCENES; do
-  # every pixel searched (the shipped stratocumulus strides its searches),
-  # so that only the cap differs
-  common=(--width "$W" --height "$H" --set atmosphere.aerial_perspective=false --set render.ms_stride=1 --backend cpu)
+  # every pixel searched and 32 march steps (the shipped stratocumulus
+  # strides its searches and marches 8), so that only the cap differs
+  common=(--width "$W" --height "$H" --set atmosphere.aerial_perspective=false --set render.ms_stride=1 --set render.march_steps=32 --backend cpu)
   # uncapped: every light at render.iterations (10 in every shipped scene;
   # the stratocumulus caps its diffuse lights at 2 as shipped)
   "$B" render "scenes/$s.toml" "${common[@]}" --set "render.diffuse_iterations=${ITERATIONS:-10}" \

@@ -39,8 +39,9 @@ box() { echo "--set cloud.box.min=[-$1,1000,-$1] --set cloud.box.max=[$1,2000,$1
 sph() { echo "--set cloud.sphere.radius=$1 --set camera.position=[0,1500,-$((6 * $1))]"; }
 NOAP="--set atmosphere.aerial_perspective=false"
 # every pixel searched: the shipped stratocumulus strides its searches, which
-# at 32×24 would interpolate across the whole layer
-STRIDE1="--set render.ms_stride=1"
+# at 32×24 would interpolate across the whole layer (and 32 march steps, as
+# its rows were taken before it marched 8)
+STRIDE1="--set render.ms_stride=1 --set render.march_steps=32"
 # name | scene | width | height | spp | overrides
 cases=(
   "thick-box|scenes/thick-box.toml|16|12|384|"

@@ -21,8 +21,9 @@ B=target/release/cloudref
 DIR=${STUDY_DIR:-$(mktemp -d)}
 mkdir -p "$DIR"
 # aerial perspective off, every pixel searched (the shipped stratocumulus
-# strides its searches, which at 32×24 would interpolate across the layer)
-NOAP="--set atmosphere.aerial_perspective=false --set render.ms_stride=1"
+# strides its searches, which at 32×24 would interpolate across the layer),
+# 32 march steps (the shipped stratocumulus marches 8)
+NOAP="--set atmosphere.aerial_perspective=false --set render.ms_stride=1 --set render.march_steps=32"
 cat >"$DIR/fitrow.py" <<'PY'
 import json, sys
 d = json.load(sys.stdin)["groups"]["groups"]

@@ -30,7 +30,9 @@ trap 'rm -rf "$tmp"' EXIT
 echo '| scene | stride | tolerance | interpolated | `kernel_s` | Σ ratio | mean | p95 | p99 | HDR-FLIP mean |'
 echo '|---|---|---|---|---|---|---|---|---|---|'
 for s in $SCENES; do
-  common=(--width "$W" --height "$H" --backend cpu --json)
+  # 32 march steps (the shipped stratocumulus marches 8), as the rows of
+  # docs/performance.md were taken
+  common=(--width "$W" --height "$H" --backend cpu --json --set render.march_steps=32)
   "$B" render "scenes/$s.toml" "${common[@]}" --set render.ms_stride=1 -o "$tmp/full.png" --exr "$tmp/full.exr" > "$tmp/full.json"
   python3 - "$tmp/full.json" "$s" <<'PY'
 import json, sys

@@ -1084,3 +1084,39 @@ fn eye_segments_stay_inside_the_mesh_where_the_ray_grazes_the_silhouette() {
         &bad[..bad.len().min(8)]
     );
 }
+
+/// The shipped stratocumulus marches 8 steps per eye-ray segment instead of
+/// 32: its density is uniform (no Hypertexture), so the exponentially spaced
+/// steps integrate its single scattering nearly exactly. Per pixel the
+/// 8-step image stays within 1 % of the 32-step one (at 800×600 the largest
+/// change is 0.34 %, docs/performance.md), 4 steps are farther from it than
+/// 8, and the setting is in effect (the images differ).
+#[test]
+fn the_stratocumulus_needs_few_march_steps() {
+    let shipped = scene("stratocumulus.toml", &[]);
+    assert_eq!(shipped.render.march_steps, 8);
+    let (w, h) = (96, 72);
+    let main = |steps: &str| {
+        let s = scene("stratocumulus.toml", &[("render.march_steps", steps)]);
+        let out = render(&s, w, h);
+        let l = out.film.layer_by_name("").unwrap();
+        (0..h as usize)
+            .flat_map(|y| (0..w as usize).map(move |x| (x, y)))
+            .map(|(x, y)| [0, 1, 2].map(|c| l.get(x, y, c)))
+            .collect::<Vec<_>>()
+    };
+    let (m4, m8, m32) = (main("4"), main("8"), main("32"));
+    let worst = |a: &[[f32; 3]]| {
+        a.iter()
+            .zip(&m32)
+            .flat_map(|(p, q)| p.iter().zip(q))
+            .filter(|(_, q)| **q > 1e-3)
+            .map(|(p, q)| ((p - q) / q).abs())
+            .fold(0.0f32, f32::max)
+    };
+    let (e4, e8) = (worst(&m4), worst(&m8));
+    println!("largest per-pixel change against 32 steps: 4 steps {e4:.2e}, 8 steps {e8:.2e}");
+    assert!(m32.iter().filter(|p| p[1] > 1e-3).count() > (w * h / 2) as usize);
+    assert!(e8 > 0.0 && e8 < 0.01, "8 steps: {e8}");
+    assert!(e4 > e8, "4 steps {e4} against 8 steps {e8}");
+}

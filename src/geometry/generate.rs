@@ -239,7 +239,7 @@ pub fn stratocumulus(p: &StratocumulusParams, time: f32) -> Mesh {
     let mut m = Mesh::new(positions, tris);
     // The walk direction above fixes the walls' winding relative to the top;
     // make sure the whole mesh faces outward (cheap, exact for a closed mesh).
-    if m.validate().signed_volume < 0.0 {
+    if m.signed_volume() < 0.0 {
         m.flip();
     }
     m
@@ -612,6 +612,16 @@ mod tests {
         assert_eq!(a.to_bytes(), stratocumulus(&p, 0.0).to_bytes());
         let full = stratocumulus(&StratocumulusParams::default(), 0.0);
         assert!((125_000..135_000).contains(&full.triangle_count()));
+        // the winding test reads the volume alone: the validation's, bit for
+        // bit, and positive (the normals face outward)
+        for m in [&a, &b, &full] {
+            let v = m.signed_volume();
+            assert_eq!(v.to_bits(), m.validate().signed_volume.to_bits());
+            assert!(v > 0.0);
+        }
+        let mut flipped = a.clone();
+        flipped.flip();
+        assert_eq!(flipped.signed_volume(), -a.signed_volume());
     }
 
     #[test]

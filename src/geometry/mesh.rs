@@ -159,6 +159,23 @@ impl Mesh {
             .sum()
     }
 
+    /// The signed enclosed volume (m³, positive when the normals point
+    /// outward) alone: [`MeshReport::signed_volume`] of [`Mesh::validate`],
+    /// the same sum in the same order (the same bits), without the edge map
+    /// that the validation builds.
+    pub fn signed_volume(&self) -> f64 {
+        let n = self.positions.len() as u32;
+        let mut vol = 0.0f64;
+        for t in &self.triangles {
+            if t.iter().any(|&i| i >= n) {
+                continue;
+            }
+            let [a, b, c] = t.map(|i| self.positions[i as usize].as_dvec3());
+            vol += a.dot(b.cross(c)) / 6.0;
+        }
+        vol
+    }
+
     /// Checks the mesh and returns counts of every problem (see the module docs).
     pub fn validate(&self) -> MeshReport {
         let mut r = MeshReport {
@@ -166,10 +183,11 @@ impl Mesh {
             ..Default::default()
         };
         let n = self.positions.len() as u32;
-        // Directed-edge bookkeeping: for each undirected edge (lo, hi), count
-        // uses in the lo→hi and hi→lo directions.
-        let mut edges: HashMap<(u32, u32), (u32, u32)> =
-            HashMap::with_capacity(self.triangles.len() * 3 / 2 + 1);
+        // Directed-edge bookkeeping: every use of an undirected edge (lo, hi)
+        // as `(lo·2³² + hi, d)` (d: traversed hi→lo), sorted so that each
+        // edge's uses are adjacent (a sort is several times faster than a
+        // hash map at 10⁵–10⁶ edges).
+        let mut edges: Vec<(u64, bool)> = Vec::with_capacity(self.triangles.len() * 3);
         let mut vol = 0.0f64;
         for t in &self.triangles {
             if t.iter().any(|&i| i >= n) {
@@ -196,15 +214,14 @@ impl Mesh {
                 if u == v {
                     continue;
                 }
-                let e = edges.entry((u.min(v), u.max(v))).or_insert((0, 0));
-                if u < v {
-                    e.0 += 1;
-                } else {
-                    e.1 += 1;
-                }
+                let (lo, hi) = (u.min(v) as u64, u.max(v) as u64);
+                edges.push(((lo << 32) | hi, u > v));
             }
         }
-        for &(f, b) in edges.values() {
+        edges.sort_unstable();
+        for uses in edges.chunk_by(|a, b| a.0 == b.0) {
+            let b = uses.iter().filter(|e| e.1).count();
+            let f = uses.len() - b;
             match f + b {
                 1 => r.open_edges += 1,
                 2 => {
