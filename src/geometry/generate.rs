@@ -612,12 +612,20 @@ mod tests {
         assert_eq!(a.to_bytes(), stratocumulus(&p, 0.0).to_bytes());
         let full = stratocumulus(&StratocumulusParams::default(), 0.0);
         assert!((125_000..135_000).contains(&full.triangle_count()));
-        // the winding test reads the volume alone: the validation's, bit for
-        // bit, and positive (the normals face outward)
+        // the winding test reads the signed volume: positive (the normals
+        // face outward), and on a closed mesh the same as the divergence
+        // theorem's other form, Σ ((b − a) × (c − a)) · (a + b + c) / 18
         for m in [&a, &b, &full] {
             let v = m.signed_volume();
-            assert_eq!(v.to_bits(), m.validate().signed_volume.to_bits());
-            assert!(v > 0.0);
+            let other: f64 = m
+                .triangles
+                .iter()
+                .map(|t| {
+                    let [a, b, c] = t.map(|i| m.positions[i as usize].as_dvec3());
+                    (b - a).cross(c - a).dot(a + b + c) / 18.0
+                })
+                .sum();
+            assert!(v > 0.0 && ((v - other) / v).abs() < 1e-9, "{v} vs {other}");
         }
         let mut flipped = a.clone();
         flipped.flip();

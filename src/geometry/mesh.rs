@@ -160,9 +160,9 @@ impl Mesh {
     }
 
     /// The signed enclosed volume (m³, positive when the normals point
-    /// outward) alone: [`MeshReport::signed_volume`] of [`Mesh::validate`],
-    /// the same sum in the same order (the same bits), without the edge map
-    /// that the validation builds.
+    /// outward; [`MeshReport::signed_volume`]): Σ v0 · (v1 × v2) / 6 over
+    /// the triangles whose indices are in range, without the edge checks of
+    /// [`Mesh::validate`].
     pub fn signed_volume(&self) -> f64 {
         let n = self.positions.len() as u32;
         let mut vol = 0.0f64;
@@ -188,7 +188,6 @@ impl Mesh {
         // edge's uses are adjacent (a sort is several times faster than a
         // hash map at 10⁵–10⁶ edges).
         let mut edges: Vec<(u64, bool)> = Vec::with_capacity(self.triangles.len() * 3);
-        let mut vol = 0.0f64;
         for t in &self.triangles {
             if t.iter().any(|&i| i >= n) {
                 r.bad_indices += 1;
@@ -208,7 +207,6 @@ impl Mesh {
             {
                 r.degenerate_triangles += 1;
             }
-            vol += a.dot(b.cross(c)) / 6.0;
             for k in 0..3 {
                 let (u, v) = (t[k], t[(k + 1) % 3]);
                 if u == v {
@@ -232,7 +230,7 @@ impl Mesh {
                 _ => r.non_manifold_edges += 1,
             }
         }
-        r.signed_volume = vol;
+        r.signed_volume = self.signed_volume();
         r
     }
 
