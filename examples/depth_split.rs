@@ -9,20 +9,26 @@
 //! face), and prints per bin the pixel count, the reference's share of the
 //! group's light and the ratio Σ render / Σ reference of the group's R + G +
 //! B, as one JSON line per bin. Pixels without a collector (t = 0) form the
-//! bin `"none"`.
+//! bin `"none"`. With `by=coverage` the bins are those of the sun's coverage
+//! C_l of the group's collector instead (`render.model = "finite"`: the
+//! share of the collector's Gaussian on the cloud as the sun sees it; 0 …
+//! 1 in fifths), which shows whether the finite model's remaining excess
+//! depends on how much of the collector it already took off.
 //!
-//! `cargo run --release --example depth_split -- SCENE.toml REFERENCE.exr [group=31+] [key=value]…`
+//! `cargo run --release --example depth_split -- SCENE.toml REFERENCE.exr [group=31+] [by=dt|coverage] [key=value]…`
 //! (the reference of the same scene, size and overrides, `--truncated`;
 //! each `key=value` as `--set` takes it).
 
 use cloudref::film::{Film, DEFAULT_LAYER};
 use cloudref::geometry::CloudGeometry;
-use cloudref::render::{parse_group, render_cloud, Assets, RenderSettings};
+use cloudref::render::{parse_group, render_cloud, Assets, Frame, RenderSettings};
 use cloudref::scene::Scene;
 use cloudref::{Error, Result};
 
 /// The d/t bins' upper edges (the last closed).
 const EDGES: [f32; 6] = [0.1, 0.3, 0.5, 0.7, 0.9, 1.0];
+/// The coverage bins' upper edges (`by=coverage`; the last closed).
+const COVERAGE_EDGES: [f32; 5] = [0.2, 0.4, 0.6, 0.8, 1.0];
 
 fn main() {
     if let Err(e) = run() {
@@ -44,7 +50,7 @@ fn layer<'a>(what: &str, film: &'a Film, n: &str) -> Result<&'a cloudref::film::
 
 fn run() -> Result<()> {
     let args: Vec<String> = std::env::args().collect();
-    let usage = "SCENE.toml REFERENCE.exr [group=31+] [key=value]…";
+    let usage = "SCENE.toml REFERENCE.exr [group=31+] [by=dt|coverage] [key=value]…";
     if args.len() < 3 {
         return Err(Error::arg(
             "arguments",
@@ -53,10 +59,14 @@ fn run() -> Result<()> {
         ));
     }
     let mut group = "31+".to_string();
+    let mut by_coverage = false;
     let mut overrides: Vec<(&str, &str)> = Vec::new();
     for a in &args[3..] {
         match a.split_once('=') {
             Some(("group", g)) => group = g.to_string(),
+            Some(("by", "dt")) => by_coverage = false,
+            Some(("by", "coverage")) => by_coverage = true,
+            Some(("by", v)) => return Err(Error::arg("by", v.to_string(), "dt or coverage")),
             Some(kv) => overrides.push(kv),
             None => return Err(Error::arg("arguments", a.clone(), usage)),
         }
@@ -72,6 +82,21 @@ fn run() -> Result<()> {
     let cloud = CloudGeometry::build(&scene)?;
     let assets = Assets::prepare(&scene, None)?;
     let film = render_cloud(&scene, &settings, &assets, &cloud)?.film;
+    // the sun's coverage table, as the render's kernel reads it
+    let frame = by_coverage
+        .then(|| Frame::prepare(&scene, &settings, &cloud))
+        .transpose()?;
+    let sat = match &frame {
+        Some(f) => Some(f.coverage[0].as_ref().ok_or_else(|| {
+            Error::arg(
+                "render.model",
+                "not \"finite\"",
+                "split by coverage with render.model = \"finite\" (render.model='\"finite\"')",
+            )
+        })?),
+        None => None,
+    };
+    let edges: &[f32] = if by_coverage { &COVERAGE_EDGES } else { &EDGES };
     let name = format!("group.{group}");
     let (rg, fg) = (
         layer("render", &film, &name)?,
@@ -86,6 +111,12 @@ fn run() -> Result<()> {
             .ok_or_else(|| Error::arg("layer", format!("no channel {c:?}"), "render every layer"))
     };
     let (cd, ct, ca) = (ch(col, "d")?, ch(col, "t")?, ch(main, "A")?);
+    let (cx, cy, cz, cs) = (
+        ch(col, "cx")?,
+        ch(col, "cy")?,
+        ch(col, "cz")?,
+        ch(col, "sigma")?,
+    );
     let rgb = |l: &cloudref::film::Layer, x: usize, y: usize| -> Result<f64> {
         let mut s = 0.0;
         for c in ["R", "G", "B"] {
@@ -94,7 +125,7 @@ fn run() -> Result<()> {
         Ok(s)
     };
     // per bin (the last: no collector): pixels, Σ render, Σ reference
-    let mut bins = [(0u64, 0.0f64, 0.0f64); EDGES.len() + 1];
+    let mut bins = vec![(0u64, 0.0f64, 0.0f64); edges.len() + 1];
     for y in 0..film.height() {
         for x in 0..film.width() {
             if main.get(x, y, ca) <= 0.01 {
@@ -102,10 +133,20 @@ fn run() -> Result<()> {
             }
             let (d, t) = (col.get(x, y, cd), col.get(x, y, ct));
             let k = if t > 0.0 {
-                let q = d / t;
-                EDGES.iter().position(|&e| q < e).unwrap_or(EDGES.len() - 1)
+                let q = match sat {
+                    Some(sat) => {
+                        let c = glam::Vec3::new(
+                            col.get(x, y, cx),
+                            col.get(x, y, cy),
+                            col.get(x, y, cz),
+                        );
+                        sat.lateral_coverage(c, col.get(x, y, cs))
+                    }
+                    None => d / t,
+                };
+                edges.iter().position(|&e| q < e).unwrap_or(edges.len() - 1)
             } else {
-                EDGES.len()
+                edges.len()
             };
             bins[k].0 += 1;
             bins[k].1 += rgb(rg, x, y)?;
@@ -115,16 +156,16 @@ fn run() -> Result<()> {
     let total: f64 = bins.iter().map(|b| b.2).sum();
     for (k, &(n, r, f)) in bins.iter().enumerate() {
         let bin = match k {
-            k if k == EDGES.len() => "none".to_string(),
-            0 => format!("[0, {})", EDGES[0]),
-            k if k == EDGES.len() - 1 => format!("[{}, {}]", EDGES[k - 1], EDGES[k]),
-            k => format!("[{}, {})", EDGES[k - 1], EDGES[k]),
+            k if k == edges.len() => "none".to_string(),
+            0 => format!("[0, {})", edges[0]),
+            k if k == edges.len() - 1 => format!("[{}, {}]", edges[k - 1], edges[k]),
+            k => format!("[{}, {})", edges[k - 1], edges[k]),
         };
         let ratio = (f > 0.0).then(|| r / f);
         let share = (total > 0.0).then(|| f / total);
         println!(
             "{}",
-            serde_json::json!({"group": group, "d_over_t": bin, "pixels": n, "reference_share": share, "ratio": ratio})
+            serde_json::json!({"group": group, "by": if by_coverage { "coverage" } else { "d_over_t" }, "bin": bin, "pixels": n, "reference_share": share, "ratio": ratio})
         );
     }
     Ok(())
