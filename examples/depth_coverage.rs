@@ -169,15 +169,8 @@ impl DepthTables {
 }
 
 fn run() -> Result<()> {
-    let args: Vec<String> = std::env::args().collect();
     let usage = "SCENE.toml REFERENCE.exr [K,K,…] [key=value]…";
-    if args.len() < 3 {
-        return Err(Error::arg(
-            "arguments",
-            format!("{} given", args.len().saturating_sub(1)),
-            usage,
-        ));
-    }
+    let args = common::scene_and_reference_args(usage)?;
     let (sets, rest): (Vec<&String>, Vec<&String>) =
         args[3..].iter().partition(|s| s.contains('='));
     if rest.len() > 1 {

@@ -19,6 +19,8 @@
 //! (the reference of the same scene, size and overrides, `--truncated`;
 //! each `key=value` as `--set` takes it).
 
+mod common;
+
 use cloudref::film::{Film, DEFAULT_LAYER};
 use cloudref::geometry::CloudGeometry;
 use cloudref::render::{parse_group, render_cloud, Assets, Frame, RenderSettings};
@@ -49,15 +51,8 @@ fn layer<'a>(what: &str, film: &'a Film, n: &str) -> Result<&'a cloudref::film::
 }
 
 fn run() -> Result<()> {
-    let args: Vec<String> = std::env::args().collect();
     let usage = "SCENE.toml REFERENCE.exr [group=31+] [by=dt|coverage] [key=value]…";
-    if args.len() < 3 {
-        return Err(Error::arg(
-            "arguments",
-            format!("{} given", args.len().saturating_sub(1)),
-            usage,
-        ));
-    }
+    let args = common::scene_and_reference_args(usage)?;
     let mut group = "31+".to_string();
     let mut by_coverage = false;
     let mut overrides: Vec<(&str, &str)> = Vec::new();

@@ -137,15 +137,8 @@ fn band(reference: &Film, x0: usize, x1: usize) -> Result<Film> {
 }
 
 fn run() -> Result<()> {
-    let args: Vec<String> = std::env::args().collect();
     let usage = "SCENE.toml REFERENCE.exr [paper,far,nearer] [bands=N] [key=value]…";
-    if args.len() < 3 {
-        return Err(Error::arg(
-            "arguments",
-            format!("{} given", args.len().saturating_sub(1)),
-            usage,
-        ));
-    }
+    let args = common::scene_and_reference_args(usage)?;
     let mut bands = 0usize;
     let mut overrides: Vec<(&str, &str)> = Vec::new();
     let mut rest = Vec::new();

@@ -103,3 +103,17 @@ pub fn groups_json(rep: &GroupReport) -> Vec<serde_json::Value> {
         })
         .collect()
 }
+
+/// The command line, checked to name at least a scene and a reference
+/// (`usage`: the arguments after the program's name, for the error).
+pub fn scene_and_reference_args(usage: &str) -> Result<Vec<String>> {
+    let args: Vec<String> = std::env::args().collect();
+    if args.len() < 3 {
+        return Err(Error::arg(
+            "arguments",
+            format!("{} given", args.len().saturating_sub(1)),
+            usage,
+        ));
+    }
+    Ok(args)
+}
