@@ -7,7 +7,7 @@
 //! seconds, so the sample size is criterion's minimum (10).
 //! The cumulus runs as shipped (`cumulus_…`: the finite-extent model, the
 //! shading-depth cap, the sky and ground lights capped at 2 iterations and
-//! their maps at 256²) and as `scenes/cumulus-paper.toml` (`cumulus_paper_…`:
+//! their maps at 256², the searches on every second pixel) and as `scenes/cumulus-paper.toml` (`cumulus_paper_…`:
 //! the paper's method); the paper's cumulus also runs with
 //! `render.model = "finite"` and with `render.search = "anderson"`
 //! (`cumulus_finite_…`, `cumulus_anderson_…`), and both with the sky and ground lights' searches capped at 2

@@ -36,7 +36,9 @@ struct Setup {
 }
 
 /// The cumulus (hypertexture on: searches that take from 1 to the cap
-/// lookups) at 32×24 with a cap of 4, so some searches hit it.
+/// lookups) at 32×24 with a cap of 4, so some searches hit it. `converge`
+/// searches every multiple-scattering pixel, as the render does with
+/// `render.ms_stride = 1` (the shipped file strides its searches).
 fn setup() -> &'static Setup {
     static S: OnceLock<Setup> = OnceLock::new();
     S.get_or_init(|| {
@@ -46,6 +48,7 @@ fn setup() -> &'static Setup {
                 ("render.lightmap_resolution", "128"),
                 ("render.distance_field_resolution", "64"),
                 ("render.iterations", "4"),
+                ("render.ms_stride", "1"),
             ],
         )
         .unwrap();

@@ -487,40 +487,51 @@ fn fit_agrees_with_the_table_per_group_on_the_slab() {
 /// for bit, and no other layer.
 #[test]
 fn main_layer_only_gives_the_same_image_and_statistics() {
-    let s = scene("cumulus.toml", &[]);
-    let (w, h) = (40u32, 30u32);
-    let full = render(&s, w, h);
-    let st = RenderSettings {
-        width: Some(w),
-        height: Some(h),
-        main_layer_only: true,
-        ..RenderSettings::default()
-    };
-    let lean = render_with(&s, &st, assets()).unwrap();
-    assert_eq!(full.film.layers().len(), 14);
-    assert_eq!(lean.film.layers().len(), 1);
-    let (a, b) = (
-        full.film.layer_by_name("").unwrap().data(),
-        lean.film.layer_by_name("").unwrap().data(),
-    );
-    assert!(a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()));
-    // the statistics are those of the full film's AOVs
-    let it = full.film.layer_by_name("iters").unwrap();
-    let cv = full.film.layer_by_name("converged").unwrap();
-    let ms: Vec<usize> = (0..(w * h) as usize)
-        .filter(|&i| it.plane(0)[i] > 0.0)
-        .collect();
-    assert!(!ms.is_empty());
-    assert_eq!(full.stats.ms_pixels, ms.len() as u64);
-    for g in 0..8 {
-        let conv = ms.iter().filter(|&&i| cv.plane(g)[i] > 0.5).count() as f64;
-        let iters: f64 = ms.iter().map(|&i| it.plane(g)[i] as f64).sum();
-        assert_eq!(full.stats.converged_share[g], conv / ms.len() as f64);
-        assert_eq!(full.stats.mean_iterations[g], iters / ms.len() as f64);
+    // the shipped file strides its searches (an `interpolated` layer more);
+    // searching every pixel too
+    for (stride, layers) in [("2", 15), ("1", 14)] {
+        let s = scene("cumulus.toml", &[("render.ms_stride", stride)]);
+        let (w, h) = (40u32, 30u32);
+        let full = render(&s, w, h);
+        let st = RenderSettings {
+            width: Some(w),
+            height: Some(h),
+            main_layer_only: true,
+            ..RenderSettings::default()
+        };
+        let lean = render_with(&s, &st, assets()).unwrap();
+        assert_eq!(full.film.layers().len(), layers, "stride {stride}");
+        assert_eq!(lean.film.layers().len(), 1);
+        let (a, b) = (
+            full.film.layer_by_name("").unwrap().data(),
+            lean.film.layer_by_name("").unwrap().data(),
+        );
+        assert!(a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()));
+        // the statistics are those of the full film's AOVs: a pixel counts
+        // where one of its groups' sun searches ran, a group where its own
+        // did (with the stride, an interpolated group did not)
+        let it = full.film.layer_by_name("iters").unwrap();
+        let cv = full.film.layer_by_name("converged").unwrap();
+        let n = (w * h) as usize;
+        let any = (0..n).filter(|&i| (0..8).any(|g| it.plane(g)[i] > 0.0));
+        assert_eq!(full.stats.ms_pixels, any.count() as u64);
+        for g in 0..8 {
+            let ms: Vec<usize> = (0..n).filter(|&i| it.plane(g)[i] > 0.0).collect();
+            assert!(!ms.is_empty());
+            let conv = ms.iter().filter(|&&i| cv.plane(g)[i] > 0.5).count() as f64;
+            let iters: f64 = ms.iter().map(|&i| it.plane(g)[i] as f64).sum();
+            assert_eq!(full.stats.converged_share[g], conv / ms.len() as f64);
+            assert_eq!(full.stats.mean_iterations[g], iters / ms.len() as f64);
+        }
+        assert_eq!(full.stats.ms_pixels, lean.stats.ms_pixels);
+        assert_eq!(full.stats.converged_share, lean.stats.converged_share);
+        assert_eq!(full.stats.mean_iterations, lean.stats.mean_iterations);
+        assert_eq!(
+            full.stats.ms_interpolated_transports,
+            lean.stats.ms_interpolated_transports
+        );
+        assert_eq!(stride == "2", full.stats.ms_interpolated_transports > 0);
     }
-    assert_eq!(full.stats.ms_pixels, lean.stats.ms_pixels);
-    assert_eq!(full.stats.converged_share, lean.stats.converged_share);
-    assert_eq!(full.stats.mean_iterations, lean.stats.mean_iterations);
 }
 
 fn same_bits(a: &Film, b: &Film, layer: &str) -> bool {

@@ -84,13 +84,14 @@ fn the_default_scene_is_a_cumulus_with_hypertexture_and_stratocumulus_animates()
 
 /// The default cumulus renders with the finite-extent model, the shading
 /// depth cap, and the sky and ground lights' maps at half the sun's
-/// resolution and their searches capped at 2 lookups; `cumulus-paper.toml`
+/// resolution and their searches capped at 2 lookups, the searches on every
+/// second pixel (`render.ms_stride = 2`); `cumulus-paper.toml`
 /// is the same cloud, view and lights with
 /// the paper's method as published (the file a port of the paper validates
 /// against). Nothing else may drift apart between the two.
 #[test]
-fn the_default_cumulus_and_its_paper_twin_differ_only_in_the_model_the_cap_and_the_diffuse_lights()
-{
+fn the_default_cumulus_and_its_paper_twin_differ_only_in_the_model_the_cap_the_diffuse_lights_and_the_stride(
+) {
     use cloudref::scene::Model;
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
     let default = Scene::load(dir.join("cumulus.toml")).unwrap();
@@ -104,7 +105,10 @@ fn the_default_cumulus_and_its_paper_twin_differ_only_in_the_model_the_cap_and_t
     assert_eq!(default.render.diffuse_iterations, Some(2));
     assert_eq!(paper.render.diffuse_iterations, None);
     assert_eq!(paper.render.lightmap_resolution, 512);
+    assert_eq!(default.render.ms_stride, 2);
+    assert_eq!(paper.render.ms_stride, 1);
     paper.render.model = default.render.model;
+    paper.render.ms_stride = default.render.ms_stride;
     paper.render.shading_depth = default.render.shading_depth;
     paper.render.diffuse_lightmap_resolution = default.render.diffuse_lightmap_resolution;
     paper.render.diffuse_iterations = default.render.diffuse_iterations;

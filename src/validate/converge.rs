@@ -8,7 +8,9 @@
 //! ([`Frame::prepare`] + [`Frame::with_kernel`] + [`kernel::shade_pixel`]):
 //! the histograms at the cap hold exactly the render's `iters`/`step`/
 //! `converged` AOVs, so the share converged equals
-//! [`RenderStats::converged_share`](crate::render::RenderStats) bit for bit.
+//! [`RenderStats::converged_share`](crate::render::RenderStats) bit for bit
+//! for a render that searches every pixel (`render.ms_stride = 1`; with a
+//! stride the render searches a subset of the pixels and counts only those).
 //!
 //! Definitions (also in `docs/validation.md`, *Convergence*):
 //! - An **MS pixel** is a pixel whose sun search in group "2" made at least
