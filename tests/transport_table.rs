@@ -116,6 +116,44 @@ fn loader_rejects_bad_files_with_clear_errors() {
     }
 }
 
+/// The table built into the binary is loaded without its file checksum
+/// (`TransportTable::from_shipped_bytes_complete`): so the bytes must match
+/// it here, and the shipped loader must give `from_bytes`'s table, bit for
+/// bit, its standard errors decoded in bulk as the f16 values one at a time.
+/// Every other check still runs on it.
+#[test]
+fn the_embedded_table_matches_its_checksum_and_loads_as_a_file_does() {
+    use cloudref::util::checksum::fnv1a64;
+    let b = cloudref::data::TRANSPORT_TABLE.bytes;
+    let body = b.len() - 8;
+    let stored = u64::from_le_bytes(b[body..].try_into().unwrap());
+    assert_eq!(fnv1a64(&b[..body]), stored, "data/transport.ctt is corrupt");
+    let name = std::path::Path::new("<embedded data/transport.ctt>");
+    let file = TransportTable::from_bytes_complete(b, name).unwrap();
+    let shipped = TransportTable::from_shipped_bytes_complete(b, name).unwrap();
+    assert_eq!(file.header(), shipped.header());
+    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<u32>>();
+    assert_eq!(bits(file.values()), bits(shipped.values()));
+    assert_eq!(bits(file.stderr()), bits(shipped.stderr()));
+    // the last n_vals · 2 bytes before the checksum are the f16 errors,
+    // relative for T (every fourth), absolute for c and σ
+    let n = file.values().len();
+    let raw = &b[body - 2 * n..body];
+    for (i, ch) in raw.chunks_exact(2).enumerate().step_by(997) {
+        let x = half::f16::from_le_bytes([ch[0], ch[1]]).to_f32();
+        let want = if i % 4 == 0 { x * file.values()[i] } else { x };
+        assert_eq!(file.stderr()[i].to_bits(), want.to_bits(), "stderr {i}");
+    }
+    // what the renderer loads is that table
+    let render = cloudref::render::load_table(None).unwrap();
+    assert_eq!(bits(render.values()), bits(file.values()));
+    // structure is still checked: a wrong version is refused
+    let mut bad = b.to_vec();
+    bad[8] = 99;
+    let e = TransportTable::from_shipped_bytes_complete(&bad, name).unwrap_err();
+    assert!(e.to_string().contains("version"), "{e}");
+}
+
 #[test]
 fn lookup_hits_samples_interpolates_and_clamps() {
     let t = ci_table(Shard::ALL, 2);

@@ -65,7 +65,13 @@ pub fn resolve_data(path: Option<&Path>, shipped: &'static Shipped) -> DataSourc
 /// Loads the complete transport table found by [`resolve_table`].
 pub fn load_table(path: Option<&Path>) -> Result<TransportTable> {
     let src = resolve_table(path);
-    TransportTable::from_bytes_complete(&src.bytes()?, &src.label())
+    match src {
+        // the binary's own copy: every check but the file checksum
+        DataSource::Embedded(_) => {
+            TransportTable::from_shipped_bytes_complete(&src.bytes()?, &src.label())
+        }
+        DataSource::File { .. } => TransportTable::from_bytes_complete(&src.bytes()?, &src.label()),
+    }
 }
 
 /// Loads the compact fit found by [`resolve_data`] (default `data/transport-fit.ctf`).

@@ -7,6 +7,7 @@ use crate::transport::N_GROUPS;
 use crate::util::checksum::fnv1a64;
 use crate::{Error, Result};
 use half::f16;
+use half::slice::{HalfBitsSliceExt, HalfFloatSliceExt};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -83,6 +84,23 @@ impl TransportTable {
     /// Parses the binary format; `file` names the source in errors. Accepts
     /// partial tables (shards, checkpoints): check [`Self::is_complete`].
     pub fn from_bytes(b: &[u8], file: &Path) -> Result<Self> {
+        Self::parse(b, file, true)
+    }
+
+    /// [`Self::from_bytes`] of the table built into the binary
+    /// ([`crate::data::TRANSPORT_TABLE`]), without the file's checksum: those
+    /// bytes are part of the executable, not input, and the test suite checks
+    /// that they match their checksum (`tests/transport_table.rs`). Every
+    /// other check runs, and the result is [`Self::from_bytes`]'s, value for
+    /// value. Skipping the byte-serial FNV-1a pass over the 12 MB table takes
+    /// about 15 ms off every command that loads it.
+    pub fn from_shipped_bytes_complete(b: &[u8], file: &Path) -> Result<Self> {
+        let t = Self::parse(b, file, false)?;
+        t.check_complete(file)?;
+        Ok(t)
+    }
+
+    fn parse(b: &[u8], file: &Path, verify_checksum: bool) -> Result<Self> {
         let err = |field: &str, msg: String, fix: &str| Error::input(file, field, msg, fix);
         let regen = "regenerate it with `cloudref precompute` (or restore the file from git)";
         if b.len() < 8 || b[..8] != MAGIC {
@@ -109,7 +127,7 @@ impl TransportTable {
                 .try_into()
                 .map_err(|_| err("size", "truncated".into(), regen))?,
         );
-        if fnv1a64(&b[..body]) != stored {
+        if verify_checksum && fnv1a64(&b[..body]) != stored {
             return Err(err(
                 "checksum",
                 "checksum mismatch: the file is corrupt or truncated".into(),
@@ -183,14 +201,17 @@ impl TransportTable {
         for (v, ch) in t.values.iter_mut().zip(raw.chunks_exact(4)) {
             *v = f32::from_le_bytes([ch[0], ch[1], ch[2], ch[3]]);
         }
+        // The standard errors in bulk (half's slice conversion: the same
+        // exact f16 → f32 values as one at a time), then T's made absolute.
         let raw = take(&mut p, n_vals * 2)?;
-        for (i, ch) in raw.chunks_exact(2).enumerate() {
-            let x = f16::from_le_bytes([ch[0], ch[1]]).to_f32();
-            t.stderr[i] = if i.is_multiple_of(4) {
-                x * t.values[i]
-            } else {
-                x
-            };
+        let bits: Vec<u16> = raw
+            .chunks_exact(2)
+            .map(|ch| u16::from_le_bytes([ch[0], ch[1]]))
+            .collect();
+        bits.reinterpret_cast::<f16>()
+            .convert_to_f32_slice(&mut t.stderr);
+        for (se, v) in t.stderr.iter_mut().zip(&t.values).step_by(4) {
+            *se *= *v;
         }
         if t.values.iter().any(|v| !v.is_finite()) {
             return Err(err("values", "non-finite value".into(), regen));
@@ -219,19 +240,25 @@ impl TransportTable {
     /// `path` names the source in errors.
     pub fn from_bytes_complete(b: &[u8], path: &Path) -> Result<Self> {
         let t = Self::from_bytes(b, path)?;
-        if !t.is_complete() {
-            let missing = t.cells.iter().filter(|c| !c.done).count();
+        t.check_complete(path)?;
+        Ok(t)
+    }
+
+    /// An error naming `path` unless every cell is computed.
+    fn check_complete(&self, path: &Path) -> Result<()> {
+        if !self.is_complete() {
+            let missing = self.cells.iter().filter(|c| !c.done).count();
             return Err(Error::input(
                 path,
                 "cells",
                 format!(
                     "incomplete table: {missing} of {} cells not computed",
-                    t.cells.len()
+                    self.cells.len()
                 ),
                 "finish it with `cloudref precompute --resume` or `cloudref merge` all shards",
             ));
         }
-        Ok(t)
+        Ok(())
     }
 }
 
