@@ -310,6 +310,40 @@ fn files_hold_the_measurement() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// On a scene that strides its render's searches (the shipped cumulus),
+/// `converge` still searches every multiple-scattering pixel: its counts are
+/// those of the stride-1 render, whatever the stride, and it says so.
+#[test]
+fn a_strided_scene_is_measured_at_every_pixel_and_the_cli_says_so() {
+    let run = |sets: &[&str]| {
+        let dir = tmp(&format!("strided{}", sets.len()));
+        let o = Command::new(env!("CARGO_BIN_EXE_cloudref"))
+            .arg("converge")
+            .arg(root().join("scenes/cumulus.toml"))
+            .args(["--width", "24", "--height", "18", "--samples", "0", "-o"])
+            .arg(&dir)
+            .args(["--set", "render.lightmap_resolution=128"])
+            .args(["--set", "render.distance_field_resolution=48"])
+            .args(sets)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(0));
+        let j: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
+                .unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        (String::from_utf8_lossy(&o.stdout).into_owned(), j)
+    };
+    let (strided, a) = run(&[]);
+    let (every, b) = run(&["--set", "render.ms_stride=1"]);
+    let note = "every multiple-scattering pixel searched";
+    assert!(strided.contains(note), "{strided}");
+    assert!(!every.contains(note), "{every}");
+    assert!(a["ms_pixels"].as_u64().unwrap() > 50);
+    assert_eq!(a["ms_pixels"], b["ms_pixels"]);
+    assert_eq!(a["groups"], b["groups"]);
+}
+
 #[test]
 fn cli_rejects_bad_flags_and_writes_nothing() {
     let dir = tmp("cli");

@@ -124,6 +124,14 @@ pub fn run(a: Args) -> Result<i32> {
         out.tolerance,
         out.seconds
     );
+    if scene.render.ms_stride > 1 {
+        println!(
+            "  every multiple-scattering pixel searched (the scene's render strides its searches, \
+             render.ms_stride = {}, and counts only those it runs: compare with --set \
+             render.ms_stride=1)",
+            scene.render.ms_stride
+        );
+    }
     println!(
         "  search \"{}\": group   converged  (raised)  T-weighted   mean lookups  (raised)",
         out.scheme
