@@ -27,7 +27,9 @@
 //! It prints one JSON line with the counts, `others_by_disagreeing_groups`
 //! (the `others` searches whose light had 1, 2, … 8 groups that disagree;
 //! the rest of `others` are the pixels where the rule's segment, image or
-//! distance conditions fail), `ms_interpolated_transports` (the (pixel,
+//! distance conditions fail), `others_by_group` (per order group 2 … 31+,
+//! the `others` searches in which that group disagreed),
+//! `ms_interpolated_transports` (the (pixel,
 //! light, group) transports the stride-2 render interpolates: the field of
 //! `cloudref render --json` of the same scene at `render.ms_stride = 2`,
 //! which checks that this count follows the render's rule) and
@@ -95,7 +97,8 @@ fn run() -> Result<()> {
             .collect();
         count(k, &nodes, w, h, tol)
     });
-    let ([lattice, others, level1, level1_avoidable, interpolated], disagreeing) = counts;
+    let ([lattice, others, level1, level1_avoidable, interpolated], [disagreeing, by_group]) =
+        counts;
     println!(
         "{}",
         serde_json::json!({
@@ -108,6 +111,7 @@ fn run() -> Result<()> {
             "level1": level1,
             "level1_avoidable": level1_avoidable,
             "others_by_disagreeing_groups": disagreeing,
+            "others_by_group": by_group,
             "ms_interpolated_transports": interpolated,
             "saved_share": level1_avoidable as f64 / (lattice + others).max(1) as f64,
         })
@@ -133,7 +137,7 @@ fn node(k: &Kernel, x: u32, y: u32) -> Node {
     n
 }
 
-/// Per light, how many of its groups pixel (x, y) could not interpolate
+/// Per light, the mask of the groups pixel (x, y) could not interpolate
 /// from its corners `s` pixels apart (the rule of the module docs; 0: the
 /// light runs no search); `None` where the segment, image or distance
 /// conditions fail (every light searches).
@@ -171,32 +175,39 @@ fn agrees(
     }
     let mut out = [0u32; MAX_LIGHTS];
     for (l, o) in out.iter_mut().enumerate().take(k.lights.len()) {
-        *o = (0..MS_GROUPS)
-            .filter(|&g| {
-                let (mut lo, mut hi) = (f32::INFINITY, 0.0f32);
-                for c in &corners {
-                    let v = c.unit[l][g];
-                    let m = v.x + v.y + v.z;
-                    lo = lo.min(m);
-                    hi = hi.max(m);
-                }
-                hi - lo > tol * hi
-            })
-            .count() as u32;
+        for g in 0..MS_GROUPS {
+            let (mut lo, mut hi) = (f32::INFINITY, 0.0f32);
+            for c in &corners {
+                let v = c.unit[l][g];
+                let m = v.x + v.y + v.z;
+                lo = lo.min(m);
+                hi = hi.max(m);
+            }
+            if hi - lo > tol * hi {
+                *o |= 1 << g;
+            }
+        }
     }
     Some(out)
 }
 
 /// `[lattice, others, level1, level1_avoidable, interpolated transports]`
-/// (module docs) and, per
-/// number n = 1 … 8 of disagreeing groups, the `others` searches whose
-/// light had n (index n − 1; the searches where the rule's other
-/// conditions failed are not in it).
-fn count(k: &Kernel, nodes: &[Node], w: u32, h: u32, tol: f32) -> ([u64; 5], [u64; MS_GROUPS]) {
+/// (module docs); per number n = 1 … 8 of disagreeing groups, the `others`
+/// searches whose light had n (index n − 1); per group, the `others`
+/// searches in which it disagreed (neither counts the searches where the
+/// rule's other conditions failed).
+fn count(
+    k: &Kernel,
+    nodes: &[Node],
+    w: u32,
+    h: u32,
+    tol: f32,
+) -> ([u64; 5], [[u64; MS_GROUPS]; 2]) {
     let nl = k.lights.len();
     let lights = nl as u64;
     let mut c = [0u64; 5];
     let mut hist = [0u64; MS_GROUPS];
+    let mut by_group = [0u64; MS_GROUPS];
     for y in 0..h {
         for x in 0..w {
             let n = &nodes[(y * w + x) as usize];
@@ -209,17 +220,21 @@ fn count(k: &Kernel, nodes: &[Node], w: u32, h: u32, tol: f32) -> ([u64; 5], [u6
                 if !(x.is_multiple_of(4) && y.is_multiple_of(4)) {
                     c[2] += lights;
                     if let Some(a) = agrees(k, nodes, (w, h), 4, tol, x, y) {
-                        c[3] += a[..nl].iter().filter(|&&v| v == 0).count() as u64;
+                        c[3] += a[..nl].iter().filter(|&&m| m == 0).count() as u64;
                     }
                 }
             } else {
                 match agrees(k, nodes, (w, h), 2, tol, x, y) {
                     Some(a) => {
-                        for &v in &a[..nl] {
+                        for &m in &a[..nl] {
+                            let v = m.count_ones();
                             c[4] += (MS_GROUPS as u32 - v) as u64;
                             if v > 0 {
                                 c[1] += 1;
                                 hist[v as usize - 1] += 1;
+                                for (g, n) in by_group.iter_mut().enumerate() {
+                                    *n += (m >> g & 1) as u64;
+                                }
                             }
                         }
                     }
@@ -228,5 +243,5 @@ fn count(k: &Kernel, nodes: &[Node], w: u32, h: u32, tol: f32) -> ([u64; 5], [u6
             }
         }
     }
-    (c, hist)
+    (c, [hist, by_group])
 }
