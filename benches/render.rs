@@ -21,6 +21,9 @@
 //! the paper's way (`stratocumulus_paper_…`: every light searched and mapped
 //! alike, at every pixel, 32 march steps); its `_diffuse2_` and `_stride2_` variants are one setting away
 //! from the paper's way.
+//! The two shipped scenes also run as a PNG-only command renders them
+//! (`…_maps_and_kernel_png`: the main layer only, not the AOVs an EXR
+//! carries).
 //! Run: `cargo bench --bench render` (or `-- cumulus` for one scene).
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -116,6 +119,17 @@ fn bench(c: &mut Criterion) {
         g.bench_function(format!("{name}_800x600_maps_and_kernel"), |b| {
             b.iter(|| render_cloud(&scene, &settings, &assets, &cloud).expect("render"))
         });
+        // the shipped scenes as a PNG-only command renders them: the main
+        // layer only (`RenderSettings::main_layer_only`), not every AOV
+        if sets.is_empty() && !name.contains("paper") {
+            let png = RenderSettings {
+                main_layer_only: true,
+                ..settings.clone()
+            };
+            g.bench_function(format!("{name}_800x600_maps_and_kernel_png"), |b| {
+                b.iter(|| render_cloud(&scene, &png, &assets, &cloud).expect("render"))
+            });
+        }
     }
     g.finish();
 }
